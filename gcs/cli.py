@@ -196,7 +196,25 @@ def build_parser() -> argparse.ArgumentParser:
         bp.set_defaults(func=lambda a: bench_planner.run(a) or 0)
     else:
         bp.set_defaults(func=_no_bench)
+    from gcs import bench_link
+
+    bp = bsub.add_parser("link", help="mission uploads to a sitl through a lossy relay: intact, failed, "
+                         "hung, how fast")
+    bench_link.add_arguments(bp)
+    bp.set_defaults(func=bench_link.run)
     sp.set_defaults(func=lambda a: (sp.print_help(), 0)[1] if a.bench is None else a.func(a))
+
+    sp = sub.add_parser("relay", help="a lossy UDP relay between ground stations and a vehicle "
+                        "(drop, duplicate, reorder, delay; seeded)")
+    sp.add_argument("--to", required=True, type=link_address, metavar="ADDR",
+                    help="the vehicle: udpout:HOST:PORT (where it listens, e.g. udpout:127.0.0.1:14550)")
+    sp.add_argument("--listen", default="udpin:127.0.0.1:14560", type=link_address, metavar="ADDR",
+                    help="where ground stations connect: udpin:HOST:PORT (port 0: any free port, printed; "
+                    "default udpin:127.0.0.1:14560)")
+    bench_link.add_fault_arguments(sp)
+    sp.add_argument("--seed", type=seed_int, default=1, help="seed of the faults (default 1)")
+    sp.add_argument("--duration", type=positive_float, metavar="S", help="stop after S seconds")
+    sp.set_defaults(func=cmd_relay)
     return p
 
 
@@ -465,10 +483,18 @@ def cmd_upload(args) -> int:
         v = gs.wait_vehicle()
         _vehicle_line(args, v, args.connect)
         status = StatusPrinter(every_s=1.0)  # one rewritten line on a terminal, plain lines otherwise
+
+        def notify(text: str) -> None:
+            status.done()
+            _info(args, text)
+
         try:
-            gs.upload_and_verify(items, progress=lambda i, n: status(f"uploading {i}/{n}", i in (1, n)))
+            check = gs.upload_and_verify(
+                items, progress=lambda i, n: status(f"uploading {i}/{n}", i in (1, n)), notify=notify)
         finally:
             status.done()
+    for note in check.notes:
+        _info(args, f"read-back: {note}")
     print(f"uploaded {len(items)} items to {args.connect} and verified them by download")
     return 0
 
@@ -574,6 +600,40 @@ def cmd_demo(args) -> int:
     _info(args, f"demo finished in {time.monotonic() - t0:.1f} s wall")
     print(f"output folder: {out.resolve()}")
     return code
+
+
+def cmd_relay(args) -> int:
+    """Relay until Ctrl-C/SIGTERM (or --duration); one ``relaying`` line first, counters at the end."""
+    import signal
+    import threading
+
+    from gcs.bench_link import faults_from_args
+    from protocol.relay import UdpRelay
+
+    if not args.listen.startswith("udpin:"):
+        raise CliError(f"--listen {args.listen}: the relay listens: give udpin:HOST:PORT")
+    if not args.to.startswith("udpout:"):
+        raise CliError(f"--to {args.to}: the vehicle's address: give udpout:HOST:PORT")
+    lhost, _, lport = args.listen[len("udpin:"):].rpartition(":")
+    thost, _, tport = args.to[len("udpout:"):].rpartition(":")
+    faults = faults_from_args(args)
+    relay = UdpRelay((thost, int(tport)), faults, seed=args.seed, listen=(lhost, int(lport)))
+    stop = threading.Event()
+    old = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGTERM,)}
+    print(f"relaying udpin:{lhost}:{relay.port} -> {thost}:{tport} ({faults.describe()}, both directions, "
+          f"seed {args.seed})", flush=True)
+    try:
+        stop.wait(args.duration)
+    except KeyboardInterrupt:
+        pass
+    finally:
+        relay.close()
+        for sig, h in old.items():
+            signal.signal(sig, h)
+    for d, st in relay.stats().items():
+        print(f"{d}: {st.received} in, {st.dropped} dropped, {st.duplicated} duplicated, "
+              f"{st.reordered} reordered, {st.delivered} delivered", flush=True)
+    return 0
 
 
 def cmd_replay(args) -> int:

@@ -26,12 +26,14 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.mission_builder import Mission
+from gcs.readback import ReadbackResult, compare_readback
 from gcs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
 from gcs.tlog import TlogWriter
 from protocol.command import CommandTimeoutError, mav_result_name, send_command
 from protocol.link import GCS_HEARTBEAT, MavLink, SigningConfig
-from protocol.mission_client import MissionTransferError, download_mission, upload_mission
+from protocol.mission_client import MissionTransferError, TransferParams, download_mission, upload_mission
 from protocol.mission_items import MissionItem
+from protocol.retransmit import RetransmitTimer
 
 MODE_AUTO, MODE_RTL = 3, 6  # ArduCopter custom modes
 
@@ -50,8 +52,10 @@ class LinkConfig:
     """How long to wait for the vehicle's first HEARTBEAT."""
     command_timeout_s: float = 1.5
     command_retries: int = 3
-    transfer_timeout_s: float = 1.5
-    transfer_retries: int = 5
+    transfer_stall_s: float = 8.0
+    """A mission transfer without progress for this long is given up (and started again)."""
+    transfer_attempts: int = 3
+    """Mission uploads/downloads started at most this many times (cancelled or stalled)."""
     link_lost_s: float = 5.0
     """No message from the vehicle for this long (wall) during a flight: give up."""
     signing: SigningConfig | None = None
@@ -72,28 +76,6 @@ class Vehicle:
         return (not we_sign and self.signs) or (we_sign and not self.signature_ok)
 
 
-def items_equal(a: Sequence[MissionItem], b: Sequence[MissionItem]) -> str | None:
-    """None when two item lists are the same mission as MAVLink carries it, else the first difference.
-
-    Floats are compared as the float32 they travel as; ``current`` is not
-    compared (the vehicle reports its own current item).
-    """
-    if len(a) != len(b):
-        return f"{len(a)} items sent, {len(b)} read back"
-    for x, y in zip(a, b, strict=True):
-        fx = (x.seq, x.command, x.frame, x.autocontinue, x.x, x.y)
-        fy = (y.seq, y.command, y.frame, y.autocontinue, y.x, y.y)
-        floats = ("param1", "param2", "param3", "param4", "z")
-        if fx != fy or any(not _same_float(getattr(x, f), getattr(y, f)) for f in floats):
-            return f"item {x.seq} differs: sent {x}, read back {y}"
-    return None
-
-
-def _same_float(u: float, v: float) -> bool:
-    fu, fv = np.float32(u), np.float32(v)
-    return bool(fu == fv or (np.isnan(fu) and np.isnan(fv)))
-
-
 class GroundStation:
     """One link to one vehicle, logging every packet to a tlog."""
 
@@ -110,6 +92,8 @@ class GroundStation:
                 self.tlog.close()
             raise VehicleError(f"--connect {config.connect}: {e}") from None
         self.sub = self.link.subscribe()
+        self.rtt = RetransmitTimer()
+        """The link's round trip as the mission transfers measure it (shared by all of them)."""
         self.vehicle: Vehicle | None = None
         self._pending: list = []
         self.last_rx_wall = time.monotonic()
@@ -195,23 +179,33 @@ class GroundStation:
 
     # -- mission ----------------------------------------------------------
     def upload_and_verify(self, items: Sequence[MissionItem],
-                          progress: Callable[[int, int], None] | None = None) -> None:
+                          progress: Callable[[int, int], None] | None = None,
+                          notify: Callable[[str], None] | None = None) -> ReadbackResult:
+        """Upload, read back, compare (accepting ArduCopter's ways of storing, see gcs.readback).
+
+        ``notify`` hears about silences and restarts; the result's ``notes``
+        list what the vehicle stored differently but acceptably.
+        """
         v = self._need_vehicle()
         c = self.config
+        mismatch = v.signing_mismatch(c.signing is not None)
+        # With signing not matching, silence is the likely answer: give up sooner.
+        params = TransferParams(stall_timeout_s=min(c.transfer_stall_s, 3.0) if mismatch
+                                else c.transfer_stall_s)
+        attempts = self._retries(c.transfer_attempts)
         try:
             with self._link_errors():
-                upload_mission(self.link, list(items), target_system=v.system_id,
-                               target_component=v.component_id, timeout_s=c.transfer_timeout_s,
-                               retries=self._retries(c.transfer_retries), progress=progress)
-                back = download_mission(self.link, target_system=v.system_id,
-                                        target_component=v.component_id, timeout_s=c.transfer_timeout_s,
-                                        retries=self._retries(c.transfer_retries))
+                upload_mission(self.link, list(items), v.system_id, v.component_id, params=params,
+                               attempts=attempts, progress=progress, notify=notify, timer=self.rtt)
+                back = download_mission(self.link, v.system_id, v.component_id, params=params,
+                                        attempts=attempts, notify=notify, timer=self.rtt)
         except MissionTransferError as e:
             hint = self.signing_hint() if e.result is None else ""  # no answer, not a refusal
             raise VehicleError(f"{e}{hint}") from None
-        diff = items_equal(items, back)
-        if diff is not None:
-            raise VehicleError(f"mission verification failed: {diff}")
+        check = compare_readback(items, back)
+        if not check.ok:
+            raise VehicleError("mission verification failed: " + "; ".join(check.differences))
+        return check
 
     # -- commands ---------------------------------------------------------
     def command(self, command: int, *params: float, what: str) -> None:
@@ -368,8 +362,12 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
     """
     status = status or (lambda s, f=False: None)
     log(f"uploading {len(mission.items)} mission items")
-    gs.upload_and_verify(mission.items, progress=lambda i, n: status(f"upload {i}/{n}", i == n))
-    log("mission uploaded and verified")
+    check = gs.upload_and_verify(mission.items, progress=lambda i, n: status(f"upload {i}/{n}", i == n),
+                                 notify=log)
+    log("mission uploaded and verified" + (": the vehicle stores it as ArduCopter does" if check.notes
+                                           else ""))
+    for note in check.notes:
+        log(f"  read-back: {note}")
     _settle(gs, rec)
     _wait_armable(gs, rec, armable_timeout_s, log)
     gs.arm()

@@ -12,7 +12,8 @@ API::
                            on_mission_changed=lambda items: ...,
                            on_set_current=lambda seq: ...)
     out = server.handle(msg, now_s)    # any message; non-mission ones -> []
-    out += server.poll(now_s)          # re-requests, give-up
+    out += server.poll(now_s)          # re-requests, give-up (call every few ms: the
+                                       # re-request timer adapts to the link, down to 15 ms)
     server.items                       # tuple[MissionItem, ...], the stored mission
     server.version                     # +1 on every committed change (upload, clear)
     server.current_seq, server.mission_state   # reported in MISSION_CURRENT
@@ -24,12 +25,18 @@ Behaviour (MAVLink mission protocol; see ../shared/mavlink-conformance.md):
 * Upload: MISSION_COUNT -> MISSION_REQUEST_INT(0) -> each MISSION_ITEM_INT or
   float MISSION_ITEM with the expected seq is checked (frame, finite values,
   then the pluggable ``validator``) and stored, the next one requested ->
-  MISSION_ACK ACCEPTED after the last.  The missing seq is re-requested every
-  ``retry_period_s`` up to ``max_retries`` times, then MISSION_ACK
-  OPERATION_CANCELLED.  A repeated MISSION_COUNT from the same peer restarts;
-  a duplicate of the last item after completion is re-ACKed; stale duplicates
-  are ignored; an item ahead of the expected seq gets INVALID_SEQUENCE (the
-  transfer stays open).  count > capacity -> NO_SPACE.  The stored mission is
+  MISSION_ACK ACCEPTED after the last.  The missing seq is re-requested when
+  the adaptive timer of :mod:`protocol.retransmit` fires (the round trip is
+  measured on every clean request -> item exchange: fast on a fast link,
+  never before an answer could be back, at most ``rto.max_s`` apart), and the
+  upload is given up with MISSION_ACK OPERATION_CANCELLED only after
+  ``no_progress_timeout_s`` (8 s, ArduPilot's figure) without a new item.
+  A stale duplicate of the item just stored means the GCS has not seen our
+  request for the next one: it is re-requested at once (at most once per half
+  timeout, so duplicated datagrams cannot double the traffic).
+  A repeated MISSION_COUNT from the same peer restarts; a duplicate of the
+  last item after completion is re-ACKed; an item ahead of the expected seq
+  gets INVALID_SEQUENCE (the transfer stays open).  count > capacity -> NO_SPACE.  The stored mission is
   replaced only when the whole upload succeeded.  Items are stored as
   ``item_from_msg`` reads them: always in _INT frames (a MISSION_ITEM_INT in
   frame 3, as MAVProxy sends a file's items, is stored as frame 6), x/y of
@@ -56,6 +63,7 @@ from typing import Any
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from protocol.mission_items import MissionItem, has_location
+from protocol.retransmit import RetransmitTimer, RtoParams
 
 __all__ = [
     "MissionServer",
@@ -109,15 +117,15 @@ def accept_all(item: MissionItem) -> int:
 @dataclass(frozen=True)
 class MissionServerParams:
     capacity: int = 1000  # most items one mission may hold (more -> NO_SPACE)
-    retry_period_s: float = 0.75  # re-request a missing item after this much silence
-    max_retries: int = 5  # re-requests before giving up with OPERATION_CANCELLED
+    rto: RtoParams = RtoParams()  # when to re-request a missing item (adaptive)
+    no_progress_timeout_s: float = 8.0  # no new item for this long: OPERATION_CANCELLED
     supported_frames: frozenset[int] = SUPPORTED_FRAMES
     legacy_request_reply_int: bool = True
     system_id: int = 1  # ours: messages targeted at other systems are ignored
     component_id: int = 1
 
     def __post_init__(self) -> None:
-        if self.capacity < 0 or self.retry_period_s <= 0 or self.max_retries < 0:
+        if self.capacity < 0 or not self.no_progress_timeout_s > 0:
             raise ValueError(f"MissionServerParams: bad values {self}")
 
 
@@ -126,8 +134,11 @@ class _Upload:
     peer: tuple[int, int]
     count: int
     items: list[MissionItem] = field(default_factory=list)
-    last_send_s: float = 0.0
-    retries: int = 0
+    last_send_s: float = 0.0  # the last request for `expected`
+    first_send_s: float = 0.0  # its first request (the round trip, when not re-requested)
+    resent: bool = False
+    last_progress_s: float = 0.0
+    rerequests: int = 0
 
     @property
     def expected(self) -> int:
@@ -157,6 +168,7 @@ class MissionServer:
             mavlink.MISSION_STATE_NOT_STARTED if self._items else mavlink.MISSION_STATE_NO_MISSION
         )
         self._upload: _Upload | None = None
+        self._timers: dict[tuple[int, int], RetransmitTimer] = {}
         # (peer, last seq) of the last completed upload, to re-ACK its last item.
         self._completed: tuple[tuple[int, int], int] | None = None
 
@@ -194,14 +206,34 @@ class MissionServer:
     def poll(self, now_s: float) -> list[Any]:
         """Timers: re-request a missing item, or give the upload up."""
         up = self._upload
-        if up is None or now_s - up.last_send_s < self.params.retry_period_s:
+        if up is None:
             return []
-        if up.retries >= self.params.max_retries:
+        if now_s - up.last_progress_s > self.params.no_progress_timeout_s:
             self._upload = None
+            log.info("mission upload from %s cancelled: no item for %.1f s (%d re-requests)",
+                     up.peer, now_s - up.last_progress_s, up.rerequests)
             return [self._ack(up.peer, mavlink.MAV_MISSION_OPERATION_CANCELLED)]
-        up.retries += 1
+        timer = self._timer(up.peer)
+        if now_s - up.last_send_s < timer.rto_s:
+            return []
+        timer.timed_out()
+        return [self._rerequest(up, now_s)]
+
+    def upload_rto_s(self, peer: tuple[int, int]) -> float:
+        """The re-request timeout now in use for ``peer`` (its measured round trip)."""
+        return self._timer(peer).rto_s
+
+    def _timer(self, peer: tuple[int, int]) -> RetransmitTimer:
+        timer = self._timers.get(peer)
+        if timer is None:
+            timer = self._timers[peer] = RetransmitTimer(self.params.rto)
+        return timer
+
+    def _rerequest(self, up: _Upload, now_s: float) -> Any:
+        up.resent = True
+        up.rerequests += 1
         up.last_send_s = now_s
-        return [self._request(up.peer, up.expected)]
+        return self._request(up.peer, up.expected)
 
     # -- handlers ---------------------------------------------------------
     def _for_us(self, msg: Any) -> bool:
@@ -227,7 +259,8 @@ class MissionServer:
         if msg.count > self.params.capacity:
             return [self._ack(peer, mavlink.MAV_MISSION_NO_SPACE)]
         self._completed = None
-        self._upload = _Upload(peer=peer, count=msg.count, last_send_s=now_s)
+        self._upload = _Upload(peer=peer, count=msg.count, last_send_s=now_s, first_send_s=now_s,
+                               last_progress_s=now_s)
         return [self._request(peer, 0)]
 
     def _on_item(self, msg: Any, now_s: float) -> list[Any]:
@@ -241,16 +274,25 @@ class MissionServer:
                 return [self._ack(peer, mavlink.MAV_MISSION_ACCEPTED)]
             return []
         if msg.seq < up.expected:
-            return []  # stale duplicate; the retry timer covers a lost request
+            # A stale duplicate.  The item just before the expected one means the GCS
+            # re-sent it, not having seen our request: ask again now, not on the timer.
+            if msg.seq == up.expected - 1 and now_s - up.last_send_s >= self._timer(peer).rto_s / 2:
+                return [self._rerequest(up, now_s)]
+            return []
         if msg.seq > up.expected:
             return [self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE)]
         item, result = self._check_item(msg)
         if result != mavlink.MAV_MISSION_ACCEPTED:
             self._upload = None
             return [self._ack(peer, result)]
+        timer = self._timer(peer)
+        if up.resent:
+            timer.progressed()  # which request was answered is unknown (Karn): no sample
+        else:
+            timer.sample(now_s - up.first_send_s)
         up.items.append(item)
-        up.retries = 0
-        up.last_send_s = now_s
+        up.last_send_s = up.first_send_s = up.last_progress_s = now_s
+        up.resent = False
         if up.expected < up.count:
             return [self._request(peer, up.expected)]
         self._upload = None

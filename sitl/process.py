@@ -211,8 +211,10 @@ class ProcessConfig:
     speedup: float = 1.0
     """1 = real time; math.inf = as fast as possible (lockstep)."""
     signing: SigningConfig | None = None
-    poll_every_steps: int = 5
-    """Drain the socket every 10 ms of simulated time (and at least every 10 ms of wall time)."""
+    poll_every_steps: int = 1
+    """Drain the socket every step (2 ms of simulated time, and at least every 2 ms of wall time):
+    the mission protocol's re-request timer adapts to the measured round trip, so the vehicle's
+    answer latency is what a lost datagram costs (a queue look-up per step, ~1 us)."""
     duration_s: float | None = None
     """Stop after this much simulated time (None: until stopped)."""
     log: Callable[[str], None] | None = None
@@ -265,7 +267,7 @@ class SitlProcess:
             while not self.stop_event.is_set():
                 now = wall()
                 v.step(now)
-                if v.k % poll == 0 or now - last_poll_wall > 0.01:
+                if v.k % poll == 0 or now - last_poll_wall > 0.002:
                     last_poll_wall = now
                     while (msg := self.link.recv(0.0)) is not None:
                         v.handle(msg, now)

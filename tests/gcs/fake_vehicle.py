@@ -2,8 +2,9 @@
 
 Only for behaviours the real ``sitl`` cannot be made to show: a vehicle that
 sends HEARTBEATs but goes totally silent in a mission transfer
-(``answer_missions=False``), or answers a command with a result the real
-autopilot never gives. Accepting, rejecting and verifying missions, and
+(``answer_missions=False``), answers a command with a result the real
+autopilot never gives, or gives an upload up after a short silence
+(``server_params``). Accepting, rejecting and verifying missions, and
 refusing to arm, are tested against a real ``sitl`` process
 (tests/gcs/conftest.py ``running_sitl``).
 """
@@ -17,13 +18,14 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from protocol.command import command_ack
 from protocol.link import HeartbeatFields, MavLink
-from protocol.mission_server import MissionServer, accept_all
+from protocol.mission_server import MissionServer, MissionServerParams, accept_all
 
 
 class FakeVehicle:
     def __init__(self, validator=accept_all, arm_result: int = mavlink.MAV_RESULT_ACCEPTED,
-                 arm_text: str | None = None, answer_missions: bool = True):
-        self.server = MissionServer(validator=validator)
+                 arm_text: str | None = None, answer_missions: bool = True,
+                 server_params: MissionServerParams | None = None):
+        self.server = MissionServer(server_params, validator=validator)
         self.arm_result = arm_result
         self.arm_text = arm_text
         self.answer_missions = answer_missions
@@ -38,7 +40,7 @@ class FakeVehicle:
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            m = self.link.recv(0.05)
+            m = self.link.recv(0.002)
             now = time.monotonic()
             out = self.server.handle(m, now) if m is not None and self.answer_missions else []
             if m is not None and m.get_type() == "COMMAND_LONG":

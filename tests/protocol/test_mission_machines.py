@@ -27,7 +27,7 @@ from tests.protocol.sim import (
 
 pytestmark = pytest.mark.timeout(60)
 
-PARAMS = TransferParams(timeout_s=1.5, max_retries=5)
+PARAMS = TransferParams()
 
 
 def upload(server: MissionServer, items, **net_kwargs) -> tuple[MissionUploader, Net]:
@@ -107,22 +107,22 @@ def test_vehicle_vanishing_mid_upload_fails_in_bounded_time_with_a_clear_error()
     op = MissionUploader(make_items(50), *VEHICLE_IDS, PARAMS)
     t_s = Net(MissionServer(), op, drop=cut_after("up", 10)).run()
     assert op.done and not op.ok
-    assert "no answer from vehicle after 6 tries" in op.error
-    assert "MISSION_REQUEST_INT" in op.error
-    assert t_s <= (PARAMS.max_retries + 1) * PARAMS.timeout_s + 1.0
+    assert "no answer from vehicle for 8.0 s" in op.error
+    assert "MISSION_REQUEST_INT" in op.error and "re-sends" in op.error
+    assert t_s <= PARAMS.stall_timeout_s + 2.0  # 1 s of transfer before the cut
 
 
 def test_vehicle_vanishing_mid_download_fails_in_bounded_time():
     op = MissionDownloader(*VEHICLE_IDS, PARAMS)
     t_s = Net(MissionServer(items=make_items(50)), op, drop=cut_after("up", 10)).run()
-    assert not op.ok and "no answer from vehicle" in op.error and "MISSION_ITEM_INT 9" in op.error
-    assert t_s <= (PARAMS.max_retries + 1) * PARAMS.timeout_s + 1.0
+    assert not op.ok and "no answer from vehicle" in op.error and "MISSION_ITEM_INT" in op.error
+    assert t_s <= PARAMS.stall_timeout_s + 2.0
 
 
 def test_gcs_vanishing_mid_upload_cancels_and_keeps_the_previous_mission():
     old = make_items(5, seed=1)
     changes = []
-    params = MissionServerParams(retry_period_s=0.75, max_retries=5)
+    params = MissionServerParams()
     server = MissionServer(params, items=old, on_mission_changed=changes.append)
     wire = Wire(GCS_IDS)
     new = make_items(20, seed=2)
@@ -130,18 +130,22 @@ def test_gcs_vanishing_mid_upload_cancels_and_keeps_the_previous_mission():
     for seq in range(3):
         assert out[-1].get_type() == "MISSION_REQUEST_INT" and out[-1].seq == seq
         out = server.handle(wire.carry(new[seq].to_msg(1, 1)), 0.1 * (seq + 1))
-    # The GCS is gone. The vehicle re-requests seq 3 five times, then cancels.
+    # The GCS is gone. The vehicle re-requests seq 3, ever less often, then cancels after 8 s.
     sent, t = [], 0.3
     while server.upload_in_progress:
-        t += 0.05
+        t += 0.01
         sent += server.poll(t)
-        assert t < 10
-    requests = [m for m in sent if m.get_type() == "MISSION_REQUEST_INT"]
-    assert [m.seq for m in requests] == [3] * 5
+        assert t < 20
+    requests = [(m.seq, round(t, 2)) for m in sent if m.get_type() == "MISSION_REQUEST_INT"]
+    assert {seq for seq, _ in requests} == {3}
     assert sent[-1].get_type() == "MISSION_ACK"
     assert sent[-1].type == mavlink.MAV_MISSION_OPERATION_CANCELLED
     assert (sent[-1].target_system, sent[-1].target_component) == GCS_IDS
-    assert t <= 0.3 + 6 * (0.75 + 0.05) + 0.1  # six periods, each up to one poll tick late
+    assert 8.0 <= t - 0.3 <= 8.0 + 0.02  # ArduPilot's 8 s without progress
+    # The round trip measured was 0.1 s: the first re-request comes soon, later ones back off
+    # to at most 1 s apart (rto.max_s), so about a dozen in 8 s.
+    assert 8 <= len(requests) <= 20
+    assert max(b[1] - a[1] for a, b in zip(requests, requests[1:], strict=False)) <= 1.0 + 0.02
     assert server.items == tuple(old) and server.version == 0 and changes == []
 
 
@@ -196,13 +200,21 @@ def test_item_ahead_of_sequence_gets_invalid_sequence_and_transfer_stays_open():
     assert out[0].get_type() == "MISSION_REQUEST_INT" and out[0].seq == 1
 
 
-def test_uploader_fails_on_invalid_sequence_ack():
+def test_uploader_takes_invalid_sequence_mid_transfer_as_a_nack_of_a_stray_item():
+    # ArduPilot answers every late duplicate item with INVALID_SEQUENCE and keeps the
+    # transfer open; before any request it can only mean the upload is refused.
+    down = Wire(VEHICLE_IDS)
+    nack = mavlink.MAVLink_mission_ack_message(255, 190, mavlink.MAV_MISSION_INVALID_SEQUENCE)
     op = MissionUploader(make_items(3), *VEHICLE_IDS, PARAMS)
     op.start(0.0)
-    ack = Wire(VEHICLE_IDS).carry(
-        mavlink.MAVLink_mission_ack_message(255, 190, mavlink.MAV_MISSION_INVALID_SEQUENCE))
-    op.handle(ack, 0.1)
-    assert op.done and op.error == "vehicle rejected mission: MAV_MISSION_INVALID_SEQUENCE"
+    op.handle(down.carry(mavlink.MAVLink_mission_request_int_message(255, 190, 0)), 0.05)
+    assert op.handle(down.carry(nack), 0.1) == [] and not op.done
+    out = op.handle(down.carry(mavlink.MAVLink_mission_request_int_message(255, 190, 1)), 0.15)
+    assert out[0].seq == 1 and not op.done
+    early = MissionUploader(make_items(3), *VEHICLE_IDS, PARAMS)
+    early.start(0.0)
+    early.handle(down.carry(nack), 0.1)
+    assert early.done and early.error == "vehicle rejected mission: MAV_MISSION_INVALID_SEQUENCE"
 
 
 def test_repeated_count_restarts_the_upload():

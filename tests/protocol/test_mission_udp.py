@@ -15,6 +15,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from protocol.link import MavLink
 from protocol.mission_client import (
     MissionTransferError,
+    TransferParams,
     clear_mission,
     download_mission,
     set_current_mission_item,
@@ -42,7 +43,7 @@ class ServedVehicle:
 
     def _run(self) -> None:
         while not self._stop.is_set():
-            msg = self.link.recv(0.01)
+            msg = self.link.recv(0.002)
             if self.paused.is_set():
                 continue
             now = time.monotonic()
@@ -58,7 +59,7 @@ class ServedVehicle:
 
 @pytest.fixture
 def vehicle():
-    v = ServedVehicle(MissionServer(MissionServerParams(retry_period_s=0.2)))
+    v = ServedVehicle(MissionServer(MissionServerParams(no_progress_timeout_s=1.0)))
     yield v
     v.close()
 
@@ -74,19 +75,19 @@ def gcs(vehicle):
 def test_upload_download_round_trip_over_udp(vehicle, gcs, n):
     items = make_items(n, seed=n)
     progress = []
-    upload_mission(gcs, items, timeout_s=0.3, progress=lambda a, b: progress.append((a, b)))
+    upload_mission(gcs, items, progress=lambda a, b: progress.append((a, b)))
     assert vehicle.server.items == tuple(items)
     if n:
         assert progress[-1] == (n, n) and len(progress) == n
-    assert download_mission(gcs, timeout_s=0.3) == items
+    assert download_mission(gcs) == items
 
 
 def test_clear_and_set_current_over_udp(vehicle, gcs):
-    upload_mission(gcs, make_items(5), timeout_s=0.3)
-    set_current_mission_item(gcs, 2, timeout_s=0.3)
+    upload_mission(gcs, make_items(5))
+    set_current_mission_item(gcs, 2)
     assert vehicle.server.current_seq == 2
-    clear_mission(gcs, timeout_s=0.3)
-    assert vehicle.server.items == () and download_mission(gcs, timeout_s=0.3) == []
+    clear_mission(gcs)
+    assert vehicle.server.items == () and download_mission(gcs) == []
 
 
 def test_rejection_names_the_vehicle_result(gcs, vehicle):
@@ -94,13 +95,13 @@ def test_rejection_names_the_vehicle_result(gcs, vehicle):
     items[1] = MissionItem(seq=1, command=16, frame=mavlink.MAV_FRAME_LOCAL_ENU)
     expected = "vehicle rejected mission: MAV_MISSION_UNSUPPORTED_FRAME"
     with pytest.raises(MissionTransferError, match=expected) as e:
-        upload_mission(gcs, items, timeout_s=0.3)
+        upload_mission(gcs, items)
     assert e.value.result == mavlink.MAV_MISSION_UNSUPPORTED_FRAME
 
 
 def test_vehicle_that_vanishes_mid_upload_fails_in_bounded_time(vehicle, gcs):
     old = make_items(4, seed=9)
-    upload_mission(gcs, old, timeout_s=0.3)
+    upload_mission(gcs, old)
     sent = []
 
     def progress(done, total):
@@ -109,9 +110,15 @@ def test_vehicle_that_vanishes_mid_upload_fails_in_bounded_time(vehicle, gcs):
             vehicle.paused.set()
 
     t0 = time.monotonic()
-    with pytest.raises(MissionTransferError, match="no answer from vehicle after 4 tries"):
-        upload_mission(gcs, make_items(40), timeout_s=0.2, retries=3, progress=progress)
-    assert time.monotonic() - t0 < 0.2 * 4 + 1.5
+    notes = []
+    # The first attempt stalls after the vehicle had answered: started again once; the second
+    # gets no answer at all and ends it.
+    with pytest.raises(MissionTransferError, match=r"no answer from vehicle for 1.0 s \(waiting for "
+                       r"MISSION_REQUEST_INT 0; \d+ re-sends\) \(attempt 2 of 3\)"):
+        upload_mission(gcs, make_items(40), params=TransferParams(stall_timeout_s=1.0), progress=progress,
+                       notify=notes.append)
+    assert time.monotonic() - t0 < 2 * 1.0 + 1.5
+    assert any("starting the upload again (attempt 2 of 3)" in n for n in notes), notes
     vehicle.paused.clear()
     # The vehicle's own retry timer gives up the half upload; its mission is intact.
     deadline = time.monotonic() + 5
@@ -125,10 +132,12 @@ def test_no_vehicle_at_all_is_a_clear_error():
     silent = MavLink.listen("127.0.0.1", 0)  # a port that never answers
     gcs = MavLink.connect("127.0.0.1", silent.local_port)
     try:
-        expected = (r"mission download failed: no answer from vehicle after 3 tries "
-                    r"\(waiting for MISSION_COUNT\)")
+        expected = (r"mission download failed: no answer from vehicle for 0.5 s "
+                    r"\(waiting for MISSION_COUNT; \d+ re-sends\)")
+        t0 = time.monotonic()
         with pytest.raises(MissionTransferError, match=expected):
-            download_mission(gcs, timeout_s=0.1, retries=2)
+            download_mission(gcs, params=TransferParams(stall_timeout_s=0.5))
+        assert time.monotonic() - t0 < 1.5  # no answer at all: not started again
     finally:
         gcs.close()
         silent.close()
@@ -147,8 +156,8 @@ def test_two_processes_upload_100_items_and_read_them_back():
         port = int(line.split()[1])
         items = make_items(100, seed=100)
         with MavLink.connect("127.0.0.1", port) as gcs:
-            upload_mission(gcs, items, timeout_s=0.5)
-            assert download_mission(gcs, timeout_s=0.5) == items
+            upload_mission(gcs, items)
+            assert download_mission(gcs) == items
     finally:
         proc.stdin.close()
         try:

@@ -28,11 +28,11 @@ def main() -> int:
         heartbeat=HeartbeatFields(type=mavlink.MAV_TYPE_QUADROTOR,
                                   autopilot=mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, base_mode=1),
     )
-    server = MissionServer(MissionServerParams(retry_period_s=0.3))
+    server = MissionServer(MissionServerParams(no_progress_timeout_s=2.0))
     print(f"PORT {link.local_port}", flush=True)
     try:
         while not stop.is_set():
-            msg = link.recv(0.02)
+            msg = link.recv(0.002)
             now = time.monotonic()
             out = server.handle(msg, now) if msg is not None else []
             if msg is not None and msg.get_type() == "COMMAND_LONG":
