@@ -18,11 +18,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.ardupilot_storage import home_item, stored_as_arducopter
 from autopilot.commander import Commander, Mode
 from autopilot.messages import Estimate, GpsSample
 from autopilot.mission import (
@@ -42,6 +43,7 @@ from protocol.geodesy import (
 )
 from protocol.link import HeartbeatFields
 from protocol.mission_server import MissionServer, MissionServerParams
+from protocol.retransmit import RtoParams
 
 M = mavlink
 
@@ -71,6 +73,15 @@ DATA_STREAMS: dict[int, tuple[int, ...]] = {
 _POSITION_STREAMS = (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
 DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(i for v in DATA_STREAMS.values() for i in v)
 
+# ArduCopter's groups (ArduCopter/GCS_Mavlink.cpp STREAM_*_msgs), of the messages this vehicle has:
+# EXTENDED_SYS_STATE is in none of them (only SET_MESSAGE_INTERVAL turns it on).
+ARDUCOPTER_DATA_STREAMS: dict[int, tuple[int, ...]] = {
+    **DATA_STREAMS,
+    M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_BATTERY_STATUS,),
+}
+ARDUCOPTER_DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(
+    i for k, v in ARDUCOPTER_DATA_STREAMS.items() if k != M.MAV_DATA_STREAM_ALL for i in v)
+
 CAPABILITIES = (
     M.MAV_PROTOCOL_CAPABILITY_MISSION_FLOAT
     | M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT
@@ -99,6 +110,11 @@ class NodeConfig:
     component_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
     """Most messages per stream per wall second."""
+    ardupilot_fidelity: bool = False
+    """Behave as an ArduCopter does where a GCS can tell: no telemetry until asked (stream rates 0,
+    ArduCopter's REQUEST_DATA_STREAM groups), missions stored and read back as AP_Mission does
+    (autopilot/ardupilot_storage.py), legacy MISSION_REQUEST answered with a float MISSION_ITEM,
+    re-requests every 1 s, INVALID_SEQUENCE for late duplicates."""
 
 
 @dataclass(frozen=True)
@@ -143,14 +159,24 @@ class VehicleNode:
         self.origin = origin
         frames = frozenset({M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_MISSION,
                             M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
+        ap = self.cfg.ardupilot_fidelity
+        server_params = MissionServerParams(capacity=capacity, supported_frames=frames,
+                                            system_id=self.cfg.system_id, component_id=self.cfg.component_id)
+        if ap:
+            # GCS_MAVLINK re-requests every 1 s (MissionItemProtocol::update) and NACKs strays.
+            server_params = replace(server_params, rto=RtoParams(initial_s=1.0, min_s=1.0, max_s=1.0),
+                                    legacy_request_reply_int=False, nack_stale_items=True)
         self.mission_server = MissionServer(
-            MissionServerParams(capacity=capacity, supported_frames=frames,
-                                system_id=self.cfg.system_id, component_id=self.cfg.component_id),
+            server_params,
             validator=validate_item,
             on_mission_changed=self._mission_changed,
             on_set_current=self._set_current,
+            store=stored_as_arducopter if ap else None,
+            home_item=(lambda: home_item(origin)) if ap else None,
         )
-        self.intervals_s: dict[int, float] = {k: 1.0 / v for k, v in DEFAULT_RATES_HZ.items()}
+        self.data_streams = ARDUCOPTER_DATA_STREAMS if ap else DATA_STREAMS
+        self.intervals_s: dict[int, float] = {
+            k: math.inf if ap else 1.0 / v for k, v in DEFAULT_RATES_HZ.items()}
         self._last_sent: dict[int, tuple[float, float]] = {}
         self._snap: Snapshot | None = None
         self._boot_t_s: float | None = None
@@ -201,7 +227,7 @@ class VehicleNode:
         if t == "REQUEST_DATA_STREAM":
             if not self._for_us(msg):
                 return []
-            ids = DATA_STREAMS.get(msg.req_stream_id, ())
+            ids = self.data_streams.get(msg.req_stream_id, ())
             for i in ids:
                 if msg.start_stop == 0 or msg.req_message_rate <= 0:
                     self.intervals_s[i] = math.inf
@@ -302,8 +328,9 @@ class VehicleNode:
                 return failed, []
             if us < 0:
                 self.intervals_s[mid] = math.inf
-            elif us == 0:
-                self.intervals_s[mid] = 1.0 / DEFAULT_RATES_HZ[mid]
+            elif us == 0:  # the default rate (ArduCopter's is 0: off)
+                default_hz = 0.0 if self.cfg.ardupilot_fidelity else DEFAULT_RATES_HZ[mid]
+                self.intervals_s[mid] = 1.0 / default_hz if default_hz else math.inf
             else:
                 self.intervals_s[mid] = us * 1e-6
             return accepted, []

@@ -34,8 +34,25 @@ from protocol.link import GCS_HEARTBEAT, MavLink, SigningConfig
 from protocol.mission_client import MissionTransferError, TransferParams, download_mission, upload_mission
 from protocol.mission_items import MissionItem
 from protocol.retransmit import RetransmitTimer
+from protocol.timesync import TimeSync
 
 MODE_AUTO, MODE_RTL = 3, 6  # ArduCopter custom modes
+
+# What the GCS asks for (an ArduCopter streams nothing until asked; MAVProxy and QGC ask too),
+# at the rates this project's vehicle sends by default, so reports read the same either way.
+STREAM_RATES_HZ: dict[int, int] = {
+    mavlink.MAV_DATA_STREAM_EXTENDED_STATUS: 2,  # SYS_STATUS (pre-arm), GPS_RAW_INT, MISSION_CURRENT
+    mavlink.MAV_DATA_STREAM_POSITION: 10,  # GLOBAL_POSITION_INT: the flown track
+    mavlink.MAV_DATA_STREAM_EXTRA1: 10,  # ATTITUDE
+    mavlink.MAV_DATA_STREAM_EXTRA2: 4,  # VFR_HUD
+    mavlink.MAV_DATA_STREAM_EXTRA3: 1,  # BATTERY_STATUS: energy used
+}
+MESSAGE_RATES_HZ: dict[int, float] = {
+    mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,  # landed state; in no ArduCopter stream group
+}
+STREAM_REFRESH_S = 3.0
+"""No position for this long while monitoring: ask for the streams again (the request may be lost)."""
+TIMESYNC_PERIOD_S = 5.0
 
 
 class VehicleError(RuntimeError):
@@ -95,7 +112,14 @@ class GroundStation:
         self.rtt = RetransmitTimer()
         """The link's round trip as the mission transfers measure it (shared by all of them)."""
         self.vehicle: Vehicle | None = None
+        self.timesync = TimeSync()
+        """Answers the vehicle's TIMESYNC requests; ours give the link's round trip and clock offset."""
+        self.landed_state_available: bool | None = None
+        """The vehicle accepted to send EXTENDED_SYS_STATE (None: not asked yet)."""
         self._pending: list = []
+        self._last_position_wall = 0.0
+        self._last_streams_wall = 0.0
+        self._last_timesync_wall = 0.0
         self.last_rx_wall = time.monotonic()
 
     def finish(self, rec: FlightRecorder) -> None:
@@ -138,6 +162,55 @@ class GroundStation:
                 return self.vehicle
         raise VehicleError(f"no vehicle HEARTBEAT on {self.config.connect} within "
                            f"{self.config.heartbeat_timeout_s:g} s: is the vehicle running there?")
+
+    def request_streams(self, log: Callable[[str], None] = lambda s: None, *,
+                        ask_interval: bool = True) -> None:
+        """REQUEST_DATA_STREAM for the groups a flight needs, SET_MESSAGE_INTERVAL for EXTENDED_SYS_STATE.
+
+        REQUEST_DATA_STREAM has no answer (it is simply sent again when no
+        position comes); SET_MESSAGE_INTERVAL is a command: a vehicle that
+        refuses it still lands in the report, from disarm, altitude and speed.
+        """
+        v = self._need_vehicle()
+        with self._link_errors():
+            for stream, hz in STREAM_RATES_HZ.items():
+                self.link.send(mavlink.MAVLink_request_data_stream_message(
+                    v.system_id, v.component_id, stream, hz, 1))
+        self._last_streams_wall = time.monotonic()
+        if not ask_interval:
+            return
+        for mid, hz in MESSAGE_RATES_HZ.items():
+            name = mavlink.mavlink_map[mid].msgname
+            try:
+                with self._link_errors():
+                    result = send_command(self.link, v.system_id, v.component_id,
+                                          mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, float(mid), 1e6 / hz,
+                                          timeout_s=self.config.command_timeout_s,
+                                          retries=self._retries(self.config.command_retries))
+            except CommandTimeoutError:
+                result = None
+            ok = result == mavlink.MAV_RESULT_ACCEPTED
+            if mid == mavlink.MAVLINK_MSG_ID_EXTENDED_SYS_STATE:
+                self.landed_state_available = ok
+            if not ok:
+                why = "no answer" if result is None else mav_result_name(result)
+                log(f"the vehicle will not send {name} ({why}): landing is judged from disarm, altitude "
+                    "and speed")
+
+    def send_timesync(self) -> None:
+        with self._link_errors():
+            for m in self.timesync.request(time.monotonic_ns()):
+                self.link.send(m)
+        self._last_timesync_wall = time.monotonic()
+
+    def keep_link(self) -> None:
+        """Periodic link upkeep while monitoring: TIMESYNC, and the streams again if positions stopped."""
+        now = time.monotonic()
+        if now - self._last_timesync_wall >= TIMESYNC_PERIOD_S:
+            self.send_timesync()
+        if (self.vehicle is not None and now - self._last_position_wall > STREAM_REFRESH_S
+                and now - self._last_streams_wall > STREAM_REFRESH_S):
+            self.request_streams(ask_interval=False)
 
     def announce_scenario(self, scenario_path: str) -> None:
         """Name the scenario in the log (a STATUSTEXT to the vehicle) so a replay finds the city."""
@@ -246,6 +319,7 @@ class GroundStation:
     def _saw(self, m) -> None:
         if self.vehicle is None or m.get_srcSystem() == self.vehicle.system_id:
             self.last_rx_wall = time.monotonic()
+            self._on_link_message(m)
 
     def _recent_vehicle_text(self, wait_s: float = 0.3) -> str | None:
         """The vehicle's last STATUSTEXT (its reason for a refusal), keeping messages for pump()."""
@@ -276,6 +350,19 @@ class GroundStation:
             n += 1
             m = self.sub.recv(0.0)
         return n
+
+    def _on_link_message(self, m) -> None:
+        """TIMESYNC (answer the vehicle's requests, learn the round trip) and position freshness."""
+        t = m.get_type()
+        if t == "GLOBAL_POSITION_INT":
+            self._last_position_wall = time.monotonic()
+        elif t == "TIMESYNC":
+            had = self.timesync.samples
+            with self._link_errors():
+                for out in self.timesync.handle(m, time.monotonic_ns()):
+                    self.link.send(out)
+            if self.timesync.samples > had and self.timesync.rtt_s is not None:
+                self.rtt.sample(self.timesync.rtt_s)  # a clean round trip: seeds the transfers' timer
 
 
 # --------------------------------------------------------------------------
@@ -361,6 +448,8 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
     Ctrl-C during the flight sends RTL and keeps monitoring until the vehicle lands.
     """
     status = status or (lambda s, f=False: None)
+    gs.send_timesync()
+    gs.request_streams(log)
     log(f"uploading {len(mission.items)} mission items")
     check = gs.upload_and_verify(mission.items, progress=lambda i, n: status(f"upload {i}/{n}", i == n),
                                  notify=log)
@@ -406,6 +495,7 @@ def _wait_armable(gs: GroundStation, rec: FlightRecorder, timeout_s: float, log)
     said = False
     while rec.prearm_ok is not True and time.monotonic() < end:
         gs.pump(rec, 0.1)
+        gs.keep_link()
         if rec.prearm_ok is False and not said:
             log("waiting for the vehicle's pre-arm checks")
             said = True
@@ -427,6 +517,7 @@ def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, d
     cfg = gs.config
     while True:
         gs.pump(rec, 0.1)
+        gs.keep_link()
         status(status_line(mission, rec), False)
         now = time.monotonic()
         if rec.landed_after_flight and not rec.armed:

@@ -14,7 +14,11 @@ Figures and how they are measured:
 * a leg starts when the previous one ends (leg 1 when the vehicle lifts off)
   and ends when the vehicle reports its last item reached (MISSION_ITEM_REACHED
   of the DO_GRIPPER / NAV_LAND, or MISSION_CURRENT moving past it); the return
-  leg ends at touchdown (EXTENDED_SYS_STATE on ground after flight);
+  leg ends at touchdown: EXTENDED_SYS_STATE on ground after flight, or, from a
+  vehicle that never sends EXTENDED_SYS_STATE (an ArduCopter not asked for
+  it), the first GLOBAL_POSITION_INT after flight within
+  ``LANDED_ALT_M`` of home and slower than ``LANDED_SPEED_MPS``, or else the
+  disarm after flight;
 * flown length sums the track between the leg's ends; energy used is the
   difference of BATTERY_STATUS ``energy_consumed`` (or of ``current_consumed``
   x voltage when the vehicle does not report energy);
@@ -61,6 +65,12 @@ COPTER_MODE_NAMES = {0: "STABILIZE", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 5: "
 
 # The vehicle's words (autopilot/commander.py, autopilot/mission.py): "CRASH: <reason>; motors off",
 # "Parcel N released (cmd #S)". "Disarmed: crash" follows a crash and is not a second one.
+LANDED_ALT_M = 0.3
+"""Height above home (GLOBAL_POSITION_INT.relative_alt) below which a slow vehicle is on the ground."""
+LANDED_SPEED_MPS = 0.3
+AIRBORNE_ALT_M = 1.0
+"""Armed and this high above home: in the air (when the vehicle does not say so itself)."""
+
 _CRASH_RE = re.compile(r"^\s*crash\b", re.IGNORECASE)
 _RELEASE_RE = re.compile(r"\bparcel\s+\d+\s+released", re.IGNORECASE)
 
@@ -97,6 +107,8 @@ class FlightRecorder:
     """SYS_STATUS pre-arm check bit (None until a SYS_STATUS arrives)."""
     touchdown_t_s: float | None = None
     airborne_seen: bool = False
+    landed_state_seen: bool = False
+    """The vehicle sends EXTENDED_SYS_STATE (else landing is judged from position and arming)."""
     vehicle_sysid: int | None = None
     scenario_path: str | None = None
     mission_acks: list[tuple[float, int]] = field(default_factory=list)
@@ -178,6 +190,8 @@ class FlightRecorder:
             if self.track and self._t_s < self.track[-1].t_s:
                 return  # out-of-order or duplicated sample
             self.track.append(TrackSample(self._t_s, p, v))
+            if not self.landed_state_seen:
+                self._landing_from_position(m.relative_alt / 1000.0, v)
         elif t == "HEARTBEAT":
             if m.type in (mavlink.MAV_TYPE_GCS,) or m.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
                 return
@@ -185,6 +199,9 @@ class FlightRecorder:
             armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
             if armed != self.armed or not self.armed_changes:
                 self.armed_changes.append((self._t_s, armed))
+            if (self.armed and not armed and not self.landed_state_seen and self.airborne_seen
+                    and self.touchdown_t_s is None):
+                self.touchdown_t_s = self._t_s  # ArduCopter disarms once landed
             self.armed = armed
             if m.base_mode & mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 self.mode = m.custom_mode
@@ -202,6 +219,7 @@ class FlightRecorder:
         elif t == "MISSION_ITEM_REACHED":
             self.reached.setdefault(m.seq, self._t_s)
         elif t == "EXTENDED_SYS_STATE":
+            self.landed_state_seen = True
             self.landed_state = m.landed_state
             if m.landed_state in (mavlink.MAV_LANDED_STATE_IN_AIR, mavlink.MAV_LANDED_STATE_TAKEOFF):
                 self.airborne_seen = True
@@ -213,6 +231,14 @@ class FlightRecorder:
             self.prearm_ok = bool(m.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_PREARM_CHECK)
         elif t == "MISSION_ACK":
             self.mission_acks.append((self._t_s, m.type))
+
+    def _landing_from_position(self, height_m: float, speed_mps: float) -> None:
+        if self.armed and height_m >= AIRBORNE_ALT_M:
+            self.airborne_seen = True
+            self.touchdown_t_s = None
+        elif (self.airborne_seen and self.touchdown_t_s is None and height_m <= LANDED_ALT_M
+              and speed_mps <= LANDED_SPEED_MPS):
+            self.touchdown_t_s = self._t_s
 
     @property
     def landed_after_flight(self) -> bool:

@@ -47,6 +47,11 @@ Behaviour (MAVLink mission protocol; see ../shared/mavlink-conformance.md):
   too (ArduPilot's behaviour; ``legacy_request_reply_int=False`` answers with a
   float MISSION_ITEM instead).  Stateless: pipelined and repeated requests are
   fine and no final ACK is needed.
+* ``store(item)`` (optional) is what the vehicle keeps of each accepted item
+  and ``home_item()`` what a read of item 0 returns: a vehicle that stores
+  missions as ArduPilot does (autopilot/ardupilot_storage.py) plugs in here;
+  with ``nack_stale_items`` every item but the expected one gets
+  INVALID_SEQUENCE, as ArduPilot answers late duplicates.
 * MISSION_SET_CURRENT(seq) -> MISSION_CURRENT(seq) and ``on_set_current(seq)``.
 * Fence and rally types are not supported: their uploads get UNSUPPORTED,
   their downloads a count of 0.
@@ -121,6 +126,7 @@ class MissionServerParams:
     no_progress_timeout_s: float = 8.0  # no new item for this long: OPERATION_CANCELLED
     supported_frames: frozenset[int] = SUPPORTED_FRAMES
     legacy_request_reply_int: bool = True
+    nack_stale_items: bool = False  # ArduPilot: INVALID_SEQUENCE for every item but the expected one
     system_id: int = 1  # ours: messages targeted at other systems are ignored
     component_id: int = 1
 
@@ -156,8 +162,14 @@ class MissionServer:
         items: Iterable[MissionItem] = (),
         on_mission_changed: Callable[[tuple[MissionItem, ...]], None] | None = None,
         on_set_current: Callable[[int], None] | None = None,
+        store: Callable[[MissionItem], MissionItem] | None = None,
+        home_item: Callable[[], MissionItem] | None = None,
     ) -> None:
+        """``store``: what the vehicle keeps of each accepted item (default: the item itself);
+        ``home_item``: what a read of item 0 returns (ArduPilot: its own home)."""
         self.params = params or MissionServerParams()
+        self._store = store
+        self._home_item = home_item
         self._validator = validator or accept_all
         self._items: tuple[MissionItem, ...] = tuple(it.with_seq(i) for i, it in enumerate(items))
         self._on_mission_changed = on_mission_changed
@@ -273,6 +285,8 @@ class MissionServer:
                 # Our ACCEPTED was lost and the GCS re-sent its last item.
                 return [self._ack(peer, mavlink.MAV_MISSION_ACCEPTED)]
             return []
+        if msg.seq != up.expected and self.params.nack_stale_items:
+            return [self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE)]
         if msg.seq < up.expected:
             # A stale duplicate.  The item just before the expected one means the GCS
             # re-sent it, not having seen our request: ask again now, not on the timer.
@@ -290,7 +304,7 @@ class MissionServer:
             timer.progressed()  # which request was answered is unknown (Karn): no sample
         else:
             timer.sample(now_s - up.first_send_s)
-        up.items.append(item)
+        up.items.append(self._store(item) if self._store is not None and item.seq > 0 else item)
         up.last_send_s = up.first_send_s = up.last_progress_s = now_s
         up.resent = False
         if up.expected < up.count:
@@ -325,6 +339,8 @@ class MissionServer:
         if not 0 <= msg.seq < len(self._items):
             return [self._ack(peer, mavlink.MAV_MISSION_INVALID_SEQUENCE)]
         item = self._items[msg.seq]
+        if msg.seq == 0 and self._home_item is not None:
+            item = self._home_item().with_seq(0)
         if msg.get_type() == "MISSION_REQUEST" and not self.params.legacy_request_reply_int:
             return [item_to_float_msg(item, peer[0], peer[1])]
         return [item.to_msg(peer[0], peer[1])]

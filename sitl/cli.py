@@ -2,7 +2,7 @@
 
     sitl SCENARIO.toml [--listen udpin:127.0.0.1:14550] [--speedup N|max] [--seed S]
                        [--signing-key FILE|env|env:VAR] [--sysid 1] [--duration S]
-                       [--telemetry-wall-hz 25] [--quiet]
+                       [--telemetry-wall-hz 25] [--ardupilot-fidelity] [--quiet]
     sitl bench [--json] ...                     (see sitl/bench.py)
 
 Stdout contract (parsed by ``gcs demo`` and the tests): once the socket is
@@ -88,6 +88,11 @@ def build_parser() -> argparse.ArgumentParser:
                    help="stop after S simulated seconds")
     p.add_argument("--telemetry-wall-hz", type=float, default=25.0,
                    help="most messages per stream per wall second")
+    p.add_argument("--ardupilot-fidelity", action="store_true",
+                   help="behave as an ArduCopter where a ground station can tell: no telemetry until asked "
+                   "(REQUEST_DATA_STREAM / SET_MESSAGE_INTERVAL), missions read back as ArduPilot stores "
+                   "them (item 0 = home, cm altitudes, Copter's params), float MISSION_ITEM for a legacy "
+                   "MISSION_REQUEST, 1 s re-requests")
     p.add_argument("--quiet", action="store_true", help="print only the listening line")
     return p
 
@@ -124,7 +129,8 @@ def main(argv: list[str] | None = None) -> int:
 
     host, port = args.listen
     vehicle = Vehicle(scenario, VehicleConfig(seed=args.seed, system_id=args.sysid,
-                                              telemetry_wall_cap_hz=args.telemetry_wall_hz))
+                                              telemetry_wall_cap_hz=args.telemetry_wall_hz,
+                                              ardupilot_fidelity=args.ardupilot_fidelity))
     try:
         proc = SitlProcess(vehicle, ProcessConfig(host=host, port=port, speedup=args.speedup, signing=signing,
                                                   duration_s=args.duration,

@@ -55,6 +55,8 @@ class VehicleConfig:
     seed: int = 0
     system_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
+    ardupilot_fidelity: bool = False
+    """ArduCopter's stream defaults and mission storage (autopilot.node.NodeConfig)."""
     commander: CommanderConfig | None = None
     """None: from the scenario's limits (battery reserve) and defaults."""
 
@@ -82,7 +84,8 @@ class Vehicle:
         self.params = self._make_params()
         self.node = VehicleNode(self.commander, self.params, scenario.home,
                                 NodeConfig(system_id=cfg.system_id,
-                                           telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz))
+                                           telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz,
+                                           ardupilot_fidelity=cfg.ardupilot_fidelity))
         self._idle_rpm = np.full(4, self.controller.airframe.rotor_min_rpm)
         self._off = np.zeros(4)
         self._rpm = np.zeros(4)

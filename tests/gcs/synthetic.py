@@ -11,12 +11,14 @@ from gcs.report import SCENARIO_TEXT_PREFIX
 
 def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 0.5,
                    speed_mps: float = 10.0, power_w: float = 90.0, skip_release_of: int | None = None,
-                   scenario_path: str = "missions/manhattan.toml", t0_unix: float = 1.8e9):
+                   scenario_path: str = "missions/manhattan.toml", t0_unix: float = 1.8e9,
+                   extended_sys_state: bool = True):
     """(unix time, raw bytes) of an upload by a GCS (255/190) and a vehicle (1/1) flying the polyline.
 
     The vehicle flies each leg's polyline shifted by ``offset_m`` (so the
     cross-track error is known), reports every item reached, and drains energy
-    at ``power_w``; ``skip_release_of`` (leg index) suppresses one leg's release.
+    at ``power_w``; ``skip_release_of`` (leg index) suppresses one leg's release;
+    without ``extended_sys_state`` it never sends one (an ArduCopter not asked for it).
     """
     gcs = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     veh = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
@@ -46,7 +48,8 @@ def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 
         emit(veh, mavlink.MAVLink_battery_status_message(
             0, 0, 0, 2500, [11800] + [65535] * 9, 500, int(energy_j / 3.6 / 11.8 * 1000 / 1000),
             int(energy_j / 100), 90, 0, 0, [0] * 4, 0, 0))
-        emit(veh, mavlink.MAVLink_extended_sys_state_message(0, landed_state))
+        if extended_sys_state:
+            emit(veh, mavlink.MAVLink_extended_sys_state_message(0, landed_state))
 
     telemetry(mission.truck_m, 0.0, False, mavlink.MAV_LANDED_STATE_ON_GROUND)
     clock["sim"] += dt_s

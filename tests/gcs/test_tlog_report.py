@@ -119,3 +119,23 @@ def test_release_far_from_the_balcony_is_not_a_delivery(tmp_path, manhattan, mis
     assert r.legs[0].completed and not r.legs[0].delivered
     assert r.legs[0].release_error_m == pytest.approx(5.0, abs=0.02)
     assert r.parcels_delivered == 0
+
+
+def test_landing_is_found_from_position_and_disarm_without_extended_sys_state(tmp_path, manhattan, mission):
+    """An ArduCopter sends no EXTENDED_SYS_STATE unless asked: the report must not depend on it."""
+    with_ess = _report(mission, manhattan, flight_packets(mission), tmp_path)
+    without = _report(mission, manhattan, flight_packets(mission, extended_sys_state=False), tmp_path)
+    assert without.landed and without.parcels_delivered == with_ess.parcels_delivered == 5
+    assert without.flight_time_s == pytest.approx(with_ess.flight_time_s)
+    times = [leg.flown_time_s for leg in with_ess.legs]
+    assert [leg.flown_time_s for leg in without.legs] == pytest.approx(times)
+
+
+def test_a_vehicle_still_in_the_air_has_not_landed_without_extended_sys_state(tmp_path, manhattan, mission):
+    packets = flight_packets(mission, extended_sys_state=False)
+    cut = len(packets) - 12  # before the last samples on the pad
+    res = read_tlog(_write(tmp_path / "c.tlog", packets[:cut]))
+    rec = FlightRecorder(origin=manhattan.home)
+    for m in res.messages:
+        rec.add(m)
+    assert rec.airborne_seen and not rec.landed_after_flight

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import random
 import subprocess
 import sys
 import threading
@@ -20,9 +21,13 @@ import pytest
 from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs.bench_link import bench_mission
 from protocol.link import GCS_HEARTBEAT, MavLink
+from protocol.mission_client import download_mission
+from protocol.mission_items import has_location
+from protocol.relay import LinkFaults, UdpRelay
 
-from .conftest import ROOT, SitlProc, distance_to_truck_m, short_delivery, terminate
+from .conftest import HOME, ROOT, TRUCK, SitlProc, distance_to_truck_m, short_delivery, terminate
 
 M = mavlink
 MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
@@ -34,14 +39,18 @@ CLIENT_SPEEDUP = "10"
 a busy 2-core machine ('max' took a whole core and starved MAVProxy's link at load 4)."""
 
 
-def write_wpl(path: Path) -> None:
-    """The test mission as a QGC WPL 110 file (degrees), written by pymavlink's mavwp."""
+def write_wpl(path: Path, items=None) -> None:
+    """The test mission (or ``items``) as a QGC WPL 110 file (degrees), written by pymavlink's mavwp."""
     wp = mavwp.MAVWPLoader()
-    for it in short_delivery():
+    for it in items if items is not None else short_delivery():
         wp.add(M.MAVLink_mission_item_message(
             1, 1, it.seq, _FLOAT_FRAME.get(it.frame, it.frame), it.command, it.current, it.autocontinue,
-            it.param1, it.param2, it.param3, it.param4, it.x * 1e-7, it.y * 1e-7, it.z))
+            it.param1, it.param2, it.param3, it.param4, *_degrees(it), it.z))
     wp.save(str(path))
+
+
+def _degrees(it) -> tuple[float, float]:
+    return (it.x * 1e-7, it.y * 1e-7) if has_location(it.command) else (float(it.x), float(it.y))
 
 
 class Monitor:
@@ -161,3 +170,40 @@ def test_mavsdk_mission_raw_upload_arm_start_finishes(city_file, tmp_path):
             assert _until(mon.landed_on_truck, 30)
         finally:
             mon.close()
+
+
+@pytest.mark.timeout(180)
+def test_mavproxy_wp_load_of_175_items_through_10_percent_loss(city_file, tmp_path):
+    """MAVProxy sends MISSION_COUNT once and stops answering after its last item: a lost COUNT or
+    last item needs a second ``wp load`` (as a person would type it); every other loss the vehicle
+    recovers by re-requesting, so most loads complete at once."""
+    lat, lon, _ = HOME.to_int(TRUCK)
+    items = bench_mission(175, lat, lon, random.Random(175))
+    wpl = tmp_path / "big.waypoints"
+    write_wpl(wpl, items)
+    with SitlProc(city_file(), speedup="1") as s, \
+            UdpRelay(("127.0.0.1", s.port), LinkFaults(drop=0.1), seed=10) as relay:
+        mp = MavProxy(relay.port, tmp_path)
+        try:
+            assert _until(lambda: mp.saw("Detected vehicle 1:1"), 30), mp.lines[-20:]
+            accepted = False
+            for _attempt in range(3):
+                start = len(mp.lines)
+                mp.type(f"wp load {wpl}")
+
+                def ended(start=start):
+                    return any("Got MISSION_ACK: TYPE_MISSION:" in line for line in mp.lines[start:])
+
+                _until(ended, 30)
+                accepted = any("TYPE_MISSION: ACCEPTED" in line for line in mp.lines[start:])
+                if accepted:
+                    break
+            assert accepted, mp.lines[-20:]
+            assert relay.stats()["up"].dropped > 0
+        finally:
+            mp.stop()
+        with MavLink.connect("127.0.0.1", s.port, heartbeat=GCS_HEARTBEAT) as clean:
+            back = download_mission(clean)
+    assert [it.command for it in back] == [it.command for it in items]
+    # MAVProxy reads the file's degrees into float32 (spacing 3.8e-6 deg at 40.7 deg N)
+    assert max(max(abs(a.x - b.x), abs(a.y - b.y)) for a, b in zip(back, items, strict=True)) <= 20
