@@ -72,6 +72,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gcs.planning.collision_world import CollisionWorld
+from gcs.planning.enclosure import Pocket, find_pocket
 from gcs.planning.shortcut import path_length_m, polish_path, simplify_path
 from protocol.scenario import Box
 
@@ -88,6 +89,16 @@ inside it on re-verification. The final check uses the exact radius."""
 
 class PlanningError(ValueError):
     """No path: bad start/goal (the message names the point) or none found within the budget."""
+
+
+class UnreachableError(PlanningError):
+    """No path exists: ``which`` end ("start" or "goal") is shut in a closed pocket of free space."""
+
+    def __init__(self, message: str, *, which: str, pocket):
+        super().__init__(message)
+        self.which = which
+        self.pocket = pocket
+        """The :class:`gcs.planning.enclosure.Pocket` that holds it."""
 
 
 @dataclass(frozen=True)
@@ -164,10 +175,38 @@ class PlannerConfig:
     other_side_offset_frac: float = 0.2
     """Mean horizontal offset of the first path, as a fraction of the leg's straight line,
     above which it counts as going round one side."""
+    funnel_density: str = "volume"
+    """How eq. (8) fills the funnel: "volume" (uniform in the cone's volume) or "study"
+    (eq. (8) as written: the distance along the axis l, the distance from the axis r and
+    the angle about it alpha each drawn uniformly, which crowds samples near the axis and
+    the apex; past a half-space, theta >= pi, the polar angle is drawn uniformly instead)."""
+    cube_half_edge_max_m: float | None = None
+    """Bound of the eq. (9) cube's half-edge (None: unbounded, the reach l itself)."""
+    shortcut: bool = True
+    """Pull the tree path taut (:mod:`gcs.planning.shortcut`); False flies the tree path as it is."""
+    complete: bool = True
+    """Keep searching after the ``max_attempts`` funnel attempts fail: reach grown to the
+    whole flyable volume, then (boxes only) the visibility graph over box edges, then
+    whole-city sampling; a failure is then explained (a proven closed pocket, or the limit
+    that stopped the search)."""
+    whole_city_iterations: int = 64_000
+    """Iteration budget of the whole-city sampling that ends the search (``complete``)."""
+    time_limit_s: float | None = 30.0
+    """Wall-time limit per leg, OMPL-style: checked between iterations and phases; at the
+    limit the best path so far is returned, or PlanningError when there is none. None: no
+    limit (the iteration budgets alone bound the work)."""
 
     def __post_init__(self) -> None:
         if self.sampler not in ("funnel", "uniform"):
             raise ValueError(f"PlannerConfig.sampler = {self.sampler!r}: must be 'funnel' or 'uniform'")
+        if self.funnel_density not in ("volume", "study"):
+            raise ValueError(
+                f"PlannerConfig.funnel_density = {self.funnel_density!r}: must be 'volume' or 'study'"
+            )
+        for name in ("time_limit_s", "cube_half_edge_max_m"):
+            v = getattr(self, name)
+            if v is not None and not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+                raise ValueError(f"PlannerConfig.{name} = {v!r}: must be a positive number or None")
         positive = (
             "theta_rad", "reach_max_frac", "step_m", "theta_growth", "budget_growth", "corner_tol_frac",
             "rough_corner_tol_frac",
@@ -191,7 +230,7 @@ class PlannerConfig:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"PlannerConfig.{name} = {v!r}: must be an integer >= 1")
-        for name in ("refine_iterations", "shortcut_trials", "shortcut_patience"):
+        for name in ("refine_iterations", "shortcut_trials", "shortcut_patience", "whole_city_iterations"):
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 0):
                 raise ValueError(f"PlannerConfig.{name} = {v!r}: must be an integer >= 0")
@@ -221,6 +260,12 @@ class LegStats:
     """CPU time of this process for the same span (less sensitive to a busy machine)."""
     tree_path_length_m: float = 0.0
     """Length of the winning tree's path before shortcutting."""
+    method: str = "tree"
+    """What found the path: "straight" (the segment was free), "funnel" (the funnel
+    attempts), "widened" (reach grown to the whole volume), "visibility" (the graph over
+    box edges) or "city" (whole-city sampling)."""
+    timed_out: bool = False
+    """The time limit stopped the search (the path is the best found by then)."""
 
 
 @dataclass(frozen=True)
@@ -504,6 +549,8 @@ class FunnelRRTStar:
         self.world = world
         self.config = config or PlannerConfig()
         self._interior = _InteriorGrid(world)
+        self._graphs: dict[float, object] = {}
+        self._pocket: Pocket | None = None
 
     def plan(
         self,
@@ -522,8 +569,11 @@ class FunnelRRTStar:
         rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
         straight = _dist(s, g)
         r_exact, r = r, r + CLEARANCE_PAD_M
+        deadline = None if cfg.time_limit_s is None else t0 + cfg.time_limit_s
+        self._pocket = None
 
         iterations, attempts, nodes, grown = 0, 0, 2, 0
+        method, timed_out = "straight", False
         memo = _SegmentMemo(world, self._interior)  # the final re-verification below asks the world itself
         if cfg.try_straight_first and memo.segment_free(s, g, r):
             path = [s, g]
@@ -534,44 +584,42 @@ class FunnelRRTStar:
             for c in range(cfg.candidates):
                 if best is not None and path_length_m(best) <= cfg.candidate_detour_ratio * straight:
                     break  # close enough to the straight line: another tree cannot gain much
+                if best is not None and deadline is not None and time.perf_counter() > deadline:
+                    timed_out = True
+                    break
                 # Odd candidates grow their tree from the goal: the two ends of a
                 # leg are often in different surroundings (a canyon, a roof).
                 reverse = cfg.alternate_direction and c % 2 == 1
                 mirror = None  # the second tree: the other way round, if the first went round
                 if cfg.other_side and c == 1:
                     mirror = _side_normal(best, s, g, cfg.other_side_offset_frac * straight)
-                try:
-                    found, it, att, n = self._solve(
-                        memo, g if reverse else s, s if reverse else g, r, rng, mirror
-                    )
-                except PlanningError:
-                    if best is None:
-                        raise  # the first tree already widened its funnel to the limit
-                    break
-                iterations += it
+                informed = path_length_m(best) if best is not None else None
+                a, b = (g, s) if reverse else (s, g)
+                search = _Search(memo, cfg, a, b, r, rng, self._interior, mirror, deadline, informed)
+                found, att = self._solve(search)
                 attempts = max(attempts, att)
-                nodes += n
+                found_method = "funnel"
+                if found is None and best is None and cfg.complete and not search.timed_out:
+                    found, found_method = self._rescue(memo, search, s, g, r, reverse)
+                    reverse = False  # the rescue returns start -> goal
+                iterations += search.iterations_total
+                nodes += search.tree.index.n
+                if found is None:
+                    timed_out = timed_out or search.timed_out
+                    if best is None:
+                        raise self._failure(
+                            s, g, r_exact, iterations, search.timed_out, cfg.complete, attempts
+                        )
+                    break
                 grown += 1
                 if reverse:
                     found = found[::-1]
                 raw_len = path_length_m(found)
-                tol = cfg.corner_tol_frac * r
-                found = simplify_path(
-                    memo, found, r, corner_tol_m=cfg.rough_corner_tol_frac * r, passes=cfg.rough_corner_passes
-                )
-                found = polish_path(
-                    memo,
-                    found,
-                    rng,
-                    trials=cfg.shortcut_trials,
-                    patience=cfg.shortcut_patience,
-                    radius_m=r,
-                    corner_tol_m=tol,
-                )
+                found = self._taut(memo, found, r, rng)
                 if best is None or path_length_m(found) < path_length_m(best):
-                    best, tree_len = found, raw_len
-                if mirror is not None:
-                    break  # both ways round tried
+                    best, tree_len, method = found, raw_len, found_method
+                if mirror is not None or found_method != "funnel":
+                    break  # both ways round tried / the search already went to its last resort
             assert best is not None
             path = best
         if not world.path_free(path, r_exact):  # shortcutting only accepts free segments; belt and braces
@@ -591,38 +639,131 @@ class FunnelRRTStar:
             segment_queries=queries,
             tree_path_length_m=tree_len,
             candidates=grown,
+            method=method,
+            timed_out=timed_out,
         )
         return LegPlan(wp, stats)
 
-    def _solve(
-        self,
-        world: CollisionWorld | _SegmentMemo,
-        s: Point,
-        g: Point,
-        r: float,
-        rng: np.random.Generator,
-        mirror: np.ndarray | None = None,
-    ) -> tuple[list[Point], int, int, int]:
-        """Grow one tree, widening on failure: (tree path, iterations, attempts, nodes)."""
+    def _taut(
+        self, memo: _SegmentMemo, found: list[Point], r: float, rng: np.random.Generator
+    ) -> list[Point]:
+        """The tree path pulled taut (rough corner sliding, then partial shortcuts), or as it is."""
         cfg = self.config
-        iterations = 0
-        search = _Search(world, self.config, s, g, r, rng, self._interior, mirror)
+        if not cfg.shortcut:
+            return found
+        found = simplify_path(
+            memo, found, r, corner_tol_m=cfg.rough_corner_tol_frac * r, passes=cfg.rough_corner_passes
+        )
+        return polish_path(
+            memo,
+            found,
+            rng,
+            trials=cfg.shortcut_trials,
+            patience=cfg.shortcut_patience,
+            radius_m=r,
+            corner_tol_m=cfg.corner_tol_frac * r,
+        )
+
+    def _solve(self, search: _Search) -> tuple[list[Point] | None, int]:
+        """Grow one tree, widening the funnel on failure: (tree path or None, attempts made)."""
+        cfg = self.config
         theta, budget, connect = cfg.theta_rad, cfg.max_iterations, cfg.goal_connect_radius_m
         for attempts in range(1, cfg.max_attempts + 1):
             if not cfg.keep_tree:
-                search = _Search(world, self.config, s, g, r, rng, self._interior, mirror)
+                search.restart()
             path = search.run(min(theta, 2.0 * math.pi), budget, connect)
-            iterations += search.iterations
-            if path is not None:
-                return path, iterations, attempts, search.tree.index.n
+            if path is not None or search.timed_out:
+                return path, attempts
             theta *= cfg.theta_growth
             budget = int(math.ceil(budget * cfg.budget_growth))
             connect *= 2.0
-        raise PlanningError(
-            f"no path from {_fmt(s)} to {_fmt(g)} after {cfg.max_attempts} attempts "
-            f"({iterations} iterations, funnel widened to "
-            f"{min(theta / cfg.theta_growth, 2.0 * math.pi):.2f} rad): the goal looks "
-            f"unreachable with a {r:.2f} m clearance"
+        search.next_budget, search.next_connect_m = budget, connect
+        return None, cfg.max_attempts
+
+    def _rescue(
+        self, memo: _SegmentMemo, search: _Search, s: Point, g: Point, r: float, reverse: bool
+    ) -> tuple[list[Point] | None, str]:
+        """After the funnel attempts: the study's widening carried to its limit, then beyond.
+
+        1. "widened": the same tree, every direction, the reach growing to the
+           diagonal of the flyable volume;
+        2. "visibility" (box cities): the shortest path on the graph over the
+           grown boxes' edges, verified segment by segment on the exact world;
+        3. "city": the same tree again, samples from the whole city, budgets
+           doubling up to ``whole_city_iterations``.
+        Each phase stops at the time limit.
+        """
+        cfg = self.config
+        lo, hi = np.array(search.lo), np.array(search.hi)
+        search.reach_max_frac = max(cfg.reach_max_frac, float(np.linalg.norm(hi - lo)) / search.length)
+        budget, connect = search.next_budget, math.inf
+        path = search.run(2.0 * math.pi, budget, connect)
+        if path is not None:
+            return (path[::-1] if reverse else path), "widened"
+        if search.timed_out:
+            return None, "widened"
+        graph = self._graph(r)
+        if graph is not None:
+            vis = graph.shortest_path(s, g, search.deadline)
+            if vis is not None and all(
+                memo.segment_free(a, b, r) for a, b in zip(vis.waypoints, vis.waypoints[1:], strict=False)
+            ):
+                return list(vis.waypoints), "visibility"
+            if search.deadline is not None and time.perf_counter() > search.deadline:
+                search.timed_out = True
+                return None, "visibility"
+        self._pocket = find_pocket(self.world, s, g, r)
+        if self._pocket is not None:
+            return None, "visibility"  # proven shut in: sampling cannot help
+        search.whole_city = True
+        spent = 0
+        while spent < cfg.whole_city_iterations:
+            # Chunks of at most 4000: keeping every pending sample's nearest node costs
+            # O(chunk) per added node.
+            budget = min(int(math.ceil(budget * cfg.budget_growth)), 4000, cfg.whole_city_iterations - spent)
+            path = search.run(2.0 * math.pi, budget, connect)
+            spent += search.iterations
+            if path is not None:
+                return (path[::-1] if reverse else path), "city"
+            if search.timed_out:
+                break
+        return None, "city"
+
+    def _graph(self, r: float):
+        """The visibility graph over box edges for clearance ``r`` (built once; None: not a box city)."""
+        if r not in self._graphs:
+            from gcs.planning.visibility_graph import graph_for_world
+
+            self._graphs[r] = graph_for_world(self.world, r)
+        return self._graphs[r]
+
+    def _failure(
+        self, s: Point, g: Point, r: float, iterations: int, timed_out: bool, complete: bool, attempts: int
+    ) -> PlanningError:
+        """Why no path: a proven closed pocket, or what stopped the search."""
+        pocket = self._pocket if self._pocket is not None else find_pocket(self.world, s, g, r)
+        if pocket is not None:
+            which = "goal" if pocket.point == g else "start"
+            return UnreachableError(
+                f"no path from {_fmt(s)} to {_fmt(g)}: the {which} {_fmt(pocket.point)} is shut in "
+                f"at a {r:.2f} m clearance: {pocket.describe(self.world.obstacle_set.obstacles)}",
+                which=which,
+                pocket=pocket,
+            )
+        cfg = self.config
+        if timed_out:
+            why = f"the {cfg.time_limit_s:g} s time limit stopped the search"
+        elif complete:
+            why = (
+                "the funnel, the reach widened to the whole flyable volume, the visibility graph over "
+                "box edges and whole-city sampling found none"
+            )
+        else:
+            why = f"the funnel found none after {attempts} attempts"
+        return PlanningError(
+            f"no path from {_fmt(s)} to {_fmt(g)} with a {r:.2f} m clearance after {iterations} "
+            f"iterations: {why}; no closed pocket around either end was proven, so a path may exist "
+            f"(try a longer --time-limit or a smaller safety margin)"
         )
 
 
@@ -639,9 +780,23 @@ class _Search:
         rng: np.random.Generator,
         interior: _InteriorGrid | None = None,
         mirror: np.ndarray | None = None,
+        deadline: float | None = None,
+        informed_cost_m: float | None = None,
     ):
         self.mirror = mirror
         """Unit normal: samples with (q - s) . mirror > 0 are mirrored to the other side."""
+        self.deadline = deadline
+        """``time.perf_counter()`` value at which :meth:`run` stops (None: never)."""
+        self.timed_out = False
+        self.informed_cost_m = informed_cost_m
+        """Length of a path already known: whole-city samples come from the ellipsoid of
+        points that could shorten it (informed sampling); None: the whole city."""
+        self.reach_max_frac = config.reach_max_frac
+        """l_max of eq. (8) for this tree (the rescue grows it to the whole volume)."""
+        self.whole_city = False
+        """Sample the whole city whatever the sampler (the rescue's last phase)."""
+        self.iterations_total = 0
+        self.next_budget, self.next_connect_m = config.max_iterations, config.goal_connect_radius_m
         self.world, self.cfg, self.rng = world, config, rng
         self.interior = interior if interior is not None and interior.any else None
         self.s, self.g, self.r = s, g, r
@@ -663,11 +818,46 @@ class _Search:
         else:  # RRT* bound gamma > 2 (1 + 1/d)^(1/d) (vol / unit-ball vol)^(1/d), d = 3
             vol = float(np.prod(hi - lo))
             self.gamma = 2.0 * (4.0 / 3.0) ** (1 / 3) * (vol / (4.0 / 3.0 * math.pi)) ** (1 / 3)
-        self.tree = _Tree(s, self.cfg.max_iterations + 2)
+        self.restart()
+
+    def restart(self) -> None:
+        """Drop the tree (a retry from scratch when ``keep_tree`` is off)."""
+        self.tree = _Tree(self.s, self.cfg.max_iterations + 2)
         self.goal_i = -1
         self.iterations = 0
 
-    def _samples(self, budget: int, cos_half: float) -> np.ndarray:
+    def _whole_city(self, u: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> np.ndarray:
+        """Uniform samples of the city, or of the informed ellipsoid once a path is known.
+
+        The informed set (Gammell et al.): points q with |q - s| + |q - g| < c,
+        a prolate spheroid with foci s and g; samples outside the bounds are
+        redrawn (up to 16 times, then taken from the whole city).
+        """
+        c = self.informed_cost_m
+        if c is None or c <= self.length * (1 + 1e-9):
+            return lo + u * (hi - lo)
+        sa, ga = np.array(self.s), np.array(self.g)
+        centre = 0.5 * (sa + ga)
+        radii = np.array([0.5 * c] + [0.5 * math.sqrt(c * c - self.length**2)] * 2)
+        frame = np.array(self.frame)  # rows: axis, n1, n2
+
+        def ball(n: int) -> np.ndarray:
+            x = self.rng.normal(size=(n, 3))
+            x /= np.linalg.norm(x, axis=1)[:, None]
+            return x * np.cbrt(self.rng.random(n))[:, None]
+
+        q = np.empty_like(u)
+        todo = np.arange(len(u))
+        for _ in range(16):
+            q[todo] = centre + (ball(len(todo)) * radii) @ frame
+            out = ((q[todo] < lo) | (q[todo] > hi)).any(axis=1)
+            todo = todo[out]
+            if not len(todo):
+                return q
+        q[todo] = lo + u[todo] * (hi - lo)
+        return q
+
+    def _samples(self, budget: int, theta: float) -> np.ndarray:
         """All ``budget`` samples of one attempt (row i for iteration i + 1), drawn at once.
 
         Each sample is the goal, a point of the funnel of eq. (8), of the cube
@@ -682,17 +872,19 @@ class _Search:
         lo, hi = np.array(self.lo), np.array(self.hi)
         u = rng.random((budget, 4))
         u0 = u[:, 0]
-        if cfg.sampler == "uniform":
-            q = lo + u[:, 1:] * (hi - lo)
+        if cfg.sampler == "uniform" or self.whole_city:
+            q = self._whole_city(u[:, 1:], lo, hi)
         else:
             it = np.arange(1, budget + 1, dtype=float)
             reach = np.clip(
-                self.length * it / budget, cfg.reach_min_frac * self.length, cfg.reach_max_frac * self.length
+                self.length * it / budget, cfg.reach_min_frac * self.length, self.reach_max_frac * self.length
             )
             q = np.empty((budget, 3))
             cube = u0 < cfg.goal_bias + cfg.cube_probability
             if cube.any():  # the cube clipped to the bounds is a box: sample it directly
                 h = reach[cube] if cfg.cube_half_edge_m is None else np.full(cube.sum(), cfg.cube_half_edge_m)
+                if cfg.cube_half_edge_max_m is not None:
+                    h = np.minimum(h, cfg.cube_half_edge_max_m)
                 sa = np.array(self.s)
                 c0 = np.maximum(sa - h[:, None], lo)
                 c1 = np.minimum(sa + h[:, None], hi)
@@ -700,7 +892,7 @@ class _Search:
             funnel = np.flatnonzero(~cube)
             uf = u[funnel, 1:]
             for _ in range(16):
-                q[funnel] = self._funnel_points(reach[funnel], cos_half, uf)
+                q[funnel] = self._funnel_points(reach[funnel], theta, uf)
                 out = ((q[funnel] < lo) | (q[funnel] > hi)).any(axis=1)
                 if not out.any():
                     break
@@ -714,13 +906,23 @@ class _Search:
         q[u0 < cfg.goal_bias] = self.g
         return q
 
-    def _funnel_points(self, reach: np.ndarray, cos_half: float, u: np.ndarray) -> np.ndarray:
-        """Points filling the cone of eq. (8) uniformly: apex the start, axis to the goal."""
-        cos_phi = 1.0 - u[:, 0] * (1.0 - cos_half)
-        sin_phi = np.sqrt(np.maximum(0.0, 1.0 - cos_phi * cos_phi))
+    def _funnel_points(self, reach: np.ndarray, theta: float, u: np.ndarray) -> np.ndarray:
+        """Points of the cone of eq. (8): apex the start, axis to the goal (``funnel_density``)."""
+        half = 0.5 * theta
         psi = 2.0 * math.pi * u[:, 1]
-        rad = reach * np.cbrt(u[:, 2])
-        local = np.stack([rad * cos_phi, rad * sin_phi * np.cos(psi), rad * sin_phi * np.sin(psi)], axis=1)
+        if self.cfg.funnel_density == "study" and half < 0.5 * math.pi - 1e-9:
+            along = reach * u[:, 2]  # l, r and alpha each uniform
+            rad = along * math.tan(half) * u[:, 0]
+            local = np.stack([along, rad * np.cos(psi), rad * np.sin(psi)], axis=1)
+            return np.array(self.s) + local @ np.array(self.frame)
+        if self.cfg.funnel_density == "study":
+            cos_phi = np.cos(half * u[:, 0])  # past a half-space: polar angle and distance uniform
+            dist = reach * u[:, 2]
+        else:
+            cos_phi = 1.0 - u[:, 0] * (1.0 - math.cos(half))  # uniform in the cone's volume
+            dist = reach * np.cbrt(u[:, 2])
+        sin_phi = np.sqrt(np.maximum(0.0, 1.0 - cos_phi * cos_phi))
+        local = np.stack([dist * cos_phi, dist * sin_phi * np.cos(psi), dist * sin_phi * np.sin(psi)], axis=1)
         return np.array(self.s) + local @ np.array(self.frame)
 
     def run(self, theta: float, budget: int, connect_m: float) -> list[Point] | None:
@@ -738,8 +940,7 @@ class _Search:
         seg_free = self.world.segment_free
         interior = self.interior
         step, gamma = cfg.step_m, self.gamma
-        cos_half = math.cos(0.5 * theta)  # theta is the full apex angle
-        qs = self._samples(budget, cos_half)
+        qs = self._samples(budget, theta)  # theta is the full apex angle
         samples = qs.tolist()
         blocked = interior.inside_many(qs).tolist() if interior is not None else [False] * budget
         # Nearest tree node of every sample (the tree is not empty on a retry).
@@ -765,8 +966,12 @@ class _Search:
 
         refine_left = cfg.refine_iterations
         self.iterations = 0
+        deadline = self.deadline
         for it in range(1, budget + 1):
             self.iterations = it
+            if deadline is not None and not it & 63 and time.perf_counter() > deadline:
+                self.timed_out = True  # OMPL-style termination: checked every 64 iterations
+                break
             # --- steer from the nearest node
             d2 = float(near_d2[it - 1])
             if d2 < 1e-12:
@@ -826,6 +1031,7 @@ class _Search:
                 if refine_left <= 0:
                     break
                 refine_left -= 1
+        self.iterations_total += self.iterations
         return None if self.goal_i < 0 else tree.path_to(self.goal_i)
 
 

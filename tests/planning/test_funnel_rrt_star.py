@@ -10,7 +10,13 @@ import numpy as np
 import pytest
 
 from gcs.planning.collision_world import CollisionWorld
-from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError, plan_leg
+from gcs.planning.funnel_rrt_star import (
+    FunnelRRTStar,
+    PlannerConfig,
+    PlanningError,
+    UnreachableError,
+    plan_leg,
+)
 from gcs.planning.shortcut import path_length_m, shortcut_path
 from protocol.scenario import Bounds, Box, load_scenario
 
@@ -76,8 +82,13 @@ def test_goal_behind_a_wall_the_funnel_faces_is_reached_through_the_cube():
     plan = FunnelRRTStar(world, cfg).plan(START, GOAL, seed=3)
     _assert_valid(world, plan, START, GOAL)
     assert plan.stats.attempts == 1
-    with pytest.raises(PlanningError, match="after 1 attempts"):
-        FunnelRRTStar(world, PlannerConfig(max_attempts=1, cube_probability=0.0)).plan(START, GOAL, seed=3)
+    funnel_only = PlannerConfig(max_attempts=1, cube_probability=0.0, complete=False)
+    with pytest.raises(PlanningError, match="funnel found none after 1 attempts; .* a path may exist"):
+        FunnelRRTStar(world, funnel_only).plan(START, GOAL, seed=3)
+    # Without the cube the search still gets there: it widens past the funnel.
+    rescued = FunnelRRTStar(world, PlannerConfig(max_attempts=1, cube_probability=0.0)).plan(START, GOAL, seed=3)
+    _assert_valid(world, rescued, START, GOAL)
+    assert rescued.stats.method in ("widened", "visibility", "city")
 
 
 @pytest.mark.timeout(20)
@@ -105,9 +116,11 @@ def test_enclosed_goal_fails_cleanly_within_bounded_time():
     goal = (100.0, 0.0, 50.0)
     assert world.point_free(goal)
     t0 = time.perf_counter()
-    with pytest.raises(PlanningError, match=r"no path .* after 4 attempts .* unreachable"):
+    with pytest.raises(UnreachableError, match=r"the goal \(100\.00, 0\.00, 50\.00\) is shut in at a 1\.50 m") as e:
         FunnelRRTStar(world).plan(START, goal, seed=0)
     assert time.perf_counter() - t0 < 20.0
+    assert e.value.which == "goal" and sorted(e.value.pocket.walls) == list(range(6))
+    assert "shut in by obstacles #0" in str(e.value)
 
 
 @pytest.mark.timeout(20)

@@ -76,7 +76,7 @@ def test_funnel_samples_lie_in_the_cone_of_eq_8():
     cfg = PlannerConfig(cube_probability=0.0, goal_bias=0.0)
     search = _search(cfg)
     theta, budget = 0.25 * math.pi, 400
-    q = search._samples(budget, math.cos(0.5 * theta))
+    q = search._samples(budget, theta)
     v = q - np.array(search.s)
     axis = np.array(search.g) - np.array(search.s)
     cos_angle = (v @ axis) / (np.linalg.norm(v, axis=1) * np.linalg.norm(axis))
@@ -88,9 +88,28 @@ def test_funnel_samples_lie_in_the_cone_of_eq_8():
 
 
 @pytest.mark.timeout(20)
+def test_study_funnel_draws_l_r_alpha_uniformly():
+    # eq. (8) as written: distance along the axis and from it uniform, reach growing from 0.2 L.
+    cfg = PlannerConfig(cube_probability=0.0, goal_bias=0.0, funnel_density="study", reach_min_frac=0.2)
+    search = _search(cfg)
+    theta, budget = 0.25 * math.pi, 4000
+    q = search._samples(budget, theta)
+    v = q - np.array(search.s)
+    axis = (np.array(search.g) - np.array(search.s)) / search.length
+    along = v @ axis
+    radial = np.linalg.norm(v - along[:, None] * axis, axis=1)
+    assert (radial <= along * math.tan(0.5 * theta) + 1e-9).all()
+    reach = np.clip(search.length * np.arange(1, budget + 1) / budget, 0.2 * search.length, 1.2 * search.length)
+    assert (along <= reach + 1e-9).all()
+    # l uniform in [0, reach]: half the samples lie below half the reach (volume-uniform: 1/8).
+    assert 0.45 < np.mean(along < 0.5 * reach) < 0.55
+    assert 0.45 < np.mean(radial < 0.5 * along * math.tan(0.5 * theta)) < 0.55
+
+
+@pytest.mark.timeout(20)
 def test_goal_and_cube_samples_of_eq_9():
     search = _search(PlannerConfig(cube_probability=0.5, goal_bias=0.2))
-    q = search._samples(2000, math.cos(0.125 * math.pi))
+    q = search._samples(2000, 0.25 * math.pi)
     goal = (q == np.array(search.g)).all(axis=1)
     assert 0.15 < goal.mean() < 0.25
     lo, hi = np.array(search.lo), np.array(search.hi)

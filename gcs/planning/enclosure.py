@@ -1,0 +1,154 @@
+"""Proof that a point is shut in: no path leaves its pocket of free space at a clearance.
+
+A planner that fails has not shown the goal is unreachable; this module can.
+The free space for a sphere of radius ``r`` is cut into voxels of ``r / 2``.
+A voxel is *blocked* only when every point of it is surely within ``r`` of a
+box: it lies wholly inside a box grown by ``r`` along one axis (each of the
+three axis-grown copies lies inside the box's sphere-swept shape), or wholly
+outside the flyable volume. Every other voxel is *possibly free*. A free path
+passes only through possibly-free voxels, from face to face (free space is
+open, so a path through a voxel edge or corner can be moved off it), so when
+the 6-connected component of possibly-free voxels around a point is closed
+(touches no open side of the examined window) and does not hold the other
+end, no free path joins the two. The test is sound but not complete: a
+pocket whose doors are only slightly narrower than ``2 r`` may be left
+unproven; the planner then says it found no path, not that none exists.
+
+Only axis-aligned boxes block voxels (anything else is treated as free,
+which keeps the proof sound); the window around the point grows until the
+pocket is closed or ``max_voxels`` is reached.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy import ndimage
+
+from protocol.scenario import Box
+
+Point = tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class Pocket:
+    """A closed region of free space that holds ``point`` and not the other end."""
+
+    point: Point
+    volume_m3: float
+    """Volume of the pocket's possibly-free voxels (an upper bound of its free volume)."""
+    min_m: Point
+    max_m: Point
+    """Axis-aligned extent of the pocket."""
+    walls: tuple[int, ...]
+    """Indices (into the world's obstacles) of the boxes that bound the pocket."""
+
+    def describe(self, obstacles: Sequence) -> str:
+        """One line for an error message: how big the pocket is and what closes it."""
+        names = []
+        for i in self.walls[:6]:
+            o = obstacles[i]
+            names.append(f"#{i} (min {_fmt(o.min_m)}, size {_fmt(o.size_m)})")
+        more = f" and {len(self.walls) - 6} more" if len(self.walls) > 6 else ""
+        return (
+            f"its free space is a closed pocket of at most {self.volume_m3:.0f} m^3 "
+            f"from {_fmt(self.min_m)} to {_fmt(self.max_m)}, shut in by obstacle"
+            f"{'s' if len(self.walls) != 1 else ''} {', '.join(names)}{more}"
+        )
+
+
+def _fmt(p: Sequence[float]) -> str:
+    return "(" + ", ".join(f"{v:.1f}" for v in p) + ")"
+
+
+def find_pocket(
+    world, a: Sequence[float], b: Sequence[float], radius_m: float, max_voxels: int = 6_000_000
+) -> Pocket | None:
+    """A closed pocket holding ``b`` (tried first) or ``a`` but not the other; None when unproven."""
+    for p, other in ((b, a), (a, b)):
+        pocket = _pocket_around(world, tuple(map(float, p)), tuple(map(float, other)), radius_m, max_voxels)
+        if pocket is not None:
+            return pocket
+    return None
+
+
+def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> Pocket | None:
+    v = 0.5 * r
+    lo_b = np.array(world.bounds.min_m, float)
+    lo_b[2] = max(lo_b[2], 0.0)
+    free_lo, free_hi = lo_b + r, np.array(world.bounds.max_m, float) - r
+    if (free_hi <= free_lo).any():
+        return None
+    boxes = [(i, o) for i, o in enumerate(world.obstacle_set.obstacles) if isinstance(o, Box)]
+    if not boxes:
+        return None
+    half = 8.0 * r
+    pa = np.array(p)
+    while True:
+        wlo = np.maximum(pa - half, free_lo)
+        whi = np.minimum(pa + half, free_hi)
+        shape = np.maximum(1, np.ceil((whi - wlo) / v).astype(int))
+        if int(np.prod(shape)) > max_voxels:
+            return None
+        blocked = np.zeros(shape, dtype=bool)
+        for _, o in boxes:
+            bmin, bmax = np.array(o.min_m, float), np.array(o.max_m, float)
+            for axis in range(3):
+                g_lo, g_hi = bmin.copy(), bmax.copy()
+                g_lo[axis] -= r
+                g_hi[axis] += r
+                i0 = np.clip(np.ceil((g_lo - wlo) / v - 1e-9).astype(int), 0, shape)
+                i1 = np.clip(np.floor((g_hi - wlo) / v + 1e-9).astype(int), 0, shape)
+                if (i1 > i0).all():
+                    blocked[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] = True
+        labels, _ = ndimage.label(~blocked)
+        ip = tuple(np.clip(((pa - wlo) / v).astype(int), 0, shape - 1))
+        lab = labels[ip]
+        if lab == 0:
+            return None  # cannot happen for a point clear by r; refuse to prove anything
+        comp = labels == lab
+        # Open sides: window faces inside the flyable volume (not the bounds themselves).
+        open_lo = wlo > free_lo + 1e-9
+        open_hi = whi < free_hi - 1e-9
+        touches = False
+        for axis in range(3):
+            if open_lo[axis] and np.take(comp, 0, axis=axis).any():
+                touches = True
+            if open_hi[axis] and np.take(comp, -1, axis=axis).any():
+                touches = True
+        if not touches:
+            oa = np.array(other)
+            if ((oa >= wlo) & (oa <= whi)).all():
+                io = tuple(np.clip(((oa - wlo) / v).astype(int), 0, shape - 1))
+                if labels[io] == lab:
+                    return None  # both ends in one component: nothing proven
+            return _describe(comp, wlo, v, r, boxes, p)
+        if not (open_lo.any() or open_hi.any()):
+            return None
+        half *= 2.0
+
+
+def _describe(comp: np.ndarray, wlo: np.ndarray, v: float, r: float, boxes, p: Point) -> Pocket:
+    idx = np.argwhere(comp)
+    cmin = wlo + idx.min(axis=0) * v
+    cmax = wlo + (idx.max(axis=0) + 1) * v
+    walls = []
+    grown = np.zeros_like(comp)
+    grown[tuple(idx.T)] = True
+    grown = ndimage.binary_dilation(grown, iterations=2)
+    for i, o in boxes:  # a wall: its grown box overlaps the pocket's dilated voxels
+        bmin = np.array(o.min_m, float) - r - v
+        bmax = np.array(o.max_m, float) + r + v
+        i0 = np.clip(np.floor((bmin - wlo) / v).astype(int), 0, comp.shape)
+        i1 = np.clip(np.ceil((bmax - wlo) / v).astype(int), 0, comp.shape)
+        if (i1 > i0).all() and grown[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]].any():
+            walls.append(i)
+    return Pocket(
+        point=p,
+        volume_m3=float(len(idx) * v**3),
+        min_m=tuple(float(x) for x in cmin),
+        max_m=tuple(float(x) for x in cmax),
+        walls=tuple(walls),
+    )
