@@ -112,6 +112,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="scale of --city-csv/--city-mesh coordinates to metres (the study's CSV: 100)")
         sp.add_argument("--targets", type=positive_int, metavar="N",
                         help="deliver to the first N balconies only")
+        sp.add_argument("--time-limit", type=positive_float, default=30.0, metavar="S",
+                        help="planner wall-time limit per leg in seconds, OMPL-style: the best path "
+                        "by then, or an error naming the leg (default 30)")
 
     def signing_arg(sp, what: str):
         from protocol.link import SIGNING_KEY_SPEC
@@ -196,6 +199,11 @@ def build_parser() -> argparse.ArgumentParser:
         bp.set_defaults(func=lambda a: bench_planner.run(a) or 0)
     else:
         bp.set_defaults(func=_no_bench)
+    from gcs import bench_cities
+
+    bc = bsub.add_parser("cities", help="the planner on a zoo of 200 seeded cities (solved, time, length)")
+    bench_cities.add_arguments(bc)
+    bc.set_defaults(func=lambda a: bench_cities.run(a) or 0)
     sp.set_defaults(func=lambda a: (sp.print_help(), 0)[1] if a.bench is None else a.func(a))
     return p
 
@@ -319,7 +327,7 @@ def _vehicle_line(args, v, connect: str) -> None:
         _info(args, "warning: the vehicle signs its messages; without --signing-key it drops our commands")
 
 
-def plan_mission(scenario, seed: int, candidates: int = 1, log=None):
+def plan_mission(scenario, seed: int, candidates: int = 1, log=None, time_limit_s: float | None = 30.0):
     """Plan every leg (B's planner) and build the mission; (route, mission, predictions, seed).
 
     The planner minimises path length, but a shorter path that climbs over a
@@ -328,12 +336,14 @@ def plan_mission(scenario, seed: int, candidates: int = 1, log=None):
     route with the least predicted energy among that many seeds is kept.
     """
     from gcs.mission_builder import build_mission
+    from gcs.planning.funnel_rrt_star import PlannerConfig
     from gcs.planning.route import plan_route
 
     best = None
     tried = []
+    config = PlannerConfig(time_limit_s=time_limit_s)
     for k in range(candidates):
-        route = plan_route(scenario, None, seed + k)
+        route = plan_route(scenario, config, seed + k)
         mission, preds = build_mission(scenario, route, check_budget=False)
         energy = sum(p.energy_wh for p in preds)
         tried.append((seed + k, energy))
@@ -412,7 +422,7 @@ def plan_scenario(args):
     """What ``gcs plan`` plans for its arguments: (scenario, route, mission, predictions, seed)."""
     scenario = load_city_scenario(args.scenario, args.city_csv, args.city_mesh, args.scale, args.targets)
     route, mission, preds, seed = plan_mission(scenario, args.seed, args.candidates,
-                                               log=lambda t: _info(args, t))
+                                               log=lambda t: _info(args, t), time_limit_s=args.time_limit)
     return scenario, route, mission, preds, seed
 
 
@@ -479,7 +489,8 @@ def _plan_for_flight(args, scenario, out: Path):
     from protocol.wpl import write_wpl
 
     route, mission, preds, seed = plan_mission(scenario, args.seed, args.candidates,
-                                               log=lambda t: _info(args, t))
+                                               log=lambda t: _info(args, t),
+                                               time_limit_s=getattr(args, "time_limit", 30.0))
     table, _ = plan_table(route, preds, scenario.limits)
     _info(args, table)
     check_energy(preds, scenario.limits)

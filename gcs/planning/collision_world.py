@@ -123,6 +123,25 @@ class CollisionWorld:
         d = self.obstacle_set.clearance_m(p)
         return d + 1e-6 if 0.0 < d < math.inf else d  # ObstacleSet's probe is a 1e-6 m sphere
 
+    def obstacle_distance_m(self, index: int, p: Sequence[float]) -> float:
+        """Distance from ``p`` to obstacle ``index`` alone (0 when inside it); for error messages."""
+        probe = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform(np.asarray(p, dtype=float)))
+        res = fcl.DistanceResult()
+        d = fcl.distance(probe, self.obstacle_set.objects[index], fcl.DistanceRequest(), res)
+        return max(0.0, float(d) + 1e-6)
+
+    def nearest_obstacle(self, p: Sequence[float]) -> tuple[int, float]:
+        """Index of the obstacle nearest ``p`` and its distance ((-1, inf) without obstacles).
+
+        One FCL distance query per obstacle: for naming an obstacle in an error, not for planning.
+        """
+        best = (-1, math.inf)
+        for k in range(len(self.obstacle_set.objects)):
+            d = self.obstacle_distance_m(k, p)
+            if d < best[1]:
+                best = (k, d)
+        return best
+
     def boundary_clearance_m(self, p: Sequence[float]) -> float:
         """Distance from ``p`` to the ground, the ceiling or a side of the bounds (<= 0 outside)."""
         lo, hi = self.bounds.min_m, self.bounds.max_m

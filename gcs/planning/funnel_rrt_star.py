@@ -189,6 +189,12 @@ class PlannerConfig:
     whole flyable volume, then (boxes only) the visibility graph over box edges, then
     whole-city sampling; a failure is then explained (a proven closed pocket, or the limit
     that stopped the search)."""
+    graph_after_attempts: int = 2
+    """Ask the visibility graph over box edges after this many failed funnel attempts
+    (``complete``, box cities; more than ``max_attempts``: after the widened attempt).
+    Measured on a dead-end street: the funnel's attempts 3 and 4 and the widened attempt
+    (11500 iterations) cost 8 s and found nothing; the graph found the way in 0.3 s. The
+    reference route never needs a third attempt (20 seeds), so it is never asked there."""
     whole_city_iterations: int = 64_000
     """Iteration budget of the whole-city sampling that ends the search (``complete``)."""
     time_limit_s: float | None = 30.0
@@ -226,7 +232,10 @@ class PlannerConfig:
                 f"PlannerConfig.reach_min_frac = {self.reach_min_frac!r}: must be within "
                 f"[0, reach_max_frac = {self.reach_max_frac!r}]"
             )
-        for name in ("max_iterations", "max_attempts", "candidates", "rough_corner_passes"):
+        positive_ints = (
+            "max_iterations", "max_attempts", "candidates", "rough_corner_passes", "graph_after_attempts"
+        )
+        for name in positive_ints:
             v = getattr(self, name)
             if not (isinstance(v, int) and v >= 1):
                 raise ValueError(f"PlannerConfig.{name} = {v!r}: must be an integer >= 1")
@@ -596,9 +605,9 @@ class FunnelRRTStar:
                 informed = path_length_m(best) if best is not None else None
                 a, b = (g, s) if reverse else (s, g)
                 search = _Search(memo, cfg, a, b, r, rng, self._interior, mirror, deadline, informed)
-                found, att = self._solve(search)
+                rescue = c == 0 and cfg.complete
+                found, att, found_method = self._solve(search, memo if rescue else None, s, g, r, reverse)
                 attempts = max(attempts, att)
-                found_method = "funnel"
                 if found is None and best is None and cfg.complete and not search.timed_out:
                     found, found_method = self._rescue(memo, search, s, g, r, reverse)
                     reverse = False  # the rescue returns start -> goal
@@ -664,8 +673,20 @@ class FunnelRRTStar:
             corner_tol_m=cfg.corner_tol_frac * r,
         )
 
-    def _solve(self, search: _Search) -> tuple[list[Point] | None, int]:
-        """Grow one tree, widening the funnel on failure: (tree path or None, attempts made)."""
+    def _solve(
+        self,
+        search: _Search,
+        memo: _SegmentMemo | None,
+        s: Point,
+        g: Point,
+        r: float,
+        reverse: bool,
+    ) -> tuple[list[Point] | None, int, str]:
+        """Grow one tree, widening the funnel on failure: (path or None, attempts, method).
+
+        With ``memo`` (the first tree of a complete search) a box city's
+        visibility graph is asked after ``graph_after_attempts`` failed attempts.
+        """
         cfg = self.config
         theta, budget, connect = cfg.theta_rad, cfg.max_iterations, cfg.goal_connect_radius_m
         for attempts in range(1, cfg.max_attempts + 1):
@@ -673,12 +694,32 @@ class FunnelRRTStar:
                 search.restart()
             path = search.run(min(theta, 2.0 * math.pi), budget, connect)
             if path is not None or search.timed_out:
-                return path, attempts
+                return path, attempts, "funnel"
+            if memo is not None and attempts == cfg.graph_after_attempts:
+                path = self._graph_path(memo, search, s, g, r)
+                if path is not None:
+                    return (path[::-1] if reverse else path), attempts, "visibility"
+                if search.timed_out:
+                    return None, attempts, "visibility"
             theta *= cfg.theta_growth
             budget = int(math.ceil(budget * cfg.budget_growth))
             connect *= 2.0
         search.next_budget, search.next_connect_m = budget, connect
-        return None, cfg.max_attempts
+        return None, cfg.max_attempts, "funnel"
+
+    def _graph_path(self, memo: _SegmentMemo, search: _Search, s: Point, g: Point, r: float):
+        """The visibility graph's path s -> g, verified on the exact world (None: no box city / none)."""
+        graph = self._graph(r)
+        if graph is None:
+            return None
+        vis = graph.shortest_path(s, g, search.deadline, exact=lambda a, b: memo.segment_free(a, b, r))
+        if search.deadline is not None and time.perf_counter() > search.deadline:
+            search.timed_out = True
+        if vis is not None and all(
+            memo.segment_free(a, b, r) for a, b in zip(vis.waypoints, vis.waypoints[1:], strict=False)
+        ):
+            return list(vis.waypoints)
+        return None
 
     def _rescue(
         self, memo: _SegmentMemo, search: _Search, s: Point, g: Point, r: float, reverse: bool
@@ -687,31 +728,25 @@ class FunnelRRTStar:
 
         1. "widened": the same tree, every direction, the reach growing to the
            diagonal of the flyable volume;
-        2. "visibility" (box cities): the shortest path on the graph over the
-           grown boxes' edges, verified segment by segment on the exact world;
-        3. "city": the same tree again, samples from the whole city, budgets
-           doubling up to ``whole_city_iterations``.
-        Each phase stops at the time limit.
+        2. "city": the same tree again, samples from the whole city, budgets
+           doubling up to ``whole_city_iterations``, unless a closed pocket
+           is proven first (:mod:`gcs.planning.enclosure`).
+        The visibility graph (box cities) was asked during the funnel attempts
+        (:meth:`_solve`); each phase stops at the time limit.
         """
         cfg = self.config
         lo, hi = np.array(search.lo), np.array(search.hi)
         search.reach_max_frac = max(cfg.reach_max_frac, float(np.linalg.norm(hi - lo)) / search.length)
-        budget, connect = search.next_budget, math.inf
+        budget, connect = min(search.next_budget, 4000), math.inf  # see the chunk note below
         path = search.run(2.0 * math.pi, budget, connect)
         if path is not None:
             return (path[::-1] if reverse else path), "widened"
         if search.timed_out:
             return None, "widened"
-        graph = self._graph(r)
-        if graph is not None:
-            vis = graph.shortest_path(s, g, search.deadline)
-            if vis is not None and all(
-                memo.segment_free(a, b, r) for a, b in zip(vis.waypoints, vis.waypoints[1:], strict=False)
-            ):
-                return list(vis.waypoints), "visibility"
-            if search.deadline is not None and time.perf_counter() > search.deadline:
-                search.timed_out = True
-                return None, "visibility"
+        if cfg.graph_after_attempts > cfg.max_attempts:  # not asked yet
+            path = self._graph_path(memo, search, s, g, r)
+            if path is not None or search.timed_out:
+                return path, "visibility"
         self._pocket = find_pocket(self.world, s, g, r)
         if self._pocket is not None:
             return None, "visibility"  # proven shut in: sampling cannot help

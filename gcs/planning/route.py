@@ -46,10 +46,11 @@ from gcs.planning.funnel_rrt_star import (
     LegStats,
     PlannerConfig,
     PlanningError,
+    UnreachableError,
     check_endpoint,
 )
 from gcs.planning.shortcut import path_length_m
-from protocol.scenario import Scenario
+from protocol.scenario import Box, Scenario
 
 Point = tuple[float, float, float]
 
@@ -92,49 +93,102 @@ class RoutePlan:
         return sum(leg.stats.planning_time_s for leg in self.legs)
 
 
-def _candidate_directions(n_horizontal: int = 16) -> list[Point]:
-    """Horizontal directions first (a balcony is left sideways), then diagonal up, then up."""
+APPROACH_ELEVATIONS_DEG = ((0.0,), (30.0, -30.0), (60.0, -60.0), (90.0, -90.0))
+"""Rings of approach directions in order of preference: level, then diagonal up and down,
+steeper, then straight up or down (a balcony under a slab is left downwards)."""
+
+
+def _ring(elevations_deg: Sequence[float], n_azimuth: int = 24) -> list[Point]:
+    """Unit directions of one preference ring (the axis directions included)."""
     out: list[Point] = []
-    for elev_deg in (0.0, 30.0, 60.0):
-        c, s = math.cos(math.radians(elev_deg)), math.sin(math.radians(elev_deg))
-        for k in range(n_horizontal):
-            a = 2.0 * math.pi * k / n_horizontal
+    for e in elevations_deg:
+        c, s = math.cos(math.radians(e)), math.sin(math.radians(e))
+        if abs(c) < 1e-9:
+            out.append((0.0, 0.0, 1.0 if s > 0 else -1.0))
+            continue
+        for k in range(n_azimuth):
+            a = 2.0 * math.pi * k / n_azimuth
             out.append((c * math.cos(a), c * math.sin(a), s))
-    out.append((0.0, 0.0, 1.0))
     return out
+
+
+def approach_distances_m(world: CollisionWorld, balcony_m: Sequence[float], distance_m: float) -> list[float]:
+    """From ``distance_m`` down to the bare minimum a point clear by the full margin can be.
+
+    A point ``d`` from the balcony has at most the balcony's clearance + ``d``,
+    so nothing closer than ``world.radius_m`` - clearance can have the full margin.
+    """
+    c = min(world.obstacle_clearance_m(balcony_m), world.boundary_clearance_m(balcony_m))
+    d_min = max(world.radius_m - c + 0.05, 0.1)
+    if distance_m <= d_min:
+        return [distance_m]
+    return [float(d) for d in np.linspace(distance_m, d_min, 8)]
 
 
 def find_approach_point(
     world: CollisionWorld, balcony_m: Sequence[float], distance_m: float, balcony_radius_m: float
 ) -> Point:
-    """The free point ``distance_m`` from a balcony with the most clearance.
+    """The free point nearest ``distance_m`` from a balcony, in the preferred direction.
 
     Valid candidates have the full-margin clearance (``world.radius_m``) and a
     straight segment to the balcony that is free with ``balcony_radius_m``.
-    Horizontal directions are preferred over climbing ones (the final approach
-    then comes in level, away from the wall); among one elevation the
-    candidate with the largest obstacle clearance wins.
+    Searched in 3D: at ``distance_m`` first, then at shorter distances down to
+    the bare minimum (:func:`approach_distances_m`: balconies in courtyards,
+    slots and under slabs); at each distance level directions first, then
+    diagonal up and down, then straight up or down
+    (:data:`APPROACH_ELEVATIONS_DEG`); within the first ring that has a valid
+    candidate, the one with the largest clearance wins. When none exists the
+    error names the obstacles in the way.
     """
     b = tuple(float(v) for v in balcony_m)
     check_endpoint(world, "balcony", b, balcony_radius_m)
-    dirs = _candidate_directions()
-    best: tuple[float, Point] | None = None
-    for i, d in enumerate(dirs):
-        p = (b[0] + distance_m * d[0], b[1] + distance_m * d[1], b[2] + distance_m * d[2])
-        if not world.point_free(p) or not world.segment_free(b, p, balcony_radius_m):
-            continue
-        c = world.clearance_m(p)
-        if best is None or c > best[0] + 1e-9:
-            best = (c, p)
-        if i % 16 == 15 and best is not None:  # end of one elevation ring: take the best found
-            return best[1]
-    if best is not None:
-        return best[1]
+    distances = approach_distances_m(world, b, distance_m)
+    rings = [_ring(e) for e in APPROACH_ELEVATIONS_DEG]
+    in_the_way: dict[int, int] = {}
+    bounds_hits = 0
+    for d in distances:
+        for ring in rings:
+            best: tuple[float, Point] | None = None
+            for u in ring:
+                p = (b[0] + d * u[0], b[1] + d * u[1], b[2] + d * u[2])
+                if not world.in_bounds(p):
+                    bounds_hits += 1
+                    continue
+                if not world.point_free(p) or not world.segment_free(b, p, balcony_radius_m):
+                    k = world.nearest_obstacle(p)[0]
+                    in_the_way[k] = in_the_way.get(k, 0) + 1
+                    continue
+                c = world.clearance_m(p)
+                if best is None or c > best[0] + 1e-9:
+                    best = (c, p)
+            if best is not None:
+                return best[1]
+    obstacles = world.obstacle_set.obstacles
+    blame = sorted(in_the_way, key=lambda k: -in_the_way[k])[:2]
+    parts = []
+    for k in blame:
+        o = obstacles[k]
+        what = f"#{k} {type(o).__name__}"
+        if isinstance(o, Box):
+            what += f" (min {_fmt1(o.min_m)}, size {_fmt1(o.size_m)})"
+        parts.append(f"obstacle {what}, {world.obstacle_distance_m(k, b):.2f} m from the balcony")
+    if bounds_hits:
+        parts.append("the ground or the city bounds")
+    way = "; in the way: " + ", ".join(parts) if parts else ""
+    return _raise_no_approach(b, distances, world.radius_m, balcony_radius_m, way)
+
+
+def _raise_no_approach(b: Point, distances: list[float], r: float, balcony_r: float, way: str) -> Point:
+    span = f"{distances[0]:.1f} m" if len(distances) == 1 else f"{distances[0]:.1f}..{distances[-1]:.1f} m"
     raise PlanningError(
-        f"balcony {tuple(round(v, 2) for v in b)}: no approach point {distance_m:.1f} m away "
-        f"is clear by {world.radius_m:.2f} m with a free straight approach "
-        f"(clearance {balcony_radius_m:.2f} m)"
+        f"balcony {_fmt1(b)}: no approach point {span} away in any direction (level, diagonal, "
+        f"above or below) is clear by {r:.2f} m with a free straight approach (clearance "
+        f"{balcony_r:.2f} m){way}"
     )
+
+
+def _fmt1(p: Sequence[float]) -> str:
+    return "(" + ", ".join(f"{v:.1f}" for v in p) + ")"
 
 
 def plan_route(scenario: Scenario, config: PlannerConfig | None = None, seed: int = 0) -> RoutePlan:
@@ -169,6 +223,14 @@ def plan_route(scenario: Scenario, config: PlannerConfig | None = None, seed: in
         g = b_app if b_app is not None else b
         try:
             plan = planner.plan(s, g, seed=rng)
+        except UnreachableError as e:
+            end_name, end = (b_name, b) if e.which == "goal" else (a_name, a)
+            what = f"target {end_name} {_fmt1(end)}"
+            if end_name == "S":
+                what = "the takeoff point above the truck"
+            raise UnreachableError(
+                f"leg {name}: {what} is unreachable: {e}", which=e.which, pocket=e.pocket
+            ) from None
         except PlanningError as e:
             raise PlanningError(f"leg {name}: {e}") from None
         wp = plan.waypoints.tolist()

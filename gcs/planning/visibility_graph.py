@@ -38,7 +38,7 @@ from __future__ import annotations
 import heapq
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numba
@@ -236,16 +236,37 @@ class BoxVisibilityGraph:
                 return False
         return not _segment_hits(*map(float, a), *map(float, b), self.lo, self.hi)
 
+    def inside_grown(self, p: Sequence[float]) -> bool:
+        """``p`` lies strictly inside a grown box (it can still be clear by ``radius_m`` near an edge)."""
+        q = np.asarray(p, float)
+        return bool(((q > self.lo) & (q < self.hi)).all(axis=1).any())
+
     def shortest_path(
-        self, start: Sequence[float], goal: Sequence[float], deadline_s: float | None = None
+        self,
+        start: Sequence[float],
+        goal: Sequence[float],
+        deadline_s: float | None = None,
+        exact: Callable[[Point, Point], bool] | None = None,
     ) -> VisibilityPath | None:
         """The shortest path found from start to goal, or None (no path in the graph / out of time).
 
         ``deadline_s`` is a ``time.perf_counter()`` value after which the search gives up.
+        An end clear by the radius can still lie inside a grown box (the cube's
+        corners reach farther than the sphere's): its segments are then asked of
+        ``exact`` (the python-fcl world's swept-sphere query), when given.
         """
         t0 = time.perf_counter()
         s = tuple(float(v) for v in start)
         g = tuple(float(v) for v in goal)
+        s_in = exact is not None and self.inside_grown(s)
+        g_in = exact is not None and self.inside_grown(g)
+        ends = {p for p, inside in ((s, s_in), (g, g_in)) if inside}
+
+        def seg_ok(a: Point, b: Point) -> bool:
+            if self.segment_free(a, b):
+                return True
+            return bool(ends) and (a in ends or b in ends) and exact(a, b)
+
         extra, extra_of = self._level_points([s, g])
         pts = np.ascontiguousarray(np.vstack([np.array([s, g]), self.points, extra]))
         edge_of = np.concatenate([[-1, -1], self.edge_of, extra_of]).astype(np.intp)
@@ -275,6 +296,11 @@ class BoxVisibilityGraph:
             out = free_buf[: len(cand)]
             _visible(pts[i], pts, cand, self.lo, self.hi, out)
             tests += len(cand)
+            if (i == 0 and s_in) or g_in:  # the kernel is conservative at an end inside a grown box
+                p = tuple(pts[i])
+                for k in np.flatnonzero(~out).tolist():
+                    if (i == 0 and s_in) or cand[k] == 1:
+                        out[k] = exact(p, tuple(pts[cand[k]]))
             reach = cand[out]
             cost[reach] = via[reach]
             parent[reach] = i
@@ -286,7 +312,7 @@ class BoxVisibilityGraph:
         while chain[-1] != 0:
             chain.append(int(parent[chain[-1]]))
         chain.reverse()
-        path = self._taut([tuple(pts[k]) for k in chain], [int(edge_of[k]) for k in chain])
+        path = self._taut([tuple(pts[k]) for k in chain], [int(edge_of[k]) for k in chain], seg_ok)
         return VisibilityPath(
             waypoints=tuple(path),
             length_m=_length(path),
@@ -299,16 +325,16 @@ class BoxVisibilityGraph:
     # ------------------------------------------------------------------
     # Pulling the path taut
 
-    def _taut(self, path: list[Point], edges: list[int]) -> list[Point]:
+    def _taut(self, path: list[Point], edges: list[int], seg_ok) -> list[Point]:
         """Slide bends along their edges, drop bends that are seen past; keep only free results."""
         for _ in range(3):
-            slid = self._slide(path, edges)
+            slid = self._slide(path, edges, seg_ok)
             if slid is not None:
                 path = slid
-            path, edges = self._drop_seen_past(path, edges)
+            path, edges = self._drop_seen_past(path, edges, seg_ok)
         return path
 
-    def _slide(self, path: list[Point], edges: list[int]) -> list[Point] | None:
+    def _slide(self, path: list[Point], edges: list[int], seg_ok) -> list[Point] | None:
         """Bends at their least-length positions along their edges (None if that collides)."""
         inner = [k for k in range(1, len(path) - 1) if edges[k] >= 0]
         if not inner:
@@ -316,10 +342,12 @@ class BoxVisibilityGraph:
         e0 = np.array([self._edges[edges[k], 0] for k in inner])
         d = np.array([self._edges[edges[k], 1] for k in inner]) - e0
         pts0 = np.array(path, float)
-        t0 = np.array([
-            float(np.clip(np.dot(pts0[k] - e0[j], d[j]) / max(np.dot(d[j], d[j]), 1e-12), 0.0, 1.0))
-            for j, k in enumerate(inner)
-        ])
+        t0 = np.array(
+            [
+                float(np.clip(np.dot(pts0[k] - e0[j], d[j]) / max(np.dot(d[j], d[j]), 1e-12), 0.0, 1.0))
+                for j, k in enumerate(inner)
+            ]
+        )
 
         def length_and_grad(t: np.ndarray) -> tuple[float, np.ndarray]:
             p = pts0.copy()
@@ -338,17 +366,17 @@ class BoxVisibilityGraph:
         out = [tuple(float(v) for v in q) for q in p]
         if _length(out) >= _length(path) - 1e-9:
             return None
-        if all(self.segment_free(a, b) for a, b in zip(out, out[1:], strict=False)):
+        if all(seg_ok(a, b) for a, b in zip(out, out[1:], strict=False)):
             return out
         return None
 
-    def _drop_seen_past(self, path: list[Point], edges: list[int]) -> tuple[list[Point], list[int]]:
+    def _drop_seen_past(self, path: list[Point], edges: list[int], seg_ok) -> tuple[list[Point], list[int]]:
         """Greedy: from each kept vertex jump to the farthest later vertex it sees."""
         keep = [0]
         i = 0
         while i < len(path) - 1:
             j = len(path) - 1
-            while j > i + 1 and not self.segment_free(path[i], path[j]):
+            while j > i + 1 and not seg_ok(path[i], path[j]):
                 j -= 1
             keep.append(j)
             i = j
@@ -359,8 +387,9 @@ def _length(path: Sequence[Sequence[float]]) -> float:
     return float(sum(math.dist(a, b) for a, b in zip(path, path[1:], strict=False)))
 
 
-def graph_for_world(world, radius_m: float | None = None, config: VisibilityConfig | None = None
-                    ) -> BoxVisibilityGraph | None:
+def graph_for_world(
+    world, radius_m: float | None = None, config: VisibilityConfig | None = None
+) -> BoxVisibilityGraph | None:
     """The visibility graph of a :class:`~gcs.planning.collision_world.CollisionWorld`'s boxes.
 
     None when an obstacle is not a box (a mesh). ``radius_m`` defaults to the world's.

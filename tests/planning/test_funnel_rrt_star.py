@@ -86,7 +86,8 @@ def test_goal_behind_a_wall_the_funnel_faces_is_reached_through_the_cube():
     with pytest.raises(PlanningError, match="funnel found none after 1 attempts; .* a path may exist"):
         FunnelRRTStar(world, funnel_only).plan(START, GOAL, seed=3)
     # Without the cube the search still gets there: it widens past the funnel.
-    rescued = FunnelRRTStar(world, PlannerConfig(max_attempts=1, cube_probability=0.0)).plan(START, GOAL, seed=3)
+    no_cube = PlannerConfig(max_attempts=1, cube_probability=0.0)
+    rescued = FunnelRRTStar(world, no_cube).plan(START, GOAL, seed=3)
     _assert_valid(world, rescued, START, GOAL)
     assert rescued.stats.method in ("widened", "visibility", "city")
 
@@ -116,7 +117,8 @@ def test_enclosed_goal_fails_cleanly_within_bounded_time():
     goal = (100.0, 0.0, 50.0)
     assert world.point_free(goal)
     t0 = time.perf_counter()
-    with pytest.raises(UnreachableError, match=r"the goal \(100\.00, 0\.00, 50\.00\) is shut in at a 1\.50 m") as e:
+    shut_in = r"the goal \(100\.00, 0\.00, 50\.00\) is shut in at a 1\.50 m"
+    with pytest.raises(UnreachableError, match=shut_in) as e:
         FunnelRRTStar(world).plan(START, goal, seed=0)
     assert time.perf_counter() - t0 < 20.0
     assert e.value.which == "goal" and sorted(e.value.pocket.walls) == list(range(6))

@@ -99,7 +99,8 @@ def test_study_funnel_draws_l_r_alpha_uniformly():
     along = v @ axis
     radial = np.linalg.norm(v - along[:, None] * axis, axis=1)
     assert (radial <= along * math.tan(0.5 * theta) + 1e-9).all()
-    reach = np.clip(search.length * np.arange(1, budget + 1) / budget, 0.2 * search.length, 1.2 * search.length)
+    it = np.arange(1, budget + 1)
+    reach = np.clip(search.length * it / budget, 0.2 * search.length, 1.2 * search.length)
     assert (along <= reach + 1e-9).all()
     # l uniform in [0, reach]: half the samples lie below half the reach (volume-uniform: 1/8).
     assert 0.45 < np.mean(along < 0.5 * reach) < 0.55
