@@ -21,6 +21,7 @@ from __future__ import annotations
 import argparse
 import csv
 import json
+import math
 import statistics
 import sys
 from dataclasses import asdict
@@ -56,7 +57,8 @@ def load_study_results(path: Path = STUDY_RESULTS_CSV) -> dict[str, dict[str, li
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--runs", type=int, default=20, help="seeded runs per sampler (default 20)")
+    parser.add_argument("--runs", type=int, default=None,
+                        help="seeded runs per sampler (default 20; 10 with --study, like the study)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
     parser.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario TOML (default manhattan)")
     parser.add_argument(
@@ -66,6 +68,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--json", action="store_true", help="print machine-readable JSON instead of the table"
     )
     parser.add_argument("--plot", metavar="FILE.png", help="write the Fig. 4 bar charts to a PNG")
+    parser.add_argument("--time-limit", type=float, default=30.0, metavar="S",
+                        help="planner wall-time limit per leg in seconds (default 30)")
+    parser.add_argument("--study", action="store_true",
+                        help="the study's experiment as it describes it (eq. (8) l, r, alpha uniform, reach "
+                        "from 0.2 L, bounded eq. (9) cube, one tree, no straight segment or shortcutting) "
+                        "and its fourth metric, flight time per leg flown in a sitl (gcs/bench_study.py)")
+    parser.add_argument("--no-fly", action="store_true", help="with --study: skip the sitl flights")
+    parser.add_argument("--out", default="out/bench_study",
+                        help="with --study: folder for the flown scenario and the sitl logs "
+                        "(default out/bench_study)")
 
 
 def _median(xs) -> float:
@@ -76,7 +88,9 @@ def _mean(xs) -> float:
     return float(statistics.fmean(xs))
 
 
-def run_benchmark(scenario_path: str, runs: int, seed: int, samplers: tuple[str, ...]) -> dict:
+def run_benchmark(
+    scenario_path: str, runs: int, seed: int, samplers: tuple[str, ...], time_limit_s: float | None = 30.0
+) -> dict:
     """Plan the study's legs ``runs`` times per sampler; returns the JSON-ready results."""
     from protocol.scenario import load_scenario
 
@@ -96,7 +110,7 @@ def run_benchmark(scenario_path: str, runs: int, seed: int, samplers: tuple[str,
         "samplers": {},
     }
     for sampler in samplers:
-        planner = FunnelRRTStar(world, PlannerConfig(sampler=sampler))
+        planner = FunnelRRTStar(world, PlannerConfig(sampler=sampler, time_limit_s=time_limit_s))
         per_leg: dict[str, list] = {leg: [] for leg in LEGS}
         totals = []
         for k in range(runs):
@@ -253,12 +267,20 @@ def write_plot(res: dict, path: str) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    if args.runs is None:
+        args.runs = 10 if args.study else 20
     if args.runs < 1:
         print(f"gcs bench planner: --runs {args.runs}: must be at least 1", file=sys.stderr)
         return 2
+    if not (math.isfinite(args.time_limit) and args.time_limit > 0):
+        print(f"gcs bench planner: --time-limit {args.time_limit}: must be a positive number",
+              file=sys.stderr)
+        return 2
     samplers = SAMPLERS if args.sampler == "both" else (args.sampler,)
+    if args.study:
+        return _run_study(args, samplers)
     try:
-        res = run_benchmark(args.scenario, args.runs, args.seed, samplers)
+        res = run_benchmark(args.scenario, args.runs, args.seed, samplers, args.time_limit)
     except (PlanningError, ValueError, OSError) as e:
         print(f"gcs bench planner: {e}", file=sys.stderr)
         return 1
@@ -268,6 +290,26 @@ def run(args: argparse.Namespace) -> int:
         print(json.dumps(res, indent=1))
     else:
         print(format_table(res))
+        if args.plot:
+            print(f"plot: {args.plot}")
+    return 0
+
+
+def _run_study(args: argparse.Namespace, samplers: tuple[str, ...]) -> int:
+    from gcs import bench_study
+
+    try:
+        res = bench_study.run_study(args.scenario, args.runs, args.seed, samplers, not args.no_fly,
+                                    Path(args.out), bench_study.progress_to_stderr)
+    except (PlanningError, ValueError, OSError, RuntimeError) as e:
+        print(f"gcs bench planner --study: {e}", file=sys.stderr)
+        return 1
+    if args.plot:
+        bench_study.write_plot(res, args.plot)
+    if args.json:
+        print(json.dumps(res, indent=1))
+    else:
+        print(bench_study.format_table(res))
         if args.plot:
             print(f"plot: {args.plot}")
     return 0
