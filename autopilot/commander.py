@@ -1,8 +1,9 @@
 """Commander: arming, flight modes (ArduCopter numbers) and failsafes. Pure logic.
 
-It owns the mission executor and the SmartRTL breadcrumb trail, decides what
-flies (a flight task per mode, or the executor in AUTO) and returns a
-setpoint, the motor state and notices for the ground station. The caller
+It owns the mission executor and the SmartRTL breadcrumb trail (nothing else
+reaches them: the node asks the commander), decides what flies (a flight task
+per mode, or the executor in AUTO) and returns a setpoint, the motor state
+and notices for the ground station. The caller
 passes both clocks: ``t_s`` (simulated flight time) and ``wall_s`` (wall time,
 for the link-loss failsafe, as ``mavlink-conformance.md`` requires).
 
@@ -16,12 +17,10 @@ Failsafes (latched until the mode is changed by the operator):
 Every return (RTL mode, a failsafe, NAV_RETURN_TO_LAUNCH) flies the trail
 shortcut with the vehicle's map (``MissionExecutor.return_plan``) and, when it
 starts, says how far and how long the way home is and what it should cost:
-:func:`return_estimate` (flight time at cruise speed plus the landing, times
-the battery drain rate measured since takeoff; a multirotor cruising at
-10 m/s draws close to its hover power, so the flight's own average is a fair
-and simple predictor). Flight time along the path is each segment's length at
-cruise speed or its height change at the climb/descent limit, whichever is
-longer.
+:func:`return_estimate` (flight time from :class:`protocol.flight_model.FlightModel`,
+the ground station's model, times the battery drain rate measured since
+takeoff; a multirotor cruising at 10 m/s draws close to its hover power, so
+the flight's own average is a fair and simple predictor).
 * Geofence (scenario bounds, ceiling included) -> BRAKE; after ``fence_hold_s``
   (flight time) -> RTL, which flies back inside along the trail.
 * Crash (reported by the world, as a crash detector would) -> motors off,
@@ -30,6 +29,7 @@ longer.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -37,23 +37,22 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import Estimate, Setpoint
-from autopilot.mission import (
-    BreadcrumbTrail,
+from autopilot.mission import ExecutorConfig, MissionExecutor, MissionState
+from autopilot.notices import LandedAndDisarm, Notice, StatusText
+from autopilot.site import Site
+from autopilot.smart_rtl import BreadcrumbTrail, ReturnPlan
+from autopilot.tasks import (
     ClimbTask,
-    ExecutorConfig,
+    FlightPhase,
+    FlightTask,
     HoldTask,
-    LandedAndDisarm,
-    LandTask,
-    MissionExecutor,
-    MissionState,
-    Notice,
-    ReturnPlan,
+    PathFollower,
     SequenceTask,
-    StatusText,
     takeoff_target_z,
-    yaw_of,
 )
-from protocol.scenario import Bounds
+from protocol.flight_model import FlightModel
+from protocol.geometry import yaw_from_quaternion
+from protocol.mission_items import MissionItem
 
 
 class Mode(IntEnum):
@@ -103,10 +102,26 @@ class CommanderOutput:
 
 @dataclass(frozen=True)
 class Verdict:
-    """Answer to a request: ``ok`` and, if refused, why (sent as STATUSTEXT)."""
+    """Answer to a request: ``ok`` and why it was refused, or what was done (sent as STATUSTEXT)."""
 
     ok: bool
     reason: str = ""
+
+
+@dataclass(frozen=True)
+class MissionStatus:
+    """The stored mission's progress, as MISSION_CURRENT and the mission protocol report it."""
+
+    seq: int
+    total: int
+    """Items without home (MISSION_CURRENT.total)."""
+    state: int
+    """MISSION_STATE_*."""
+    valid: bool
+    """A flyable mission is stored (home and at least one item)."""
+    in_progress: bool
+    parcels_delivered: int
+    cruise_speed_mps: float
 
 
 @dataclass(frozen=True)
@@ -117,42 +132,40 @@ class ReturnEstimate:
     """Battery the return should use (NaN while the drain rate is unknown)."""
 
 
-def return_estimate(plan: ReturnPlan, cruise_speed_mps: float, cfg: ExecutorConfig, ground_z_m: float,
-                    drain_pct_per_s: float) -> ReturnEstimate:
-    """Time and battery for a return, times the measured drain.
+def flight_model(cfg: ExecutorConfig) -> FlightModel:
+    """The flight-time model with the executor's own climb, descent and landing limits."""
+    return FlightModel(climb_speed_mps=cfg.climb_speed_mps, descent_speed_mps=cfg.land_speed_mps,
+                       land_speed_mps=cfg.land_speed_mps, land_final_speed_mps=cfg.land_final_speed_mps,
+                       land_slow_height_m=cfg.land_slow_height_m)
 
-    Each segment takes its length at cruise speed or its height change at the
-    climb / descent limit, whichever is longer (the guidance holds sloped
-    segments to those, as the GCS energy model assumes), then the landing.
-    """
+
+def return_estimate(plan: ReturnPlan, cruise_speed_mps: float, model: FlightModel, ground_z_m: float,
+                    drain_pct_per_s: float) -> ReturnEstimate:
+    """Time along the return path, then the vertical landing; battery = time x the measured drain."""
     pts = np.asarray(plan.path_m, dtype=float)
-    t = 0.0
-    for a, b in zip(pts[:-1], pts[1:], strict=True):
-        dz = float(b[2] - a[2])
-        t += max(float(np.linalg.norm(b - a)) / max(cruise_speed_mps, 0.1),
-                 dz / cfg.climb_speed_mps, -dz / cfg.land_speed_mps)
-    height = max(0.0, float(pts[-1][2]) - ground_z_m)
-    slow = min(height, cfg.land_slow_height_m)
-    t += (height - slow) / cfg.land_speed_mps + slow / cfg.land_final_speed_mps
+    height_m = max(0.0, float(pts[-1][2]) - ground_z_m)
+    t = model.path_time_s(pts, cruise_speed_mps) + model.landing_time_s(height_m)
     return ReturnEstimate(t, t * drain_pct_per_s)
 
 
-def _innermost(task):
-    while isinstance(task, SequenceTask):
-        task = task.task
-    return task
+_LANDED_STATE = {
+    FlightPhase.ON_GROUND: mavlink.MAV_LANDED_STATE_ON_GROUND,
+    FlightPhase.TAKEOFF: mavlink.MAV_LANDED_STATE_TAKEOFF,
+    FlightPhase.LANDING: mavlink.MAV_LANDED_STATE_LANDING,
+}
 
 
 class Commander:
     """Arming, modes and failsafes; ``update`` once per control step returns what to fly."""
 
-    def __init__(self, cfg: CommanderConfig, executor: MissionExecutor, bounds: Bounds,
-                 trail: BreadcrumbTrail | None = None):
+    def __init__(self, cfg: CommanderConfig, site: Site, follower: PathFollower,
+                 executor_cfg: ExecutorConfig | None = None):
         self.cfg = cfg
-        self.executor = executor
-        self.bounds = bounds
-        self.trail = trail or BreadcrumbTrail()
-        executor.return_path = self.trail.return_path
+        self.site = site
+        self.bounds = site.bounds
+        self._trail = BreadcrumbTrail()
+        self._executor = MissionExecutor(site, follower, executor_cfg or ExecutorConfig(),
+                                         self._trail.return_path)
         self.mode = cfg.boot_mode
         self.armed = False
         self.landed = True
@@ -163,7 +176,7 @@ class Commander:
         self._gcs_lost = False
         self._fs_rtl_at_wall: float | None = None
         self._fs_rtl_at_t: float | None = None
-        self._task = None
+        self._task: FlightTask | None = None
         self._notices: list[Notice] = []
         self._estimate: Estimate | None = None
         self._reported_return: ReturnPlan | None = None
@@ -175,6 +188,50 @@ class Commander:
 
     def configure(self, cfg: CommanderConfig) -> None:
         self.cfg = cfg
+
+    @property
+    def executor_cfg(self) -> ExecutorConfig:
+        return self._executor.cfg
+
+    def configure_executor(self, cfg: ExecutorConfig) -> None:
+        self._executor.configure(cfg)
+
+    # -- the stored mission ------------------------------------------------------
+
+    def load_mission(self, items: Sequence[MissionItem]) -> None:
+        """A new mission (validated by the upload): stored; if AUTO was flying the old one, hold."""
+        self._executor.load(items)
+        if self.mode == Mode.AUTO and self.armed and not self.landed:
+            self._enter(Mode.BRAKE)
+            self._say(mavlink.MAV_SEVERITY_WARNING, "Mission replaced in flight: holding")
+
+    def set_current(self, seq: int) -> bool:
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (False when out of range)."""
+        return self._executor.set_current(seq)
+
+    @property
+    def mission_status(self) -> MissionStatus:
+        ex = self._executor
+        return MissionStatus(ex.seq, ex.total, ex.state, ex.valid, ex.in_progress, ex.parcels_delivered,
+                             ex.cruise_speed_mps)
+
+    @property
+    def last_return(self) -> ReturnPlan | None:
+        """The latest return's plan (trail, shortcut path, queries), None before the first return."""
+        return self._executor.last_return
+
+    def release_parcel(self) -> Verdict:
+        """MAV_CMD_DO_GRIPPER release outside the mission: only armed and flying."""
+        if not self.armed or self.landed:
+            return Verdict(False, "Gripper: release refused on the ground")
+        return Verdict(True, f"Parcel {self._executor.release_parcel()} released (command)")
+
+    def change_speed(self, speed_mps: float) -> Verdict:
+        """MAV_CMD_DO_CHANGE_SPEED: a new cruise speed (0 < speed <= 30 m/s)."""
+        if not 0 < speed_mps <= 30:
+            return Verdict(False, f"Speed {speed_mps:g} m/s out of range")
+        self._executor.change_speed(speed_mps)
+        return Verdict(True)
 
     # -- requests from the ground station ------------------------------------
 
@@ -197,7 +254,7 @@ class Commander:
             return Verdict(False, "PreArm: estimator degraded (no GPS fix)")
         if battery_pct <= self.cfg.battery_reserve_pct:
             return Verdict(False, f"PreArm: battery {battery_pct:.0f}% at or below reserve")
-        if self.mode == Mode.AUTO and not self.executor.valid:
+        if self.mode == Mode.AUTO and not self._executor.valid:
             return Verdict(False, "PreArm: AUTO needs a mission")
         if self.mode not in _ARMABLE_MODES:
             return Verdict(False, f"PreArm: cannot arm in {self.mode.name}")
@@ -213,11 +270,11 @@ class Commander:
         self.armed = True
         self.failsafe = None
         self._battery_fs_done = False
-        self.trail.clear()
+        self._trail.clear()
         self._task = None
         self._say(mavlink.MAV_SEVERITY_INFO, "Arming motors")
         if self.mode == Mode.AUTO:
-            self._notices += self.executor.start(1)
+            self._notices += self._executor.start(1)
         return Verdict(True)
 
     def disarm(self, force: bool = False) -> Verdict:
@@ -235,7 +292,7 @@ class Commander:
             m = Mode(mode)
         except ValueError:
             return Verdict(False, f"Mode {mode} not supported")
-        if m == Mode.AUTO and self.armed and not self.executor.valid:
+        if m == Mode.AUTO and self.armed and not self._executor.valid:
             v = Verdict(False, "Mode change to AUTO failed: no mission")
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
             return v
@@ -245,14 +302,14 @@ class Commander:
 
     def start_mission(self, first_seq: int = 0) -> Verdict:
         """MAV_CMD_MISSION_START: AUTO, and start unless already running (as ArduCopter)."""
-        if not self.executor.valid:
+        if not self._executor.valid:
             return Verdict(False, "Mission start failed: no mission")
         if self.mode != Mode.AUTO:
             self._enter(Mode.AUTO)
-        if self.armed and self.executor.state != MissionState.ACTIVE:
-            self._notices += self.executor.start(max(1, first_seq))
+        if self.armed and self._executor.state != MissionState.ACTIVE:
+            self._notices += self._executor.start(max(1, first_seq))
         elif not self.armed and first_seq > 0:
-            self.executor.set_current(first_seq)
+            self._executor.set_current(first_seq)
         return Verdict(True)
 
     def takeoff(self, altitude_m: float) -> Verdict:
@@ -266,8 +323,8 @@ class Commander:
         est = self._estimate
         here = np.array(est.position_m, dtype=float)
         target = takeoff_target_z(altitude_m, float(here[2]))
-        cfg = self.executor.cfg
-        yaw = yaw_of(est)
+        cfg = self._executor.cfg
+        yaw = yaw_from_quaternion(est.quaternion)
         t0 = est.t_s
         self._task = SequenceTask([
             lambda t, e: ClimbTask(here, here[2], target, cfg.climb_speed_mps, yaw,
@@ -277,25 +334,21 @@ class Commander:
         self.landed = False
         return Verdict(True)
 
-    def mission_changed(self) -> None:
-        """A new mission was stored: if AUTO was flying the old one, hold instead."""
-        if self.mode == Mode.AUTO and self.armed and not self.landed:
-            self._enter(Mode.BRAKE)
-            self._say(mavlink.MAV_SEVERITY_WARNING, "Mission replaced in flight: holding")
-
     # -- status ----------------------------------------------------------------
+
+    @property
+    def phase(self) -> FlightPhase:
+        """What the vehicle is doing: on the ground, taking off, cruising, holding or landing."""
+        if self.landed:
+            return FlightPhase.ON_GROUND
+        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+            return self._executor.phase
+        return self._task.phase if self._task is not None else FlightPhase.HOLD
 
     @property
     def landed_state(self) -> int:
         """MAV_LANDED_STATE for EXTENDED_SYS_STATE."""
-        if self.landed:
-            return mavlink.MAV_LANDED_STATE_ON_GROUND
-        task = _innermost(self.executor.task if self.mode == Mode.AUTO else self._task)
-        if isinstance(task, LandTask):
-            return mavlink.MAV_LANDED_STATE_LANDING
-        if isinstance(task, ClimbTask) and task.z1 > task.z0:
-            return mavlink.MAV_LANDED_STATE_TAKEOFF
-        return mavlink.MAV_LANDED_STATE_IN_AIR
+        return _LANDED_STATE.get(self.phase, mavlink.MAV_LANDED_STATE_IN_AIR)
 
     @property
     def system_status(self) -> int:
@@ -316,7 +369,7 @@ class Commander:
         elif self._drain_from is None:
             self._drain_from = (t_s, battery_pct)
         out = self._update(t_s, wall_s, estimate, battery_pct, crashed, crash_reason)
-        plan = self.executor.last_return
+        plan = self._executor.last_return
         if plan is not None and plan is not self._reported_return:
             self._reported_return = plan
             self._report_return(plan, t_s)
@@ -331,9 +384,9 @@ class Commander:
         return max(0.0, pct0 - self._battery_pct) / (t_s - t0)
 
     def _report_return(self, plan: ReturnPlan, t_s: float) -> None:
-        ex = self.executor
-        est = return_estimate(plan, ex.cruise_speed_mps, ex.cfg, ex.ground_z_at(plan.path_m[-1]),
-                              self.drain_pct_per_s(t_s))
+        ex = self._executor
+        est = return_estimate(plan, ex.cruise_speed_mps, flight_model(ex.cfg),
+                              self.site.ground_z_at(plan.path_m[-1]), self.drain_pct_per_s(t_s))
         self._say(mavlink.MAV_SEVERITY_INFO,
                   f"SmartRTL: {plan.length_m:.0f} m home, trail {plan.trail_length_m:.0f} m")
         if est.battery_pct != est.battery_pct:  # NaN: no drain rate yet
@@ -351,18 +404,18 @@ class Commander:
             self._say(mavlink.MAV_SEVERITY_EMERGENCY, f"CRASH: {crash_reason or 'collision'}; motors off")
             if self.armed:
                 self._disarm("Disarmed: crash")
-            self.executor.pause()
+            self._executor.pause()
         if not self.armed or self.crashed:
             return self._out(None, Motors.OFF)
 
         if not self.landed and not self._returning():
-            self.trail.record(estimate.position_m)
+            self._trail.record(estimate.position_m)
         self._failsafes(t_s, wall_s, estimate, battery_pct)
 
         if self.mode == Mode.AUTO:
-            if self.executor.state == MissionState.ACTIVE:
+            if self._executor.state == MissionState.ACTIVE:
                 self.landed = False
-                sp, notices = self.executor.update(t_s, estimate)
+                sp, notices = self._executor.update(t_s, estimate)
                 self._notices += notices
                 if any(isinstance(n, LandedAndDisarm) for n in notices):
                     self.landed = True
@@ -373,7 +426,8 @@ class Commander:
             if self.landed:
                 return self._out(None, Motors.IDLE)
             if self._task is None:
-                self._task = HoldTask(np.array(estimate.position_m, dtype=float), yaw_of(estimate))
+                self._task = HoldTask(np.array(estimate.position_m, dtype=float),
+                                      yaw_from_quaternion(estimate.quaternion))
         elif self._task is None:
             self._task = self._mode_task(t_s, estimate)
             if self._task is None:
@@ -391,8 +445,8 @@ class Commander:
     def _returning(self) -> bool:
         if self.mode in (Mode.RTL, Mode.LAND):
             return True
-        if self.mode == Mode.AUTO and self.executor.state == MissionState.ACTIVE:
-            it = self.executor.items[self.executor.seq]
+        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+            it = self._executor.items[self._executor.seq]
             return it.command in (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_NAV_LAND)
         return False
 
@@ -402,25 +456,25 @@ class Commander:
                 self._disarm("Landed: disarming")
             return None
         here = np.array(est.position_m, dtype=float)
-        yaw = yaw_of(est)
+        yaw = yaw_from_quaternion(est.quaternion)
         if self.mode in _HOLD_MODES:
             return HoldTask(here, yaw)
         if self.mode == Mode.RTL:
-            return self.executor.rtl_task(t_s, est)
+            return self._executor.rtl_task(t_s, est)
         if self.mode == Mode.LAND:
-            return self.executor.land_task(here, None, yaw)
+            return self._executor.land_task(here, None, yaw)
         return HoldTask(here, yaw)
 
     def _enter(self, m: Mode) -> None:
-        if m == self.mode and not (m == Mode.AUTO and self.executor.state != MissionState.ACTIVE):
+        if m == self.mode and not (m == Mode.AUTO and self._executor.state != MissionState.ACTIVE):
             return
         if self.mode == Mode.AUTO and m != Mode.AUTO:
-            self.executor.pause()
+            self._executor.pause()
         self.mode = m
         self._task = None
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
         if m == Mode.AUTO and self.armed:
-            self._notices += self.executor.resume()
+            self._notices += self._executor.resume()
 
     def _failsafes(self, t_s: float, wall_s: float, est: Estimate, battery_pct: float) -> None:
         if self.landed:
@@ -486,5 +540,5 @@ class Commander:
         return notices
 
 
-__all__ = ["Commander", "CommanderConfig", "CommanderOutput", "Mode", "Motors", "ReturnEstimate",
-           "Verdict", "return_estimate"]
+__all__ = ["Commander", "CommanderConfig", "CommanderOutput", "FlightPhase", "MissionStatus", "Mode",
+           "Motors", "ReturnEstimate", "Verdict", "flight_model", "return_estimate"]

@@ -63,6 +63,7 @@ from filterpy.kalman import KalmanFilter
 from numba import njit
 
 from autopilot.messages import BaroSample, Estimate, GpsSample, ImuSample, MagSample
+from protocol.airframe import GRAVITY_MPS2
 from protocol.geodesy import GeoOrigin, GeoPoint
 
 # Nominal state vector layout (one float64 array so the numba kernels take few arguments).
@@ -283,7 +284,7 @@ def earth_field_enu_gauss(declination_deg: float, inclination_deg: float, field_
 class EstimatorParams:
     """Filter rates, process/measurement noise (1 sigma) and health thresholds."""
 
-    gravity_mps2: float = 9.81
+    gravity_mps2: float = GRAVITY_MPS2
     filter_rate_hz: float = 25.0
     """Covariance prediction + fusion rate; the strapdown runs at every IMU sample."""
 

@@ -22,7 +22,7 @@ def _vec(n: int = 3):
 
 @dataclass(frozen=True)
 class ImuSample:
-    """Accelerometer specific force (m/s², body, includes -g: +9.81 up at rest) and gyro (rad/s, body)."""
+    """Accelerometer specific force (m/s², body, includes -g: +g up at rest) and gyro (rad/s, body)."""
 
     t_s: float
     accel_mps2: np.ndarray
@@ -59,6 +59,26 @@ class MagSample:
 
     t_s: float
     field_gauss: np.ndarray
+
+
+@dataclass(frozen=True)
+class BatterySample:
+    """The battery monitor: pack voltage, current and what it has counted since boot."""
+
+    t_s: float
+    voltage_v: float
+    current_a: float
+    remaining_pct: float
+    consumed_mah: float
+    energy_used_j: float
+
+
+@dataclass(frozen=True)
+class CrashReport:
+    """A crash detector's report (impact, tumbling): the vehicle cuts its motors."""
+
+    t_s: float
+    reason: str
 
 
 @dataclass(frozen=True)

@@ -24,15 +24,10 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.commander import Commander, Mode
-from autopilot.messages import Estimate, GpsSample
-from autopilot.mission import (
-    CurrentChanged,
-    ItemReached,
-    Notice,
-    StatusText,
-    validate_item,
-)
-from autopilot.params import ParamServer, ParamSpec, ParamStore
+from autopilot.messages import BatterySample, Estimate, GpsSample
+from autopilot.mission import validate_item
+from autopilot.notices import CurrentChanged, ItemReached, Notice, StatusText
+from autopilot.params import ParamServer, ParamStore
 from protocol.command import command_ack
 from protocol.geodesy import (
     GeoOrigin,
@@ -102,28 +97,14 @@ class NodeConfig:
 
 
 @dataclass(frozen=True)
-class BatteryReading:
-    voltage_v: float
-    current_a: float
-    remaining_pct: float
-    consumed_mah: float
-    energy_used_j: float
-
-
-@dataclass(frozen=True)
 class Snapshot:
     """What the vehicle knows at ``t_s`` (simulated): its estimate, last GPS fix, battery."""
 
     t_s: float
     estimate: Estimate
     gps: GpsSample | None
-    battery: BatteryReading
+    battery: BatterySample
     throttle_pct: float = 0.0
-
-
-def gain_param_specs(params: dict[str, float]) -> list[ParamSpec]:
-    """ParamSpecs for controller gains (name -> value), non-negative, up to 10x their default."""
-    return [ParamSpec(n, v, 0.0, max(10.0 * v, 1.0)) for n, v in params.items()]
 
 
 def _text(severity: int, text: str) -> M.MAVLink_statustext_message:
@@ -137,7 +118,6 @@ class VehicleNode:
                  cfg: NodeConfig | None = None, capacity: int = 1000):
         self.cfg = cfg or NodeConfig()
         self.commander = commander
-        self.executor = commander.executor
         self.params = params
         self.param_server = ParamServer(params)
         self.origin = origin
@@ -224,20 +204,20 @@ class VehicleNode:
     # -- mission storage --------------------------------------------------------
 
     def _mission_changed(self, items) -> None:
-        self.executor.load(items)
-        self.commander.mission_changed()
+        self.commander.load_mission(items)
 
     def _set_current(self, seq: int) -> None:
-        self.executor.set_current(seq)
-        self.mission_server.mission_state = self.executor.state
+        self.commander.set_current(seq)
+        self.mission_server.mission_state = self.commander.mission_status.state
 
     def _sync_server(self) -> None:
         s = self.mission_server
-        s.current_seq = max(self.executor.seq, 1 if self.executor.valid else 0)
-        s.mission_state = self.executor.state
+        ms = self.commander.mission_status
+        s.current_seq = max(ms.seq, 1 if ms.valid else 0)
+        s.mission_state = ms.state
 
     def mission_current(self) -> M.MAVLink_mission_current_message:
-        ex = self.executor
+        ex = self.commander.mission_status
         seq = max(ex.seq, 1 if ex.valid else 0)
         total = ex.total if ex.valid else 0xFFFF
         mode = 1 if self.commander.mode == Mode.AUTO else (2 if ex.in_progress else 0)
@@ -319,16 +299,12 @@ class VehicleNode:
         if cmd == M.MAV_CMD_DO_GRIPPER:
             if int(p[1]) != M.GRIPPER_ACTION_RELEASE:
                 return accepted, []
-            if not c.armed or c.landed:
-                return failed, [_text(M.MAV_SEVERITY_WARNING, "Gripper: release refused on the ground")]
-            ex = self.executor
-            ex.parcels_delivered += 1
-            return accepted, [_text(M.MAV_SEVERITY_INFO, f"Parcel {ex.parcels_delivered} released (command)")]
+            v = c.release_parcel()
+            if not v.ok:
+                return failed, [_text(M.MAV_SEVERITY_WARNING, v.reason)]
+            return accepted, [_text(M.MAV_SEVERITY_INFO, v.reason)]
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
-            if not 0 < p[1] <= 30:
-                return M.MAV_RESULT_DENIED, []
-            self.executor.cruise_speed_mps = float(p[1])
-            return accepted, []
+            return (accepted if c.change_speed(float(p[1])).ok else M.MAV_RESULT_DENIED), []
         return M.MAV_RESULT_UNSUPPORTED, []
 
     # -- output -----------------------------------------------------------------
@@ -353,7 +329,8 @@ class VehicleNode:
         if self._boot_t_s is None:
             self._boot_t_s = snap.t_s
         out = self.notices(self.commander.take_notices())
-        key = (self.executor.seq, self.executor.state, int(self.commander.mode == Mode.AUTO))
+        ms = self.commander.mission_status
+        key = (ms.seq, ms.state, int(self.commander.mode == Mode.AUTO))
         if key != self._last_mission_key:
             self._last_mission_key = key
             out.append(self.mission_current())
@@ -498,6 +475,5 @@ class VehicleNode:
 
 
 __all__ = [
-    "BatteryReading", "CAPABILITIES", "DEFAULT_RATES_HZ", "NodeConfig", "Snapshot", "VehicleNode",
-    "gain_param_specs",
+    "CAPABILITIES", "DEFAULT_RATES_HZ", "NodeConfig", "Snapshot", "VehicleNode",
 ]

@@ -16,22 +16,14 @@ The same item list is parsed back into legs by :func:`mission_from_items`, so
 a mission read from a file, downloaded from the vehicle or found in a tlog is
 understood exactly as the one just built.
 
-Prediction model (documented, deliberately simple), with the vehicle's own
-speeds: a path segment takes ``max(L / v_cruise, dz_up / 2.5 m/s, dz_down /
-1.5 m/s)`` (the guidance caps vertical speed on sloped segments), the takeoff
-climbs at 2.5 m/s, the landing descends at 1.5 m/s and its last 5 m at
-0.5 m/s; each balcony adds its hold time and ``stop_overhead_s`` (braking to
-a standstill, the slow final approach, accelerating again). Power is the hover power of
-the Hummingbird rotor model for the whole time, plus the potential energy of
-every climb divided by the drive efficiency. Hover power per rotor: thrust
-``T = m g / 4``, rotor speed ``w^2 = T / k_F``, shaft power ``k_M w^2 * w``;
-electrical power = 4 * shaft / efficiency + avionics. Corner slow-downs and
-drag are ignored (at 10 m/s the model's body drag is small against hover).
+Prediction: :class:`protocol.flight_model.FlightModel` (the vehicle predicts
+its returns with the same model) per leg; each balcony adds its hold time and
+``stop_overhead_s`` (braking to a standstill, the slow final approach,
+accelerating again).
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Protocol
@@ -39,12 +31,11 @@ from typing import Protocol
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from protocol.airframe import HUMMINGBIRD
+from protocol.flight_model import FlightModel
 from protocol.geodesy import GeoOrigin
 from protocol.mission_items import MissionItem
 from protocol.scenario import FlightLimits, Scenario
 
-G_MPS2 = 9.80665
 FRAME = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
@@ -57,65 +48,6 @@ class EnergyBudgetError(MissionBuildError):
 
 
 @dataclass(frozen=True)
-class EnergyModel:
-    """Hummingbird hover-power model.
-
-    Rotor constants and mass are the shared airframe's (``protocol.airframe``);
-    drive efficiency and avionics power match the simulator's battery model
-    (sitl/battery.py), copied, not imported: the GCS must not depend on the
-    vehicle's code.
-    """
-
-    mass_kg: float = HUMMINGBIRD.mass_kg
-    thrust_coeff_n_per_rpm2: float = HUMMINGBIRD.k_force_n_per_rpm2
-    """k_F: rotor thrust = k_F * w^2, w in rpm."""
-    moment_coeff_nm_per_rpm2: float = HUMMINGBIRD.k_moment_nm_per_rpm2
-    """k_M: rotor drag torque = k_M * w^2."""
-    drive_efficiency: float = 0.70
-    """Shaft power / electrical power (motor and ESC)."""
-    avionics_power_w: float = 5.0
-    climb_speed_mps: float = 2.5
-    """Vertical speed limit climbing: NAV_TAKEOFF and sloped path segments (WP_CLIMB_MPS)."""
-    descent_speed_mps: float = 1.5
-    """Vertical speed limit descending on path segments (the guidance's descent limit)."""
-    land_speed_mps: float = 1.5
-    """NAV_LAND descent down to ``land_slow_height_m`` (LAND_SPEED_MPS), then the final speed."""
-    land_final_speed_mps: float = 0.5
-    land_slow_height_m: float = 5.0
-    stop_overhead_s: float = 8.0
-    """Extra time of a stop at a balcony over flying through it (measured on the SITL)."""
-
-    def hover_power_w(self) -> float:
-        thrust_n = self.mass_kg * G_MPS2 / 4.0
-        w2_rpm2 = thrust_n / self.thrust_coeff_n_per_rpm2
-        omega_radps = math.sqrt(w2_rpm2) * 2.0 * math.pi / 60.0
-        shaft_w = self.moment_coeff_nm_per_rpm2 * w2_rpm2 * omega_radps
-        return 4.0 * shaft_w / self.drive_efficiency + self.avionics_power_w
-
-    def segment_time_s(self, a_m, b_m, kind: str, cruise_speed_mps: float) -> float:
-        """Time of one straight segment: ``kind`` is "takeoff", "land" or "path"."""
-        d = np.asarray(b_m, float) - np.asarray(a_m, float)
-        if kind == "takeoff":
-            return abs(float(d[2])) / self.climb_speed_mps
-        if kind == "land":
-            h = abs(float(d[2]))
-            slow = min(h, self.land_slow_height_m)
-            return (h - slow) / self.land_speed_mps + slow / self.land_final_speed_mps
-        return max(float(np.linalg.norm(d)) / cruise_speed_mps, float(d[2]) / self.climb_speed_mps,
-                   -float(d[2]) / self.descent_speed_mps)
-
-    def predict(self, polyline_m: np.ndarray, kinds: Sequence[str], cruise_speed_mps: float,
-                hold_s: float = 0.0) -> tuple[float, float]:
-        """(time_s, energy_wh) to fly a polyline (segment kinds as above) and hold at its end."""
-        t = hold_s
-        climb_j = 0.0
-        for a, b, kind in zip(polyline_m[:-1], polyline_m[1:], kinds, strict=True):
-            t += self.segment_time_s(a, b, kind, cruise_speed_mps)
-            climb_j += self.mass_kg * G_MPS2 * max(0.0, float(b[2] - a[2])) / self.drive_efficiency
-        return t, (self.hover_power_w() * t + climb_j) / 3600.0
-
-
-@dataclass(frozen=True)
 class MissionConfig:
     """How the builder turns legs into items."""
 
@@ -123,7 +55,7 @@ class MissionConfig:
     """Hover at each balcony before the release."""
     balcony_acceptance_m: float = 0.5
     gripper_id: int = 1
-    energy: EnergyModel = field(default_factory=EnergyModel)
+    energy: FlightModel = field(default_factory=FlightModel)
 
 
 class LegLike(Protocol):
@@ -191,8 +123,8 @@ class Mission:
         pts = [self.legs[0].polyline_m[:1]] + [leg.polyline_m[1:] for leg in self.legs]
         return np.vstack(pts)
 
-    def predict(self, limits: FlightLimits, energy: EnergyModel | None = None) -> list[LegPrediction]:
-        energy = energy or EnergyModel()
+    def predict(self, limits: FlightLimits, energy: FlightModel | None = None) -> list[LegPrediction]:
+        energy = energy or FlightModel()
         out = []
         for leg in self.legs:
             hold = leg.hold_s + (energy.stop_overhead_s if leg.is_delivery else 0.0)

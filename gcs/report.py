@@ -42,12 +42,12 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.mission_builder import (
-    EnergyModel,
     Mission,
     MissionBuildError,
     mission_from_items,
     polyline_length_m,
 )
+from protocol.flight_model import FlightModel
 from protocol.geodesy import GeoOrigin
 from protocol.mission_items import MissionItem
 from protocol.mission_server import item_from_msg
@@ -378,7 +378,7 @@ def _liftoff_t_s(rec: FlightRecorder, times: np.ndarray, pos: np.ndarray, moved_
 
 
 def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: FlightLimits | None = None,
-                 config: ReportConfig | None = None, energy: EnergyModel | None = None,
+                 config: ReportConfig | None = None, energy: FlightModel | None = None,
                  scenario: str | None = None, log: str | None = None) -> DeliveryReport:
     """The delivery report of a flight (see the module docstring for every figure).
 

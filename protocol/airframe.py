@@ -13,6 +13,9 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
+GRAVITY_MPS2 = 9.80665
+"""Standard gravity (CGPM 1901): the one value the simulator, the autopilot and the ground station use."""
+
 
 @dataclass(frozen=True)
 class Airframe:
@@ -28,7 +31,7 @@ class Airframe:
     inertia_zz_kgm2: float = 4.0e-3
     rotor_min_rpm: float = 1200.0
     rotor_max_rpm: float = 7800.0
-    gravity_mps2: float = 9.81
+    gravity_mps2: float = GRAVITY_MPS2
 
     def __post_init__(self):
         for f in fields(Airframe):

@@ -9,7 +9,8 @@ from __future__ import annotations
 import math
 from pathlib import Path
 
-from protocol.scenario import Box, ScenarioError
+from protocol.obstacle_types import Box
+from protocol.scenario_error import ScenarioError
 
 
 def load_boxes_csv(path: str | Path, scale: float = 1.0, decimals: int = 3) -> list[Box]:

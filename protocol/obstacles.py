@@ -16,7 +16,7 @@ from collections.abc import Iterable, Sequence
 import fcl
 import numpy as np
 
-from protocol.scenario import Box, MeshObstacle, Obstacle, OrientedBox
+from protocol.obstacle_types import Box, MeshObstacle, Obstacle, OrientedBox
 
 
 def rpy_to_matrix(rpy_deg: Sequence[float]) -> np.ndarray:

@@ -6,7 +6,9 @@ validates every field and raises :class:`ScenarioError` naming the file, the
 field and the value; a scenario that loads is safe to plan and fly.
 
 Both processes read scenarios (the GCS plans in the city, the SITL flies in
-it), which is why this lives in the shared ``protocol`` package.
+it), which is why this lives in the shared ``protocol`` package. The obstacle
+shapes are :mod:`protocol.obstacle_types`, their collision queries
+:mod:`protocol.obstacles`.
 """
 
 from __future__ import annotations
@@ -19,44 +21,11 @@ from typing import Any
 
 import numpy as np
 
+from protocol.city_csv import load_boxes_csv
 from protocol.geodesy import GeoOrigin
-
-
-class ScenarioError(ValueError):
-    """A scenario file is unusable; the message names file, field and value."""
-
-
-@dataclass(frozen=True)
-class Box:
-    """Axis-aligned solid box from ``min_m`` to ``min_m + size_m`` (ENU m)."""
-
-    min_m: tuple[float, float, float]
-    size_m: tuple[float, float, float]
-
-    @property
-    def max_m(self) -> tuple[float, float, float]:
-        return tuple(a + b for a, b in zip(self.min_m, self.size_m, strict=True))
-
-
-@dataclass(frozen=True)
-class OrientedBox:
-    """Solid box of ``size_m`` centred at ``center_m``, rotated by roll/pitch/yaw (deg, ZYX)."""
-
-    center_m: tuple[float, float, float]
-    size_m: tuple[float, float, float]
-    rpy_deg: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-@dataclass(frozen=True)
-class MeshObstacle:
-    """A triangle mesh (OBJ/STL) in metres, scaled then shifted by ``offset_m``."""
-
-    path: Path
-    scale: float = 1.0
-    offset_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
-
-
-Obstacle = Box | OrientedBox | MeshObstacle
+from protocol.obstacle_types import Box, MeshObstacle, Obstacle, OrientedBox, extend_to_ground
+from protocol.obstacles import ObstacleSet
+from protocol.scenario_error import ScenarioError
 
 
 @dataclass(frozen=True)
@@ -237,8 +206,6 @@ def load_scenario(path: str | Path) -> Scenario:
 
 def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None = None) -> Scenario:
     """Build and validate a scenario from parsed TOML (see :func:`load_scenario`)."""
-    from protocol.city_csv import load_boxes_csv  # local: keeps the import graph flat
-
     r = _Reader(src)
     base_dir = base_dir or Path(".")
     r.no_unknown(data, {"name", "home", "truck", "targets", "city", "limits"}, "")
@@ -355,18 +322,8 @@ def _array_of_tables(r: _Reader, data: dict, key: str, prefix: str) -> list[dict
     return v
 
 
-def extend_to_ground(o: Obstacle) -> Obstacle:
-    """Make an axis-aligned box solid down to z = 0 (the city README's rule)."""
-    if isinstance(o, Box) and o.min_m[2] > 0:
-        top = o.min_m[2] + o.size_m[2]
-        return Box((o.min_m[0], o.min_m[1], 0.0), (o.size_m[0], o.size_m[1], top))
-    return o
-
-
 def _check_points(s: Scenario) -> None:
     """Targets and truck must be in bounds, above ground and clear of obstacles."""
-    from protocol.obstacles import ObstacleSet
-
     world = ObstacleSet(s.obstacles)
     need_m = s.limits.vehicle_radius_m + s.limits.balcony_margin_m
     tx, ty, tz = s.truck.position_m
@@ -394,3 +351,8 @@ def _check_points(s: Scenario) -> None:
 
 def as_array(p) -> np.ndarray:
     return np.asarray(p, dtype=float)
+
+
+__all__ = ["Bounds", "Box", "FlightLimits", "MeshObstacle", "Obstacle", "OrientedBox", "Scenario",
+           "ScenarioError", "Target", "Truck", "as_array", "extend_to_ground", "load_scenario",
+           "scenario_from_dict"]

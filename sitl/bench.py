@@ -190,8 +190,7 @@ def on_pad(scenario: Scenario, p: np.ndarray, tol_m: float = 0.5) -> bool:
 
 
 def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
-    from autopilot.commander import Mode, _innermost
-    from autopilot.mission import PathTask, _TimedHold
+    from autopilot.vehicle import FlightPhase, Mode
     from sitl.process import ProcessConfig, SitlProcess, Vehicle, VehicleConfig
 
     lines = PlannedLines.from_items(items, scenario.home)
@@ -217,30 +216,31 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
             gcs_error.append(f"{type(e).__name__}: {e}")
             proc.stop()
 
-    ex, cm = vehicle.executor, vehicle.commander
+    ap = vehicle.autopilot
     W = M.MAV_CMD_NAV_WAYPOINT
 
     def on_step(v) -> None:
-        if not cm.armed:
+        if not ap.armed:
             return
         if rec["armed_at"] is None:
             rec["armed_at"], rec["wall0"], rec["t0"] = v.k, time.perf_counter(), v.sim.t_s
             rec["cpu0"] = time.process_time()
         x = v.sim.x[0:3]
-        e = v.estimator.estimate()
+        e = ap.estimate
         rec["est"].append(float(np.linalg.norm(np.asarray(e.position_m) - x)))
-        if cm.mode != Mode.AUTO or not 0 < ex.seq < len(items):
+        seq = ap.mission.seq
+        if ap.mode != Mode.AUTO or not 0 < seq < len(items):
             return
-        task = _innermost(ex.task)
-        if isinstance(task, _TimedHold) and ex.seq in lines.holds:
-            rec["hover"].append(float(np.linalg.norm(x - lines.holds[ex.seq])))
-        elif isinstance(task, PathTask) and items[ex.seq].command == W and ex.seq in lines.index:
-            rec["xtrack"].append(lines.cross_track_m(x, ex.seq))
+        phase = ap.phase
+        if phase == FlightPhase.HOLD and seq in lines.holds:
+            rec["hover"].append(float(np.linalg.norm(x - lines.holds[seq])))
+        elif phase == FlightPhase.CRUISE and items[seq].command == W and seq in lines.index:
+            rec["xtrack"].append(lines.cross_track_m(x, seq))
 
     done = {"landed": False}
 
     def stop_when(v) -> bool:
-        if rec["armed_at"] is not None and not cm.armed:
+        if rec["armed_at"] is not None and not ap.armed:
             done["landed"] = True
             return True
         return v.sim.t_s > MAX_FLIGHT_S or v.sim.crashed
@@ -276,8 +276,8 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
         problems.append(f"still flying after {MAX_FLIGHT_S:.0f} s")
     elif not landed_on_truck:
         problems.append(f"landed off the truck at {np.round(end, 1).tolist()}")
-    if ex.parcels_delivered < len(lines.holds):
-        problems.append(f"{ex.parcels_delivered} of {len(lines.holds)} parcels")
+    if ap.mission.parcels_delivered < len(lines.holds):
+        problems.append(f"{ap.mission.parcels_delivered} of {len(lines.holds)} parcels")
     return {
         "seed": seed,
         "valid": not problems,
@@ -293,12 +293,12 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
         "cruise_xtrack_rms_m": stat(xt, rms),
         "estimator_error_rms_m": stat(est, rms),
         "estimator_error_max_m": stat(est, np.max),
-        "parcels": ex.parcels_delivered,
+        "parcels": ap.mission.parcels_delivered,
         "parcels_planned": len(lines.holds),
         "landed_on_truck": landed_on_truck,
         "landing_offset_m": float(np.hypot(end[0] - t[0], end[1] - t[1])),
         "battery_remaining_pct": float(vehicle.sim.battery_state().remaining_pct),
-        "final_mode": Mode(cm.mode).name,
+        "final_mode": ap.mode.name,
     }
 
 

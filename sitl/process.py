@@ -2,20 +2,21 @@
 
 One 2 ms step::
 
-    sim.step(motors)               # physics, contact, battery, sensors (sitl.simulation)
-    estimator <- sim.samples       # filterpy EKF (autopilot.estimator)
-    every 10 steps (50 Hz):        # commander -> executor -> guidance -> setpoint
-    controller(estimate, setpoint) # cascaded PID -> rotor speeds (autopilot.control)
+    autopilot.step(t, sim.samples)  # estimator; navigation at 50 Hz; PID -> rotor speeds
+    sim.step(rotor_speeds)          # physics, contact, battery, sensors (sitl.simulation)
+    every 20 steps:                 # telemetry streams due (25 Hz of simulated time)
 
 Flight runs in simulated time. The MAVLink socket is drained every
 ``poll_every_steps`` steps without ever blocking the physics (the link's own
 thread receives; we only take what is queued), the node looks for due
 telemetry at 25 Hz of simulated time, each stream capped in wall time, and
-link-loss failsafes and protocol timeouts use the wall clock
-(``mavlink-conformance.md``, last section).
+link-loss failsafes and protocol timeouts use the wall clock (see
+docs/ARCHITECTURE.md, "Frames and units").
 
-:class:`Vehicle` is the whole vehicle without a socket (tests and the
-benchmark step it directly); :class:`SitlProcess` adds the link and the clock.
+:class:`Vehicle` is the simulation and its :class:`autopilot.vehicle.Autopilot`
+without a socket (tests and the benchmark step it directly);
+:class:`SitlProcess` adds the link and the clock. The battery monitor and the
+crash detector reach the autopilot as samples, like its other sensors.
 """
 
 from __future__ import annotations
@@ -26,24 +27,17 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.commander import Commander, CommanderConfig, Motors
-from autopilot.control import Controller
-from autopilot.estimator import Estimator
-from autopilot.guidance import Guidance
-from autopilot.messages import GpsSample
-from autopilot.mission import BreadcrumbTrail, ExecutorConfig, MissionExecutor, ReturnMap
-from autopilot.node import BatteryReading, NodeConfig, Snapshot, VehicleNode, gain_param_specs
-from autopilot.params import VEHICLE_PARAMS, ParamError, ParamStore
+from autopilot.messages import BatterySample, CrashReport
+from autopilot.vehicle import NAVIGATION_EVERY_STEPS, Autopilot, AutopilotConfig, ParamError
 from protocol.link import MavLink, SigningConfig
 from protocol.scenario import Scenario
 from sitl.clock import PacedClock
-from sitl.simulation import Simulation, feed_estimator
+from sitl.simulation import Simulation
 
-CONTROL_EVERY_STEPS = 10
-"""Commander, executor and guidance at 50 Hz; the PID runs every 2 ms step."""
+CONTROL_EVERY_STEPS = NAVIGATION_EVERY_STEPS
+"""The autopilot navigates (and the battery monitor reports) at 50 Hz; the PID runs every 2 ms step."""
 TELEMETRY_EVERY_STEPS = 20
 """The node looks for due streams at 25 Hz of simulated time (streams up to 25 Hz)."""
 ESTIMATION_ERROR_EVERY_STEPS = 50
@@ -55,141 +49,65 @@ class VehicleConfig:
     seed: int = 0
     system_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
-    commander: CommanderConfig | None = None
-    """None: from the scenario's limits (battery reserve) and defaults."""
+    autopilot: AutopilotConfig | None = None
+    """None: defaults (with ``system_id`` and ``telemetry_wall_cap_hz`` above) and the scenario's limits."""
 
 
 class Vehicle:
-    """Simulation + autopilot (estimator, commander, executor, guidance, controller, node)."""
+    """The simulated Hummingbird in its world, flown by the autopilot."""
 
     def __init__(self, scenario: Scenario, cfg: VehicleConfig | None = None):
         self.cfg = cfg = cfg or VehicleConfig()
         self.scenario = scenario
-        lim = scenario.limits
         self.sim = Simulation(scenario, seed=cfg.seed)
-        self.estimator = Estimator(origin=scenario.home)
-        self.controller = Controller()
-        self.guidance = Guidance()
-        truck = np.array(scenario.truck.position_m, dtype=float)
-        half = (scenario.truck.pad_size_m[0] / 2, scenario.truck.pad_size_m[1] / 2)
-        ex_cfg = ExecutorConfig(cruise_speed_mps=lim.cruise_speed_mps)
-        # The autopilot knows the city (its own copy of the scenario's obstacles): returns are
-        # shortcut through it with the scenario's safety margin.
-        self.executor = MissionExecutor(scenario.home, self.guidance, ex_cfg, truck, half, lambda h: [h],
-                                        return_map=ReturnMap.from_scenario(scenario))
-        cmd_cfg = cfg.commander or CommanderConfig(battery_reserve_pct=lim.battery_reserve_pct)
-        self.commander = Commander(cmd_cfg, self.executor, scenario.bounds, BreadcrumbTrail())
-        self.params = self._make_params()
-        self.node = VehicleNode(self.commander, self.params, scenario.home,
-                                NodeConfig(system_id=cfg.system_id,
-                                           telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz))
-        self._idle_rpm = np.full(4, self.controller.airframe.rotor_min_rpm)
-        self._off = np.zeros(4)
-        self._rpm = np.zeros(4)
-        self._sp_k = 0
-        self._cmd = self._off
-        self._setpoint = None
-        self._motors = Motors.OFF
-        self._last_gps: GpsSample | None = None
+        ap_cfg = replace(cfg.autopilot or AutopilotConfig(), system_id=cfg.system_id,
+                         telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s)
+        self.autopilot = Autopilot.for_scenario(scenario, ap_cfg)
+        self._crash_reported = False
         self.k = 0
         self.outbox: list = []
         """Messages to send (the process drains it)."""
         self.est_err_sq_sum = 0.0
         self.est_err_n = 0
 
-    # -- parameters -----------------------------------------------------------
-
-    def _make_params(self) -> ParamStore:
-        # Parameters start from the configuration in use (scenario limits included).
-        c, ex = self.commander.cfg, self.executor.cfg
-        defaults = {n: float(getattr(c, f)) for n, (f, _) in self._COMMANDER.items()}
-        defaults |= {n: float(getattr(ex, f)) for n, f in self._EXECUTOR.items()}
-        specs = [replace(s, default=defaults.get(s.name, s.default)) for s in VEHICLE_PARAMS]
-        specs += gain_param_specs(self.controller.gains.params())
-        store = ParamStore(specs)
-        store.on_change.append(self._param_changed)
-        return store
-
-    _COMMANDER = {"FS_GCS_ENABLE": ("gcs_failsafe_enabled", bool), "FS_GCS_TIMEOUT": ("gcs_timeout_s", float),
-                  "FS_GCS_HOLD": ("gcs_hold_s", float), "FS_BATT_RESERVE": ("battery_reserve_pct", float),
-                  "FENCE_ENABLE": ("fence_enabled", bool), "FENCE_HOLD": ("fence_hold_s", float)}
-    _EXECUTOR = {"WP_SPEED_MPS": "cruise_speed_mps", "WP_RADIUS_M": "waypoint_radius_m",
-                 "WP_CLIMB_MPS": "climb_speed_mps", "LAND_SPEED_MPS": "land_speed_mps",
-                 "LAND_FINAL_MPS": "land_final_speed_mps", "LAND_SLOW_ALT_M": "land_slow_height_m",
-                 "DLV_RADIUS_M": "delivery_radius_m", "DLV_SPEED_MPS": "delivery_speed_mps"}
-
-    def _param_changed(self, name: str, value: float) -> None:
-        if name in self._COMMANDER:
-            field, typ = self._COMMANDER[name]
-            self.commander.configure(replace(self.commander.cfg, **{field: typ(value)}))
-        elif name in self._EXECUTOR:
-            field = self._EXECUTOR[name]
-            self.executor.cfg = replace(self.executor.cfg, **{field: float(value)})
-            if name == "WP_SPEED_MPS":
-                self.executor.cruise_speed_mps = float(value)
-        else:
-            self.controller.gains = self.controller.gains.with_param(name, value)
-
     def set_param(self, name: str, value: float) -> None:
         """Set a parameter as PARAM_SET would (raises ParamError)."""
-        self.params.set(name, value)
+        self.autopilot.set_param(name, value)
 
     # -- the step ---------------------------------------------------------------
 
     def step(self, wall_s: float) -> None:
         """One 2 ms physics step with everything the autopilot does in it."""
         sim = self.sim
-        samples = sim.samples
-        feed_estimator(self.estimator, samples)
-        for s in samples:
-            if type(s) is GpsSample:
-                self._last_gps = s
-        est = self.estimator.estimate()
+        ap = self.autopilot
         k = self.k
+        samples = sim.samples
         if k % CONTROL_EVERY_STEPS == 0:
-            crash = sim.crash
-            out = self.commander.update(sim.t_s, wall_s, est, self.sim.battery.state().remaining_pct,
-                                        crash is not None, crash.describe() if crash is not None else "")
-            if out.motors == Motors.FLY and self._motors != Motors.FLY:
-                self.controller.reset()
-                self.guidance.reset()
-            self._motors = out.motors
-            self._setpoint = out.setpoint
-            self._sp_k = k
-            if out.notices:
-                self.outbox += self.node.notices(out.notices)
-        sp = self._setpoint
-        if self._motors == Motors.FLY and sp is not None:
-            # The controller's array-level update (no per-step conversions or message objects).
-            self._cmd = self.controller.update_arrays(
-                est.position_m, est.velocity_mps, est.quaternion, est.angular_velocity_radps,
-                sp.position_m, sp.velocity_mps, sp.acceleration_mps2, sp.yaw_rad, sim.dt_s, self._rpm,
-                (k - self._sp_k) * sim.dt_s)  # setpoint age: the PID moves it along its velocity
-        elif self._motors == Motors.IDLE:
-            self._cmd = self._idle_rpm
-        else:
-            self._cmd = self._off
-        sim.step(self._cmd)
+            samples = [*samples, self._battery_sample()]
+            if sim.crash is not None and not self._crash_reported:
+                self._crash_reported = True
+                samples.append(CrashReport(sim.t_s, sim.crash.describe()))
+        cmd = ap.step(sim.t_s, samples, wall_s)
+        if k % CONTROL_EVERY_STEPS == 0:
+            self.outbox += ap.take_messages()
+        sim.step(cmd)
         self.k = k + 1
         if k % TELEMETRY_EVERY_STEPS == 5:
-            self.outbox += self.node.tick(self.snapshot(est), wall_s)
-        if k % ESTIMATION_ERROR_EVERY_STEPS == 7 and est.converged:
-            d = est.position_m - sim.x[0:3]
-            self.est_err_sq_sum += float(d @ d)
-            self.est_err_n += 1
+            self.outbox += ap.telemetry(sim.t_s, wall_s)
+        if k % ESTIMATION_ERROR_EVERY_STEPS == 7:
+            est = ap.estimate
+            if est.converged:
+                d = est.position_m - sim.x[0:3]
+                self.est_err_sq_sum += float(d @ d)
+                self.est_err_n += 1
 
-    def snapshot(self, est=None) -> Snapshot:
+    def _battery_sample(self) -> BatterySample:
         b = self.sim.battery.state()
-        est = est if est is not None else self.estimator.estimate()
-        x = self.sim.x
-        throttle_pct = 25.0 * float(x[13] + x[14] + x[15] + x[16]) / self.controller.airframe.rotor_max_rpm
-        return Snapshot(self.sim.t_s, est, self._last_gps,
-                        BatteryReading(b.voltage_v, b.current_a, b.remaining_pct, b.consumed_mah,
-                                       b.energy_used_j),
-                        throttle_pct)
+        return BatterySample(self.sim.t_s, b.voltage_v, b.current_a, b.remaining_pct, b.consumed_mah,
+                             b.energy_used_j)
 
     def handle(self, msg, wall_s: float) -> None:
-        self.outbox += self.node.handle(msg, self.sim.t_s, wall_s)
+        self.outbox += self.autopilot.handle(msg, wall_s)
 
     def take_outbox(self) -> list:
         out, self.outbox = self.outbox, []
@@ -226,7 +144,7 @@ class SitlProcess:
         self.clock = PacedClock(cfg.speedup)
         self.stop_event = threading.Event()
         self.link = MavLink.listen(cfg.host, cfg.port, source_system=vehicle.cfg.system_id,
-                                   source_component=1, heartbeat=vehicle.node.heartbeat,
+                                   source_component=1, heartbeat=vehicle.autopilot.heartbeat,
                                    signing=cfg.signing)
         self._logged = 0
         self._crash_logged = False
@@ -244,7 +162,7 @@ class SitlProcess:
 
     def _log_texts(self) -> None:
         log = self.cfg.log
-        texts = self.vehicle.node.statustext_log
+        texts = self.vehicle.autopilot.statustext_log
         if log is not None:
             sev = mavlink.enums["MAV_SEVERITY"]
             t = self.vehicle.sim.t_s
@@ -269,7 +187,7 @@ class SitlProcess:
                     last_poll_wall = now
                     while (msg := self.link.recv(0.0)) is not None:
                         v.handle(msg, now)
-                    v.outbox += v.node.poll(now)
+                    v.outbox += v.autopilot.poll(now)
                 if v.outbox:
                     self._send(v.take_outbox())
                     self._log_texts()

@@ -31,10 +31,12 @@ position and velocity (check ``fix_type >= 3`` before using a position);
 ``set_noise_scale(k)`` multiplies every white noise.
 
 Cost: ~4.5 us of CPU per 2 ms step on average (the IMU in a numba kernel), see
-``tests/estimation/bench_estimation.py``. The Earth-field and rotation maths
-are ``autopilot.estimator``'s, so world and vehicle share one field model.
-This is the simulated world, so it may read the truth; ``autopilot`` never
-imports this module.
+``tests/estimation/bench_estimation.py``. The Earth field follows the World
+Magnetic Model's component convention (X north, Y east, Z down) and is
+rotated into the body with scipy's ``Rotation``: written independently of the
+autopilot's estimator, so a frame error in either shows up as an estimation
+error instead of cancelling out. This is the simulated world, so it may read
+the truth; ``autopilot`` never imports this module.
 """
 
 from __future__ import annotations
@@ -45,8 +47,8 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 from numba import njit
+from scipy.spatial.transform import Rotation
 
-from autopilot.estimator import earth_field_enu_gauss, rotate
 from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
 
 NYC_DECLINATION_DEG = -13.0
@@ -58,6 +60,15 @@ NYC_FIELD_GAUSS = 0.5
 
 _NOISE_BLOCK = 2048
 _TIME_EPS_S = 1e-9
+
+
+def earth_field_enu_gauss(declination_deg: float, inclination_deg: float, field_gauss: float) -> np.ndarray:
+    """The Earth's field in local ENU (gauss): WMM's X (north), Y (east), Z (down) components, re-ordered."""
+    d, i = math.radians(declination_deg), math.radians(inclination_deg)
+    north = field_gauss * math.cos(i) * math.cos(d)
+    east = field_gauss * math.cos(i) * math.sin(d)
+    down = field_gauss * math.sin(i)
+    return np.array([east, north, -down])
 
 
 def pressure_hpa(altitude_amsl_m: float) -> float:
@@ -297,7 +308,8 @@ class SensorSuite:
 
     def _mag(self, state, t_s: float) -> MagSample:
         n = self._mag_noise.row()
-        body = rotate(state.quaternion, self.earth_field_gauss, True)
+        w, x, y, z = state.quaternion
+        body = Rotation.from_quat([x, y, z, w]).apply(self.earth_field_gauss, inverse=True)
         return MagSample(t_s=t_s, field_gauss=body + n * (self.params.mag_noise_gauss * self._noise_scale))
 
     def _gps_fix_type(self, t_s: float) -> int:

@@ -4,10 +4,8 @@
 rules (``sitl.world``), the battery (``sitl.battery``) and the sensors
 (``sitl.sensors``). The process loop (``sitl.process``) is::
 
+    motor_command = autopilot.step(sim.t_s, sim.samples, wall_s)
     sim.step(motor_command)                  # physics, contact, battery, sensors
-    for s in sim.samples: estimator.update_*(s)
-    ... commander / executor / guidance -> setpoint
-    motor_command = controller.update(estimator.estimate(), setpoint, sim.dt_s)
 
 Events (crash, touchdown, liftoff) are queued for :meth:`pop_events`; a
 crash also stays readable in :attr:`crash`. A crashed vehicle is frozen with
@@ -31,15 +29,8 @@ from dataclasses import dataclass, field
 import numpy as np
 from numba import njit
 
-from autopilot.messages import (
-    BaroSample,
-    Estimate,
-    GpsSample,
-    ImuSample,
-    MagSample,
-    MotorCommand,
-    Setpoint,
-)
+from autopilot.messages import Estimate, MotorCommand, Setpoint
+from autopilot.vehicle import InnerLoop
 from missions import MANHATTAN
 from protocol.scenario import Scenario
 from sitl.battery import Battery, BatteryParams, BatteryState
@@ -337,20 +328,6 @@ class _LiveState:
 # Closed loop
 
 
-def feed_estimator(estimator, samples) -> None:
-    """Hand each sensor sample to the estimator's matching ``update_*``."""
-    for s in samples:
-        t = type(s)
-        if t is ImuSample:
-            estimator.update_imu(s)
-        elif t is GpsSample:
-            estimator.update_gps(s)
-        elif t is BaroSample:
-            estimator.update_baro(s)
-        elif t is MagSample:
-            estimator.update_mag(s)
-
-
 @dataclass
 class FlightLog:
     """What :func:`fly` recorded every ``record_every`` steps (truth and estimate)."""
@@ -383,19 +360,16 @@ def fly(sim: Simulation, setpoint_fn: SetpointFn, duration_s: float, controller=
         wait_converged: bool = True) -> FlightLog:
     """Closed loop: sensors -> estimator -> setpoint_fn -> controller -> dynamics, for ``duration_s``.
 
-    ``estimator``: an ``autopilot.estimator.Estimator`` (built if None);
-    ``use_truth=True`` bypasses estimation (control-only tests).
+    The autopilot's :class:`autopilot.vehicle.InnerLoop` flies: its estimator
+    (``estimator``, built if None) and controller (``controller``, built if
+    None); ``use_truth=True`` bypasses estimation (control-only tests).
     ``setpoint_fn`` is called every ``setpoint_every`` steps (guidance rate).
     Stops early on a crash or when ``stop(sim)`` is true. With
     ``wait_converged`` the motors stay off (like a disarmed vehicle) until the
     estimate reports converged; ``setpoint_fn`` may return None for motors off.
     """
-    from autopilot.control import Controller
-
-    controller = controller or Controller()
-    if not use_truth and estimator is None:
-        from autopilot.estimator import Estimator
-        estimator = Estimator(origin=sim.scenario.home)
+    loop = InnerLoop(sim.scenario.home, controller, estimator)
+    controller = loop.controller
     log = FlightLog()
     n = int(round(duration_s / sim.dt_s))
     dt = sim.dt_s
@@ -405,8 +379,7 @@ def fly(sim: Simulation, setpoint_fn: SetpointFn, duration_s: float, controller=
         if use_truth:
             est = sim.truth_estimate()
         else:
-            feed_estimator(estimator, sim.samples)
-            est = estimator.estimate()
+            est = loop.sense(sim.samples)
         armed = est.converged or not wait_converged
         if armed and (sp is None or k % setpoint_every == 0):
             sp = setpoint_fn(sim.t_s, est)
@@ -439,7 +412,6 @@ def fly(sim: Simulation, setpoint_fn: SetpointFn, duration_s: float, controller=
 
 def bench(steps: int = 20000, repeats: int = 5, scenario_path: str | None = None) -> dict:
     """Median µs per 2 ms step of physics (+ contact + battery) and of physics + controller."""
-    from autopilot.control import Controller
     from protocol.scenario import load_scenario
 
     if scenario_path is None:
@@ -450,7 +422,7 @@ def bench(steps: int = 20000, repeats: int = 5, scenario_path: str | None = None
 
     def run(with_control: bool) -> float:
         sim = Simulation(scenario, sensors=False, start_position_m=start)
-        ctl = Controller()
+        ctl = InnerLoop(scenario.home).controller
         sp_pos = start.copy()
         zero = np.zeros(3)
         out = np.full(4, sim.params.hover_rpm)
@@ -470,7 +442,7 @@ def bench(steps: int = 20000, repeats: int = 5, scenario_path: str | None = None
 
     def run_typed() -> float:
         sim = Simulation(scenario, sensors=False, start_position_m=start)
-        ctl = Controller()
+        ctl = InnerLoop(scenario.home).controller
         sp = Setpoint(start.copy())
         x = sim.x
         # An Estimate whose arrays are live views of the truth: the estimator's own

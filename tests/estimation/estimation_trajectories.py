@@ -15,10 +15,11 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from autopilot.estimator import Estimator, EstimatorParams, estimation_error, matrix_to_quaternion
+from protocol.airframe import GRAVITY_MPS2
 from sitl.sensors import SensorParams, SensorSuite
 from sitl.state import VehicleState
 
-G_MPS2 = 9.81
+G_MPS2 = GRAVITY_MPS2
 TRUCK_PAD_M = np.array([277.5, -550.0, 52.5])
 DT_S = 0.002
 

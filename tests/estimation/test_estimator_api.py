@@ -17,6 +17,7 @@ from autopilot.estimator import (
     yaw_of,
 )
 from autopilot.messages import Estimate, GpsSample, ImuSample
+from protocol.airframe import GRAVITY_MPS2
 from protocol.geodesy import GeoOrigin
 from sitl.state import VehicleState
 
@@ -30,7 +31,7 @@ def _state(position, yaw_rad=0.0, velocity=(0.0, 0.0, 0.0)) -> VehicleState:
         q,
         np.zeros(3),
         np.zeros(4),
-        np.array([0.0, 0.0, 9.81]),
+        np.array([0.0, 0.0, GRAVITY_MPS2]),
     )
 
 
@@ -60,10 +61,10 @@ def test_before_start_up_the_estimate_is_flagged_and_inputs_are_checked():
     est = Estimator()
     e = est.estimate()
     assert not e.converged and not e.healthy and e.position_std_m >= 100.0
-    est.update_imu(ImuSample(1.0, np.array([0.0, 0.0, 9.81]), np.zeros(3)))
-    est.update_imu(ImuSample(1.0, np.array([0.0, 0.0, 9.81]), np.zeros(3)))  # a repeat is ignored
+    est.update_imu(ImuSample(1.0, np.array([0.0, 0.0, GRAVITY_MPS2]), np.zeros(3)))
+    est.update_imu(ImuSample(1.0, np.array([0.0, 0.0, GRAVITY_MPS2]), np.zeros(3)))  # a repeat is ignored
     with pytest.raises(ValueError, match="ImuSample.t_s"):
-        est.update_imu(ImuSample(0.5, np.array([0.0, 0.0, 9.81]), np.zeros(3)))
+        est.update_imu(ImuSample(0.5, np.array([0.0, 0.0, GRAVITY_MPS2]), np.zeros(3)))
     # no fix / NaN positions never start or move the filter
     est.update_gps(GpsSample(1.0, np.full(3, np.nan), np.full(3, np.nan), fix_type=1))
     assert not est.initialized

@@ -15,8 +15,9 @@ import pytest
 from autopilot.control import Controller
 from autopilot.estimator import Estimator, estimation_error
 from autopilot.messages import Setpoint
+from autopilot.vehicle import InnerLoop
 from protocol.scenario import load_scenario
-from sitl.simulation import Simulation, feed_estimator
+from sitl.simulation import Simulation
 
 SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "manhattan.toml"
 
@@ -28,11 +29,11 @@ def fly(seed: int, duration_s: float, setpoint_at, gps_outage=None):
         sim.sensors.gps_outage(*gps_outage)
     est = Estimator(origin=scenario.home)
     ctrl = Controller()
+    loop = InnerLoop(scenario.home, ctrl, est)
     cmd = np.zeros(4)
     rows = []
     for k in range(int(round(duration_s / sim.dt_s))):
-        feed_estimator(est, sim.samples)
-        e = est.estimate()
+        e = loop.sense(sim.samples)
         if e.converged:  # like an arming check: motors stay off until then
             cmd = ctrl.update(e, setpoint_at(sim.t_s), sim.dt_s).rotor_speed_rpm
         if k % 10 == 0 and est.initialized:

@@ -88,6 +88,15 @@ def test_magnetometer_sees_the_new_york_field_rotated_into_the_body():
     assert math.degrees(math.atan2(east, north)) == pytest.approx(-13.0)
 
 
+def test_the_simulated_field_and_the_estimators_field_model_are_separate_but_agree():
+    """Truth and estimate each write the field down (a frame error in one is seen, not shared)."""
+    from autopilot.estimator import earth_field_enu_gauss as estimator_field
+    from sitl.sensors import earth_field_enu_gauss as world_field
+
+    for decl, incl in ((-13.0, 66.0), (20.0, -40.0), (0.0, 0.0)):
+        np.testing.assert_allclose(world_field(decl, incl, 0.5), estimator_field(decl, incl, 0.5), atol=1e-12)
+
+
 @pytest.mark.timeout(30)
 def test_barometer_reads_altitude_above_home_with_an_offset():
     suite = SensorSuite(seed=5, home_alt_amsl_m=10.0)

@@ -10,7 +10,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.mission_builder import (
     EnergyBudgetError,
-    EnergyModel,
     MissionBuildError,
     MissionConfig,
     build_items,
@@ -19,6 +18,8 @@ from gcs.mission_builder import (
     mission_from_items,
     usable_energy_wh,
 )
+from protocol.airframe import GRAVITY_MPS2
+from protocol.flight_model import FlightModel
 
 from .conftest import FakeRoute, straight_route
 
@@ -70,7 +71,7 @@ def test_items_parse_back_into_the_same_legs(manhattan):
 
 
 def test_prediction_follows_the_documented_model(manhattan):
-    em = EnergyModel()
+    em = FlightModel()
     # hover: 4 rotors at w^2 = m g / (4 kF) rpm^2, shaft kM w^3 2pi/60, / 0.7 + 5 W avionics
     assert em.hover_power_w() == pytest.approx(85.66, abs=0.05)
     poly = np.array([[0, 0, 0], [0, 0, 30], [100, 0, 50], [100, 0, 10]], float)
@@ -79,7 +80,7 @@ def test_prediction_follows_the_documented_model(manhattan):
     # a steep segment is limited by the vertical speeds
     assert em.segment_time_s([0, 0, 0], [10, 0, 100], "path", 10.0) == pytest.approx(100 / 2.5)
     assert em.segment_time_s([0, 0, 100], [10, 0, 0], "path", 10.0) == pytest.approx(100 / 1.5)
-    climb_wh = 0.5 * 9.80665 * 50 / 0.7 / 3600
+    climb_wh = 0.5 * GRAVITY_MPS2 * 50 / 0.7 / 3600
     assert e == pytest.approx(em.hover_power_w() * t / 3600 + climb_wh)
 
 

@@ -7,6 +7,7 @@ import numpy as np
 import pytest
 
 from autopilot.control import AirframeParams
+from protocol.airframe import GRAVITY_MPS2
 from sitl.dynamics import (
     IX_RATE,
     IX_ROTOR,
@@ -37,7 +38,7 @@ def test_rk4_conserves_energy_and_momentum_in_free_flight_without_drag():
     assert abs(d.total_energy_j() - e0) / e0 < 1e-9
     assert np.allclose(angular_momentum_world(d), h0, rtol=0, atol=1e-9)
     # Ballistic translation is exact for RK4 (a quadratic in time).
-    assert d.x[2] == pytest.approx(100.0 + 15.0 * 10 - 0.5 * 9.81 * 100, abs=1e-6)
+    assert d.x[2] == pytest.approx(100.0 + 15.0 * 10 - 0.5 * GRAVITY_MPS2 * 100, abs=1e-6)
     assert abs(np.linalg.norm(d.x[6:10]) - 1.0) < 1e-12
 
 
@@ -51,7 +52,7 @@ def test_hover_rpm_balances_weight_and_accelerometer_reads_g():
     assert np.allclose(d.x[0:3], (0, 0, 10), atol=1e-9)
     sf = np.zeros(3)
     specific_force_body(d.x, d.p, sf)
-    assert sf == pytest.approx([0.0, 0.0, 9.81], abs=1e-9)
+    assert sf == pytest.approx([0.0, 0.0, GRAVITY_MPS2], abs=1e-9)
 
 
 def test_motor_lag_is_first_order_with_the_documented_time_constant():

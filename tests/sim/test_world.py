@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from protocol.airframe import GRAVITY_MPS2
 from protocol.scenario import Box, OrientedBox
 from sitl.simulation import Liftoff, Simulation, Touchdown
 from sitl.world import CrashEvent, World
@@ -20,7 +21,7 @@ def test_rests_on_the_truck_pad_without_sinking(manhattan):
         assert sim.x[2] == top
         assert np.all(sim.x[3:6] == 0.0)
     s = sim.state
-    assert s.landed and s.specific_force_body_mps2 == pytest.approx([0, 0, 9.81])
+    assert s.landed and s.specific_force_body_mps2 == pytest.approx([0, 0, GRAVITY_MPS2])
 
 
 def test_rests_on_the_ground_at_z0(open_world):

@@ -78,6 +78,24 @@ def short_delivery() -> list[MissionItem]:
 PORT_LINE = re.compile(r"^listening on udpin:([0-9.]+):(\d+)$")
 
 
+def command(vehicle, command_id: int, *params: float) -> int:
+    """A COMMAND_LONG as a ground station sends it, through the vehicle's MAVLink face: the ACK's result."""
+    p = [*map(float, params), *[0.0] * 7][:7]
+    out = vehicle.autopilot.handle(mavlink.MAVLink_command_long_message(1, 1, command_id, 0, *p), 0.0)
+    return next(m for m in out if m.get_type() == "COMMAND_ACK").result
+
+
+def arm_in_auto(vehicle) -> None:
+    """Step until the estimate converges (and telemetry has run), then ARM and switch to AUTO."""
+    while not vehicle.autopilot.estimate.converged:
+        vehicle.step(0.0)
+    for _ in range(20):  # one telemetry tick: what the node answers ARM from
+        vehicle.step(0.0)
+    assert command(vehicle, mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 1) == mavlink.MAV_RESULT_ACCEPTED
+    assert command(vehicle, mavlink.MAV_CMD_DO_SET_MODE, mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED,
+                   3) == mavlink.MAV_RESULT_ACCEPTED
+
+
 class SitlProc:
     """A real ``sitl`` process; ``lines`` collects its stdout."""
 

@@ -13,7 +13,8 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.commander import Commander, CommanderConfig, Mode, Motors
 from autopilot.messages import Estimate, Setpoint
-from autopilot.mission import ExecutorConfig, MissionExecutor
+from autopilot.notices import StatusText
+from autopilot.site import Site
 from protocol.geodesy import GeoOrigin
 from protocol.mission_items import MissionItem
 from protocol.scenario import Bounds
@@ -21,6 +22,8 @@ from protocol.scenario import Bounds
 ORIGIN = GeoOrigin(40.758, -73.9855, 0.0)
 TRUCK = np.array([10.0, -20.0, 2.0])
 BOUNDS = Bounds((-200.0, -200.0, 0.0), (200.0, 200.0, 60.0))
+SITE = Site(ORIGIN, TRUCK, (1.5, 1.5), BOUNDS)
+"""No city map: returns fly the trail as recorded."""
 
 
 class LineFollower:
@@ -96,16 +99,15 @@ def delivery_mission() -> list[MissionItem]:
     ]
 
 
-def make_commander(cfg: CommanderConfig | None = None) -> Commander:
-    ex = MissionExecutor(ORIGIN, LineFollower(), ExecutorConfig(), TRUCK, (1.5, 1.5), lambda h: [h])
-    return Commander(cfg or CommanderConfig(), ex, BOUNDS)
+def make_commander(cfg: CommanderConfig | None = None, site: Site = SITE) -> Commander:
+    return Commander(cfg or CommanderConfig(), site, LineFollower())
 
 
 class Flight:
     """Commander + point mass, stepped at 50 Hz; collects notices."""
 
-    def __init__(self, cfg: CommanderConfig | None = None, start=TRUCK):
-        self.c = make_commander(cfg)
+    def __init__(self, cfg: CommanderConfig | None = None, start=TRUCK, site: Site = SITE):
+        self.c = make_commander(cfg, site)
         self.v = PointMass(start)
         self.notices = []
         self.wall = 0.0
@@ -120,7 +122,7 @@ class Flight:
             out = self.c.update(self.v.t, self.wall, est, self.battery, self.crash, "test wall")
             self.notices += out.notices
             self.notices += self.c.take_notices()
-            ground = self.c.executor.ground_z_at(self.v.p)
+            ground = self.c.site.ground_z_at(self.v.p)
             self.v.step(out.setpoint, out.motors, dt, ground)
             self.track.append(self.v.p.copy())
             self.wall += wall_per_step
@@ -129,9 +131,8 @@ class Flight:
         return False
 
     def texts(self):
-        from autopilot.mission import StatusText
-
         return [n.text for n in self.notices if isinstance(n, StatusText)]
 
 
-__all__ = ["Flight", "Mode", "delivery_mission", "item", "make_commander", "ORIGIN", "TRUCK", "BOUNDS"]
+__all__ = ["Flight", "Mode", "delivery_mission", "item", "make_commander", "ORIGIN", "TRUCK", "BOUNDS",
+           "SITE"]

@@ -6,21 +6,13 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.commander import CommanderConfig, Mode, Motors, _innermost
-from autopilot.mission import (
-    BreadcrumbTrail,
-    CurrentChanged,
-    ItemReached,
-    MissionState,
-    ParcelReleased,
-    prune_loops,
-    simplify_polyline,
-    validate_item,
-    validate_mission,
-)
+from autopilot.commander import CommanderConfig, FlightPhase, Mode, Motors
+from autopilot.mission import MissionState, validate_item, validate_mission
+from autopilot.notices import CurrentChanged, ItemReached, ParcelReleased
+from autopilot.smart_rtl import BreadcrumbTrail, prune_loops, simplify_polyline
 from protocol.mission_items import MissionItem
 
-from .kinematic import TRUCK, Flight, delivery_mission, item
+from .kinematic import ORIGIN, TRUCK, Flight, delivery_mission, item
 
 W = mavlink.MAV_CMD_NAV_WAYPOINT
 
@@ -32,10 +24,10 @@ def _landed_on_truck(f: Flight) -> bool:
 
 def test_delivery_mission_runs_every_item_in_order_and_lands_on_the_truck():
     f = Flight()
-    f.c.executor.load(delivery_mission())
+    f.c.load_mission(delivery_mission())
     assert f.c.arm(f.v.estimate(), 100.0).ok
     assert f.c.set_mode(Mode.AUTO).ok
-    assert f.run(300, until=lambda f: f.c.executor.state == MissionState.COMPLETE and not f.c.armed)
+    assert f.run(300, until=lambda f: f.c.mission_status.state == MissionState.COMPLETE and not f.c.armed)
     reached = [n.seq for n in f.notices if isinstance(n, ItemReached)]
     assert reached == [1, 2, 3, 4, 5, 6]
     texts = f.texts()
@@ -43,9 +35,10 @@ def test_delivery_mission_runs_every_item_in_order_and_lands_on_the_truck():
         assert f"Reached command #{n}" in texts
     assert "Parcel 1 released (cmd #4)" in texts
     parcels = [n for n in f.notices if isinstance(n, ParcelReleased)]
-    assert len(parcels) == 1 and f.c.executor.parcels_delivered == 1
+    assert len(parcels) == 1 and f.c.mission_status.parcels_delivered == 1
     # Released at the balcony: within 0.3 m of it.
-    balcony = f.c.executor.positions[3]
+    it = delivery_mission()[3]
+    balcony = ORIGIN.from_int(it.x, it.y, it.z)
     assert np.linalg.norm(np.array(parcels[0].position_m) - balcony) <= 0.3
     assert _landed_on_truck(f)
     assert [n.seq for n in f.notices if isinstance(n, CurrentChanged)][:2] == [1, 2]
@@ -53,16 +46,18 @@ def test_delivery_mission_runs_every_item_in_order_and_lands_on_the_truck():
 
 def test_delivery_waypoint_waits_for_0p3_m_and_0p1_mps_before_the_hold():
     f = Flight()
-    f.c.executor.load(delivery_mission())
+    f.c.load_mission(delivery_mission())
     f.c.arm(f.v.estimate(), 100.0)
     f.c.set_mode(Mode.AUTO)
     seen = []
 
+    it = delivery_mission()[3]
+    balcony = ORIGIN.from_int(it.x, it.y, it.z)
+
     def watch(f):
-        ex = f.c.executor
-        if ex.seq == 3 and type(_innermost(ex.task)).__name__ == "_TimedHold":
+        if f.c.mission_status.seq == 3 and f.c.phase == FlightPhase.HOLD:
             e = f.last_estimate  # what the arrival check saw
-            seen.append((np.linalg.norm(e.position_m - ex.positions[3]), np.linalg.norm(e.velocity_mps)))
+            seen.append((np.linalg.norm(e.position_m - balcony), np.linalg.norm(e.velocity_mps)))
         return bool(seen)
 
     assert f.run(200, until=watch)
@@ -72,24 +67,24 @@ def test_delivery_waypoint_waits_for_0p3_m_and_0p1_mps_before_the_hold():
 
 def test_arming_in_auto_starts_the_mission_at_seq_1():
     f = Flight()
-    f.c.executor.load(delivery_mission())
+    f.c.load_mission(delivery_mission())
     assert f.c.set_mode(Mode.AUTO).ok  # disarmed: allowed, nothing flies
     f.run(1)
-    assert f.c.executor.state == MissionState.NOT_STARTED
+    assert f.c.mission_status.state == MissionState.NOT_STARTED
     assert f.c.arm(f.v.estimate(), 100.0).ok
     f.run(1)
-    assert f.c.executor.state == MissionState.ACTIVE and f.c.executor.seq == 1
+    assert f.c.mission_status.state == MissionState.ACTIVE and f.c.mission_status.seq == 1
     assert f.v.p[2] > TRUCK[2]
 
 
 def test_mission_start_while_running_does_not_restart():
     f = Flight()
-    f.c.executor.load(delivery_mission())
+    f.c.load_mission(delivery_mission())
     f.c.arm(f.v.estimate(), 100.0)
     f.c.set_mode(Mode.AUTO)
-    f.run(30, until=lambda f: f.c.executor.seq >= 2)
+    f.run(30, until=lambda f: f.c.mission_status.seq >= 2)
     assert f.c.start_mission(0).ok
-    assert f.c.executor.seq == 2
+    assert f.c.mission_status.seq == 2
 
 
 @pytest.mark.parametrize(
@@ -132,10 +127,10 @@ def test_disarm_in_flight_needs_force():
 
 
 def _fly_out(f: Flight):
-    f.c.executor.load(delivery_mission())
+    f.c.load_mission(delivery_mission())
     f.c.arm(f.v.estimate(), 100.0)
     f.c.set_mode(Mode.AUTO)
-    assert f.run(100, until=lambda f: f.c.executor.seq == 3 and f.v.p[1] > 0)
+    assert f.run(100, until=lambda f: f.c.mission_status.seq == 3 and f.v.p[1] > 0)
 
 
 def test_gcs_heartbeat_loss_brakes_then_returns_and_lands_in_wall_time():
@@ -172,7 +167,7 @@ def test_battery_reserve_returns_and_lands_on_the_truck():
 
 def test_geofence_breach_holds_then_returns_inside_and_lands():
     f = Flight(CommanderConfig(fence_hold_s=2.0))
-    f.c.executor.load([
+    f.c.load_mission([
         item(0, W, (0, 0), 0.0),
         item(1, mavlink.MAV_CMD_NAV_TAKEOFF, None, 12.0),
         item(2, W, (30, -20), 12.0),
@@ -201,9 +196,11 @@ def _dist_to_polyline(p, poly):
 def test_rtl_returns_along_the_flown_path_not_straight():
     f = Flight()
     _fly_out(f)
-    assert f.run(30, until=lambda f: type(_innermost(f.c.executor.task)).__name__ == "_TimedHold")
+    assert f.run(30, until=lambda f: f.c.phase == FlightPhase.HOLD)
     out_track = np.array(f.track)
-    path = f.c.trail.return_path(f.v.p)
+    assert f.c.set_mode(Mode.RTL).ok
+    f.run(0.02)
+    path = f.c.last_return.path_m  # no map: the trail as recorded, simplified
     # Densely sampled, the return path never leaves the flown track by more than the simplification.
     for a, b in zip(path[:-1], path[1:], strict=True):
         for s in np.linspace(0, 1, 20):
@@ -211,7 +208,6 @@ def test_rtl_returns_along_the_flown_path_not_straight():
     # ...where the straight line home would have cut the corner by metres.
     mid = (f.v.p + TRUCK) / 2
     assert _dist_to_polyline(mid, out_track[::10]) > 10
-    assert f.c.set_mode(Mode.RTL).ok
     assert f.run(300, until=_landed_on_truck)
 
 
@@ -263,7 +259,7 @@ def test_trail_simplification_and_loop_pruning():
 
 
 def test_takeoff_altitude_below_the_vehicle_is_a_height_above_the_launch_point():
-    from autopilot.mission import takeoff_target_z
+    from autopilot.tasks import takeoff_target_z
 
     assert takeoff_target_z(62.5, 52.5) == 62.5  # above home (the scenario origin)
     assert takeoff_target_z(2.5, 52.5) == 55.0  # MAVSDK's default 2.5 m from a 52.5 m truck

@@ -9,8 +9,8 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.messages import Estimate, GpsSample
-from autopilot.node import BatteryReading, Snapshot, VehicleNode
+from autopilot.messages import BatterySample, Estimate, GpsSample
+from autopilot.node import Snapshot, VehicleNode
 from autopilot.params import VEHICLE_PARAMS, ParamError, ParamServer, ParamSpec, ParamStore
 from protocol.scenario import scenario_from_dict
 
@@ -36,7 +36,7 @@ def _snap(t=10.0, yaw=0.0, pos=(100.0, 200.0, 30.0), vel=(1.0, 2.0, 3.0)):
     q = np.array([math.cos(yaw / 2), 0, 0, math.sin(yaw / 2)])
     est = Estimate(t, np.array(pos), np.array(vel), q, np.array([0.1, 0.2, 0.3]), 0.1, True)
     gps = GpsSample(t, np.array(pos), np.array(vel))
-    return Snapshot(t, est, gps, BatteryReading(16.0, 5.0, 80.0, 100.0, 3600.0), 40.0)
+    return Snapshot(t, est, gps, BatterySample(t, 16.0, 5.0, 80.0, 100.0, 3600.0), 40.0)
 
 
 def test_heartbeat_identity_and_armed_bit():
@@ -104,16 +104,16 @@ def test_mission_upload_rejects_an_unsupported_command_with_its_result():
     items = delivery_mission()
     items[2] = dataclasses.replace(items[2], command=M.MAV_CMD_NAV_LOITER_TURNS)
     assert _upload(node, items).type == M.MAV_MISSION_UNSUPPORTED
-    assert not c.executor.valid  # nothing stored
+    assert not c.mission_status.valid  # nothing stored
     assert _upload(node, delivery_mission()).type == M.MAV_MISSION_ACCEPTED
-    assert c.executor.valid and c.executor.total == 6
+    assert c.mission_status.valid and c.mission_status.total == 6
 
 
 def test_mission_set_current_is_answered_with_mission_current():
     node, c = _node()
     _upload(node, delivery_mission())
     out = node.handle(_msg(M.MAVLink_mission_set_current_message(1, 1, 3)), 0, 0)
-    assert out[0].get_type() == "MISSION_CURRENT" and out[0].seq == 3 and c.executor.seq == 3
+    assert out[0].get_type() == "MISSION_CURRENT" and out[0].seq == 3 and c.mission_status.seq == 3
 
 
 def test_param_store_types_ranges_and_protocol_indices():
@@ -139,15 +139,17 @@ def test_gains_and_failsafe_params_reach_the_controller_and_commander():
     from sitl.process import Vehicle
 
     v = Vehicle(scenario_from_dict(small_city()))
+    ap = v.autopilot
     v.set_param("PSC_POSXY_P", 1.7)
-    assert v.controller.gains.pos_xy_p == 1.7
-    v.set_param("FS_GCS_TIMEOUT", 3.0)
-    assert v.commander.cfg.gcs_timeout_s == 3.0
-    v.set_param("WP_RADIUS_M", 4.0)
-    assert v.executor.cfg.waypoint_radius_m == 4.0
+    assert ap.inner.controller.gains.pos_xy_p == 1.7
+    v.set_param("FENCE_ENABLE", 0)
+    sys_status = next(m for m in ap.telemetry(0.0, 0.0) if m.get_type() == "SYS_STATUS")
+    assert not sys_status.onboard_control_sensors_present & M.MAV_SYS_STATUS_GEOFENCE
+    v.set_param("WP_SPEED_MPS", 7.0)
+    assert ap.mission.cruise_speed_mps == 7.0
     with pytest.raises(ParamError, match="ATC_TILT_MAX"):
         v.set_param("ATC_TILT_MAX", 85.0)  # the controller's own validation refuses it
-    assert v.params.get("ATC_TILT_MAX") == v.controller.gains.tilt_max_deg == 35.0
+    assert ap.params.get("ATC_TILT_MAX") == ap.inner.controller.gains.tilt_max_deg == 35.0
 
 
 def test_gps_raw_int_without_a_fix_reports_the_fix_type_and_no_position():

@@ -10,19 +10,14 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.commander import CommanderConfig, Mode
-from autopilot.mission import (
-    BreadcrumbTrail,
-    ExecutorConfig,
-    MissionExecutor,
-    MissionState,
-    ReturnMap,
-    polyline_length_m,
-    shortcut_return,
-)
+from autopilot.mission import MissionState
+from autopilot.site import Site
+from autopilot.smart_rtl import BreadcrumbTrail, ReturnMap, plan_return, shortcut_return
+from protocol.geometry import polyline_length_m
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import Box, Truck
 
-from .kinematic import BOUNDS, ORIGIN, TRUCK, Flight, LineFollower, item
+from .kinematic import BOUNDS, ORIGIN, TRUCK, Flight, item
 
 W = mavlink.MAV_CMD_NAV_WAYPOINT
 RADIUS_M = 0.3 + 5.0
@@ -38,9 +33,8 @@ def _map(*boxes: Box) -> ReturnMap:
     return ReturnMap(ObstacleSet([*boxes, PAD]), BOUNDS, RADIUS_M)
 
 
-def _executor(return_map: ReturnMap | None) -> MissionExecutor:
-    return MissionExecutor(ORIGIN, LineFollower(), ExecutorConfig(), TRUCK, (1.5, 1.5), lambda h: [h],
-                           return_map=return_map)
+def _site(return_map: ReturnMap | None) -> Site:
+    return Site(ORIGIN, TRUCK, (1.5, 1.5), BOUNDS, return_map)
 
 
 def _record(corners) -> BreadcrumbTrail:
@@ -56,9 +50,9 @@ def _record(corners) -> BreadcrumbTrail:
 
 def _plan(corners, return_map):
     trail = _record(corners[:-1])
-    ex = _executor(return_map)
-    ex.return_path = trail.return_path
-    return ex.return_plan(np.asarray(corners[-1], dtype=float))
+    here = np.asarray(corners[-1], dtype=float)
+    site = _site(return_map)
+    return plan_return(trail.return_path(here), here, site.truck_m, site.ground_z_at, return_map)
 
 
 def _min_clearance_m(obstacles: ObstacleSet, a, b, step_m: float = 0.1) -> float:
@@ -192,16 +186,16 @@ def _long_multi_leg_mission():
 
 @pytest.mark.timeout(60)
 def test_battery_rtl_late_in_a_long_flight_returns_by_a_much_shorter_path():
-    f = Flight(CommanderConfig(battery_reserve_pct=5.0))
-    f.c.executor.return_map = _map(BUILDING)
-    f.c.executor.cruise_speed_mps = 10.0
-    f.c.executor.load(_long_multi_leg_mission())
+    f = Flight(CommanderConfig(battery_reserve_pct=5.0), site=_site(_map(BUILDING)))
+    assert f.c.mission_status.cruise_speed_mps == 10.0
+    mission = _long_multi_leg_mission()
+    f.c.load_mission(mission)
     assert f.c.arm(f.v.estimate(), 100.0).ok and f.c.set_mode(Mode.AUTO).ok
-    last_leg = len(f.c.executor.items) - 3  # the waypoint at (100, -60)
+    last_leg = len(mission) - 3  # the waypoint at (100, -60)
 
     def drain(f):
         f.battery = 100.0 - 0.25 * f.v.t  # 15 %/min
-        return f.c.executor.seq == last_leg and np.linalg.norm(f.v.p[:2] - (100, -60)) < 20.0
+        return f.c.mission_status.seq == last_leg and np.linalg.norm(f.v.p[:2] - (100, -60)) < 20.0
 
     assert f.run(600, until=drain)
     trail_m = polyline_length_m(f.track)
@@ -210,7 +204,7 @@ def test_battery_rtl_late_in_a_long_flight_returns_by_a_much_shorter_path():
     f.c.configure(replace(f.c.cfg, battery_reserve_pct=f.battery - 0.01))
     assert f.run(1.0, until=lambda f: drain(f) is not None and f.c.mode == Mode.RTL)
     assert f.c.failsafe == "battery"
-    plan = f.c.executor.last_return
+    plan = f.c.last_return
     assert plan is not None and not plan.budget_exhausted
     # The return path's own figures are what the ground station is told.
     texts = f.texts()
@@ -233,7 +227,7 @@ def test_battery_rtl_late_in_a_long_flight_returns_by_a_much_shorter_path():
     assert trail_m > 1500.0
     assert flown_back_m < 0.2 * trail_m and plan.length_m < 0.2 * plan.trail_length_m
     assert np.linalg.norm(f.v.p[:2] - TRUCK[:2]) < 0.5 and abs(f.v.p[2] - TRUCK[2]) < 0.05
-    assert f.c.executor.state != MissionState.ACTIVE
+    assert f.c.mission_status.state != MissionState.ACTIVE
     # The flown return kept the margin (less the point mass's small tracking error) from the building.
     city = ObstacleSet([BUILDING])
     assert min(city.clearance_m(p) for p in back[::5]) > RADIUS_M - 1.0

@@ -6,10 +6,10 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.commander import Mode
+from autopilot.vehicle import Mode
 from protocol.scenario import scenario_from_dict
 
-from .conftest import TRUCK, item, small_city
+from .conftest import TRUCK, arm_in_auto, command, item, small_city
 
 M = mavlink
 W = M.MAV_CMD_NAV_WAYPOINT
@@ -19,13 +19,10 @@ def _fly(items, max_s=300.0):
     from sitl.process import Vehicle
 
     v = Vehicle(scenario_from_dict(small_city()))
-    v.executor.load(items)
-    while not v.estimator.estimate().converged:
-        v.step(0.0)
-    assert v.commander.arm(v.estimator.estimate(), 100.0).ok
-    assert v.commander.set_mode(Mode.AUTO).ok
+    v.autopilot.load_mission(items)
+    arm_in_auto(v)
     track = []
-    while v.commander.armed and v.sim.t_s < max_s and not v.sim.crashed:
+    while v.autopilot.armed and v.sim.t_s < max_s and not v.sim.crashed:
         v.step(0.0)
         if v.k % 50 == 0:
             track.append(v.sim.x[0:3].copy())
@@ -39,8 +36,8 @@ def test_corners_with_a_tiny_acceptance_radius_are_rounded_and_passed():
     v, track = _fly([item(0, W, (0, 0)), item(1, M.MAV_CMD_NAV_TAKEOFF, None, 11),
                      item(2, W, (0, -40), 11, p2=0.1), item(3, W, (-40, -40), 11, p2=0.1),
                      item(4, W, (-40, 0), 11, p2=0.1), item(5, M.MAV_CMD_NAV_LAND, (0, 0))])
-    assert not v.commander.armed and v.sim.crash is None
-    assert "Mission complete" in [t for _, t in v.node.statustext_log]
+    assert not v.autopilot.armed and v.sim.crash is None
+    assert "Mission complete" in [t for _, t in v.autopilot.statustext_log]
     assert np.hypot(*(v.sim.x[:2] - np.array(TRUCK[:2]))) < 0.3
     # At cruise height it stayed near the square's sides (guidance's corner tolerance + tracking).
     corners = np.array([(0, 0), (0, -40), (-40, -40), (-40, 0), (0, 0)], dtype=float)
@@ -64,16 +61,15 @@ def test_rtl_back_along_an_out_and_back_spur_with_a_sharp_turn():
     from sitl.process import Vehicle
 
     v = Vehicle(scenario_from_dict(small_city()))
-    v.executor.load([item(0, W, (0, 0)), item(1, M.MAV_CMD_NAV_TAKEOFF, None, 11),
-                     item(2, W, (0, -30), 11), item(3, W, (25, -30), 11), item(4, W, (0, -27), 11, p1=1)])
-    while not v.estimator.estimate().converged:
+    v.autopilot.load_mission([item(0, W, (0, 0)), item(1, M.MAV_CMD_NAV_TAKEOFF, None, 11),
+                              item(2, W, (0, -30), 11), item(3, W, (25, -30), 11),
+                              item(4, W, (0, -27), 11, p1=1)])
+    arm_in_auto(v)
+    while v.autopilot.mission.state != M.MISSION_STATE_COMPLETE and v.sim.t_s < 200:
         v.step(0.0)
-    v.commander.arm(v.estimator.estimate(), 100.0)
-    v.commander.set_mode(Mode.AUTO)
-    while v.executor.state != 5 and v.sim.t_s < 200:
+    assert command(v, M.MAV_CMD_NAV_RETURN_TO_LAUNCH) == M.MAV_RESULT_ACCEPTED
+    assert v.autopilot.mode == Mode.RTL
+    while v.autopilot.armed and v.sim.t_s < 400:
         v.step(0.0)
-    assert v.commander.set_mode(Mode.RTL).ok
-    while v.commander.armed and v.sim.t_s < 400:
-        v.step(0.0)
-    assert not v.commander.armed and v.sim.crash is None
+    assert not v.autopilot.armed and v.sim.crash is None
     assert np.hypot(*(v.sim.x[:2] - np.array(TRUCK[:2]))) < 0.3

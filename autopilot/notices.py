@@ -1,0 +1,39 @@
+"""Notices: what the executor and the commander tell the node to report to the ground station."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+
+@dataclass(frozen=True)
+class StatusText:
+    severity: int
+    """MAV_SEVERITY_*."""
+    text: str
+
+
+@dataclass(frozen=True)
+class ItemReached:
+    seq: int
+
+
+@dataclass(frozen=True)
+class CurrentChanged:
+    seq: int
+
+
+@dataclass(frozen=True)
+class ParcelReleased:
+    seq: int
+    count: int
+    position_m: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
+class LandedAndDisarm:
+    """Touchdown detected at the end of a landing: the commander disarms."""
+
+
+Notice = StatusText | ItemReached | CurrentChanged | ParcelReleased | LandedAndDisarm
+
+__all__ = ["CurrentChanged", "ItemReached", "LandedAndDisarm", "Notice", "ParcelReleased", "StatusText"]

@@ -1,0 +1,259 @@
+"""Flight tasks: hold, timed hold, climb, follow a polyline, land, and a sequence of them.
+
+Each is a small object with ``update(t_s, estimate) -> (Setpoint, done)`` and
+a public ``phase`` (what the vehicle is doing, for EXTENDED_SYS_STATE and the
+benchmarks); the mission executor chains them per mission item and the
+commander uses them for BRAKE / LOITER / GUIDED / RTL / LAND. Pure logic:
+positions in local ENU metres, times in simulated seconds.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from enum import Enum
+from typing import Protocol
+
+import numpy as np
+
+from autopilot.messages import Estimate, Setpoint
+
+
+class FlightPhase(Enum):
+    """What the vehicle is doing, as a caller may ask (the task classes stay private to their users)."""
+
+    ON_GROUND = "on_ground"
+    TAKEOFF = "takeoff"
+    CRUISE = "cruise"
+    """Following a path (or a vertical move that is not a takeoff)."""
+    HOLD = "hold"
+    """Holding a position: BRAKE, LOITER, GUIDED, or a mission waypoint's hold time."""
+    LANDING = "landing"
+
+
+class FlightTask(Protocol):
+    phase: FlightPhase
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]: ...
+
+
+class LandingLimits(Protocol):
+    """The landing speeds a LandTask flies (the executor's configuration provides them)."""
+
+    land_speed_mps: float
+    land_final_speed_mps: float
+    land_slow_height_m: float
+    touchdown_time_s: float
+
+
+class PathFollower(Protocol):
+    """Turns a segment of the path into a setpoint (cross-track control, slowing for turns)."""
+
+    def setpoint(
+        self,
+        estimate: Estimate,
+        start_m: np.ndarray,
+        end_m: np.ndarray,
+        next_m: np.ndarray | None,
+        speed_mps: float,
+    ) -> Setpoint:
+        """``next_m`` is the point after ``end_m`` (None: stop at ``end_m``)."""
+        ...
+
+    # Optional: ``reached(estimate, start_m, end_m, next_m, speed_mps) -> bool`` says a corner
+    # has been rounded; a PathTask then moves on even outside its acceptance radius.
+
+
+def takeoff_target_z(altitude_m: float, z_now_m: float) -> float:
+    """Where NAV_TAKEOFF climbs to: its altitude above home, at least 1 m above here.
+
+    An altitude below where the vehicle stands cannot mean "above home" (home is
+    the scenario origin, the truck may stand higher), so it is taken as a height
+    above the launch point, as a pilot asking MAVSDK for 2.5 m means it.
+    """
+    if altitude_m < z_now_m:
+        return z_now_m + max(altitude_m, 1.0)
+    return max(altitude_m, z_now_m + 1.0)
+
+
+def yaw_towards(a: np.ndarray, b: np.ndarray, default: float) -> float:
+    d = b[:2] - a[:2]
+    if float(np.hypot(d[0], d[1])) < 0.5:
+        return default
+    return math.atan2(d[1], d[0])
+
+
+class HoldTask:
+    """Hold a position (BRAKE, LOITER, GUIDED). Never done by itself."""
+
+    phase = FlightPhase.HOLD
+
+    def __init__(self, position_m: np.ndarray, yaw_rad: float):
+        self.position_m = np.array(position_m, dtype=float)
+        self.yaw_rad = yaw_rad
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        return Setpoint(self.position_m.copy(), yaw_rad=self.yaw_rad), False
+
+
+class TimedHoldTask(HoldTask):
+    """Hold a position until ``until_s`` (a waypoint's hold time)."""
+
+    def __init__(self, position_m: np.ndarray, yaw_rad: float, until_s: float):
+        super().__init__(position_m, yaw_rad)
+        self.until_s = until_s
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        sp, _ = super().update(t_s, estimate)
+        return sp, t_s >= self.until_s
+
+
+class ClimbTask:
+    """Vertical climb (or descent) at ``speed_mps`` to ``target_z_m`` over a fixed point."""
+
+    def __init__(self, xy_m: np.ndarray, start_z_m: float, target_z_m: float, speed_mps: float,
+                 yaw_rad: float, tolerance_m: float, t0_s: float):
+        self.xy = np.array(xy_m[:2], dtype=float)
+        self.z0, self.z1 = float(start_z_m), float(target_z_m)
+        self.speed = speed_mps
+        self.yaw = yaw_rad
+        self.tol = tolerance_m
+        self.t0 = t0_s
+
+    @property
+    def phase(self) -> FlightPhase:
+        return FlightPhase.TAKEOFF if self.z1 > self.z0 else FlightPhase.CRUISE
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        # A moving setpoint with a feed-forward velocity: a smooth climb, not a step.
+        dz = self.z1 - self.z0
+        travelled = min(abs(dz), self.speed * max(0.0, t_s - self.t0))
+        z = self.z0 + math.copysign(travelled, dz)
+        vz = 0.0 if travelled >= abs(dz) else math.copysign(self.speed, dz)
+        sp = Setpoint(np.array([self.xy[0], self.xy[1], z]), np.array([0.0, 0.0, vz]), yaw_rad=self.yaw)
+        done = travelled >= abs(dz) and abs(float(estimate.position_m[2]) - self.z1) < self.tol
+        return sp, done
+
+
+class PathTask:
+    """Follow a polyline; done within ``final_radius_m`` of the last point below ``final_speed_mps``."""
+
+    phase = FlightPhase.CRUISE
+
+    def __init__(self, points: Sequence[np.ndarray], follower: PathFollower, speed_mps: float,
+                 radius_m: float, final_radius_m: float, final_speed_mps: float = math.inf,
+                 next_after_m: np.ndarray | None = None, yaw_rad: float = 0.0):
+        self.points = [np.array(p, dtype=float) for p in points]
+        if len(self.points) < 2:
+            self.points = [self.points[0], self.points[0]]
+        self.follower = follower
+        self.speed = speed_mps
+        self.radius = radius_m
+        self.final_radius = final_radius_m
+        self.final_speed = final_speed_mps
+        self.next_after = next_after_m
+        self.i = 0
+        self.yaw = yaw_rad
+        self._reached = getattr(follower, "reached", None)
+
+    def _advance(self, estimate: Estimate, p: np.ndarray) -> None:
+        # Next segment when inside the radius of this segment's end, past it along-track, or
+        # (guidance) round its corner: a sharp turn's fillet never comes near the vertex.
+        while self.i < len(self.points) - 2:
+            a, b, c = self.points[self.i], self.points[self.i + 1], self.points[self.i + 2]
+            ab = b - a
+            L2 = float(ab @ ab)
+            past = L2 > 0 and float((p - a) @ ab) / L2 >= 1.0
+            if (past or float(np.linalg.norm(p - b)) <= self.radius
+                    or (self._reached is not None and self._reached(estimate, a, b, c, self.speed))):
+                self.i += 1
+            else:
+                break
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        p = np.asarray(estimate.position_m, dtype=float)
+        self._advance(estimate, p)
+        a, b = self.points[self.i], self.points[self.i + 1]
+        last = self.i == len(self.points) - 2
+        nxt = self.next_after if last else self.points[self.i + 2]
+        sp = self.follower.setpoint(estimate, a, b, nxt, self.speed)
+        if not last:
+            return sp, False
+        if nxt is not None and self._reached is not None and self._reached(estimate, a, b, nxt, self.speed):
+            # A corner the path rounds (a fillet may pass farther from the vertex than a small radius).
+            return sp, True
+        done = (
+            float(np.linalg.norm(p - b)) <= self.final_radius
+            and float(np.linalg.norm(estimate.velocity_mps)) <= self.final_speed
+        )
+        return sp, done
+
+
+class LandTask:
+    """Vertical descent over ``xy_m``; done on touchdown (descent stalled while commanded).
+
+    The vehicle cannot see the ground, so touchdown is what a land detector
+    sees: a descent commanded for ``touchdown_time_s`` with the estimated
+    vertical speed near zero, after the descent had a chance to start.
+    """
+
+    phase = FlightPhase.LANDING
+
+    def __init__(self, xy_m: np.ndarray, ground_z_m: float, limits: LandingLimits, yaw_rad: float,
+                 t0_s: float, start_z_m: float):
+        self.xy = np.array(xy_m[:2], dtype=float)
+        self.ground_z = ground_z_m
+        self.cfg = limits
+        self.yaw = yaw_rad
+        self.t0 = t0_s
+        self.z_sp = float(start_z_m)
+        self.t_last = t0_s
+        self.stall_since: float | None = None
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        dt = max(0.0, t_s - self.t_last)
+        self.t_last = t_s
+        z = float(estimate.position_m[2])
+        height = z - self.ground_z
+        v = self.cfg.land_speed_mps if height > self.cfg.land_slow_height_m else self.cfg.land_final_speed_mps
+        # The setpoint leads the vehicle by at most 1 m so it cannot wind far into the ground.
+        self.z_sp = max(self.z_sp - v * dt, z - 1.0)
+        sp = Setpoint(np.array([self.xy[0], self.xy[1], self.z_sp]), np.array([0.0, 0.0, -v]),
+                      yaw_rad=self.yaw)
+        vz = float(estimate.velocity_mps[2])
+        stalled = abs(vz) < 0.1 and t_s - self.t0 > 2.0
+        if stalled:
+            if self.stall_since is None:
+                self.stall_since = t_s
+        else:
+            self.stall_since = None
+        done = self.stall_since is not None and t_s - self.stall_since >= self.cfg.touchdown_time_s
+        return sp, done
+
+
+class SequenceTask:
+    """Run tasks one after another; done when the last is."""
+
+    def __init__(self, factories: Sequence[Callable[[float, Estimate], FlightTask]]):
+        self.factories = list(factories)
+        self.task: FlightTask | None = None
+
+    @property
+    def phase(self) -> FlightPhase:
+        """The running task's phase (before the first update: cruising towards it)."""
+        return self.task.phase if self.task is not None else FlightPhase.CRUISE
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        while True:
+            if self.task is None:
+                self.task = self.factories.pop(0)(t_s, estimate)
+            sp, done = self.task.update(t_s, estimate)
+            if not done:
+                return sp, False
+            if not self.factories:
+                return sp, True
+            self.task = None
+
+
+__all__ = ["ClimbTask", "FlightPhase", "FlightTask", "HoldTask", "LandTask", "LandingLimits", "PathFollower",
+           "PathTask", "SequenceTask", "TimedHoldTask", "takeoff_target_z", "yaw_towards"]
