@@ -19,7 +19,6 @@ machine is shared, so compare medians of several invocations.
 from __future__ import annotations
 
 import argparse
-import csv
 import json
 import math
 import statistics
@@ -31,29 +30,12 @@ import numpy as np
 
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError
+from gcs.planning.study_data import BEST_KNOWN_M, LEGS, STUDY_RESULTS_CSV, load_study_results
 
-STUDY_RESULTS_CSV = Path(__file__).resolve().parent / "planning" / "study_results.csv"
+__all__ = ["BEST_KNOWN_M", "LEGS", "STUDY_RESULTS_CSV", "load_study_results", "run_benchmark", "main"]
+
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "missions" / "manhattan.toml"
-LEGS = ("S->G1", "G1->G2", "G2->G3", "G3->G4", "G4->G5")
-BEST_KNOWN_M = {"S->G1": 422.8, "G1->G2": 310.4, "G2->G3": 1495.5, "G3->G4": 2658.1, "G4->G5": 2056.5}
-"""Best paths known, buildings solid to the ground, no margin (../shared/city/README.md)."""
 SAMPLERS = ("funnel", "uniform")
-
-
-def load_study_results(path: Path = STUDY_RESULTS_CSV) -> dict[str, dict[str, list[dict]]]:
-    """{sampler: {leg: [ {planning_time_s, tree_nodes, iterations}, ... one per run ]}}."""
-    out: dict[str, dict[str, list[dict]]] = {s: {leg: [] for leg in LEGS} for s in SAMPLERS}
-    with path.open(encoding="utf-8") as fh:
-        rows = csv.DictReader(line for line in fh if not line.startswith("#"))
-        for r in rows:
-            out[r["sampler"]][r["leg"]].append(
-                {
-                    "planning_time_s": float(r["planning_time_s"]),
-                    "tree_nodes": int(r["tree_nodes"]),
-                    "iterations": int(r["iterations"]),
-                }
-            )
-    return out
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

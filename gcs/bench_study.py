@@ -42,9 +42,9 @@ from pathlib import Path
 import numpy as np
 import tomli_w
 
-from gcs.bench_planner import LEGS, load_study_results
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError
+from gcs.planning.study_data import LEGS, load_study_results
 
 STUDY_CONFIG = PlannerConfig(
     funnel_density="study",
