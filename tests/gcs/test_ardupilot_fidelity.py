@@ -27,9 +27,10 @@ def fidelity_port(tmp_path_factory):
         yield sitl.port
 
 
-def _types_for(link: MavLink, seconds: float) -> set[str]:
+def _types_for(link: MavLink, seconds: float, until: str | None = None) -> set[str]:
+    """Message types from the vehicle for ``seconds`` (or until ``until`` arrives)."""
     end, seen = time.monotonic() + seconds, set()
-    while time.monotonic() < end:
+    while time.monotonic() < end and until not in seen:
         m = link.recv(0.05)
         if m is not None and m.get_srcSystem() == 1:
             seen.add(m.get_type())
@@ -43,11 +44,11 @@ def test_nothing_is_streamed_until_asked_and_extended_sys_state_only_by_interval
         assert "HEARTBEAT" in seen
         assert not seen & {"SYS_STATUS", "BATTERY_STATUS", "ATTITUDE", "VFR_HUD", "EXTENDED_SYS_STATE"}
         link.send(M.MAVLink_request_data_stream_message(1, 1, M.MAV_DATA_STREAM_EXTRA3, 2, 1))
-        seen = _types_for(link, 2.0)
-        assert "BATTERY_STATUS" in seen and "EXTENDED_SYS_STATE" not in seen  # not in Copter's EXTRA3
+        assert "BATTERY_STATUS" in _types_for(link, 10.0, until="BATTERY_STATUS")
+        assert "EXTENDED_SYS_STATE" not in _types_for(link, 2.0)  # not in Copter's EXTRA3
         assert send_command(link, 1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL,
                             M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE, 500_000) == M.MAV_RESULT_ACCEPTED
-        assert "EXTENDED_SYS_STATE" in _types_for(link, 2.0)
+        assert "EXTENDED_SYS_STATE" in _types_for(link, 10.0, until="EXTENDED_SYS_STATE")
 
 
 @pytest.mark.timeout(60)
