@@ -67,6 +67,16 @@ def _size_range(text: str) -> tuple[int, int]:
     return a, b
 
 
+def _count(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: a whole number, at least 1")
+    return v
+
+
 def _probability(text: str) -> float:
     try:
         v = float(text)
@@ -110,7 +120,7 @@ def faults_from_args(args):
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from missions import MANHATTAN
 
-    p.add_argument("--uploads", type=int, default=20, metavar="N", help="missions to upload (default 20)")
+    p.add_argument("--uploads", type=_count, default=20, metavar="N", help="missions to upload (default 20)")
     p.add_argument("--items", type=_size_range, default=(50, 700), metavar="N|MIN-MAX",
                    help="items per mission, uniform in MIN-MAX (default 50-700)")
     add_fault_arguments(p)
@@ -125,7 +135,6 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from gcs.cli import EXIT_INPUT, CliError, make_out_dir
     from gcs.demo import SitlProcess
     from gcs.fly import GroundStation, LinkConfig, VehicleError
     from gcs.readback import compare_readback
@@ -133,10 +142,12 @@ def run(args) -> int:
     from protocol.relay import UdpRelay
     from protocol.scenario import load_scenario
 
-    if args.uploads < 1:
-        raise CliError(f"--uploads {args.uploads}: at least 1", EXIT_INPUT)
     scenario = load_scenario(args.scenario)
-    out = make_out_dir(Path(args.out))
+    out = Path(args.out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as e:
+        raise OSError(e.errno, f"--out {out}: could not create the output folder: {e.strerror}") from None
     faults = faults_from_args(args)
     rng = random.Random(args.seed)
     lat0, lon0, _ = scenario.home.to_int(scenario.truck.position_m)

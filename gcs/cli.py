@@ -169,6 +169,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--telemetry-hz", type=positive_float, default=100.0,
                     help="most telemetry messages per stream per wall second from the sitl (default 100; "
                     "more gives a denser flown track when the simulation runs fast)")
+    sp.add_argument("--ardupilot-fidelity", action="store_true",
+                    help="start the sitl in its ArduPilot fidelity mode (sitl --ardupilot-fidelity: no "
+                    "telemetry until asked, missions read back as ArduCopter stores them)")
     sp.add_argument("--json", action="store_true", help="print the report as JSON")
     sp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
                     help="give up after this many wall seconds (default 1800)")
@@ -596,6 +599,8 @@ def cmd_demo(args) -> int:
     t0 = time.monotonic()
     mission = _plan_for_flight(args, scenario, out)  # before starting a vehicle: fail fast
     extra = ["--telemetry-wall-hz", f"{args.telemetry_hz:g}"]
+    if args.ardupilot_fidelity:
+        extra.append("--ardupilot-fidelity")
     if args.signing_key is not None:
         extra += ["--signing-key", _sitl_signing_spec(args.signing_key)]
     sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,

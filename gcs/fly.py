@@ -68,7 +68,8 @@ class LinkConfig:
     heartbeat_timeout_s: float = 10.0
     """How long to wait for the vehicle's first HEARTBEAT."""
     command_timeout_s: float = 1.5
-    command_retries: int = 3
+    command_retries: int = 5
+    """Re-sends of a command without COMMAND_ACK (6 tries: through 30 % loss each way 1.8 % fail)."""
     transfer_stall_s: float = 8.0
     """A mission transfer without progress for this long is given up (and started again)."""
     transfer_attempts: int = 3
@@ -112,6 +113,8 @@ class GroundStation:
         self.rtt = RetransmitTimer()
         """The link's round trip as the mission transfers measure it (shared by all of them)."""
         self.vehicle: Vehicle | None = None
+        self.notify: Callable[[str], None] | None = None
+        """Where re-sends of commands are told (stderr in the CLI): a slow link is never silent."""
         self.timesync = TimeSync()
         """Answers the vehicle's TIMESYNC requests; ours give the link's round trip and clock offset."""
         self.landed_state_available: bool | None = None
@@ -289,7 +292,7 @@ class GroundStation:
             with self._link_errors():
                 result = send_command(self.link, v.system_id, v.component_id, command, *params,
                                       timeout_s=c.command_timeout_s,
-                                      retries=self._retries(c.command_retries))
+                                      retries=self._retries(c.command_retries), notify=self.notify)
         except CommandTimeoutError as e:
             raise VehicleError(f"no answer to {what}: {e}{self.signing_hint()}") from None
         if result != mavlink.MAV_RESULT_ACCEPTED:
@@ -448,6 +451,8 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
     Ctrl-C during the flight sends RTL and keeps monitoring until the vehicle lands.
     """
     status = status or (lambda s, f=False: None)
+    if gs.notify is None:
+        gs.notify = log
     gs.send_timesync()
     gs.request_streams(log)
     log(f"uploading {len(mission.items)} mission items")

@@ -27,6 +27,7 @@ received COMMAND_LONG/COMMAND_INT, addressed to its sender.
 from __future__ import annotations
 
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -174,11 +175,13 @@ class CommandSender:
 def send_command(link: Any, target_system: int, target_component: int, command: int,
                  *params: float, timeout_s: float = 1.0, retries: int = 3, use_int: bool = False,
                  frame: int = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT,
-                 in_progress_timeout_s: float = 10.0) -> int:
+                 in_progress_timeout_s: float = 10.0,
+                 notify: Callable[[str], None] | None = None) -> int:
     """Send a command and return the vehicle's MAV_RESULT; raise CommandTimeoutError if none.
 
     With ``use_int`` it goes as COMMAND_INT: params 5 and 6 become the integer
-    ``x``/``y`` (1e-7 degrees in global frames) and param 7 ``z``.
+    ``x``/``y`` (1e-7 degrees in global frames) and param 7 ``z``.  ``notify``
+    hears each re-send ("no COMMAND_ACK for ... after 1.0 s, sending it again (2/4)").
     """
     if use_int:
         p = list(params) + [0.0] * (7 - len(params))
@@ -196,7 +199,12 @@ def send_command(link: Any, target_system: int, target_component: int, command: 
             msg_in = sub.recv(0.02)
             now = time.monotonic()
             out = op.handle(msg_in, now) if msg_in is not None else []
-            for m in out + op.poll(now):
+            tries = op.tries
+            out += op.poll(now)
+            if notify is not None and op.tries > tries:
+                notify(f"no COMMAND_ACK for {op.name} after {timeout_s:g} s, sending it again "
+                       f"({op.tries}/{retries + 1})")
+            for m in out:
                 link.send(m)
     if op.result is None:
         raise CommandTimeoutError(op.error or f"no COMMAND_ACK for {op.name}")

@@ -459,7 +459,11 @@ class MavLink:
 
     def _read_datagram(self) -> bytes:
         try:
-            data = self._conn.recv()  # mavudp.recv also records the peer for replies
+            # mavudp.recv adds a new peer to the set mavudp.write iterates while sending: under
+            # the send lock, or a send from another thread dies of "Set changed size during
+            # iteration" (the sitl's loop did, once it had heard many ground stations).
+            with self._lock:
+                data = self._conn.recv()
         except OSError as e:
             if e.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED, errno.EMSGSIZE):
                 return b""

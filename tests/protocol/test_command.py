@@ -156,8 +156,12 @@ def test_send_command_over_udp_retries_and_returns_the_result(use_int):
     vehicle = AckingVehicle(drop=2, result=mavlink.MAV_RESULT_TEMPORARILY_REJECTED)
     try:
         with MavLink.connect("127.0.0.1", vehicle.link.local_port) as gcs:
-            result = send_command(gcs, 1, 1, ARM, 1, timeout_s=0.15, retries=3, use_int=use_int)
+            notes = []
+            result = send_command(gcs, 1, 1, ARM, 1, timeout_s=0.15, retries=3, use_int=use_int,
+                                  notify=notes.append)
         assert result == mavlink.MAV_RESULT_TEMPORARILY_REJECTED
+        assert notes == [f"no COMMAND_ACK for MAV_CMD_COMPONENT_ARM_DISARM after 0.15 s, sending it again "
+                         f"({k}/4)" for k in (2, 3)]
         if not use_int:
             assert [m.confirmation for m in vehicle.seen] == [0, 1, 2]
     finally:

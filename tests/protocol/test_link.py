@@ -339,3 +339,47 @@ def test_signing_key_from_a_raw_file_a_passphrase_file_or_the_environment(tmp_pa
         load_signing_key(path=tmp_path / "missing.key")
     with pytest.raises(ValueError, match="32 bytes"):
         SigningConfig(b"short")
+
+
+@pytest.mark.timeout(30)
+def test_sending_while_new_peers_arrive_never_fails():
+    """The listening side adds each new peer to the set it sends to: a send racing with that
+    must not fail (the sitl's loop once died of it after many ground stations had connected)."""
+    import socket as _socket
+    import threading as _threading
+
+    from pymavlink.dialects.v20 import ardupilotmega as _m
+
+    vehicle = MavLink.listen("127.0.0.1", 0, source_system=1, source_component=1)
+    packer = _m.MAVLink(None, srcSystem=255, srcComponent=190)
+    hello = _m.MAVLink_heartbeat_message(6, 8, 0, 0, 4, 3).pack(packer)
+    errors: list[BaseException] = []
+    stop = _threading.Event()
+
+    def spam():
+        msg = _m.MAVLink_heartbeat_message(2, 3, 0, 0, 4, 3)
+        while not stop.is_set():
+            try:
+                vehicle.send(msg)
+            except Exception as e:  # noqa: BLE001 - any failure is the bug
+                errors.append(e)
+                return
+
+    t = _threading.Thread(target=spam)
+    t.start()
+    peers = []
+    try:
+        for _ in range(400):
+            s = _socket.socket(_socket.AF_INET, _socket.SOCK_DGRAM)
+            s.bind(("127.0.0.1", 0))
+            s.sendto(hello, ("127.0.0.1", vehicle.local_port))
+            peers.append(s)
+        time.sleep(0.3)
+    finally:
+        stop.set()
+        t.join()
+        vehicle.close()
+        for s in peers:
+            s.close()
+    assert errors == []
+    assert len(peers) == 400
