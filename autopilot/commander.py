@@ -34,6 +34,7 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 
 import numpy as np
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import Estimate, Setpoint
@@ -54,17 +55,12 @@ from protocol.flight_model import FlightModel
 from protocol.geometry import yaw_from_quaternion
 from protocol.mission_items import MissionItem
 
+_ACM_NUMBER = {name: number for number, name in mavutil.mode_mapping_acm.items()}
 
-class Mode(IntEnum):
-    """ArduCopter custom_mode numbers (the identity both MAVProxy and MAVSDK can drive)."""
-
-    STABILIZE = 0
-    AUTO = 3
-    GUIDED = 4
-    LOITER = 5
-    RTL = 6
-    LAND = 9
-    BRAKE = 17
+Mode = IntEnum("Mode", {name: _ACM_NUMBER[name] for name in
+                        ("STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND", "BRAKE")})
+"""The ArduCopter modes this vehicle flies, numbered as pymavlink's ``mode_mapping_acm``
+(the identity both MAVProxy and MAVSDK can drive)."""
 
 
 class Motors(IntEnum):

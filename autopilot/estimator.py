@@ -65,6 +65,7 @@ from numba import njit
 from autopilot.messages import BaroSample, Estimate, GpsSample, ImuSample, MagSample
 from protocol.airframe import GRAVITY_MPS2
 from protocol.geodesy import GeoOrigin, GeoPoint
+from protocol.geometry import matrix_to_quaternion, quaternion_to_matrix, yaw_from_quaternion
 
 # Nominal state vector layout (one float64 array so the numba kernels take few arguments).
 _P, _V, _Q, _BA, _BG, _BB = 0, 3, 6, 10, 13, 16
@@ -225,49 +226,6 @@ def rotate(q, v, inverse):
     return out
 
 
-def quaternion_to_matrix(q) -> np.ndarray:
-    """Body -> world rotation matrix of ``[w, x, y, z]``."""
-    w, x, y, z = (float(v) for v in q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
-    """Rotation matrix -> ``[w, x, y, z]`` with w >= 0 (Shepperd's method)."""
-    t = R[0, 0] + R[1, 1] + R[2, 2]
-    if t > 0.0:
-        r = math.sqrt(1.0 + t)
-        q = [
-            0.5 * r,
-            (R[2, 1] - R[1, 2]) / (2 * r),
-            (R[0, 2] - R[2, 0]) / (2 * r),
-            (R[1, 0] - R[0, 1]) / (2 * r),
-        ]
-    else:
-        i = int(np.argmax(np.diag(R)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        r = math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 1e-300))
-        q = [0.0, 0.0, 0.0, 0.0]
-        q[0] = (R[k, j] - R[j, k]) / (2 * r)
-        q[1 + i] = 0.5 * r
-        q[1 + j] = (R[j, i] + R[i, j]) / (2 * r)
-        q[1 + k] = (R[k, i] + R[i, k]) / (2 * r)
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return q if q[0] >= 0 else -q
-
-
-def yaw_of(q) -> float:
-    """ENU yaw (0 = east, counter-clockwise) of the body x axis."""
-    w, x, y, z = (float(v) for v in q)
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
-
-
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -371,7 +329,7 @@ def estimation_error(truth: _HasPose, estimate: _HasPose) -> EstimationError:
         vertical_m=float(abs(dp[2])),
         velocity_mps=float(np.linalg.norm(dv)),
         attitude_rad=2.0 * math.acos(min(1.0, dot)),
-        yaw_rad=_wrap(yaw_of(qe) - yaw_of(qt)),
+        yaw_rad=_wrap(yaw_from_quaternion(qe) - yaw_from_quaternion(qt)),
     )
 
 
@@ -635,8 +593,9 @@ class Estimator:
         W = np.column_stack([north_w, np.cross(up_w, north_w), up_w])
         q = matrix_to_quaternion(W @ B.T)
         if p.initial_yaw_rad is not None and not np.allclose(north_b, [1.0, 0.0, 0.0]):
-            # the horizontal axis we used was not body x: correct so yaw_of(q) is the given yaw
-            q = matrix_to_quaternion(_rot_z(_wrap(p.initial_yaw_rad - yaw_of(q))) @ quaternion_to_matrix(q))
+            # the horizontal axis we used was not body x: correct so yaw_from_quaternion(q) is the given yaw
+            turn = _rot_z(_wrap(p.initial_yaw_rad - yaw_from_quaternion(q)))
+            q = matrix_to_quaternion(turn @ quaternion_to_matrix(q))
         s = self._s
         s[:] = 0.0
         s[_P : _P + 3] = gps.position_m + gps.velocity_mps * max(0.0, self._t_last_imu - gps.t_s)

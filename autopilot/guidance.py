@@ -44,6 +44,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from autopilot.messages import Estimate, Setpoint
+from protocol.geometry import yaw_from_quaternion
 
 Vec = tuple[float, float, float]
 
@@ -335,8 +336,7 @@ class Guidance:
         if horiz >= pr.yaw_min_horizontal:
             self._yaw = math.atan2(tangent[1], tangent[0])
         elif self._yaw is None:
-            q = estimate.quaternion
-            self._yaw = math.atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] ** 2 + q[3] ** 2))
+            self._yaw = yaw_from_quaternion(estimate.quaternion)
         return Setpoint(np.array(point), np.array((tangent[0] * v, tangent[1] * v, tangent[2] * v)),
                         np.array(acc_ff), float(self._yaw))
 

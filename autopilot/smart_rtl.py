@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from protocol.geometry import polyline_length_m
+from protocol.geometry import greedy_shortcut, in_free_box, polyline_length_m
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import Bounds, Scenario
 
@@ -199,17 +199,15 @@ class ReturnMap:
     def segment_free(self, a: Sequence[float], b: Sequence[float]) -> bool:
         r = self.radius_m
         lo, hi = self.bounds.min_m, self.bounds.max_m
-        ground = max(lo[2], 0.0)
-        for p in (a, b):
-            if not (lo[0] + r <= p[0] <= hi[0] - r and lo[1] + r <= p[1] <= hi[1] - r
-                    and ground + r < p[2] <= hi[2] - r):
-                return False
+        lo = (lo[0], lo[1], max(lo[2], 0.0))  # the ground is z = 0
+        if not (in_free_box(a, lo, hi, r) and in_free_box(b, lo, hi, r)):
+            return False
         return self.obstacles.segment_free(a, b, r)
 
 
 def shortcut_return(points: Sequence[Sequence[float]], segment_free: Callable[[tuple, tuple], bool],
                     max_queries: int, candidates: int = 8) -> tuple[np.ndarray, int, bool]:
-    """Greedy shortcut of a polyline: from each kept point jump to the farthest point seen free.
+    """Greedy shortcut of a polyline (:func:`protocol.geometry.greedy_shortcut`) on a query budget.
 
     ``points`` runs from here to home along the trail; the result keeps both
     ends and a subsequence of the points between, so where no shortcut is
@@ -231,24 +229,23 @@ def shortcut_return(points: Sequence[Sequence[float]], segment_free: Callable[[t
     if n <= 2:
         return np.asarray(pts, dtype=float).reshape(-1, 3), 0, False
     queries = 0
+    exhausted = False
 
     def free(i: int, j: int) -> bool:
         nonlocal queries
         queries += 1
         return segment_free(pts[i], pts[j])
 
-    keep = [0]
-    i = 0
-    exhausted = False
-    while i < n - 2:
+    def farthest_free(i: int) -> int:
+        nonlocal exhausted
+        if i >= n - 2:
+            return i + 1
         if queries >= max_queries:
-            exhausted = True
-            break
+            exhausted = True  # the rest of the trail is kept as it is
+            return i + 1
         best = i + 1
         if not free(i, i):  # this point sits inside the margin: follow the trail out
-            keep.append(best)
-            i = best
-            continue
+            return best
         left = n - 2 - i  # points strictly between here and the end
         if left <= (max_queries - queries) // 2:
             # Budget to spare: the exact farthest free point, scanning back from the end.
@@ -256,31 +253,30 @@ def shortcut_return(points: Sequence[Sequence[float]], segment_free: Callable[[t
                 if queries >= max_queries:
                     break
                 if free(i, j):
-                    best = j
-                    break
-        elif queries < max_queries and free(i, n - 1):
-            best = n - 1
-        else:
-            # Farthest-first candidates; hi is the nearest blocked point beyond the best free one.
-            step = max(1, (n - 1 - (i + 1)) // candidates)
-            hi = n - 1
-            for j in range(n - 1 - step, i + 1, -step):
-                if queries >= max_queries:
-                    break
-                if free(i, j):
-                    best = j
-                    break
-                hi = j
-            while hi - best > 1 and queries < max_queries:
-                mid = (best + hi) // 2
-                if free(i, mid):
-                    best = mid
-                else:
-                    hi = mid
-        keep.append(best)
-        i = best
-    keep.extend(range(keep[-1] + 1, n))
-    return np.asarray([pts[k] for k in keep], dtype=float), queries, exhausted
+                    return j
+            return best
+        if queries < max_queries and free(i, n - 1):
+            return n - 1
+        # Farthest-first candidates; hi is the nearest blocked point beyond the best free one.
+        step = max(1, (n - 1 - (i + 1)) // candidates)
+        hi = n - 1
+        for j in range(n - 1 - step, i + 1, -step):
+            if queries >= max_queries:
+                break
+            if free(i, j):
+                best = j
+                break
+            hi = j
+        while hi - best > 1 and queries < max_queries:
+            mid = (best + hi) // 2
+            if free(i, mid):
+                best = mid
+            else:
+                hi = mid
+        return best
+
+    path = greedy_shortcut(pts, None, farthest_free)
+    return np.asarray(path, dtype=float), queries, exhausted
 
 
 @dataclass(frozen=True)

@@ -29,6 +29,7 @@ from gcs.mission_builder import Mission
 from gcs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
 from gcs.tlog import TlogWriter
 from protocol.command import CommandTimeoutError, mav_result_name, send_command
+from protocol.geometry import polyline_length_m
 from protocol.link import GCS_HEARTBEAT, MavLink, SigningConfig
 from protocol.mission_client import MissionTransferError, download_mission, upload_mission
 from protocol.mission_items import MissionItem
@@ -302,7 +303,7 @@ def distance_to_go_m(mission: Mission, seq: int | None, pos: np.ndarray | None) 
     if not ahead:
         return leg.index, 0.0
     pts = np.vstack([pos] + ahead)
-    return leg.index, float(np.sum(np.linalg.norm(np.diff(pts, axis=0), axis=1)))
+    return leg.index, polyline_length_m(pts)
 
 
 def status_line(mission: Mission, rec: FlightRecorder) -> str:

@@ -17,7 +17,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from matplotlib.patches import Polygon, Rectangle  # noqa: E402
 
-from protocol.obstacles import load_mesh_triangles, rpy_to_matrix  # noqa: E402
+from protocol.geometry import rpy_deg_to_matrix  # noqa: E402
+from protocol.obstacles import load_mesh_triangles  # noqa: E402
 from protocol.scenario import Box, MeshObstacle, Obstacle, OrientedBox  # noqa: E402
 
 
@@ -30,7 +31,7 @@ def _corners(o: Obstacle) -> np.ndarray:
         h = np.asarray(o.size_m) / 2
         local = np.array([[sx * h[0], sy * h[1], sz * h[2]] for sx in (-1, 1) for sy in (-1, 1)
                           for sz in (-1, 1)])
-        return local @ rpy_to_matrix(o.rpy_deg).T + np.asarray(o.center_m)
+        return local @ rpy_deg_to_matrix(o.rpy_deg).T + np.asarray(o.center_m)
     if isinstance(o, MeshObstacle):
         verts, _ = load_mesh_triangles(o)
         return verts

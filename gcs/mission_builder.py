@@ -33,6 +33,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from protocol.flight_model import FlightModel
 from protocol.geodesy import GeoOrigin
+from protocol.geometry import polyline_length_m
 from protocol.mission_items import MissionItem
 from protocol.scenario import FlightLimits, Scenario
 
@@ -131,13 +132,6 @@ class Mission:
             t, e = energy.predict(leg.polyline_m, leg.kinds, limits.cruise_speed_mps, hold)
             out.append(LegPrediction(leg.name, leg.length_m, t, e))
         return out
-
-
-def polyline_length_m(p: np.ndarray) -> float:
-    p = np.asarray(p, float)
-    if len(p) < 2:
-        return 0.0
-    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
 
 
 def usable_energy_wh(limits: FlightLimits) -> float:

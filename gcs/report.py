@@ -39,16 +39,17 @@ import re
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.mission_builder import (
     Mission,
     MissionBuildError,
     mission_from_items,
-    polyline_length_m,
 )
 from protocol.flight_model import FlightModel
 from protocol.geodesy import GeoOrigin
+from protocol.geometry import polyline_length_m
 from protocol.mission_items import MissionItem
 from protocol.mission_server import item_from_msg
 from protocol.scenario import FlightLimits
@@ -56,8 +57,8 @@ from protocol.scenario import FlightLimits
 SCENARIO_TEXT_PREFIX = "gcs scenario "
 """The GCS announces its scenario file in a STATUSTEXT so a tlog names its city."""
 
-COPTER_MODE_NAMES = {0: "STABILIZE", 2: "ALT_HOLD", 3: "AUTO", 4: "GUIDED", 5: "LOITER", 6: "RTL",
-                     9: "LAND", 17: "BRAKE"}
+COPTER_MODE_NAMES: dict[int, str] = mavutil.mode_mapping_acm
+"""ArduCopter custom_mode number -> name, pymavlink's table (what MAVProxy prints)."""
 
 # The vehicle's words (autopilot/commander.py, autopilot/mission.py): "CRASH: <reason>; motors off",
 # "Parcel N released (cmd #S)". "Disarmed: crash" follows a crash and is not a second one.

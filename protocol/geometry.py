@@ -1,4 +1,4 @@
-"""Geometry both processes use, written once: yaw, rotations, polylines, bounds, shortcutting.
+"""Geometry both processes use, written once: yaw, rotations, polylines, capsules, bounds, shortcuts.
 
 Frames as everywhere in the project: local ENU metres, body FLU, quaternions
 ``[w, x, y, z]`` rotating body vectors into the world. Rotations go through
@@ -15,9 +15,12 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Sequence
+from typing import TypeVar
 
 import numpy as np
 from scipy.spatial.transform import Rotation
+
+P = TypeVar("P")
 
 
 def yaw_from_quaternion(q: Sequence[float]) -> float:
@@ -26,32 +29,22 @@ def yaw_from_quaternion(q: Sequence[float]) -> float:
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def rotation_from_quaternion(q: Sequence[float]) -> Rotation:
-    """scipy Rotation of a quaternion written [w, x, y, z]."""
-    w, x, y, z = (float(v) for v in q)
-    return Rotation.from_quat([x, y, z, w])
-
-
-def quaternion_from_rotation(r: Rotation) -> np.ndarray:
-    """[w, x, y, z] of a scipy Rotation, with w >= 0."""
-    x, y, z, w = r.as_quat()
-    q = np.array([w, x, y, z])
-    return -q if q[0] < 0 else q
-
-
 def quaternion_to_matrix(q: Sequence[float]) -> np.ndarray:
     """Rotation matrix (body -> world) of a quaternion [w, x, y, z]."""
-    return rotation_from_quaternion(q).as_matrix()
+    w, x, y, z = (float(v) for v in q)
+    return Rotation.from_quat([x, y, z, w]).as_matrix()
 
 
 def matrix_to_quaternion(matrix: np.ndarray) -> np.ndarray:
     """[w, x, y, z] (w >= 0) of a rotation matrix."""
-    return quaternion_from_rotation(Rotation.from_matrix(np.asarray(matrix, dtype=float)))
+    x, y, z, w = Rotation.from_matrix(np.asarray(matrix, dtype=float)).as_quat()
+    q = np.array([w, x, y, z])
+    return -q if q[0] < 0 else q
 
 
-def rpy_to_matrix(roll_rad: float, pitch_rad: float, yaw_rad: float) -> np.ndarray:
-    """Rotation matrix of roll, pitch, yaw about the fixed x, y, z axes (R = Rz Ry Rx)."""
-    return Rotation.from_euler("xyz", [roll_rad, pitch_rad, yaw_rad]).as_matrix()
+def rpy_deg_to_matrix(rpy_deg: Sequence[float]) -> np.ndarray:
+    """Roll, pitch, yaw (degrees; R = Rz(yaw) Ry(pitch) Rx(roll)) -> rotation matrix body -> world."""
+    return Rotation.from_euler("xyz", [float(v) for v in rpy_deg], degrees=True).as_matrix()
 
 
 def polyline_length_m(points: Sequence[Sequence[float]]) -> float:
@@ -62,52 +55,68 @@ def polyline_length_m(points: Sequence[Sequence[float]]) -> float:
     return float(np.linalg.norm(np.diff(pts, axis=0), axis=1).sum())
 
 
-def capsule_pose(a: Sequence[float], b: Sequence[float]) -> tuple[np.ndarray, np.ndarray, float]:
-    """(centre, rotation matrix taking z onto a->b, length) of the capsule swept along a->b."""
-    a = np.asarray(a, dtype=float)
-    b = np.asarray(b, dtype=float)
-    d = b - a
-    length = float(np.linalg.norm(d))
-    centre = 0.5 * (a + b)
-    if length < 1e-12:
-        return centre, np.eye(3), 0.0
-    z = d / length
-    # The shortest rotation taking +z onto the segment (align_vectors is exact for one pair).
-    if z[2] < -1.0 + 1e-12:
-        return centre, np.diag([1.0, -1.0, -1.0]), length
-    r, _ = Rotation.align_vectors([z], [[0.0, 0.0, 1.0]])
-    return centre, r.as_matrix(), length
+def capsule_pose(a: Sequence[float], b: Sequence[float]) -> tuple[tuple, tuple, float]:
+    """Quaternion [w, x, y, z] turning +z onto b - a, the midpoint, and the length (a capsule's pose).
 
-
-def inside_box(p: Sequence[float], lo: Sequence[float], hi: Sequence[float], margin_m: float = 0.0) -> bool:
-    """``p`` inside the axis-aligned box [lo, hi] shrunk by ``margin_m`` on every side (faces included)."""
-    return all(lo[i] + margin_m <= p[i] <= hi[i] - margin_m for i in range(3))
-
-
-def greedy_shortcut(points: Sequence[Sequence[float]], segment_free: Callable[[int, int], bool]) -> list[int]:
-    """Indices kept by the greedy shortcut: from each kept point jump to the farthest free one.
-
-    ``segment_free(i, j)`` says the straight segment between points ``i`` and
-    ``j`` is usable; the scan goes back from the end, so the first free point
-    found is the farthest. Both ends are always kept; where nothing farther is
-    free the next point is (the polyline's own segment is assumed flyable).
+    Plain float arithmetic on purpose: collision queries call this once per
+    segment, and numpy's per-call overhead would cost more than the query.
     """
-    n = len(points)
+    dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
+    length = math.sqrt(dx * dx + dy * dy + dz * dz)
+    mid = ((a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5, (a[2] + b[2]) * 0.5)
+    if length < 1e-9:
+        return (1.0, 0.0, 0.0, 0.0), mid, 0.0
+    dx, dy, dz = dx / length, dy / length, dz / length
+    w = 1.0 + dz  # half-way quaternion between +z and the direction
+    if w < 1e-9:  # pointing straight down: half a turn about x
+        return (0.0, 1.0, 0.0, 0.0), mid, length
+    n = math.sqrt(w * w + dx * dx + dy * dy)
+    return (w / n, -dy / n, dx / n, 0.0), mid, length
+
+
+def in_free_box(p: Sequence[float], lo: Sequence[float], hi: Sequence[float], radius_m: float) -> bool:
+    """A sphere of ``radius_m`` at ``p`` inside the box [lo, hi] (lo[2] the ground: strictly above it).
+
+    The box is the flyable volume left by the fence and the ground. It is
+    convex, so a segment is inside exactly when both its ends are.
+    """
+    r = radius_m
+    return (lo[0] + r <= p[0] <= hi[0] - r and lo[1] + r <= p[1] <= hi[1] - r
+            and lo[2] + r < p[2] <= hi[2] - r)
+
+
+def greedy_shortcut(points: Sequence[P], segment_free: Callable[[P, P], bool] | None,
+                    farthest_free: Callable[[int], int] | None = None) -> list[P]:
+    """Keep only the points needed: from each kept point jump to the farthest later point it sees.
+
+    ``segment_free(a, b)`` says the straight segment is usable; the default
+    search scans back from the end, so the first free point is the farthest.
+    ``farthest_free(i)`` replaces that search (a budgeted one, say); it returns
+    an index after ``i`` whose segment from ``i`` is usable, ``i + 1`` when
+    none is (the polyline's own segment is taken as flyable). Both ends are
+    always kept and the kept points stay in order.
+    """
+    pts = list(points)
+    n = len(pts)
     if n <= 2:
-        return list(range(n))
-    keep = [0]
+        return pts
+
+    def scan_back(i: int) -> int:
+        j = n - 1
+        while j > i + 1 and not segment_free(pts[i], pts[j]):
+            j -= 1
+        return j
+
+    find = farthest_free or scan_back
+    out = [pts[0]]
     i = 0
     while i < n - 1:
-        j = n - 1
-        while j > i + 1 and not segment_free(i, j):
-            j -= 1
-        keep.append(j)
-        i = j
-    return keep
+        i = find(i)
+        out.append(pts[i])
+    return out
 
 
 __all__ = [
-    "capsule_pose", "greedy_shortcut", "inside_box", "matrix_to_quaternion", "polyline_length_m",
-    "quaternion_from_rotation", "quaternion_to_matrix", "rotation_from_quaternion", "rpy_to_matrix",
-    "yaw_from_quaternion",
+    "capsule_pose", "greedy_shortcut", "in_free_box", "matrix_to_quaternion", "polyline_length_m",
+    "quaternion_to_matrix", "rpy_deg_to_matrix", "yaw_from_quaternion",
 ]

@@ -16,18 +16,8 @@ from collections.abc import Iterable, Sequence
 import fcl
 import numpy as np
 
+from protocol.geometry import capsule_pose, rpy_deg_to_matrix
 from protocol.obstacle_types import Box, MeshObstacle, Obstacle, OrientedBox
-
-
-def rpy_to_matrix(rpy_deg: Sequence[float]) -> np.ndarray:
-    """Roll, pitch, yaw (degrees, ZYX order) -> rotation matrix body -> world."""
-    r, p, y = (math.radians(v) for v in rpy_deg)
-    cr, sr, cp, sp, cy, sy = math.cos(r), math.sin(r), math.cos(p), math.sin(p), math.cos(y), math.sin(y)
-    return np.array([
-        [cy * cp, cy * sp * sr - sy * cr, cy * sp * cr + sy * sr],
-        [sy * cp, sy * sp * sr + cy * cr, sy * sp * cr - cy * sr],
-        [-sp, cp * sr, cp * cr],
-    ])
 
 
 def load_mesh_triangles(m: MeshObstacle) -> tuple[np.ndarray, np.ndarray]:
@@ -52,7 +42,7 @@ def to_fcl(o: Obstacle) -> fcl.CollisionObject:
         return fcl.CollisionObject(fcl.Box(*size), fcl.Transform(centre))
     if isinstance(o, OrientedBox):
         return fcl.CollisionObject(
-            fcl.Box(*o.size_m), fcl.Transform(rpy_to_matrix(o.rpy_deg), np.asarray(o.center_m))
+            fcl.Box(*o.size_m), fcl.Transform(rpy_deg_to_matrix(o.rpy_deg), np.asarray(o.center_m))
         )
     if isinstance(o, MeshObstacle):
         verts, tris = load_mesh_triangles(o)
@@ -144,23 +134,14 @@ class ObstacleSet:
             geom = fcl.Capsule(radius_m, 1.0)
             cap = self._capsules[radius_m] = (geom, fcl.CollisionObject(geom, fcl.Transform()))
         geom, obj = cap
-        ax, ay, az = a
-        bx, by, bz = b
-        dx, dy, dz = bx - ax, by - ay, bz - az
-        length = math.sqrt(dx * dx + dy * dy + dz * dz)
+        quat, mid, length = capsule_pose(a, b)
         # Set the length, refresh the local AABB, then place it: setQuatRotation
         # and setTranslation each recompute the world AABB and together cost a
         # third of building an fcl.Transform.
         geom.lz = length
         geom.computeLocalAABB()
-        if length > 1e-9:
-            w = 1.0 + dz / length  # half-way quaternion [w, x, y, z] turning +z onto b - a
-            if w < 1e-9:  # pointing straight down: half a turn about x
-                obj.setQuatRotation((0.0, 1.0, 0.0, 0.0))
-            else:
-                n = math.sqrt(w * w + (dx * dx + dy * dy) / (length * length))
-                obj.setQuatRotation((w / n, -dy / (length * n), dx / (length * n), 0.0))
-        obj.setTranslation(np.array(((ax + bx) * 0.5, (ay + by) * 0.5, (az + bz) * 0.5)))
+        obj.setQuatRotation(quat)
+        obj.setTranslation(np.array(mid))
         return not self.object_collides(obj)
 
     def object_collides(self, obj: fcl.CollisionObject) -> bool:

@@ -52,12 +52,14 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from missions import MANHATTAN, MISSIONS_DIR
 from protocol.command import send_command
 from protocol.geodesy import GeoOrigin
+from protocol.geometry import polyline_length_m
 from protocol.link import GCS_HEARTBEAT, MavLink
 from protocol.mission_client import upload_mission
 from protocol.mission_items import MissionItem
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import Scenario, load_scenario
 from protocol.wpl import MissionFileError, read_wpl
+from sitl.dynamics import POS
 
 M = mavlink
 DEFAULT_SCENARIO = MANHATTAN
@@ -176,8 +178,7 @@ class PlannedLines:
         return min(_dist_to_segment(p, self.points[j - 1], self.points[j]) for j in range(lo, hi + 1))
 
     def length_m(self) -> float:
-        return float(sum(np.linalg.norm(b - a) for a, b in zip(self.points[:-1], self.points[1:],
-                                                                    strict=True)))
+        return polyline_length_m(self.points)
 
 
 # -- one run ------------------------------------------------------------------
@@ -225,7 +226,7 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
         if rec["armed_at"] is None:
             rec["armed_at"], rec["wall0"], rec["t0"] = v.k, time.perf_counter(), v.sim.t_s
             rec["cpu0"] = time.process_time()
-        x = v.sim.x[0:3]
+        x = v.sim.x[POS]
         e = ap.estimate
         rec["est"].append(float(np.linalg.norm(np.asarray(e.position_m) - x)))
         seq = ap.mission.seq
@@ -259,7 +260,7 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
     wall = time.perf_counter() - rec["wall0"]
     cpu = time.process_time() - rec["cpu0"]
     sim_s = vehicle.sim.t_s - rec["t0"]
-    end = vehicle.sim.x[0:3]
+    end = vehicle.sim.x[POS]
     crash = vehicle.sim.crash
     landed_on_truck = bool(done["landed"] and crash is None and on_pad(scenario, end))
     hover, xt, est = (np.array(rec[k]) for k in ("hover", "xtrack", "est"))

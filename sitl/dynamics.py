@@ -60,6 +60,12 @@ IX_QUAT = 6  # 6:10 quaternion [w, x, y, z] body -> world
 IX_RATE = 10  # 10:13 body rates FLU, rad/s
 IX_ROTOR = 13  # 13:17 rotor speeds, rpm
 IX_MECH_ENERGY = 17  # cumulative rotor shaft energy sum(M_i * Omega_i) dt, J
+# The same blocks as slices, for Python code outside the kernels.
+POS = slice(IX_POS, IX_POS + 3)
+VEL = slice(IX_VEL, IX_VEL + 3)
+QUAT = slice(IX_QUAT, IX_QUAT + 4)
+RATE = slice(IX_RATE, IX_RATE + 3)
+ROTOR = slice(IX_ROTOR, IX_ROTOR + 4)
 STATE_SIZE = 18
 
 # Flat parameter layout (float64[PARAM_SIZE]), see HummingbirdParams.as_array.

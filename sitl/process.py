@@ -34,6 +34,7 @@ from autopilot.vehicle import NAVIGATION_EVERY_STEPS, Autopilot, AutopilotConfig
 from protocol.link import MavLink, SigningConfig
 from protocol.scenario import Scenario
 from sitl.clock import PacedClock
+from sitl.dynamics import POS
 from sitl.simulation import Simulation
 
 CONTROL_EVERY_STEPS = NAVIGATION_EVERY_STEPS
@@ -97,7 +98,7 @@ class Vehicle:
         if k % ESTIMATION_ERROR_EVERY_STEPS == 7:
             est = ap.estimate
             if est.converged:
-                d = est.position_m - sim.x[0:3]
+                d = est.position_m - sim.x[POS]
                 self.est_err_sq_sum += float(d @ d)
                 self.est_err_n += 1
 

@@ -36,8 +36,14 @@ from protocol.scenario import Scenario
 from sitl.battery import Battery, BatteryParams, BatteryState
 from sitl.dynamics import (
     IX_MECH_ENERGY,
+    IX_POS,
     P_G,
+    POS,
+    QUAT,
+    RATE,
+    ROTOR,
     STATE_SIZE,
+    VEL,
     HummingbirdParams,
     gravity_reaction_body,
     initial_state,
@@ -153,7 +159,7 @@ class Simulation:
         self.x = initial_state(start, start_yaw_rad)
         self._mode = MODE_LANDED if start[2] <= h + 1e-9 else MODE_FLYING
         if self._mode == MODE_FLYING:
-            self.x[13:17] = self.params.hover_rpm  # a mid-air start hovers
+            self.x[ROTOR] = self.params.hover_rpm  # a mid-air start hovers
         collided = self.world.colliding_obstacle(start)
         if collided is not None:
             raise ValueError(f"Simulation start_position_m = {start}: inside obstacle #{collided}")
@@ -211,7 +217,7 @@ class Simulation:
 
     def _event(self, ev: int, idx: int, speed: float) -> None:
         t = self.t_s
-        pos = tuple(float(v) for v in self.x[0:3])
+        pos = tuple(float(v) for v in self.x[POS])
         if ev == EV_TOUCHDOWN:
             self._mode = MODE_LANDED
             self._work[6, 17] = 0.0
@@ -220,7 +226,7 @@ class Simulation:
             self._mode = MODE_FLYING
             self._events.append(Liftoff(t, pos))
         elif ev == EV_CANDIDATE:
-            hit = self.world.colliding_obstacle(self.x[0:3])
+            hit = self.world.colliding_obstacle(self.x[POS])
             if hit is not None:
                 self._crash(CrashEvent(t, pos, speed, "building", hit, self.world.obstacles[hit]))
         elif ev == EV_CRASH:
@@ -230,8 +236,9 @@ class Simulation:
         self._mode = MODE_CRASHED
         self._work[6, 17] = 0.0
         self.crash = event
-        self.x[3:6] = 0.0
-        self.x[10:17] = 0.0
+        self.x[VEL] = 0.0
+        self.x[RATE] = 0.0
+        self.x[ROTOR] = 0.0
         self._sf[:] = 0.0
         gravity_reaction_body(self.x, self.params.gravity_mps2, self._sf)
         self._events.append(event)
@@ -265,9 +272,9 @@ class Simulation:
         if self._state_cache is None:
             x = self.x
             self._state_cache = VehicleState(
-                t_s=self.t_s, position_m=x[0:3].copy(), velocity_mps=x[3:6].copy(),
-                quaternion=x[6:10].copy(), angular_velocity_radps=x[10:13].copy(),
-                rotor_speed_rpm=x[13:17].copy(), specific_force_body_mps2=self._sf.copy(),
+                t_s=self.t_s, position_m=x[POS].copy(), velocity_mps=x[VEL].copy(),
+                quaternion=x[QUAT].copy(), angular_velocity_radps=x[RATE].copy(),
+                rotor_speed_rpm=x[ROTOR].copy(), specific_force_body_mps2=self._sf.copy(),
                 landed=self.landed, crashed=self.crashed)
         return self._state_cache
 
@@ -286,12 +293,12 @@ class Simulation:
         return out
 
     def surface_height_m(self) -> float:
-        return float(surface_height(self.world.pad, float(self.x[0]), float(self.x[1])))
+        return float(surface_height(self.world.pad, float(self.x[IX_POS]), float(self.x[IX_POS + 1])))
 
     def truth_estimate(self, converged: bool = True) -> Estimate:
         """The truth packaged as an Estimate (only for tests that isolate control from estimation)."""
         x = self.x
-        return Estimate(self.t_s, x[0:3].copy(), x[3:6].copy(), x[6:10].copy(), x[10:13].copy(),
+        return Estimate(self.t_s, x[POS].copy(), x[VEL].copy(), x[QUAT].copy(), x[RATE].copy(),
                         0.0, converged, True)
 
 
@@ -304,11 +311,11 @@ class _LiveState:
     def __init__(self, sim: Simulation):
         self._sim = sim
         x = sim.x
-        self.position_m = x[0:3]
-        self.velocity_mps = x[3:6]
-        self.quaternion = x[6:10]
-        self.angular_velocity_radps = x[10:13]
-        self.rotor_speed_rpm = x[13:17]
+        self.position_m = x[POS]
+        self.velocity_mps = x[VEL]
+        self.quaternion = x[QUAT]
+        self.angular_velocity_radps = x[RATE]
+        self.rotor_speed_rpm = x[ROTOR]
         self.specific_force_body_mps2 = sim._sf
 
     @property
@@ -391,14 +398,14 @@ def fly(sim: Simulation, setpoint_fn: SetpointFn, duration_s: float, controller=
         if k % record_every == 0:
             x = sim.x
             log.t_s.append(sim.t_s)
-            log.position_m.append(x[0:3].copy())
-            log.velocity_mps.append(x[3:6].copy())
+            log.position_m.append(x[POS].copy())
+            log.velocity_mps.append(x[VEL].copy())
             log.est_position_m.append(np.array(est.position_m, dtype=float))
             log.setpoint_m.append(np.array(sp.position_m, dtype=float) if sp is not None
                                   else np.full(3, np.nan))
-            log.rotor_rpm.append(x[13:17].copy())
+            log.rotor_rpm.append(x[ROTOR].copy())
             log.rotor_cmd_rpm.append(np.array(cmd, dtype=float))
-            log.tilt_rad.append(tilt_of(x[6:10]))
+            log.tilt_rad.append(tilt_of(x[QUAT]))
             log.tilt_cmd_rad.append(float(controller.info[1]))
         sim.step(cmd)
         if sim.crashed or (stop is not None and stop(sim)):
@@ -427,7 +434,7 @@ def bench(steps: int = 20000, repeats: int = 5, scenario_path: str | None = None
         zero = np.zeros(3)
         out = np.full(4, sim.params.hover_rpm)
         x = sim.x
-        pos, vel, quat, rate = x[0:3], x[3:6], x[6:10], x[10:13]
+        pos, vel, quat, rate = x[POS], x[VEL], x[QUAT], x[RATE]
         # warm-up (numba dispatch, caches)
         for _ in range(200):
             if with_control:
@@ -447,7 +454,7 @@ def bench(steps: int = 20000, repeats: int = 5, scenario_path: str | None = None
         x = sim.x
         # An Estimate whose arrays are live views of the truth: the estimator's own
         # cost of building one is not counted here.
-        est = Estimate(0.0, x[0:3], x[3:6], x[6:10], x[10:13], 0.0, True, True)
+        est = Estimate(0.0, x[POS], x[VEL], x[QUAT], x[RATE], 0.0, True, True)
         for _ in range(200):
             sim.step(ctl.update(est, sp, sim.dt_s))
         t0 = time.perf_counter()

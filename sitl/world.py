@@ -31,7 +31,8 @@ import fcl
 import numpy as np
 from numba import njit
 
-from protocol.obstacles import load_mesh_triangles, rpy_to_matrix, to_fcl
+from protocol.geometry import rpy_deg_to_matrix
+from protocol.obstacles import load_mesh_triangles, to_fcl
 from protocol.scenario import Box, MeshObstacle, Obstacle, OrientedBox, Scenario
 
 # Contact kernel return codes.
@@ -78,7 +79,7 @@ def obstacle_aabb(o: Obstacle) -> np.ndarray:
     if isinstance(o, OrientedBox):
         half = np.asarray(o.size_m, dtype=float) / 2
         corners = np.array([[sx, sy, sz] for sx in (-1, 1) for sy in (-1, 1) for sz in (-1, 1)]) * half
-        pts = corners @ rpy_to_matrix(o.rpy_deg).T + np.asarray(o.center_m, dtype=float)
+        pts = corners @ rpy_deg_to_matrix(o.rpy_deg).T + np.asarray(o.center_m, dtype=float)
     elif isinstance(o, MeshObstacle):
         pts, _ = load_mesh_triangles(o)
     else:

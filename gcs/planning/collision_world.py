@@ -21,27 +21,9 @@ from collections.abc import Iterable, Sequence
 import fcl
 import numpy as np
 
+from protocol.geometry import capsule_pose, in_free_box
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import Bounds, Obstacle, Scenario
-
-
-def _capsule_pose(a: Sequence[float], b: Sequence[float]) -> tuple[tuple, tuple, float]:
-    """Quaternion [w, x, y, z] turning +z onto b - a, the midpoint, and the length.
-
-    Pure-Python math on purpose: this runs once per query and numpy's per-call
-    overhead would cost more than the FCL query itself.
-    """
-    dx, dy, dz = b[0] - a[0], b[1] - a[1], b[2] - a[2]
-    length = math.sqrt(dx * dx + dy * dy + dz * dz)
-    mid = ((a[0] + b[0]) * 0.5, (a[1] + b[1]) * 0.5, (a[2] + b[2]) * 0.5)
-    if length < 1e-9:
-        return (1.0, 0.0, 0.0, 0.0), mid, 0.0
-    dx, dy, dz = dx / length, dy / length, dz / length
-    w = 1.0 + dz  # half-way quaternion between +z and the direction
-    if w < 1e-9:  # pointing straight down: half a turn about x
-        return (0.0, 1.0, 0.0, 0.0), mid, length
-    n = math.sqrt(w * w + dx * dx + dy * dy)
-    return (w / n, -dy / n, dx / n, 0.0), mid, length
 
 
 class CollisionWorld:
@@ -98,12 +80,7 @@ class CollisionWorld:
     def in_bounds(self, p: Sequence[float], radius_m: float | None = None) -> bool:
         """The sphere at ``p`` lies inside the bounds and strictly above the ground."""
         r = self.radius_m if radius_m is None else radius_m
-        lo, hi = self.bounds.min_m, self.bounds.max_m
-        return (
-            lo[0] + r <= p[0] <= hi[0] - r
-            and lo[1] + r <= p[1] <= hi[1] - r
-            and max(lo[2], 0.0) + r < p[2] <= hi[2] - r
-        )
+        return in_free_box(p, self._free_lo, self._free_hi, r)
 
     def point_free(self, p: Sequence[float], radius_m: float | None = None) -> bool:
         """The sphere at ``p`` is inside the bounds and touches no obstacle."""
@@ -150,17 +127,8 @@ class CollisionWorld:
         """
         r = self.radius_m if radius_m is None else radius_m
         self.segment_queries += 1
-        ax, ay, az = a
-        bx, by, bz = b
-        (x0, y0, z0), (x1, y1, z1) = self._free_lo, self._free_hi
-        if not (
-            x0 + r <= ax <= x1 - r
-            and x0 + r <= bx <= x1 - r
-            and y0 + r <= ay <= y1 - r
-            and y0 + r <= by <= y1 - r
-            and z0 + r < az <= z1 - r
-            and z0 + r < bz <= z1 - r
-        ):
+        lo, hi = self._free_lo, self._free_hi
+        if not (in_free_box(a, lo, hi, r) and in_free_box(b, lo, hi, r)):
             return False  # the free box is convex: both ends inside <=> the segment is
         return self.obstacle_set.segment_free(a, b, r)
 
@@ -182,7 +150,7 @@ class CollisionWorld:
         boundary = min(self.boundary_clearance_m(a), self.boundary_clearance_m(b))
         if not self.obstacle_set.objects:
             return max(0.0, boundary)
-        quat, mid, length = _capsule_pose(a, b)
+        quat, mid, length = capsule_pose(a, b)
         geom = fcl.Capsule(1e-6, max(length, 1e-9))
         obj = fcl.CollisionObject(geom, fcl.Transform(quat, mid))
         data = fcl.DistanceData()

@@ -72,7 +72,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from gcs.planning.collision_world import CollisionWorld
-from gcs.planning.shortcut import path_length_m, polish_path, simplify_path
+from gcs.planning.shortcut import polish_path, simplify_path
+from protocol.geometry import polyline_length_m
 from protocol.scenario import Box
 
 Point = tuple[float, float, float]
@@ -532,7 +533,7 @@ class FunnelRRTStar:
             best: list[Point] | None = None
             nodes = 0
             for c in range(cfg.candidates):
-                if best is not None and path_length_m(best) <= cfg.candidate_detour_ratio * straight:
+                if best is not None and polyline_length_m(best) <= cfg.candidate_detour_ratio * straight:
                     break  # close enough to the straight line: another tree cannot gain much
                 # Odd candidates grow their tree from the goal: the two ends of a
                 # leg are often in different surroundings (a canyon, a roof).
@@ -554,7 +555,7 @@ class FunnelRRTStar:
                 grown += 1
                 if reverse:
                     found = found[::-1]
-                raw_len = path_length_m(found)
+                raw_len = polyline_length_m(found)
                 tol = cfg.corner_tol_frac * r
                 found = simplify_path(
                     memo, found, r, corner_tol_m=cfg.rough_corner_tol_frac * r, passes=cfg.rough_corner_passes
@@ -568,7 +569,7 @@ class FunnelRRTStar:
                     radius_m=r,
                     corner_tol_m=tol,
                 )
-                if best is None or path_length_m(found) < path_length_m(best):
+                if best is None or polyline_length_m(found) < polyline_length_m(best):
                     best, tree_len = found, raw_len
                 if mirror is not None:
                     break  # both ways round tried
@@ -584,7 +585,7 @@ class FunnelRRTStar:
             tree_nodes=nodes,
             planning_time_s=elapsed,
             planning_cpu_s=cpu,
-            path_length_m=path_length_m(path),
+            path_length_m=polyline_length_m(path),
             straight_length_m=straight,
             min_clearance_m=world.path_clearance_m(path),
             attempts=attempts,

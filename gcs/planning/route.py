@@ -48,7 +48,7 @@ from gcs.planning.funnel_rrt_star import (
     PlanningError,
     check_endpoint,
 )
-from gcs.planning.shortcut import path_length_m
+from protocol.geometry import polyline_length_m
 from protocol.scenario import Scenario
 
 Point = tuple[float, float, float]
@@ -66,7 +66,7 @@ class PlannedLeg:
 
     @property
     def length_m(self) -> float:
-        return path_length_m(self.waypoints_m.tolist())
+        return polyline_length_m(self.waypoints_m.tolist())
 
 
 @dataclass(frozen=True)

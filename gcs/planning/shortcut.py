@@ -23,6 +23,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from gcs.planning.collision_world import CollisionWorld
+from protocol.geometry import greedy_shortcut as shared_greedy_shortcut
+from protocol.geometry import polyline_length_m
 
 Point = tuple[float, float, float]
 
@@ -31,24 +33,9 @@ def _dist(a: Sequence[float], b: Sequence[float]) -> float:
     return math.sqrt((a[0] - b[0]) ** 2 + (a[1] - b[1]) ** 2 + (a[2] - b[2]) ** 2)
 
 
-def path_length_m(points: Sequence[Sequence[float]]) -> float:
-    """Length of a polyline in metres."""
-    return sum(_dist(a, b) for a, b in zip(points, points[1:], strict=False))
-
-
 def greedy_shortcut(world: CollisionWorld, points: list[Point], radius_m: float | None = None) -> list[Point]:
     """Keep only the vertices needed: from each kept vertex jump to the farthest visible one."""
-    if len(points) <= 2:
-        return list(points)
-    out = [points[0]]
-    i, last = 0, len(points) - 1
-    while i < last:
-        j = last
-        while j > i + 1 and not world.segment_free(points[i], points[j], radius_m):
-            j -= 1
-        out.append(points[j])
-        i = j
-    return out
+    return shared_greedy_shortcut(points, lambda a, b: world.segment_free(a, b, radius_m))
 
 
 def partial_shortcut(
@@ -140,7 +127,7 @@ def slide_corners(
     if tol_m is None:  # corner precision in proportion to the clearance kept
         tol_m = 0.4 * (world.radius_m if radius_m is None else radius_m)
     pts = list(points)
-    length = path_length_m(pts)
+    length = polyline_length_m(pts)
     for _ in range(passes):
         i = 1
         while i < len(pts) - 1:
@@ -189,7 +176,7 @@ def slide_corners(
                 b = (b[0] + lo * (y[0] - b[0]), b[1] + lo * (y[1] - b[1]), b[2] + lo * (y[2] - b[2]))
             pts[i] = b
             i += 1
-        new_length = path_length_m(pts)
+        new_length = polyline_length_m(pts)
         gain = length - new_length
         length = new_length
         if gain < min_gain_frac * length:

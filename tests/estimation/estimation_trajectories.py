@@ -14,8 +14,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from autopilot.estimator import Estimator, EstimatorParams, estimation_error, matrix_to_quaternion
+from autopilot.estimator import Estimator, EstimatorParams, estimation_error
 from protocol.airframe import GRAVITY_MPS2
+from protocol.geometry import matrix_to_quaternion
 from sitl.sensors import SensorParams, SensorSuite
 from sitl.state import VehicleState
 

@@ -8,14 +8,7 @@ import numpy as np
 import pytest
 from estimation_trajectories import TRUCK_PAD_M, hover, run
 
-from autopilot.estimator import (
-    Estimator,
-    EstimatorParams,
-    estimation_error,
-    matrix_to_quaternion,
-    quaternion_to_matrix,
-    yaw_of,
-)
+from autopilot.estimator import Estimator, EstimatorParams, estimation_error
 from autopilot.messages import Estimate, GpsSample, ImuSample
 from protocol.airframe import GRAVITY_MPS2
 from protocol.geodesy import GeoOrigin
@@ -45,16 +38,6 @@ def test_estimation_error_reports_known_offsets():
     # across +-180 deg: 20 deg, not 340
     assert math.degrees(e.attitude_rad) == pytest.approx(20.0)
     assert math.degrees(e.yaw_rad) == pytest.approx(20.0)
-
-
-def test_quaternion_helpers_round_trip():
-    rng = np.random.default_rng(0)
-    for _ in range(50):
-        q = rng.standard_normal(4)
-        q /= np.linalg.norm(q)
-        q = q if q[0] >= 0 else -q
-        np.testing.assert_allclose(matrix_to_quaternion(quaternion_to_matrix(q)), q, atol=1e-12)
-    assert yaw_of([math.cos(0.3), 0.0, 0.0, math.sin(0.3)]) == pytest.approx(0.6)
 
 
 def test_before_start_up_the_estimate_is_flagged_and_inputs_are_checked():

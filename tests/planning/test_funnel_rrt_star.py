@@ -11,7 +11,8 @@ import pytest
 
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError, plan_leg
-from gcs.planning.shortcut import path_length_m, shortcut_path
+from gcs.planning.shortcut import shortcut_path
+from protocol.geometry import polyline_length_m
 from protocol.scenario import Bounds, Box, load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -30,7 +31,7 @@ def _assert_valid(world: CollisionWorld, plan, start, goal) -> None:
     check = _independent_world(world)
     for i in range(len(wp) - 1):
         assert check.segment_free(tuple(wp[i]), tuple(wp[i + 1])), f"segment {i} collides"
-    assert plan.stats.path_length_m == pytest.approx(path_length_m(wp.tolist()))
+    assert plan.stats.path_length_m == pytest.approx(polyline_length_m(wp.tolist()))
     assert plan.stats.path_length_m >= plan.stats.straight_length_m - 1e-9
     assert plan.stats.min_clearance_m >= world.radius_m - 1e-3
     if plan.stats.iterations:
@@ -169,7 +170,7 @@ def test_shortcutting_keeps_the_path_free_and_never_longer():
     out = shortcut_path(world, zigzag, np.random.default_rng(0))
     assert world.path_free(out)
     assert out[0] == START and out[-1] == GOAL
-    assert path_length_m(out) < path_length_m(zigzag)
+    assert polyline_length_m(out) < polyline_length_m(zigzag)
     # Round the wall's end (y = 60 + R): the taut path is within 4 % of the optimum.
     corner = (11.0, 60.0 + R, 50.0)
-    assert path_length_m(out) < 1.04 * (math.dist(START, corner) + math.dist(corner, GOAL))
+    assert polyline_length_m(out) < 1.04 * (math.dist(START, corner) + math.dist(corner, GOAL))

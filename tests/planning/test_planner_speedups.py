@@ -21,7 +21,7 @@ from gcs.planning.funnel_rrt_star import (
     _SegmentMemo,
     _side_normal,
 )
-from gcs.planning.shortcut import path_length_m
+from protocol.geometry import polyline_length_m
 from protocol.scenario import Bounds, Box, OrientedBox
 
 BOUNDS = Bounds((-200.0, -200.0, 0.0), (300.0, 200.0, 150.0))
@@ -131,7 +131,7 @@ def test_second_tree_takes_the_shorter_way_round_a_tower(seed):
     assert world.path_free(plan.waypoints.tolist())
     assert plan.stats.candidates <= 2
     assert max(p[1] for p in plan.waypoints) < 1.0  # south of the line all the way
-    assert path_length_m(plan.waypoints.tolist()) < 230.0
+    assert polyline_length_m(plan.waypoints.tolist()) < 230.0
 
 
 @pytest.mark.timeout(20)
