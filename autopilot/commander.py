@@ -5,7 +5,7 @@ reaches them: the node asks the commander), decides what flies (a flight task
 per mode, or the executor in AUTO) and returns a setpoint, the motor state
 and notices for the ground station. The caller
 passes both clocks: ``t_s`` (simulated flight time) and ``wall_s`` (wall time,
-for the link-loss failsafe, as ``mavlink-conformance.md`` requires).
+for the link-loss failsafe: ground stations keep wall time, docs/MAVLINK.md).
 
 Failsafes (latched until the mode is changed by the operator):
 

@@ -3,7 +3,7 @@
 Pure where it can be: ``handle(msg, t_s, wall_s)`` and ``tick(snapshot, wall_s)``
 return the pymavlink messages to send; the caller (``sitl.process``) owns the
 socket. Identity, modes and message details follow
-``../shared/mavlink-conformance.md``: ArduPilot + QUADROTOR, component 1,
+docs/MAVLINK.md: ArduPilot + QUADROTOR, component 1,
 ArduCopter mode numbers, a COMMAND_ACK for every COMMAND_LONG/COMMAND_INT
 (UNSUPPORTED when unknown), ArduPilot-style mission progress reporting.
 

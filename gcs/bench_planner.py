@@ -4,7 +4,7 @@ Runs the study's five legs (truck -> G1, G1 -> G2, ..., G4 -> G5, measured
 from the truck position like the study) ``--runs`` times with the funnel and
 with uniform sampling, each run seeded, and prints per leg the median
 planning time, tree nodes and iterations, path length against the straight
-line and against the best path known (``../shared/city/README.md``), next to
+line and against the best path known (:data:`BEST_KNOWN_M`, from the study data), next to
 the study's own per-run results (``gcs/planning/study_results.csv``).
 
 The legs use the scenario's safety margin (reported in the output). The truck
@@ -35,7 +35,7 @@ STUDY_RESULTS_CSV = Path(__file__).resolve().parent / "planning" / "study_result
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "missions" / "manhattan.toml"
 LEGS = ("S->G1", "G1->G2", "G2->G3", "G3->G4", "G4->G5")
 BEST_KNOWN_M = {"S->G1": 422.8, "G1->G2": 310.4, "G2->G3": 1495.5, "G3->G4": 2658.1, "G4->G5": 2056.5}
-"""Best paths known, buildings solid to the ground, no margin (../shared/city/README.md)."""
+"""Best paths known, buildings solid to the ground, no margin (the study data's city description)."""
 SAMPLERS = ("funnel", "uniform")
 
 

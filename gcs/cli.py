@@ -210,7 +210,7 @@ def _no_bench(args) -> int:
 
 def load_city_scenario(path: str, city_csv: str | None = None, city_mesh: str | None = None,
                        scale: float = 1.0, targets: int | None = None):
-    from protocol.scenario import MeshObstacle, ScenarioError, load_scenario
+    from protocol.scenario import ScenarioError, check_points, load_scenario
 
     try:
         scenario = load_scenario(path)
@@ -227,24 +227,12 @@ def load_city_scenario(path: str, city_csv: str | None = None, city_mesh: str | 
         src = Path(city_csv or city_mesh)
         if not src.is_file():
             raise CliError(f"{src}: no such file")
-        try:
-            from gcs.planning.world_source import load_world_source  # B's loader when present
-        except ImportError:
-            load_world_source = None
-        if load_world_source is not None:
-            obstacles = tuple(load_world_source(src, scale))
-        elif city_csv:
-            from protocol.city_csv import load_boxes_csv
-            from protocol.scenario import extend_to_ground
+        from gcs.planning.world_source import load_world_source
 
-            obstacles = tuple(extend_to_ground(b) for b in load_boxes_csv(src, scale=scale))
-        else:
-            obstacles = (MeshObstacle(src.resolve(), scale),)
+        obstacles = tuple(load_world_source(src, scale))
         scenario = dataclasses.replace(scenario, obstacles=obstacles)
         try:
-            from protocol import scenario as scen_mod
-
-            scen_mod._check_points(scenario)  # truck/targets clear of the new city
+            check_points(scenario)  # truck/targets clear of the new city
         except ScenarioError as e:
             raise CliError(f"{src}: {e}") from None
     if targets is not None:
@@ -320,7 +308,7 @@ def _vehicle_line(args, v, connect: str) -> None:
 
 
 def plan_mission(scenario, seed: int, candidates: int = 1, log=None):
-    """Plan every leg (B's planner) and build the mission; (route, mission, predictions, seed).
+    """Plan every leg (funnel RRT*) and build the mission; (route, mission, predictions, seed).
 
     The planner minimises path length, but a shorter path that climbs over a
     building can cost more time and energy (the vehicle climbs at 2.5 m/s and

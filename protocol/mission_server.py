@@ -19,7 +19,7 @@ API::
     server.set_current(seq) -> [MISSION_CURRENT] | []   # also for MAV_CMD_DO_SET_MISSION_CURRENT
     server.mission_current_msg()       # MISSION_CURRENT for the 1 Hz telemetry
 
-Behaviour (MAVLink mission protocol; see ../shared/mavlink-conformance.md):
+Behaviour (MAVLink mission protocol; what the clients need: docs/MAVLINK.md):
 
 * Upload: MISSION_COUNT -> MISSION_REQUEST_INT(0) -> each MISSION_ITEM_INT or
   float MISSION_ITEM with the expected seq is checked (frame, finite values,

@@ -311,7 +311,7 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
         targets.append(Target(r.string(t, "name", p, f"G{i + 1}"), r.vector(t, "position_m", p)))
 
     scenario = Scenario(name, home, truck, tuple(targets), tuple(obstacles), bounds, limits, src)
-    _check_points(scenario)
+    check_points(scenario)
     return scenario
 
 
@@ -322,7 +322,7 @@ def _array_of_tables(r: _Reader, data: dict, key: str, prefix: str) -> list[dict
     return v
 
 
-def _check_points(s: Scenario) -> None:
+def check_points(s: Scenario) -> None:
     """Targets and truck must be in bounds, above ground and clear of obstacles."""
     world = ObstacleSet(s.obstacles)
     need_m = s.limits.vehicle_radius_m + s.limits.balcony_margin_m
@@ -354,5 +354,5 @@ def as_array(p) -> np.ndarray:
 
 
 __all__ = ["Bounds", "Box", "FlightLimits", "MeshObstacle", "Obstacle", "OrientedBox", "Scenario",
-           "ScenarioError", "Target", "Truck", "as_array", "extend_to_ground", "load_scenario",
-           "scenario_from_dict"]
+           "ScenarioError", "Target", "Truck", "as_array", "check_points", "extend_to_ground",
+           "load_scenario", "scenario_from_dict"]

@@ -7,7 +7,7 @@ once never accumulates into drift: a late step is followed by steps without
 sleep until the schedule is met again.
 
 Wall time is ``time.monotonic``; it drives link-loss failsafes and protocol
-timeouts (see ``mavlink-conformance.md``), simulated time drives flight.
+timeouts (ground stations keep wall time: docs/MAVLINK.md), simulated time drives flight.
 """
 
 from __future__ import annotations

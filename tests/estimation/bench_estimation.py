@@ -23,6 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from estimation_trajectories import DT_S, circle, hover, line, rms, run  # noqa: E402
 
 from autopilot.estimator import Estimator  # noqa: E402
+from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample  # noqa: E402
 from sitl.sensors import SensorSuite  # noqa: E402
 
 
@@ -37,15 +38,15 @@ def step_cost_us(trajectory, seconds: float, seed: int) -> dict[str, float]:
     t_sensors = clock() - t0
     est = Estimator()
     handlers = {
-        "ImuSample": est.update_imu,
-        "GpsSample": est.update_gps,
-        "BaroSample": est.update_baro,
-        "MagSample": est.update_mag,
+        ImuSample: est.update_imu,
+        GpsSample: est.update_gps,
+        BaroSample: est.update_baro,
+        MagSample: est.update_mag,
     }
     t0 = clock()
     for samples in per_step:
         for s in samples:
-            handlers[type(s).__name__](s)
+            handlers[type(s)](s)
         est.estimate()
     t_est = clock() - t0
     return {"sensors_us": t_sensors / n * 1e6, "estimator_us": t_est / n * 1e6}

@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from autopilot.estimator import Estimator, EstimatorParams, estimation_error
+from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
 from protocol.airframe import GRAVITY_MPS2
 from protocol.geometry import matrix_to_quaternion
 from sitl.sensors import SensorParams, SensorSuite
@@ -162,17 +163,17 @@ def run(
     est = Estimator(estimator_params)
     rec = Run()
     handlers = {
-        "ImuSample": est.update_imu,
-        "GpsSample": est.update_gps,
-        "BaroSample": est.update_baro,
-        "MagSample": est.update_mag,
+        ImuSample: est.update_imu,
+        GpsSample: est.update_gps,
+        BaroSample: est.update_baro,
+        MagSample: est.update_mag,
     }
     n = int(round(duration_s / DT_S))
     for k in range(n + 1):
         t = k * DT_S
         truth = trajectory.state(t)
         for smp in suite.sample(truth, t):
-            handlers[type(smp).__name__](smp)
+            handlers[type(smp)](smp)
         if k % record_every == 0:
             e = est.estimate()
             err = estimation_error(truth, e)

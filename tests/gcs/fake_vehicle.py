@@ -1,4 +1,4 @@
-"""A minimal vehicle on a real UDP socket: ArduCopter heartbeat + A's MissionServer, nothing flies.
+"""A minimal vehicle on a real UDP socket: ArduCopter heartbeat + the MissionServer, nothing flies.
 
 Only for behaviours the real ``sitl`` cannot be made to show: a vehicle that
 sends HEARTBEATs but goes totally silent in a mission transfer

@@ -54,7 +54,8 @@ def test_plan_json_has_every_leg(capsys, tmp_path):
     assert [leg["leg"] for leg in data["legs"]] == ["S->G1", "G1->S"]
     for leg in data["legs"]:
         assert leg["length_m"] > 0 and leg["predicted_energy_wh"] > 0 and leg["planning_time_s"] >= 0
-        assert leg["min_clearance_m"] > 0
+        # The planned path keeps the vehicle radius plus the safety margin (5.3 m in Manhattan).
+        assert leg["min_clearance_m"] >= 0.3 + 5.0 - 1e-6
     assert data["refused"] is None
 
 

@@ -1,7 +1,7 @@
 """End to end on real processes: `gcs demo` on a sitl subprocess, its tlog, PNG and replay; Ctrl-C -> RTL.
 
 The demo flies the five-balcony test city (tests/gcs/data/five_balconies.toml,
-a shortened route as issue 5 allows) with MAVLink 2 signing on both sides.
+a shortened route) with MAVLink 2 signing on both sides.
 """
 
 from __future__ import annotations

@@ -50,7 +50,12 @@ def test_port_zero_binds_an_os_port_and_reports_it():
     b = MavLink.listen("127.0.0.1", 0)
     try:
         assert a.local_port > 0 and b.local_port > 0 and a.local_port != b.local_port
-        assert a._sock.getsockname()[1] == a.local_port
+        raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)  # the port reported is the one bound
+        try:
+            raw.sendto(command(3).pack(mavlink.MAVLink(None, 255, 190)), ("127.0.0.1", a.local_port))
+        finally:
+            raw.close()
+        assert wait_for(a, "COMMAND_LONG", where=lambda m: m.param1 == 3) is not None
     finally:
         a.close()
         b.close()
@@ -146,8 +151,7 @@ def test_junk_datagrams_never_kill_the_receive_loop(pair):
     salvaged = wait_for(vehicle, "COMMAND_LONG", where=lambda m: m.param1 == 7)
     assert salvaged is not None  # the packet after the junk prefix
     gcs.send(command(8))
-    assert wait_for(vehicle, "COMMAND_LONG", where=lambda m: m.param1 == 8) is not None
-    assert vehicle._threads.rx.is_alive()
+    assert wait_for(vehicle, "COMMAND_LONG", where=lambda m: m.param1 == 8) is not None  # still receiving
     assert vehicle.stats.rx_bad > 0 and vehicle.stats.rx_errors == 0
 
 
@@ -220,7 +224,13 @@ def test_connecting_to_a_port_nobody_listens_on_keeps_the_link_alive():
             gcs.send(command(i))
             time.sleep(0.02)
         assert gcs.recv(0.1) is None
-        assert gcs._threads.rx.is_alive() and gcs.stats.rx_errors == 0
+        # Someone starts listening there: the link still sends and receives.
+        with MavLink.listen("127.0.0.1", port) as vehicle:
+            gcs.send(command(9))
+            assert wait_for(vehicle, "COMMAND_LONG", where=lambda m: m.param1 == 9) is not None
+            vehicle.send(mavlink.MAVLink_command_ack_message(400, 0, 0, 0, 255, 190))
+            assert wait_for(gcs, "COMMAND_ACK") is not None
+        assert gcs.stats.rx_errors == 0
 
 
 def test_recv_match_skips_other_messages(pair):
@@ -239,16 +249,21 @@ def test_subscriptions_each_get_every_message(pair):
         gcs.send(command(5))
         assert wait_for(a, "COMMAND_LONG") and wait_for(b, "COMMAND_LONG")
         assert wait_for(vehicle, "COMMAND_LONG")  # the default stream too
-    assert len(vehicle._subs) == 1
+    gcs.send(command(6))  # closed subscriptions get nothing more; the default stream does
+    assert wait_for(vehicle, "COMMAND_LONG", where=lambda m: m.param1 == 6) is not None
+    assert a.recv(0.1) is None and b.recv(0.0) is None
 
 
 def test_close_joins_threads_and_closes_the_socket():
+    before = set(threading.enumerate())
     link = MavLink.listen("127.0.0.1", 0, heartbeat=HeartbeatFields())
-    threads = [link._threads.rx, link._threads.heartbeat]
+    port = link.local_port
+    assert set(threading.enumerate()) - before  # its receive and heartbeat threads
     link.close()
     link.close()
-    assert not any(t.is_alive() for t in threads)
-    assert link._sock.fileno() == -1
+    assert link.closed and set(threading.enumerate()) - before == set()
+    with MavLink.listen("127.0.0.1", port):  # the port is free again: the socket is closed
+        pass
     with pytest.raises(LinkClosedError):
         link.send(command())
 

@@ -1,9 +1,12 @@
-"""The simulation as E's process loop sees it: crashes reported, landing, determinism, benchmark."""
+"""The simulation as the process loop sees it: crashes reported, landing, determinism, benchmark."""
+
+import math
 
 import numpy as np
 import pytest
 
-from autopilot.messages import MotorCommand, Setpoint
+from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample, MotorCommand, Setpoint
+from sitl.dynamics import IX_ROTOR
 from sitl.simulation import Simulation, Touchdown, bench, fly
 from sitl.world import CrashEvent
 
@@ -71,7 +74,7 @@ def test_step_accepts_motor_commands_arrays_and_none(open_world):
     sim.step(np.full(4, hover))
     assert sim.steps == 2 and sim.t_s == pytest.approx(0.004)
     sim.step(None)
-    assert sim.x[13] < hover  # spinning down
+    assert sim.x[IX_ROTOR] < hover  # spinning down
 
 
 def test_sensor_samples_come_every_step(open_world):
@@ -79,12 +82,13 @@ def test_sensor_samples_come_every_step(open_world):
     kinds = set()
     for _ in range(100):
         sim.step(None)
-        assert any(type(s).__name__ == "ImuSample" for s in sim.samples)
-        kinds |= {type(s).__name__ for s in sim.samples}
-    assert {"ImuSample", "BaroSample", "MagSample", "GpsSample"} <= kinds
+        assert any(isinstance(s, ImuSample) for s in sim.samples)
+        kinds |= {type(s) for s in sim.samples}
+    assert {ImuSample, BaroSample, MagSample, GpsSample} <= kinds
 
 
 def test_bench_reports_per_step_costs():
     r = bench(steps=200, repeats=1)
+    assert (r["steps"], r["repeats"]) == (200, 1)
     for k in ("physics_us_per_step", "physics_control_us_per_step", "physics_control_typed_us_per_step"):
-        assert r[k] > 0
+        assert math.isfinite(r[k]) and r[k] > 0

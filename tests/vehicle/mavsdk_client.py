@@ -5,7 +5,7 @@
 Uploads the items with mission_raw, arms, starts the mission and waits until
 MAVSDK itself says it is finished. Prints ``STEP <name>`` as it goes and
 exits 0 when finished. It runs in its own process because libcmavsdk aborts
-its process on some vehicle answers (see mavlink-conformance.md).
+its process on some vehicle answers (docs/MAVLINK.md, "Commands").
 """
 
 from __future__ import annotations

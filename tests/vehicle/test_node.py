@@ -174,3 +174,55 @@ def test_no_position_streams_before_the_first_converged_estimate():
     assert "ATTITUDE" in early and not position_types & set(early)
     later = [m.get_type() for k in range(100, 200) for m in node.tick(_snap(t=0.02 * k), 0.02 * k)]
     assert position_types <= set(later)
+
+
+@pytest.mark.timeout(60)
+def test_request_data_stream_sets_and_stops_the_position_group_rate():
+    """REQUEST_DATA_STREAM (MAVProxy's way): POSITION at 2 Hz, another system's request ignored, stop,
+    restart; counted in simulated seconds with the wall clock injected (it keeps simulated time)."""
+    from sitl.process import Vehicle
+
+    v = Vehicle(scenario_from_dict(small_city()))
+
+    def run(seconds: float) -> dict[str, int]:
+        n: dict[str, int] = {}
+        for _ in range(round(seconds / v.sim.dt_s)):
+            v.step(v.sim.t_s)
+            for m in v.take_outbox():
+                n[m.get_type()] = n.get(m.get_type(), 0) + 1
+        return n
+
+    def request(rate_hz: int, start: int, target_system: int = 1) -> None:
+        v.handle(_msg(M.MAVLink_request_data_stream_message(target_system, 1, M.MAV_DATA_STREAM_POSITION,
+                                                            rate_hz, start)), v.sim.t_s)
+
+    while not v.autopilot.estimate.converged:
+        v.step(v.sim.t_s)
+    run(1.0)
+    before = run(4.0)
+    assert before["GLOBAL_POSITION_INT"] >= 4 * 8  # the default 10 Hz, on 25 Hz telemetry ticks
+    request(2, 1)
+    run(1.0)
+    slow = run(4.0)
+    assert 7 <= slow["GLOBAL_POSITION_INT"] <= 9 and 7 <= slow["LOCAL_POSITION_NED"] <= 9, slow
+    assert slow["ATTITUDE"] == before["ATTITUDE"]  # another group: unchanged
+    request(2, 0, target_system=7)  # another vehicle's stop changes nothing here
+    assert 7 <= run(4.0)["GLOBAL_POSITION_INT"] <= 9
+    request(2, 0)  # start_stop = 0: stop the group
+    stopped = run(2.0)
+    assert "GLOBAL_POSITION_INT" not in stopped and "LOCAL_POSITION_NED" not in stopped, stopped
+    assert stopped["ATTITUDE"] >= 2 * 8
+    request(10, 1)  # and back
+    run(1.0)
+    assert run(2.0)["GLOBAL_POSITION_INT"] >= 2 * 8
+    # SET_MESSAGE_INTERVAL: -1 stops one stream, 0 restores its default rate.
+    def interval(msg_id: int, us: float) -> None:
+        v.handle(_msg(M.MAVLink_command_long_message(1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id, us,
+                                                     0, 0, 0, 0, 0)), v.sim.t_s)
+
+    interval(M.MAVLINK_MSG_ID_VFR_HUD, -1)
+    assert "VFR_HUD" not in run(2.0)
+    interval(M.MAVLINK_MSG_ID_VFR_HUD, 0)
+    run(1.0)
+    assert run(2.0)["VFR_HUD"] >= 2 * 3  # 4 Hz by default
+

@@ -182,12 +182,8 @@ def test_telemetry_streams_unasked_and_autopilot_version_capabilities(city_file)
                     M.MAV_PROTOCOL_CAPABILITY_COMMAND_INT, M.MAV_PROTOCOL_CAPABILITY_PARAM_FLOAT):
             assert v.capabilities & cap
         assert not v.capabilities & M.MAV_PROTOCOL_CAPABILITY_FTP
-        # Off and back: SET_MESSAGE_INTERVAL -1 stops a stream.
-        send_command(link, 1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_VFR_HUD, -1)
-        time.sleep(0.3)
-        while link.recv(0) is not None:
-            pass
-        assert _wait(link, lambda m: m.get_type() == "VFR_HUD", 1.5) is None
+        assert send_command(link, 1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, M.MAVLINK_MSG_ID_VFR_HUD,
+                            -1) == M.MAV_RESULT_ACCEPTED  # what that does: tests/vehicle/test_node.py
         link.close()
 
 
@@ -336,57 +332,4 @@ def test_crash_into_a_wall_is_reported_over_mavlink(city_file):
         assert s.wait_line(r"SIM: CRASH into building #0", 2)  # the simulation's own account
         # Arming is refused after a crash.
         assert send_command(link, 1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_FAILED
-        link.close()
-
-
-def _count(link: MavLink, window_s: float) -> dict[str, int]:
-    """Messages of each type received in the next ``window_s`` of wall time."""
-    n: dict[str, int] = {}
-    deadline = time.monotonic() + window_s
-    while (left := deadline - time.monotonic()) > 0:
-        m = link.recv(min(left, 0.1))
-        if m is not None:
-            n[m.get_type()] = n.get(m.get_type(), 0) + 1
-    return n
-
-
-def _drain(link: MavLink, settle_s: float) -> None:
-    time.sleep(settle_s)
-    while link.recv(0) is not None:
-        pass
-
-
-@pytest.mark.timeout(60)
-def test_request_data_stream_sets_and_stops_the_position_group_rate(city_file):
-    """REQUEST_DATA_STREAM (MAVProxy's and older GCSs' way): POSITION at 2 Hz, then stop."""
-    with SitlProc(city_file(), "--quiet", speedup="1") as s:
-        link = _gcs(s.port)
-        assert _wait(link, lambda m: m.get_type() == "GLOBAL_POSITION_INT", 5) is not None
-        before = _count(link, 1.0)
-        assert before.get("GLOBAL_POSITION_INT", 0) >= 7  # the default 10 Hz
-
-        def request(rate_hz: int, start: int, target_system: int = 1) -> None:
-            link.send(M.MAVLink_request_data_stream_message(target_system, 1, M.MAV_DATA_STREAM_POSITION,
-                                                            rate_hz, start))
-
-        request(2, 1)
-        _drain(link, 0.6)
-        slow = _count(link, 2.5)
-        assert 3 <= slow.get("GLOBAL_POSITION_INT", 0) <= 7, slow  # 2 Hz over 2.5 s of wall time
-        assert 3 <= slow.get("LOCAL_POSITION_NED", 0) <= 7, slow  # the same group
-        assert slow.get("ATTITUDE", 0) >= 17, slow  # another group: still 10 Hz
-
-        request(2, 0, target_system=7)  # another vehicle's stop changes nothing here
-        _drain(link, 0.3)
-        assert 2 <= _count(link, 2.0).get("GLOBAL_POSITION_INT", 0) <= 6
-
-        request(2, 0)  # start_stop = 0: stop the group
-        _drain(link, 0.6)
-        stopped = _count(link, 1.5)
-        assert "GLOBAL_POSITION_INT" not in stopped and "LOCAL_POSITION_NED" not in stopped, stopped
-        assert stopped.get("ATTITUDE", 0) >= 10, stopped
-
-        request(10, 1)  # and back
-        _drain(link, 0.3)
-        assert _count(link, 1.0).get("GLOBAL_POSITION_INT", 0) >= 7
         link.close()
