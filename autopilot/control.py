@@ -472,6 +472,13 @@ class Controller:
         self._gains = gains
         self._g = gains.as_array()
 
+    def kernel_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(gains, airframe, memory, diagnostics) as :func:`control_step` reads and writes them.
+
+        For a compiled loop that runs the PID itself; take them again after a gain
+        change (a new gains array)."""
+        return self._g, self._a, self._mem, self.info
+
     def reset(self) -> None:
         """Clear integrators and derivative memory (call on arming and after landing)."""
         self._mem[:] = 0.0

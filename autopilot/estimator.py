@@ -73,6 +73,8 @@ _W = 27  # last bias-corrected body rates
 _T = 30  # time of the last IMU sample
 _RING_I, _RING_N = 31, 32
 _NS = 33
+STATE_POS, STATE_VEL, STATE_QUAT, STATE_RATE = _P, _V, _Q, _W
+"""Offsets of position, velocity, attitude and bias-corrected body rates in the nominal state."""
 
 # Error state layout.
 _EP, _EV, _ETH, _EBA, _EBG, _EBB = 0, 3, 6, 9, 12, 15
@@ -154,6 +156,23 @@ def _propagate(s, ring, accel, gyro, t, dt, g):
     if s[32] < ring.shape[0]:
         s[32] += 1
     return s[26]
+
+
+@njit(cache=True)
+def propagate_imu(s, ring, accel, gyro, t_s, gravity_mps2, cycle_s):
+    """The strapdown for one IMU sample at ``t_s`` on the arrays of :meth:`Estimator.strapdown_arrays`.
+
+    For compiled loops that run the strapdown themselves between filter cycles;
+    returns 1 when a filter cycle is due (call :meth:`Estimator.imu_integrated`
+    with ``cycle_due=True`` before the estimate is used), 0 otherwise, and -1
+    for a sample not after the previous one (ignored).
+    """
+    dt = t_s - s[_T]
+    if not dt > 0.0:
+        return -1
+    if _propagate(s, ring, accel, gyro, t_s, dt, gravity_mps2) >= cycle_s:
+        return 1
+    return 0
 
 
 @njit(cache=True)
@@ -527,6 +546,26 @@ class Estimator:
             return
         self._heading_sum += _wrap(self._mag_ref_heading - math.atan2(w[1], w[0]))
         self._heading_n += 1
+
+    # ----- the strapdown run elsewhere (a compiled loop) ---------------------------------
+    def strapdown_arrays(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """(nominal state, ring buffer, gravity m/s^2, filter cycle s) for :func:`propagate_imu`.
+
+        Only valid once :attr:`initialized` (start-up needs the samples one by one,
+        through :meth:`update_imu`). The arrays are live: :func:`propagate_imu`
+        advances them in place.
+        """
+        if not self._initialized:
+            raise RuntimeError("Estimator.strapdown_arrays(): not initialized yet (feed update_imu)")
+        return self._s, self._ring, self._g, self._cycle_s
+
+    def imu_integrated(self, cycle_due: bool) -> None:
+        """:func:`propagate_imu` advanced the strapdown (up to the time in its state); run the
+        filter cycle when it said one is due."""
+        self._t_last_imu = float(self._s[_T])
+        self._cached = None
+        if cycle_due:
+            self._cycle()
 
     # ----- outputs ---------------------------------------------------------------------
     @property

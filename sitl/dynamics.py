@@ -65,7 +65,8 @@ STATE_SIZE = 18
 # Flat parameter layout (float64[PARAM_SIZE]), see HummingbirdParams.as_array.
 P_MASS, P_ARM, P_KF, P_KM, P_IXX, P_IYY, P_IZZ = 0, 1, 2, 3, 4, 5, 6
 P_RPM_MIN, P_RPM_MAX, P_TAU, P_DRAG, P_G = 7, 8, 9, 10, 11
-PARAM_SIZE = 12
+P_WIND = 12  # 12:15 air velocity at the vehicle, ENU m/s (an input that changes every step)
+PARAM_SIZE = 15
 
 
 @dataclass(frozen=True)
@@ -91,7 +92,7 @@ class HummingbirdParams(Airframe):
             self.mass_kg, self.arm_length_m, self.k_force_n_per_rpm2, self.k_moment_nm_per_rpm2,
             self.inertia_xx_kgm2, self.inertia_yy_kgm2, self.inertia_zz_kgm2,
             self.rotor_min_rpm, self.rotor_max_rpm, self.motor_tau_s, self.drag_n_per_mps,
-            self.gravity_mps2,
+            self.gravity_mps2, 0.0, 0.0, 0.0,
         ])
 
 

@@ -33,21 +33,27 @@ from autopilot.commander import Commander, CommanderConfig, Motors
 from autopilot.control import Controller
 from autopilot.estimator import Estimator
 from autopilot.guidance import Guidance
-from autopilot.messages import GpsSample
+from autopilot.inner_loop import MOTORS_FLY, MOTORS_IDLE, MOTORS_OFF, InnerLoopArrays
+from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
 from autopilot.mission import BreadcrumbTrail, ExecutorConfig, MissionExecutor, ReturnMap
 from autopilot.node import BatteryReading, NodeConfig, Snapshot, VehicleNode, gain_param_specs
 from autopilot.params import VEHICLE_PARAMS, ParamError, ParamStore
 from protocol.link import MavLink, SigningConfig
 from protocol.scenario import Scenario
 from sitl.clock import PacedClock
-from sitl.simulation import Simulation, feed_estimator
+from sitl.fast_loop import FastLoop
+from sitl.simulation import Simulation
 
-CONTROL_EVERY_STEPS = 10
+NAVIGATION_EVERY_STEPS = 10
 """Commander, executor and guidance at 50 Hz; the PID runs every 2 ms step."""
+CONTROL_EVERY_STEPS = NAVIGATION_EVERY_STEPS
 TELEMETRY_EVERY_STEPS = 20
 """The node looks for due streams at 25 Hz of simulated time (streams up to 25 Hz)."""
 ESTIMATION_ERROR_EVERY_STEPS = 50
 """Truth vs estimate, sampled at 10 Hz for the simulation-side report."""
+
+
+_MOTORS = {Motors.OFF: MOTORS_OFF, Motors.IDLE: MOTORS_IDLE, Motors.FLY: MOTORS_FLY}
 
 
 @dataclass(frozen=True)
@@ -83,15 +89,15 @@ class Vehicle:
         self.node = VehicleNode(self.commander, self.params, scenario.home,
                                 NodeConfig(system_id=cfg.system_id,
                                            telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz))
-        self._idle_rpm = np.full(4, self.controller.airframe.rotor_min_rpm)
-        self._off = np.zeros(4)
-        self._rpm = np.zeros(4)
-        self._sp_k = 0
-        self._cmd = self._off
-        self._setpoint = None
         self._motors = Motors.OFF
         self._last_gps: GpsSample | None = None
-        self.k = 0
+        # The 500 Hz part runs in one compiled kernel (sitl.fast_loop) between the slow events.
+        self._inner = InnerLoopArrays(self.estimator, self.controller)
+        self._fast = FastLoop(self.sim, self._inner)
+        self._slow_k = -1
+        for s in self.sim.samples:  # the samples at t = 0, taken when the simulation started
+            if type(s) is ImuSample:
+                self.estimator.update_imu(s)
         self.outbox: list = []
         """Messages to send (the process drains it)."""
         self.est_err_sq_sum = 0.0
@@ -134,49 +140,78 @@ class Vehicle:
         """Set a parameter as PARAM_SET would (raises ParamError)."""
         self.params.set(name, value)
 
-    # -- the step ---------------------------------------------------------------
+    # -- the loop ---------------------------------------------------------------
 
     def step(self, wall_s: float) -> None:
-        """One 2 ms physics step with everything the autopilot does in it."""
+        """One 2 ms step with everything the autopilot does in it."""
+        self.advance(wall_s, 1)
+
+    def advance(self, wall_s: float, max_steps: int = NAVIGATION_EVERY_STEPS) -> int:
+        """Up to ``max_steps`` steps, at most to the next navigation step; returns the steps run.
+
+        The slow events due at a step run before its control step: sensors other
+        than the IMU, then (every ``NAVIGATION_EVERY_STEPS``) navigation, and
+        telemetry; the fast loop runs the 500 Hz part between them.
+        """
         sim = self.sim
-        samples = sim.samples
-        feed_estimator(self.estimator, samples)
-        for s in samples:
-            if type(s) is GpsSample:
+        k0 = sim.steps
+        end = min(k0 + max_steps, (k0 // NAVIGATION_EVERY_STEPS + 1) * NAVIGATION_EVERY_STEPS)
+        while True:
+            k = sim.steps
+            self._slow_events(k, wall_s)
+            if k >= end:
+                break
+            self._fast.run(min(end, self._next_sensor_step(k)) - k)
+            if sim.steps >= end:
+                break
+        return sim.steps - k0
+
+    def _next_sensor_step(self, k: int) -> int:
+        """The first step after ``k`` at which a sensor other than the IMU has a sample."""
+        dt = self.sim.dt_s
+        return max(k + 1, math.floor(self.sim.sensors.next_slow_s() / dt + 1e-6))
+
+    def _slow_events(self, k: int, wall_s: float) -> None:
+        """What runs at step ``k`` in Python, once: slow sensors, navigation, telemetry."""
+        if self._slow_k == k:
+            return
+        self._slow_k = k
+        sim = self.sim
+        t = sim.t_s
+        for s in sim.sensors.sample_slow(sim.live_state, t):
+            ty = type(s)
+            if ty is GpsSample:
+                self.estimator.update_gps(s)
                 self._last_gps = s
+            elif ty is BaroSample:
+                self.estimator.update_baro(s)
+            elif ty is MagSample:
+                self.estimator.update_mag(s)
+        if k % NAVIGATION_EVERY_STEPS:
+            return
         est = self.estimator.estimate()
-        k = self.k
-        if k % CONTROL_EVERY_STEPS == 0:
-            crash = sim.crash
-            out = self.commander.update(sim.t_s, wall_s, est, self.sim.battery.state().remaining_pct,
-                                        crash is not None, crash.describe() if crash is not None else "")
-            if out.motors == Motors.FLY and self._motors != Motors.FLY:
-                self.controller.reset()
-                self.guidance.reset()
-            self._motors = out.motors
-            self._setpoint = out.setpoint
-            self._sp_k = k
-            if out.notices:
-                self.outbox += self.node.notices(out.notices)
-        sp = self._setpoint
-        if self._motors == Motors.FLY and sp is not None:
-            # The controller's array-level update (no per-step conversions or message objects).
-            self._cmd = self.controller.update_arrays(
-                est.position_m, est.velocity_mps, est.quaternion, est.angular_velocity_radps,
-                sp.position_m, sp.velocity_mps, sp.acceleration_mps2, sp.yaw_rad, sim.dt_s, self._rpm,
-                (k - self._sp_k) * sim.dt_s)  # setpoint age: the PID moves it along its velocity
-        elif self._motors == Motors.IDLE:
-            self._cmd = self._idle_rpm
-        else:
-            self._cmd = self._off
-        sim.step(self._cmd)
-        self.k = k + 1
-        if k % TELEMETRY_EVERY_STEPS == 5:
+        crash = sim.crash
+        out = self.commander.update(t, wall_s, est, sim.battery.state().remaining_pct,
+                                    crash is not None, crash.describe() if crash is not None else "")
+        if out.motors == Motors.FLY and self._motors != Motors.FLY:
+            self.controller.reset()
+            self.guidance.reset()
+        self._motors = out.motors
+        self._inner.refresh()
+        self._inner.set_command(_MOTORS[out.motors], out.setpoint)
+        if out.notices:
+            self.outbox += self.node.notices(out.notices)
+        if k % TELEMETRY_EVERY_STEPS == 0:
             self.outbox += self.node.tick(self.snapshot(est), wall_s)
-        if k % ESTIMATION_ERROR_EVERY_STEPS == 7 and est.converged:
+        if k % ESTIMATION_ERROR_EVERY_STEPS == 0 and est.converged:
             d = est.position_m - sim.x[0:3]
             self.est_err_sq_sum += float(d @ d)
             self.est_err_n += 1
+
+    @property
+    def k(self) -> int:
+        """Steps run so far."""
+        return self.sim.steps
 
     def snapshot(self, est=None) -> Snapshot:
         b = self.sim.battery.state()
@@ -211,8 +246,9 @@ class ProcessConfig:
     speedup: float = 1.0
     """1 = real time; math.inf = as fast as possible (lockstep)."""
     signing: SigningConfig | None = None
-    poll_every_steps: int = 5
-    """Drain the socket every 10 ms of simulated time (and at least every 10 ms of wall time)."""
+    poll_every_steps: int = NAVIGATION_EVERY_STEPS
+    """Drain the socket every 20 ms of simulated time, at the navigation rate (and at least
+    every 10 ms of wall time)."""
     duration_s: float | None = None
     """Stop after this much simulated time (None: until stopped)."""
     log: Callable[[str], None] | None = None
@@ -264,7 +300,7 @@ class SitlProcess:
         try:
             while not self.stop_event.is_set():
                 now = wall()
-                v.step(now)
+                v.advance(now, poll if end_k is None else max(1, min(poll, end_k - v.k)))
                 if v.k % poll == 0 or now - last_poll_wall > 0.01:
                     last_poll_wall = now
                     while (msg := self.link.recv(0.0)) is not None:
@@ -276,7 +312,7 @@ class SitlProcess:
                     self._log_sim_events()
                 if end_k is not None and v.k >= end_k:
                     break
-                if v.k % CONTROL_EVERY_STEPS == 0:
+                if v.k % NAVIGATION_EVERY_STEPS == 0:
                     if on_step is not None:
                         on_step(v)
                     if stop_when is not None and stop_when(v):

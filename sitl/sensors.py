@@ -133,17 +133,36 @@ class _Schedule:
         self.next_s = self.t0_s + k * self.period_s - _TIME_EPS_S
 
 
+# IMU clock and noise cursor (float64[IMU_CLOCK_SIZE]): the schedule of :class:`_Schedule`
+# kept in an array so a compiled loop can sample the IMU itself.
+IMU_T0, IMU_PERIOD, IMU_NEXT, IMU_ROW = 0, 1, 2, 3
+IMU_CLOCK_SIZE = 4
+
+
 @njit(cache=True)
-def _imu_kernel(sf, w, noise, i, sigma, bias):
-    """Accel/gyro of one IMU sample from noise row ``i``; advances the bias random walks in place."""
-    accel = np.empty(3)
-    gyro = np.empty(3)
+def sample_imu(sf, w, t_s, clock, noise, sigma, bias, out):
+    """The IMU sample due at ``t_s``, if one is, from the true specific force and body rates.
+
+    Writes accel into ``out[0:3]`` and gyro into ``out[3:6]``, advances the bias
+    random walks, the noise cursor and the clock; returns 1 when it sampled,
+    0 when no sample is due, -1 when the noise block is used up (refill it with
+    :meth:`SensorSuite.refill_imu_noise`, then call again).
+    """
+    if t_s < clock[IMU_NEXT]:
+        return 0
+    i = int(clock[IMU_ROW])
+    if i >= noise.shape[0]:
+        return -1
     for j in range(3):
         bias[j] += noise[i, 6 + j] * sigma[6 + j]
         bias[3 + j] += noise[i, 9 + j] * sigma[9 + j]
-        accel[j] = sf[j] + bias[j] + noise[i, j] * sigma[j]
-        gyro[j] = w[j] + bias[3 + j] + noise[i, 3 + j] * sigma[3 + j]
-    return accel, gyro
+        out[j] = sf[j] + bias[j] + noise[i, j] * sigma[j]
+        out[3 + j] = w[j] + bias[3 + j] + noise[i, 3 + j] * sigma[3 + j]
+    clock[IMU_ROW] = i + 1
+    # the next instant t0 + k * period (instants already passed are skipped), as _Schedule does
+    k = math.floor((t_s + _TIME_EPS_S - clock[IMU_T0]) / clock[IMU_PERIOD]) + 1
+    clock[IMU_NEXT] = clock[IMU_T0] + k * clock[IMU_PERIOD] - _TIME_EPS_S
+    return 1
 
 
 class _Normals:
@@ -176,7 +195,8 @@ class SensorSuite:
         # IMU noise rows: accel, gyro, accel bias walk, gyro bias walk (used by the numba kernel)
         self._imu_rng = imu_rng
         self._imu_block = imu_rng.standard_normal((_NOISE_BLOCK, 12))
-        self._imu_i = 0
+        self._imu_clock = np.array([math.nan, 1.0 / p.imu_rate_hz, math.inf, 0.0])
+        self._imu_out = np.zeros(6)
         self._gps_noise = _Normals(gps_rng, 9)  # position, velocity, wander
         self._baro_noise = _Normals(baro_rng, 2)
         self._mag_noise = _Normals(mag_rng, 3)
@@ -191,7 +211,7 @@ class SensorSuite:
         self._gps_enabled = True
         self._gps_outages: list[tuple[float, float, int]] = []
         self._gps_pending: deque[tuple[float, GpsSample]] = deque()
-        self._imu_sched: _Schedule | None = None
+        self._started = False
         self._baro_sched = self._mag_sched = self._gps_sched = None
         self._imu_dt_s = 1.0 / p.imu_rate_hz
         self._imu_sigma = np.concatenate(
@@ -223,7 +243,7 @@ class SensorSuite:
         if not (math.isfinite(scale) and scale >= 0.0):
             raise ValueError(f"set_noise_scale: scale = {scale!r} must be a finite number >= 0")
         self._noise_scale = float(scale)
-        self._imu_scale = self._imu_sigma.copy()
+        self._imu_scale[:] = self._imu_sigma
         self._imu_scale[:6] *= scale
 
     @property
@@ -246,16 +266,25 @@ class SensorSuite:
 
         The first call starts every sensor's clock; call it every physics step.
         """
-        if self._imu_sched is None:
-            p = self.params
-            self._imu_sched = _Schedule(p.imu_rate_hz, t_s)
-            self._baro_sched = _Schedule(p.baro_rate_hz, t_s)
-            self._mag_sched = _Schedule(p.mag_rate_hz, t_s)
-            self._gps_sched = _Schedule(p.gps_rate_hz, t_s)
+        self._start(t_s)
         out: list = []
-        if t_s >= self._imu_sched.next_s:
-            self._imu_sched.advance(t_s)
-            out.append(self._imu(state, t_s))
+        clock = self._imu_clock
+        r = sample_imu(state.specific_force_body_mps2, state.angular_velocity_radps, t_s, clock,
+                       self._imu_block, self._imu_scale, self._bias6, self._imu_out)
+        if r < 0:
+            self.refill_imu_noise()
+            r = sample_imu(state.specific_force_body_mps2, state.angular_velocity_radps, t_s, clock,
+                           self._imu_block, self._imu_scale, self._bias6, self._imu_out)
+        if r > 0:
+            o = self._imu_out
+            out.append(ImuSample(t_s=t_s, accel_mps2=o[0:3].copy(), gyro_radps=o[3:6].copy()))
+        out += self.sample_slow(state, t_s)
+        return out
+
+    def sample_slow(self, state, t_s: float) -> list:
+        """The samples due at ``t_s`` except the IMU's (baro, mag, GPS), for a loop that samples
+        the IMU itself with :func:`sample_imu`; the first :meth:`sample` must have started the clocks."""
+        out: list = []
         if t_s >= self._baro_sched.next_s:
             self._baro_sched.advance(t_s)
             out.append(self._baro(state, t_s))
@@ -270,20 +299,33 @@ class SensorSuite:
             out.append(pending.popleft()[1])
         return out
 
-    def _imu(self, state, t_s: float) -> ImuSample:
-        if self._imu_i == _NOISE_BLOCK:
-            self._imu_block = self._imu_rng.standard_normal((_NOISE_BLOCK, 12))
-            self._imu_i = 0
-        accel, gyro = _imu_kernel(
-            state.specific_force_body_mps2,
-            state.angular_velocity_radps,
-            self._imu_block,
-            self._imu_i,
-            self._imu_scale,
-            self._bias6,
-        )
-        self._imu_i += 1
-        return ImuSample(t_s=t_s, accel_mps2=accel, gyro_radps=gyro)
+    def next_slow_s(self) -> float:
+        """When :meth:`sample_slow` has something next (a baro, mag or GPS measurement, or a fix
+        delivered after its latency); the instant minus a rounding allowance."""
+        t = min(self._baro_sched.next_s, self._mag_sched.next_s, self._gps_sched.next_s)
+        if self._gps_pending:
+            t = min(t, self._gps_pending[0][0] - _TIME_EPS_S)
+        return t
+
+    def imu_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(clock, noise block, noise sigmas, biases) for :func:`sample_imu`; live, changed in place."""
+        return self._imu_clock, self._imu_block, self._imu_scale, self._bias6
+
+    def refill_imu_noise(self) -> None:
+        """The next block of IMU noise, in place (the same draws as one generator call each)."""
+        self._imu_rng.standard_normal(out=self._imu_block)
+        self._imu_clock[IMU_ROW] = 0.0
+
+    def _start(self, t_s: float) -> None:
+        if self._started:
+            return
+        p = self.params
+        self._started = True
+        self._imu_clock[IMU_T0] = t_s
+        self._imu_clock[IMU_NEXT] = t_s - _TIME_EPS_S
+        self._baro_sched = _Schedule(p.baro_rate_hz, t_s)
+        self._mag_sched = _Schedule(p.mag_rate_hz, t_s)
+        self._gps_sched = _Schedule(p.gps_rate_hz, t_s)
 
     def _baro(self, state, t_s: float) -> BaroSample:
         p = self.params

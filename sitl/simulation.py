@@ -46,6 +46,8 @@ from sitl.battery import Battery, BatteryParams, BatteryState
 from sitl.dynamics import (
     IX_MECH_ENERGY,
     P_G,
+    P_MASS,
+    P_WIND,
     STATE_SIZE,
     HummingbirdParams,
     gravity_reaction_body,
@@ -204,14 +206,27 @@ class Simulation:
         ev, idx, speed = physics_step(self.x, cmd, self._p, self.dt_s, self._work, self._mode,
                                       self.world.pad, self.world.aabbs, self._radius, self._hard,
                                       self._sf)
-        self._k += 1
+        self.stepped(1, ev, idx, speed)
+        if self.sensors is not None:
+            self.samples = self.sensors.sample(self._live, self._k * self.dt_s)
+
+    def kernel_state(self) -> tuple:
+        """What :func:`physics_step` takes besides the command, for a compiled loop that steps
+        the physics itself: (state, params, work, mode, pad, boxes, radius, hard-landing speed,
+        specific force). The arrays are live; after the loop, report with :meth:`stepped`."""
+        return (self.x, self._p, self._work, self._mode, self.world.pad, self.world.aabbs,
+                self._radius, self._hard, self._sf)
+
+    def stepped(self, n_steps: int, ev: int = EV_NONE, idx: int = -1, speed: float = 0.0) -> None:
+        """``n_steps`` physics steps were taken, the last one with event ``ev`` (``physics_step``'s
+        result): count them, handle the event, drain the battery when due. Sensors are the
+        caller's (this does not refresh :attr:`samples`)."""
+        self._k += n_steps
         self._state_cache = None
         if ev:
             self._event(ev, idx, speed)
         if self._k - self._battery_k >= BATTERY_EVERY_STEPS:
             self._drain_battery()
-        if self.sensors is not None:
-            self.samples = self.sensors.sample(self._live, self._k * self.dt_s)
 
     def run(self, motor_command: MotorCommand | np.ndarray | None, n_steps: int) -> None:
         """``n_steps`` steps under one command (samples of the last step only)."""
@@ -284,6 +299,21 @@ class Simulation:
         if self._k != self._battery_k:
             self._drain_battery()
         return self.battery.state()
+
+    @property
+    def live_state(self):
+        """The truth as the sensors read it (VehicleState-shaped, arrays live: no copies)."""
+        return self._live
+
+    @property
+    def mass_kg(self) -> float:
+        """Flying mass now."""
+        return float(self._p[P_MASS])
+
+    @property
+    def wind_mps(self) -> np.ndarray:
+        """The air's velocity at the vehicle now (ENU)."""
+        return self._p[P_WIND:P_WIND + 3].copy()
 
     @property
     def rotor_energy_j(self) -> float:

@@ -1,0 +1,148 @@
+"""The 500 Hz inner loop as one numba kernel: physics, IMU, the autopilot's strapdown and PID.
+
+Per 2 ms step the kernel runs, in this order::
+
+    rotor command   <- autopilot PID + mixer on the estimate (autopilot.inner_loop.motor_command)
+    physics step    <- RK4, motor lag, contact with ground / pad / buildings (sitl.simulation)
+    IMU sample      <- truth + seeded noise and bias walk (sitl.sensors.sample_imu)
+    strapdown       <- the estimator's nominal state (autopilot.estimator.propagate_imu)
+
+and returns to Python at the first of: ``n_max`` steps done (the caller's next
+slow event), a contact event (touchdown, liftoff, crash candidate), a filterpy
+cycle due, the IMU noise block used up, or an IMU sample before the estimator
+has started up (start-up takes samples one by one). So everything that must
+happen at a given step still happens at that step: the chunk boundaries are
+the events.
+
+The truth's functions (physics, IMU) and the estimate's (strapdown, PID) come
+from their own packages; this module only composes them. The vehicle mass
+and the air's velocity are inputs of every chunk.
+
+:class:`FastLoop` drives the kernel for one simulation and one autopilot's
+arrays; :class:`sitl.process.Vehicle` runs the slow events between its chunks.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numba import njit
+
+from autopilot.inner_loop import InnerLoopArrays, motor_command, propagate_imu
+from autopilot.messages import ImuSample
+from sitl.dynamics import P_MASS, P_WIND
+from sitl.sensors import SensorSuite, sample_imu
+from sitl.simulation import EV_NONE, Simulation, physics_step
+
+# Why the kernel returned.
+DONE = 0
+"""``n_max`` steps done."""
+EVENT = 1
+"""A contact event in the last step; the IMU sample of the new time is still to take."""
+CYCLE = 2
+"""The strapdown says a filter cycle is due (run it before the estimate is used)."""
+REFILL = 3
+"""The IMU noise block is used up; the IMU sample of the new time is still to take."""
+RAW_IMU = 4
+"""An IMU sample (in ``imu_out``) for an estimator that has not started up."""
+
+
+@njit(cache=True)
+def _imu(k, dt, x, sf, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out, est, ring, g, cycle_s,
+         strapdown_on):
+    """Sample the IMU at step ``k`` and run the strapdown on it; DONE or why to stop."""
+    t = k * dt
+    r = sample_imu(sf, x[10:13], t, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out)
+    if r < 0:
+        return REFILL
+    if r == 0:
+        return DONE
+    if not strapdown_on:
+        return RAW_IMU
+    if propagate_imu(est, ring, imu_out[0:3], imu_out[3:6], t, g, cycle_s) == 1:
+        return CYCLE
+    return DONE
+
+
+@njit(cache=True)
+def run_steps(n_max, k0, dt, mass_kg, wind_mps,
+              x, P, work, mode, pad, aabbs, radius, hard_speed, sf,
+              imu_clock, imu_noise, imu_sigma, imu_bias, imu_out, imu_pending,
+              est, ring, g, cycle_s, strapdown_on, cmd, G, A, M, info, rotor_cmd):
+    """Up to ``n_max`` steps from step ``k0``; returns (steps done, why, event, obstacle, speed).
+
+    ``imu_pending``: the IMU sample of step ``k0`` has not been taken yet (the
+    last call stopped at an event or a refill); it is taken first, and the
+    kernel stops after it if that needs Python (a cycle, a refill, start-up).
+    """
+    P[P_MASS] = mass_kg
+    for i in range(3):
+        P[P_WIND + i] = wind_mps[i]
+    if imu_pending:
+        why = _imu(k0, dt, x, sf, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out, est, ring, g,
+                   cycle_s, strapdown_on)
+        if why != DONE:
+            return 0, why, EV_NONE, -1, 0.0
+    n = 0
+    while n < n_max:
+        motor_command(est, cmd, G, A, M, info, dt, rotor_cmd)
+        ev, idx, speed = physics_step(x, rotor_cmd, P, dt, work, mode, pad, aabbs, radius, hard_speed, sf)
+        n += 1
+        if ev != EV_NONE:
+            return n, EVENT, ev, idx, speed
+        why = _imu(k0 + n, dt, x, sf, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out, est, ring, g,
+                   cycle_s, strapdown_on)
+        if why != DONE:
+            return n, why, EV_NONE, -1, 0.0
+    return n, DONE, EV_NONE, -1, 0.0
+
+
+class FastLoop:
+    """Runs :func:`run_steps` for a simulation and an autopilot's inner-loop arrays.
+
+    Handles what the kernel stops for (events, filter cycles, noise refills,
+    start-up IMU samples) so the caller sees only "n steps done"; the caller
+    runs its slow events between :meth:`run` calls.
+    """
+
+    def __init__(self, sim: Simulation, inner: InnerLoopArrays):
+        if not isinstance(sim.sensors, SensorSuite):
+            raise ValueError("FastLoop needs a Simulation with its SensorSuite (sensors=True)")
+        self.sim = sim
+        self.inner = inner
+        self._imu = sim.sensors.imu_arrays()
+        self._imu_out = np.zeros(6)
+        self._imu_pending = False
+        self._no_ring = np.zeros((1, 7))
+        self._no_state = np.zeros(64)
+
+    def run(self, n_steps: int) -> None:
+        """``n_steps`` steps, ending with the IMU sample of the last one taken (and its filter
+        cycle, if due): the caller's slow events then see what the original per-step loop saw."""
+        sim, inner = self.sim, self.inner
+        est = inner.estimator
+        done = 0
+        while done < n_steps or self._imu_pending:
+            on = est.initialized
+            if on:
+                s, ring, g, cycle_s = est.strapdown_arrays()
+            else:
+                s, ring, g, cycle_s = self._no_state, self._no_ring, 0.0, 0.0
+            x, P, work, mode, pad, aabbs, radius, hard, sf = sim.kernel_state()
+            clock, noise, sigma, bias = self._imu
+            n, why, ev, idx, speed = run_steps(
+                n_steps - done, sim.steps, sim.dt_s, sim.mass_kg, sim.wind_mps,
+                x, P, work, mode, pad, aabbs, radius, hard, sf,
+                clock, noise, sigma, bias, self._imu_out, self._imu_pending,
+                s, ring, g, cycle_s, on, inner.cmd, inner.gains, inner.airframe, inner.memory, inner.info,
+                inner.rotor_cmd_rpm)
+            done += n
+            if n:
+                sim.stepped(n, ev, idx, speed)
+            self._imu_pending = why == EVENT or why == REFILL
+            if why == REFILL:
+                sim.sensors.refill_imu_noise()
+            elif why == RAW_IMU:
+                o = self._imu_out
+                est.update_imu(ImuSample(sim.t_s, o[0:3].copy(), o[3:6].copy()))
+            if on:
+                est.imu_integrated(why == CYCLE)
