@@ -29,7 +29,7 @@ from autopilot.estimator import STATE_QUAT as EST_QUAT
 from autopilot.estimator import STATE_RATE as EST_RATE
 from autopilot.estimator import STATE_VEL as EST_VEL
 from autopilot.estimator import Estimator, propagate_imu
-from autopilot.messages import Setpoint
+from autopilot.messages import ImuSample, Setpoint
 
 # Command array layout (float64[CMD_SIZE]): what navigation last decided.
 CMD_POS = 0  # 0:3 setpoint position ENU, m
@@ -86,12 +86,26 @@ class InnerLoopArrays:
         """Take the controller's arrays again (gains are a new array after a change)."""
         self.gains, self.airframe, self.memory, self.info = self.controller.kernel_arrays()
 
+    @property
+    def started(self) -> bool:
+        """The estimator has started up (before, feed IMU samples with :meth:`start_up_imu`)."""
+        return self.estimator.initialized
+
+    def start_up_imu(self, sample: ImuSample) -> None:
+        """An IMU sample for the estimator's start-up, which takes them one by one."""
+        self.estimator.update_imu(sample)
+
     def strapdown(self) -> tuple[np.ndarray, np.ndarray, float, float]:
-        """The estimator's (state, ring, gravity, cycle) once it is initialized."""
+        """The estimator's (state, ring, gravity, cycle) for :func:`propagate_imu`, once started."""
         return self.estimator.strapdown_arrays()
+
+    def imu_integrated(self, cycle_due: bool) -> None:
+        """:func:`propagate_imu` ran; the filter cycle when it said one is due."""
+        self.estimator.imu_integrated(cycle_due)
 
     def set_command(self, motors: float, setpoint: Setpoint | None) -> None:
         """What navigation decided: ``MOTORS_*`` and the setpoint (age 0 from now)."""
+        self.refresh()
         c = self.cmd
         if motors == MOTORS_FLY and setpoint is None:
             motors = MOTORS_OFF

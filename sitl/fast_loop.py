@@ -27,8 +27,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from autopilot.inner_loop import InnerLoopArrays, motor_command, propagate_imu
 from autopilot.messages import ImuSample
+from autopilot.vehicle import InnerLoopArrays, motor_command, propagate_imu
 from sitl.dynamics import P_MASS, P_WIND
 from sitl.sensors import SensorSuite, sample_imu
 from sitl.simulation import EV_NONE, Simulation, physics_step
@@ -119,12 +119,11 @@ class FastLoop:
         """``n_steps`` steps, ending with the IMU sample of the last one taken (and its filter
         cycle, if due): the caller's slow events then see what the original per-step loop saw."""
         sim, inner = self.sim, self.inner
-        est = inner.estimator
         done = 0
         while done < n_steps or self._imu_pending:
-            on = est.initialized
+            on = inner.started
             if on:
-                s, ring, g, cycle_s = est.strapdown_arrays()
+                s, ring, g, cycle_s = inner.strapdown()
             else:
                 s, ring, g, cycle_s = self._no_state, self._no_ring, 0.0, 0.0
             x, P, work, mode, pad, aabbs, radius, hard, sf = sim.kernel_state()
@@ -143,6 +142,6 @@ class FastLoop:
                 sim.sensors.refill_imu_noise()
             elif why == RAW_IMU:
                 o = self._imu_out
-                est.update_imu(ImuSample(sim.t_s, o[0:3].copy(), o[3:6].copy()))
+                inner.start_up_imu(ImuSample(sim.t_s, o[0:3].copy(), o[3:6].copy()))
             if on:
-                est.imu_integrated(why == CYCLE)
+                inner.imu_integrated(why == CYCLE)

@@ -1,21 +1,25 @@
 """The SITL loop: simulated world + autopilot, stepped in lockstep, talking MAVLink over UDP.
 
-One 2 ms step::
+Multi-rate, like an autopilot on hardware (rates in docs/ARCHITECTURE.md)::
 
-    sim.step(motors)               # physics, contact, battery, sensors (sitl.simulation)
-    estimator <- sim.samples       # filterpy EKF (autopilot.estimator)
-    every 10 steps (50 Hz):        # commander -> executor -> guidance -> setpoint
-    controller(estimate, setpoint) # cascaded PID -> rotor speeds (autopilot.control)
+    500 Hz, one numba kernel (sitl.fast_loop): PID + mixer -> physics, contact -> IMU -> strapdown
+    at the slow events, in Python, between kernel chunks:
+        filterpy cycle (25 Hz, when the strapdown says it is due)
+        baro, magnetometer (50 Hz), GPS fixes (10 Hz, delivered 150 ms after measurement)
+        every 10 steps (50 Hz): battery monitor, crash report -> autopilot.navigate()
+        every 20 steps (25 Hz): telemetry streams due; MAVLink drained every 10 steps
 
 Flight runs in simulated time. The MAVLink socket is drained every
 ``poll_every_steps`` steps without ever blocking the physics (the link's own
 thread receives; we only take what is queued), the node looks for due
 telemetry at 25 Hz of simulated time, each stream capped in wall time, and
-link-loss failsafes and protocol timeouts use the wall clock
-(``mavlink-conformance.md``, last section).
+link-loss failsafes and protocol timeouts use the wall clock (see
+docs/ARCHITECTURE.md, "Frames and units").
 
-:class:`Vehicle` is the whole vehicle without a socket (tests and the
-benchmark step it directly); :class:`SitlProcess` adds the link and the clock.
+:class:`Vehicle` is the simulation and its :class:`autopilot.vehicle.Autopilot`
+without a socket (tests and the benchmark step it directly);
+:class:`SitlProcess` adds the link and the clock. The battery monitor and the
+crash detector reach the autopilot as samples, like its other sensors.
 """
 
 from __future__ import annotations
@@ -26,34 +30,22 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
-import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.commander import Commander, CommanderConfig, Motors
-from autopilot.control import Controller
-from autopilot.estimator import Estimator
-from autopilot.guidance import Guidance
-from autopilot.inner_loop import MOTORS_FLY, MOTORS_IDLE, MOTORS_OFF, InnerLoopArrays
-from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
-from autopilot.mission import BreadcrumbTrail, ExecutorConfig, MissionExecutor, ReturnMap
-from autopilot.node import BatteryReading, NodeConfig, Snapshot, VehicleNode, gain_param_specs
-from autopilot.params import VEHICLE_PARAMS, ParamError, ParamStore
+from autopilot.messages import BatterySample, CrashReport
+from autopilot.vehicle import NAVIGATION_EVERY_STEPS, Autopilot, AutopilotConfig, ParamError
 from protocol.link import MavLink, SigningConfig
 from protocol.scenario import Scenario
 from sitl.clock import PacedClock
 from sitl.fast_loop import FastLoop
 from sitl.simulation import Simulation
 
-NAVIGATION_EVERY_STEPS = 10
-"""Commander, executor and guidance at 50 Hz; the PID runs every 2 ms step."""
 CONTROL_EVERY_STEPS = NAVIGATION_EVERY_STEPS
+"""The autopilot navigates (and the battery monitor reports) at 50 Hz; the PID runs every 2 ms step."""
 TELEMETRY_EVERY_STEPS = 20
 """The node looks for due streams at 25 Hz of simulated time (streams up to 25 Hz)."""
 ESTIMATION_ERROR_EVERY_STEPS = 50
 """Truth vs estimate, sampled at 10 Hz for the simulation-side report."""
-
-
-_MOTORS = {Motors.OFF: MOTORS_OFF, Motors.IDLE: MOTORS_IDLE, Motors.FLY: MOTORS_FLY}
 
 
 @dataclass(frozen=True)
@@ -61,84 +53,33 @@ class VehicleConfig:
     seed: int = 0
     system_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
-    commander: CommanderConfig | None = None
-    """None: from the scenario's limits (battery reserve) and defaults."""
+    autopilot: AutopilotConfig | None = None
+    """None: defaults (with ``system_id`` and ``telemetry_wall_cap_hz`` above) and the scenario's limits."""
 
 
 class Vehicle:
-    """Simulation + autopilot (estimator, commander, executor, guidance, controller, node)."""
+    """The simulated Hummingbird in its world, flown by the autopilot."""
 
     def __init__(self, scenario: Scenario, cfg: VehicleConfig | None = None):
         self.cfg = cfg = cfg or VehicleConfig()
         self.scenario = scenario
-        lim = scenario.limits
         self.sim = Simulation(scenario, seed=cfg.seed)
-        self.estimator = Estimator(origin=scenario.home)
-        self.controller = Controller()
-        self.guidance = Guidance()
-        truck = np.array(scenario.truck.position_m, dtype=float)
-        half = (scenario.truck.pad_size_m[0] / 2, scenario.truck.pad_size_m[1] / 2)
-        ex_cfg = ExecutorConfig(cruise_speed_mps=lim.cruise_speed_mps)
-        # The autopilot knows the city (its own copy of the scenario's obstacles): returns are
-        # shortcut through it with the scenario's safety margin.
-        self.executor = MissionExecutor(scenario.home, self.guidance, ex_cfg, truck, half, lambda h: [h],
-                                        return_map=ReturnMap.from_scenario(scenario))
-        cmd_cfg = cfg.commander or CommanderConfig(battery_reserve_pct=lim.battery_reserve_pct)
-        self.commander = Commander(cmd_cfg, self.executor, scenario.bounds, BreadcrumbTrail())
-        self.params = self._make_params()
-        self.node = VehicleNode(self.commander, self.params, scenario.home,
-                                NodeConfig(system_id=cfg.system_id,
-                                           telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz))
-        self._motors = Motors.OFF
-        self._last_gps: GpsSample | None = None
+        ap_cfg = replace(cfg.autopilot or AutopilotConfig(), system_id=cfg.system_id,
+                         telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s)
+        self.autopilot = Autopilot.for_scenario(scenario, ap_cfg)
+        self._crash_reported = False
         # The 500 Hz part runs in one compiled kernel (sitl.fast_loop) between the slow events.
-        self._inner = InnerLoopArrays(self.estimator, self.controller)
-        self._fast = FastLoop(self.sim, self._inner)
+        self._fast = FastLoop(self.sim, self.autopilot.compiled_inner_loop())
         self._slow_k = -1
-        for s in self.sim.samples:  # the samples at t = 0, taken when the simulation started
-            if type(s) is ImuSample:
-                self.estimator.update_imu(s)
+        self.autopilot.sense(self.sim.samples)  # the samples at t = 0, taken when the simulation started
         self.outbox: list = []
         """Messages to send (the process drains it)."""
         self.est_err_sq_sum = 0.0
         self.est_err_n = 0
 
-    # -- parameters -----------------------------------------------------------
-
-    def _make_params(self) -> ParamStore:
-        # Parameters start from the configuration in use (scenario limits included).
-        c, ex = self.commander.cfg, self.executor.cfg
-        defaults = {n: float(getattr(c, f)) for n, (f, _) in self._COMMANDER.items()}
-        defaults |= {n: float(getattr(ex, f)) for n, f in self._EXECUTOR.items()}
-        specs = [replace(s, default=defaults.get(s.name, s.default)) for s in VEHICLE_PARAMS]
-        specs += gain_param_specs(self.controller.gains.params())
-        store = ParamStore(specs)
-        store.on_change.append(self._param_changed)
-        return store
-
-    _COMMANDER = {"FS_GCS_ENABLE": ("gcs_failsafe_enabled", bool), "FS_GCS_TIMEOUT": ("gcs_timeout_s", float),
-                  "FS_GCS_HOLD": ("gcs_hold_s", float), "FS_BATT_RESERVE": ("battery_reserve_pct", float),
-                  "FENCE_ENABLE": ("fence_enabled", bool), "FENCE_HOLD": ("fence_hold_s", float)}
-    _EXECUTOR = {"WP_SPEED_MPS": "cruise_speed_mps", "WP_RADIUS_M": "waypoint_radius_m",
-                 "WP_CLIMB_MPS": "climb_speed_mps", "LAND_SPEED_MPS": "land_speed_mps",
-                 "LAND_FINAL_MPS": "land_final_speed_mps", "LAND_SLOW_ALT_M": "land_slow_height_m",
-                 "DLV_RADIUS_M": "delivery_radius_m", "DLV_SPEED_MPS": "delivery_speed_mps"}
-
-    def _param_changed(self, name: str, value: float) -> None:
-        if name in self._COMMANDER:
-            field, typ = self._COMMANDER[name]
-            self.commander.configure(replace(self.commander.cfg, **{field: typ(value)}))
-        elif name in self._EXECUTOR:
-            field = self._EXECUTOR[name]
-            self.executor.cfg = replace(self.executor.cfg, **{field: float(value)})
-            if name == "WP_SPEED_MPS":
-                self.executor.cruise_speed_mps = float(value)
-        else:
-            self.controller.gains = self.controller.gains.with_param(name, value)
-
     def set_param(self, name: str, value: float) -> None:
         """Set a parameter as PARAM_SET would (raises ParamError)."""
-        self.params.set(name, value)
+        self.autopilot.set_param(name, value)
 
     # -- the loop ---------------------------------------------------------------
 
@@ -162,14 +103,11 @@ class Vehicle:
             if k >= end:
                 break
             self._fast.run(min(end, self._next_sensor_step(k)) - k)
-            if sim.steps >= end:
-                break
         return sim.steps - k0
 
     def _next_sensor_step(self, k: int) -> int:
         """The first step after ``k`` at which a sensor other than the IMU has a sample."""
-        dt = self.sim.dt_s
-        return max(k + 1, math.floor(self.sim.sensors.next_slow_s() / dt + 1e-6))
+        return max(k + 1, math.floor(self.sim.sensors.next_slow_s() / self.sim.dt_s + 1e-6))
 
     def _slow_events(self, k: int, wall_s: float) -> None:
         """What runs at step ``k`` in Python, once: slow sensors, navigation, telemetry."""
@@ -177,54 +115,41 @@ class Vehicle:
             return
         self._slow_k = k
         sim = self.sim
+        ap = self.autopilot
         t = sim.t_s
-        for s in sim.sensors.sample_slow(sim.live_state, t):
-            ty = type(s)
-            if ty is GpsSample:
-                self.estimator.update_gps(s)
-                self._last_gps = s
-            elif ty is BaroSample:
-                self.estimator.update_baro(s)
-            elif ty is MagSample:
-                self.estimator.update_mag(s)
-        if k % NAVIGATION_EVERY_STEPS:
+        samples = sim.sensors.sample_slow(sim.live_state, t)
+        nav = k % NAVIGATION_EVERY_STEPS == 0
+        if nav:
+            samples.append(self._battery_sample())
+            if sim.crash is not None and not self._crash_reported:
+                self._crash_reported = True
+                samples.append(CrashReport(t, sim.crash.describe()))
+        ap.sense(samples)
+        if not nav:
             return
-        est = self.estimator.estimate()
-        crash = sim.crash
-        out = self.commander.update(t, wall_s, est, sim.battery.state().remaining_pct,
-                                    crash is not None, crash.describe() if crash is not None else "")
-        if out.motors == Motors.FLY and self._motors != Motors.FLY:
-            self.controller.reset()
-            self.guidance.reset()
-        self._motors = out.motors
-        self._inner.refresh()
-        self._inner.set_command(_MOTORS[out.motors], out.setpoint)
-        if out.notices:
-            self.outbox += self.node.notices(out.notices)
+        ap.navigate(t, wall_s)
+        self.outbox += ap.take_messages()
         if k % TELEMETRY_EVERY_STEPS == 0:
-            self.outbox += self.node.tick(self.snapshot(est), wall_s)
-        if k % ESTIMATION_ERROR_EVERY_STEPS == 0 and est.converged:
-            d = est.position_m - sim.x[0:3]
-            self.est_err_sq_sum += float(d @ d)
-            self.est_err_n += 1
+            self.outbox += ap.telemetry(t, wall_s)
+        if k % ESTIMATION_ERROR_EVERY_STEPS == 0:
+            est = ap.estimate
+            if est.converged:
+                d = est.position_m - sim.x[0:3]
+                self.est_err_sq_sum += float(d @ d)
+                self.est_err_n += 1
 
     @property
     def k(self) -> int:
         """Steps run so far."""
         return self.sim.steps
 
-    def snapshot(self, est=None) -> Snapshot:
+    def _battery_sample(self) -> BatterySample:
         b = self.sim.battery.state()
-        est = est if est is not None else self.estimator.estimate()
-        x = self.sim.x
-        throttle_pct = 25.0 * float(x[13] + x[14] + x[15] + x[16]) / self.controller.airframe.rotor_max_rpm
-        return Snapshot(self.sim.t_s, est, self._last_gps,
-                        BatteryReading(b.voltage_v, b.current_a, b.remaining_pct, b.consumed_mah,
-                                       b.energy_used_j),
-                        throttle_pct)
+        return BatterySample(self.sim.t_s, b.voltage_v, b.current_a, b.remaining_pct, b.consumed_mah,
+                             b.energy_used_j)
 
     def handle(self, msg, wall_s: float) -> None:
-        self.outbox += self.node.handle(msg, self.sim.t_s, wall_s)
+        self.outbox += self.autopilot.handle(msg, wall_s)
 
     def take_outbox(self) -> list:
         out, self.outbox = self.outbox, []
@@ -262,7 +187,7 @@ class SitlProcess:
         self.clock = PacedClock(cfg.speedup)
         self.stop_event = threading.Event()
         self.link = MavLink.listen(cfg.host, cfg.port, source_system=vehicle.cfg.system_id,
-                                   source_component=1, heartbeat=vehicle.node.heartbeat,
+                                   source_component=1, heartbeat=vehicle.autopilot.heartbeat,
                                    signing=cfg.signing)
         self._logged = 0
         self._crash_logged = False
@@ -280,7 +205,7 @@ class SitlProcess:
 
     def _log_texts(self) -> None:
         log = self.cfg.log
-        texts = self.vehicle.node.statustext_log
+        texts = self.vehicle.autopilot.statustext_log
         if log is not None:
             sev = mavlink.enums["MAV_SEVERITY"]
             t = self.vehicle.sim.t_s
@@ -305,7 +230,7 @@ class SitlProcess:
                     last_poll_wall = now
                     while (msg := self.link.recv(0.0)) is not None:
                         v.handle(msg, now)
-                    v.outbox += v.node.poll(now)
+                    v.outbox += v.autopilot.poll(now)
                 if v.outbox:
                     self._send(v.take_outbox())
                     self._log_texts()
