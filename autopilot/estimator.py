@@ -445,6 +445,10 @@ class Estimator:
             self._h_gps[i, _EP + i] = 1.0
             self._h_gps[i, _EV + i] = 1.0  # scaled by -lag at fusion
             self._h_gps[3 + i, _EV + i] = 1.0
+        self._q_dt = np.zeros((_NX, _NX))
+        self._rows_y = np.zeros(8)
+        self._rows_h = np.zeros((8, _NX))
+        self._rows_r = np.zeros(8)
         self._h_baro = np.zeros(_NX)
         self._h_baro[_EP + 2] = 1.0
         self._h_baro[_EBB] = 1.0
@@ -706,34 +710,39 @@ class Estimator:
         """Covariance prediction over the accumulated IMU interval, then one stacked update."""
         kf = self._kf
         dt = _fill_transition(self._s, self._F)
-        kf.predict(F=self._F, Q=self._qc * dt)
-        rows_y: list = []
-        rows_h: list = []
-        r_diag: list = []
+        np.multiply(self._qc, dt, out=self._q_dt)
+        kf.predict(F=self._F, Q=self._q_dt)
+        # The stacked measurement in preallocated rows (GPS 6, baro 1, heading 1): this runs
+        # at 25 Hz, and building it from lists cost more than filterpy's own update.
+        y, H, r = self._rows_y, self._rows_h, self._rows_r
+        m = 0
         if self._gps_rows is not None:
-            y, t_fix, compensate = self._gps_rows
+            yg, t_fix, compensate = self._gps_rows
             # d p(fix time) = d p(now) - d v * lag: the error is fused where it was measured
             lag = max(self._t_last_imu - t_fix, 0.0) if compensate else 0.0
-            H = self._h_gps.copy()
-            H[0:3, _EV : _EV + 3] *= -lag
-            rows_y.extend(y)
-            rows_h.extend(H)
-            r_diag.extend(self._r_gps)
+            H[0:6] = self._h_gps
+            for i in range(3):
+                H[i, _EV + i] = -lag
+            y[0:6] = yg
+            r[0:6] = self._r_gps
+            m = 6
             self._gps_rows = None
             self._t_last_gps_fused = t_fix
             self.gps_fused += 1
         if self._baro_n:
-            rows_y.append(self._baro_sum / self._baro_n)
-            rows_h.append(self._h_baro)
-            r_diag.append(self.params.baro_noise_m**2 / self._baro_n)
+            y[m] = self._baro_sum / self._baro_n
+            H[m] = self._h_baro
+            r[m] = self.params.baro_noise_m**2 / self._baro_n
+            m += 1
             self._baro_sum, self._baro_n = 0.0, 0
         if self._heading_n:
-            rows_y.append(self._heading_sum / self._heading_n)
-            rows_h.append(self._h_heading)
-            r_diag.append(self.params.mag_heading_noise_rad**2 / self._heading_n)
+            y[m] = self._heading_sum / self._heading_n
+            H[m] = self._h_heading
+            r[m] = self.params.mag_heading_noise_rad**2 / self._heading_n
+            m += 1
             self._heading_sum, self._heading_n = 0.0, 0
-        if rows_y:
-            kf.update(np.array(rows_y), R=np.diag(r_diag), H=np.array(rows_h))
+        if m:
+            kf.update(y[:m], R=np.diag(r[:m]), H=H[:m])
             _inject(self._s, kf.x)
             kf.x[:] = 0.0
         self._std = np.sqrt(np.abs(kf.P.diagonal()))

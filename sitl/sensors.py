@@ -30,13 +30,16 @@ Fault injection (tests, failsafes): ``gps_outage(start_s, end_s)`` and
 position and velocity (check ``fix_type >= 3`` before using a position);
 ``set_noise_scale(k)`` multiplies every white noise.
 
-Cost: ~4.5 us of CPU per 2 ms step on average (the IMU in a numba kernel), see
-``tests/estimation/bench_estimation.py``. The Earth field follows the World
-Magnetic Model's component convention (X north, Y east, Z down) and is
-rotated into the body with scipy's ``Rotation``: written independently of the
-autopilot's estimator, so a frame error in either shows up as an estimation
-error instead of cancelling out. This is the simulated world, so it may read
-the truth; ``autopilot`` never imports this module.
+The IMU is sampled by :func:`sample_imu`, a numba function a compiled loop
+(``sitl.fast_loop``) calls at every step; :meth:`SensorSuite.sample_slow`
+gives the other sensors' samples at the loop's slow events, and
+:meth:`SensorSuite.sample` all of them for a loop stepped one step at a time.
+The Earth field follows the World Magnetic Model's component convention (X
+north, Y east, Z down) and is rotated into the body with the transposed
+direction-cosine matrix (:func:`_world_to_body`): written independently of
+the autopilot's estimator, so a frame error in either shows up as an
+estimation error instead of cancelling out. This is the simulated world, so
+it may read the truth; ``autopilot`` never imports this module.
 """
 
 from __future__ import annotations
@@ -47,7 +50,6 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 from numba import njit
-from scipy.spatial.transform import Rotation
 
 from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
 
@@ -142,6 +144,21 @@ class _Schedule:
         # Skip instants already passed (caller stepping slower than the rate).
         k = int((t_s + _TIME_EPS_S - self.t0_s) / self.period_s) + 1
         self.next_s = self.t0_s + k * self.period_s - _TIME_EPS_S
+
+
+@njit(cache=True)
+def _world_to_body(q, v, out):
+    """``R(q)^T v`` for the true attitude ``q = [w, x, y, z]`` (body -> world), as the rows of R.
+
+    The simulator's own rotation, written as the transposed direction-cosine
+    matrix (the dynamics' form), apart from the estimator's: a frame error in
+    either shows up as an estimation error instead of cancelling out. Compiled
+    because the magnetometer samples at 50 Hz and ``Rotation`` costs ~20 us a call.
+    """
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    out[0] = (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y + w * z) * v[1] + 2 * (x * z - w * y) * v[2]
+    out[1] = 2 * (x * y - w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z + w * x) * v[2]
+    out[2] = 2 * (x * z + w * y) * v[0] + 2 * (y * z - w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2]
 
 
 # IMU clock and noise cursor (float64[IMU_CLOCK_SIZE]): the schedule of :class:`_Schedule`
@@ -350,8 +367,8 @@ class SensorSuite:
 
     def _mag(self, state, t_s: float) -> MagSample:
         n = self._mag_noise.row()
-        w, x, y, z = state.quaternion
-        body = Rotation.from_quat([x, y, z, w]).apply(self.earth_field_gauss, inverse=True)
+        body = np.empty(3)
+        _world_to_body(state.quaternion, self.earth_field_gauss, body)
         return MagSample(t_s=t_s, field_gauss=body + n * (self.params.mag_noise_gauss * self._noise_scale))
 
     def _gps_fix_type(self, t_s: float) -> int:
