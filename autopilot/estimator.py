@@ -75,6 +75,8 @@ _W = 27  # last bias-corrected body rates
 _T = 30  # time of the last IMU sample
 _RING_I, _RING_N = 31, 32
 _NS = 33
+STATE_POS, STATE_VEL, STATE_QUAT, STATE_RATE = _P, _V, _Q, _W
+"""Offsets of position, velocity, attitude and bias-corrected body rates in the nominal state."""
 
 # Error state layout.
 _EP, _EV, _ETH, _EBA, _EBG, _EBB = 0, 3, 6, 9, 12, 15
@@ -156,6 +158,23 @@ def _propagate(s, ring, accel, gyro, t, dt, g):
     if s[32] < ring.shape[0]:
         s[32] += 1
     return s[26]
+
+
+@njit(cache=True)
+def propagate_imu(s, ring, accel, gyro, t_s, gravity_mps2, cycle_s):
+    """The strapdown for one IMU sample at ``t_s`` on the arrays of :meth:`Estimator.strapdown_arrays`.
+
+    For compiled loops that run the strapdown themselves between filter cycles;
+    returns 1 when a filter cycle is due (call :meth:`Estimator.imu_integrated`
+    with ``cycle_due=True`` before the estimate is used), 0 otherwise, and -1
+    for a sample not after the previous one (ignored).
+    """
+    dt = t_s - s[_T]
+    if not dt > 0.0:
+        return -1
+    if _propagate(s, ring, accel, gyro, t_s, dt, gravity_mps2) >= cycle_s:
+        return 1
+    return 0
 
 
 @njit(cache=True)
@@ -384,6 +403,10 @@ class Estimator:
             self._h_gps[i, _EP + i] = 1.0
             self._h_gps[i, _EV + i] = 1.0  # scaled by -lag at fusion
             self._h_gps[3 + i, _EV + i] = 1.0
+        self._q_dt = np.zeros((_NX, _NX))
+        self._rows_y = np.zeros(8)
+        self._rows_h = np.zeros((8, _NX))
+        self._rows_r = np.zeros(8)
         self._h_baro = np.zeros(_NX)
         self._h_baro[_EP + 2] = 1.0
         self._h_baro[_EBB] = 1.0
@@ -486,6 +509,26 @@ class Estimator:
             return
         self._heading_sum += _wrap(self._mag_ref_heading - math.atan2(w[1], w[0]))
         self._heading_n += 1
+
+    # ----- the strapdown run elsewhere (a compiled loop) ---------------------------------
+    def strapdown_arrays(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """(nominal state, ring buffer, gravity m/s^2, filter cycle s) for :func:`propagate_imu`.
+
+        Only valid once :attr:`initialized` (start-up needs the samples one by one,
+        through :meth:`update_imu`). The arrays are live: :func:`propagate_imu`
+        advances them in place.
+        """
+        if not self._initialized:
+            raise RuntimeError("Estimator.strapdown_arrays(): not initialized yet (feed update_imu)")
+        return self._s, self._ring, self._g, self._cycle_s
+
+    def imu_integrated(self, cycle_due: bool) -> None:
+        """:func:`propagate_imu` advanced the strapdown (up to the time in its state); run the
+        filter cycle when it said one is due."""
+        self._t_last_imu = float(self._s[_T])
+        self._cached = None
+        if cycle_due:
+            self._cycle()
 
     # ----- outputs ---------------------------------------------------------------------
     @property
@@ -626,34 +669,39 @@ class Estimator:
         """Covariance prediction over the accumulated IMU interval, then one stacked update."""
         kf = self._kf
         dt = _fill_transition(self._s, self._F)
-        kf.predict(F=self._F, Q=self._qc * dt)
-        rows_y: list = []
-        rows_h: list = []
-        r_diag: list = []
+        np.multiply(self._qc, dt, out=self._q_dt)
+        kf.predict(F=self._F, Q=self._q_dt)
+        # The stacked measurement in preallocated rows (GPS 6, baro 1, heading 1): this runs
+        # at 25 Hz, and building it from lists cost more than filterpy's own update.
+        y, H, r = self._rows_y, self._rows_h, self._rows_r
+        m = 0
         if self._gps_rows is not None:
-            y, t_fix, compensate = self._gps_rows
+            yg, t_fix, compensate = self._gps_rows
             # d p(fix time) = d p(now) - d v * lag: the error is fused where it was measured
             lag = max(self._t_last_imu - t_fix, 0.0) if compensate else 0.0
-            H = self._h_gps.copy()
-            H[0:3, _EV : _EV + 3] *= -lag
-            rows_y.extend(y)
-            rows_h.extend(H)
-            r_diag.extend(self._r_gps)
+            H[0:6] = self._h_gps
+            for i in range(3):
+                H[i, _EV + i] = -lag
+            y[0:6] = yg
+            r[0:6] = self._r_gps
+            m = 6
             self._gps_rows = None
             self._t_last_gps_fused = t_fix
             self.gps_fused += 1
         if self._baro_n:
-            rows_y.append(self._baro_sum / self._baro_n)
-            rows_h.append(self._h_baro)
-            r_diag.append(self.params.baro_noise_m**2 / self._baro_n)
+            y[m] = self._baro_sum / self._baro_n
+            H[m] = self._h_baro
+            r[m] = self.params.baro_noise_m**2 / self._baro_n
+            m += 1
             self._baro_sum, self._baro_n = 0.0, 0
         if self._heading_n:
-            rows_y.append(self._heading_sum / self._heading_n)
-            rows_h.append(self._h_heading)
-            r_diag.append(self.params.mag_heading_noise_rad**2 / self._heading_n)
+            y[m] = self._heading_sum / self._heading_n
+            H[m] = self._h_heading
+            r[m] = self.params.mag_heading_noise_rad**2 / self._heading_n
+            m += 1
             self._heading_sum, self._heading_n = 0.0, 0
-        if rows_y:
-            kf.update(np.array(rows_y), R=np.diag(r_diag), H=np.array(rows_h))
+        if m:
+            kf.update(y[:m], R=np.diag(r[:m]), H=H[:m])
             _inject(self._s, kf.x)
             kf.x[:] = 0.0
         self._std = np.sqrt(np.abs(kf.P.diagonal()))

@@ -17,10 +17,11 @@ magnetometer, battery monitor when they arrive), runs navigation (commander
 -> executor -> guidance -> setpoint) every ``navigation_every_steps`` calls
 (50 Hz) and the PID every call. The parts are public on their own so a caller
 may run the fast part elsewhere (a compiled kernel over the steps between
-slow events): :meth:`Autopilot.navigate` is the slow part;
-:class:`InnerLoop` (estimator + PID, :attr:`Autopilot.inner`) the fast part
-with its state and gains. A test that flies its own setpoints uses an
-:class:`InnerLoop` alone.
+slow events): :meth:`Autopilot.sense` and :meth:`Autopilot.navigate` are the
+slow part; :meth:`Autopilot.compiled_inner_loop` hands out the fast part as
+flat arrays for the numba functions :func:`propagate_imu` (strapdown) and
+:func:`motor_command` (PID and mixer), which navigation keeps current. A
+test that flies its own setpoints uses an :class:`InnerLoop` alone.
 
 The sitl (and anything else that flies this autopilot) imports only this
 module and :mod:`autopilot.messages`.
@@ -37,6 +38,14 @@ from autopilot.commander import Commander, CommanderConfig, FlightPhase, Mission
 from autopilot.control import Controller
 from autopilot.estimator import Estimator
 from autopilot.guidance import Guidance
+from autopilot.inner_loop import (
+    MOTORS_FLY,
+    MOTORS_IDLE,
+    MOTORS_OFF,
+    InnerLoopArrays,
+    motor_command,
+    propagate_imu,
+)
 from autopilot.messages import (
     BaroSample,
     BatterySample,
@@ -59,6 +68,7 @@ from protocol.scenario import Scenario
 
 NAVIGATION_EVERY_STEPS = 10
 """Commander, executor and guidance at 50 Hz of the 500 Hz step."""
+_MOTOR_CODES = {Motors.OFF: MOTORS_OFF, Motors.IDLE: MOTORS_IDLE, Motors.FLY: MOTORS_FLY}
 
 
 @dataclass(frozen=True)
@@ -175,6 +185,7 @@ class Autopilot:
         self._battery = BatterySample(0.0, 0.0, 0.0, 100.0, 0.0, 0.0)
         self._crash: CrashReport | None = None
         self._outbox: list = []
+        self._arrays: InnerLoopArrays | None = None
 
     @classmethod
     def for_scenario(cls, scenario: Scenario, cfg: AutopilotConfig | None = None) -> Autopilot:
@@ -250,8 +261,23 @@ class Autopilot:
         self._motors = out.motors
         self._setpoint = out.setpoint
         self._sp_k = self._k
+        if self._arrays is not None:
+            self._arrays.set_command(_MOTOR_CODES[out.motors], out.setpoint)
         if out.notices:
             self._outbox += self._node.notices(out.notices)
+
+    def compiled_inner_loop(self) -> InnerLoopArrays:
+        """The fast part as arrays, for a caller that runs it in its own compiled loop.
+
+        From then on :meth:`navigate` writes its setpoint and motor state into the
+        arrays' command (the caller runs :func:`motor_command` instead of
+        :meth:`control`) and the telemetry's throttle is the arrays' rotor command.
+        """
+        if self._arrays is None:
+            self._arrays = InnerLoopArrays(self._inner.estimator, self._controller)
+            self._arrays.set_command(_MOTOR_CODES[self._motors], self._setpoint)
+            self._cmd = self._arrays.rotor_cmd_rpm
+        return self._arrays
 
     def control(self, dt_s: float) -> np.ndarray:
         """The fast loop (every step): the PID on the latest estimate, or idle / off."""
@@ -343,6 +369,6 @@ class Autopilot:
 
 __all__ = [
     "Autopilot", "AutopilotConfig", "BatterySample", "CommanderConfig", "CrashReport", "FlightPhase",
-    "InnerLoop", "MissionStatus", "Mode", "Motors", "NAVIGATION_EVERY_STEPS", "ParamError",
-    "gain_param_specs",
+    "InnerLoop", "InnerLoopArrays", "MissionStatus", "Mode", "Motors", "NAVIGATION_EVERY_STEPS", "ParamError",
+    "gain_param_specs", "motor_command", "propagate_imu",
 ]

@@ -1,10 +1,13 @@
 """The SITL loop: simulated world + autopilot, stepped in lockstep, talking MAVLink over UDP.
 
-One 2 ms step::
+Multi-rate, like an autopilot on hardware (rates in docs/ARCHITECTURE.md)::
 
-    autopilot.step(t, sim.samples)  # estimator; navigation at 50 Hz; PID -> rotor speeds
-    sim.step(rotor_speeds)          # physics, contact, battery, sensors (sitl.simulation)
-    every 20 steps:                 # telemetry streams due (25 Hz of simulated time)
+    500 Hz, one numba kernel (sitl.fast_loop): PID + mixer -> physics, contact -> IMU -> strapdown
+    at the slow events, in Python, between kernel chunks:
+        filterpy cycle (25 Hz, when the strapdown says it is due)
+        baro, magnetometer (50 Hz), GPS fixes (10 Hz, delivered 150 ms after measurement)
+        every 10 steps (50 Hz): battery monitor, crash report -> autopilot.navigate()
+        every 20 steps (25 Hz): telemetry streams due; MAVLink drained every 10 steps
 
 Flight runs in simulated time. The MAVLink socket is drained every
 ``poll_every_steps`` steps without ever blocking the physics (the link's own
@@ -35,6 +38,7 @@ from protocol.link import MavLink, SigningConfig
 from protocol.scenario import Scenario
 from sitl.clock import PacedClock
 from sitl.dynamics import POS
+from sitl.fast_loop import FastLoop
 from sitl.simulation import Simulation
 
 CONTROL_EVERY_STEPS = NAVIGATION_EVERY_STEPS
@@ -65,7 +69,10 @@ class Vehicle:
                          telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s)
         self.autopilot = Autopilot.for_scenario(scenario, ap_cfg)
         self._crash_reported = False
-        self.k = 0
+        # The 500 Hz part runs in one compiled kernel (sitl.fast_loop) between the slow events.
+        self._fast = FastLoop(self.sim, self.autopilot.compiled_inner_loop())
+        self._slow_k = -1
+        self.autopilot.sense(self.sim.samples)  # the samples at t = 0, taken when the simulation started
         self.outbox: list = []
         """Messages to send (the process drains it)."""
         self.est_err_sq_sum = 0.0
@@ -75,32 +82,67 @@ class Vehicle:
         """Set a parameter as PARAM_SET would (raises ParamError)."""
         self.autopilot.set_param(name, value)
 
-    # -- the step ---------------------------------------------------------------
+    # -- the loop ---------------------------------------------------------------
 
     def step(self, wall_s: float) -> None:
-        """One 2 ms physics step with everything the autopilot does in it."""
+        """One 2 ms step with everything the autopilot does in it."""
+        self.advance(wall_s, 1)
+
+    def advance(self, wall_s: float, max_steps: int = NAVIGATION_EVERY_STEPS) -> int:
+        """Up to ``max_steps`` steps, at most to the next navigation step; returns the steps run.
+
+        The slow events due at a step run before its control step: sensors other
+        than the IMU, then (every ``NAVIGATION_EVERY_STEPS``) navigation, and
+        telemetry; the fast loop runs the 500 Hz part between them.
+        """
+        sim = self.sim
+        k0 = sim.steps
+        end = min(k0 + max_steps, (k0 // NAVIGATION_EVERY_STEPS + 1) * NAVIGATION_EVERY_STEPS)
+        while True:
+            k = sim.steps
+            self._slow_events(k, wall_s)
+            if k >= end:
+                break
+            self._fast.run(min(end, self._next_sensor_step(k)) - k)
+        return sim.steps - k0
+
+    def _next_sensor_step(self, k: int) -> int:
+        """The first step after ``k`` at which a sensor other than the IMU has a sample."""
+        return max(k + 1, math.floor(self.sim.sensors.next_slow_s() / self.sim.dt_s + 1e-6))
+
+    def _slow_events(self, k: int, wall_s: float) -> None:
+        """What runs at step ``k`` in Python, once: slow sensors, navigation, telemetry."""
+        if self._slow_k == k:
+            return
+        self._slow_k = k
         sim = self.sim
         ap = self.autopilot
-        k = self.k
-        samples = sim.samples
-        if k % CONTROL_EVERY_STEPS == 0:
-            samples = [*samples, self._battery_sample()]
+        t = sim.t_s
+        samples = sim.sensors.sample_slow(sim.live_state, t)
+        nav = k % NAVIGATION_EVERY_STEPS == 0
+        if nav:
+            samples.append(self._battery_sample())
             if sim.crash is not None and not self._crash_reported:
                 self._crash_reported = True
-                samples.append(CrashReport(sim.t_s, sim.crash.describe()))
-        cmd = ap.step(sim.t_s, samples, wall_s)
-        if k % CONTROL_EVERY_STEPS == 0:
-            self.outbox += ap.take_messages()
-        sim.step(cmd)
-        self.k = k + 1
-        if k % TELEMETRY_EVERY_STEPS == 5:
-            self.outbox += ap.telemetry(sim.t_s, wall_s)
-        if k % ESTIMATION_ERROR_EVERY_STEPS == 7:
+                samples.append(CrashReport(t, sim.crash.describe()))
+        ap.sense(samples)
+        if not nav:
+            return
+        ap.navigate(t, wall_s)
+        self.outbox += ap.take_messages()
+        if k % TELEMETRY_EVERY_STEPS == 0:
+            self.outbox += ap.telemetry(t, wall_s)
+        if k % ESTIMATION_ERROR_EVERY_STEPS == 0:
             est = ap.estimate
             if est.converged:
                 d = est.position_m - sim.x[POS]
                 self.est_err_sq_sum += float(d @ d)
                 self.est_err_n += 1
+
+    @property
+    def k(self) -> int:
+        """Steps run so far."""
+        return self.sim.steps
 
     def _battery_sample(self) -> BatterySample:
         b = self.sim.battery.state()
@@ -130,8 +172,9 @@ class ProcessConfig:
     speedup: float = 1.0
     """1 = real time; math.inf = as fast as possible (lockstep)."""
     signing: SigningConfig | None = None
-    poll_every_steps: int = 5
-    """Drain the socket every 10 ms of simulated time (and at least every 10 ms of wall time)."""
+    poll_every_steps: int = NAVIGATION_EVERY_STEPS
+    """Drain the socket every 20 ms of simulated time, at the navigation rate (and at least
+    every 10 ms of wall time)."""
     duration_s: float | None = None
     """Stop after this much simulated time (None: until stopped)."""
     log: Callable[[str], None] | None = None
@@ -183,7 +226,7 @@ class SitlProcess:
         try:
             while not self.stop_event.is_set():
                 now = wall()
-                v.step(now)
+                v.advance(now, poll if end_k is None else max(1, min(poll, end_k - v.k)))
                 if v.k % poll == 0 or now - last_poll_wall > 0.01:
                     last_poll_wall = now
                     while (msg := self.link.recv(0.0)) is not None:
@@ -195,7 +238,7 @@ class SitlProcess:
                     self._log_sim_events()
                 if end_k is not None and v.k >= end_k:
                     break
-                if v.k % CONTROL_EVERY_STEPS == 0:
+                if v.k % NAVIGATION_EVERY_STEPS == 0:
                     if on_step is not None:
                         on_step(v)
                     if stop_when is not None and stop_when(v):

@@ -21,7 +21,6 @@ from protocol.geometry import matrix_to_quaternion
 from sitl.sensors import SensorParams, SensorSuite
 from sitl.state import VehicleState
 
-G_MPS2 = GRAVITY_MPS2
 TRUCK_PAD_M = np.array([277.5, -550.0, 52.5])
 DT_S = 0.002
 
@@ -37,7 +36,7 @@ def _smoothstep(u: float) -> tuple[float, float, float]:
 
 def _attitude(acc_w: np.ndarray, yaw_rad: float) -> np.ndarray:
     """Body->world rotation with body z along the thrust (acc + g) and body x toward yaw."""
-    z = acc_w + np.array([0.0, 0.0, G_MPS2])
+    z = acc_w + np.array([0.0, 0.0, GRAVITY_MPS2])
     z = z / np.linalg.norm(z)
     xc = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
     y = np.cross(z, xc)
@@ -62,7 +61,7 @@ class FlatTrajectory:
         dR = (self._rot(t + h)[3] - self._rot(t - h)[3]) / (2 * h)
         W = R.T @ dR  # skew(body rates)
         w = np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]]) * 0.5
-        f_b = R.T @ (a + np.array([0.0, 0.0, G_MPS2]))
+        f_b = R.T @ (a + np.array([0.0, 0.0, GRAVITY_MPS2]))
         return VehicleState(
             t_s=t,
             position_m=p,
