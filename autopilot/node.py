@@ -17,7 +17,7 @@ simulation at 100x does not flood the ground station.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -42,6 +42,7 @@ from protocol.geodesy import (
 )
 from protocol.link import HeartbeatFields
 from protocol.mission_server import MissionServer, MissionServerParams
+from protocol.statustext import StatusTextSender
 
 M = mavlink
 
@@ -126,10 +127,6 @@ def gain_param_specs(params: dict[str, float]) -> list[ParamSpec]:
     return [ParamSpec(n, v, 0.0, max(10.0 * v, 1.0)) for n, v in params.items()]
 
 
-def _text(severity: int, text: str) -> M.MAVLink_statustext_message:
-    return M.MAVLink_statustext_message(severity, text.encode("utf-8")[:50])
-
-
 class VehicleNode:
     """The vehicle's MAVLink face: commands, parameters, mission protocol, telemetry streams."""
 
@@ -139,7 +136,8 @@ class VehicleNode:
         self.commander = commander
         self.executor = commander.executor
         self.params = params
-        self.param_server = ParamServer(params)
+        self._texts = StatusTextSender()
+        self.param_server = ParamServer(params, say=self.text)
         self.origin = origin
         frames = frozenset({M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_MISSION,
                             M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
@@ -169,6 +167,8 @@ class VehicleNode:
         }
         self.statustext_log: list[tuple[int, str]] = []
         """Every STATUSTEXT sent (severity, text), for the process's console and tests."""
+        self.on_setup_signing: Callable[[bytes | None, int], None] | None = None
+        """Installs (key, initial timestamp in 10 us units) or removes (None) the link's signing key."""
 
     # -- identity -------------------------------------------------------------
 
@@ -211,7 +211,29 @@ class VehicleNode:
         if t.startswith("MISSION_"):
             self._sync_server()
             return self.mission_server.handle(msg, wall_s)
+        if t == "SETUP_SIGNING":
+            return self._setup_signing(msg)
         return []
+
+    def _setup_signing(self, msg) -> list:
+        """SETUP_SIGNING (MAVProxy ``signing setup``/``signing remove``), as ArduPilot handles it.
+
+        Refused while armed. An all-zero key with timestamp 0 turns signing off.
+        The link only lets this message through when it passed the signing
+        check (signed with the current key, or the vehicle does not sign yet).
+        """
+        if not self._for_us(msg):
+            return []
+        if self.commander.armed:
+            return self.text(M.MAV_SEVERITY_WARNING, "Refusing signing setup while armed")
+        if self.on_setup_signing is None:
+            return self.text(M.MAV_SEVERITY_WARNING, "Signing setup not available on this link")
+        key = bytes(msg.secret_key)
+        if not any(key) and msg.initial_timestamp == 0:
+            self.on_setup_signing(None, 0)
+            return self.text(M.MAV_SEVERITY_INFO, "Signing disabled")
+        self.on_setup_signing(key, int(msg.initial_timestamp))
+        return self.text(M.MAV_SEVERITY_INFO, "Signing key installed")
 
     def poll(self, wall_s: float) -> list:
         """Wall-clock timers (mission upload re-requests)."""
@@ -269,11 +291,11 @@ class VehicleNode:
             elif p[0] == 0:
                 v = c.disarm(force=int(p[1]) == FORCE_DISARM_MAGIC)
             else:
-                return M.MAV_RESULT_DENIED, [_text(M.MAV_SEVERITY_WARNING, f"ARM_DISARM param1={p[0]:g}")]
+                return M.MAV_RESULT_DENIED, self.text(M.MAV_SEVERITY_WARNING, f"ARM_DISARM param1={p[0]:g}")
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_DO_SET_MODE:
             if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
-                return M.MAV_RESULT_DENIED, [_text(M.MAV_SEVERITY_WARNING, "DO_SET_MODE needs custom mode")]
+                return M.MAV_RESULT_DENIED, self.text(M.MAV_SEVERITY_WARNING, "DO_SET_MODE needs custom mode")
             v = c.set_mode(int(p[1]))
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_MISSION_START:
@@ -320,10 +342,10 @@ class VehicleNode:
             if int(p[1]) != M.GRIPPER_ACTION_RELEASE:
                 return accepted, []
             if not c.armed or c.landed:
-                return failed, [_text(M.MAV_SEVERITY_WARNING, "Gripper: release refused on the ground")]
+                return failed, self.text(M.MAV_SEVERITY_WARNING, "Gripper: release refused on the ground")
             ex = self.executor
             ex.parcels_delivered += 1
-            return accepted, [_text(M.MAV_SEVERITY_INFO, f"Parcel {ex.parcels_delivered} released (command)")]
+            return accepted, self.text(M.MAV_SEVERITY_INFO, f"Parcel {ex.parcels_delivered} released (command)")
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
             if not 0 < p[1] <= 30:
                 return M.MAV_RESULT_DENIED, []
@@ -333,13 +355,17 @@ class VehicleNode:
 
     # -- output -----------------------------------------------------------------
 
+    def text(self, severity: int, text: str) -> list:
+        """STATUSTEXT for ``text`` (chunked when over 50 bytes), logged for the console."""
+        self.statustext_log.append((severity, text))
+        return self._texts.messages(severity, text)
+
     def notices(self, notices: Iterable[Notice]) -> list:
         """Commander/executor notices -> STATUSTEXT, MISSION_ITEM_REACHED, MISSION_CURRENT."""
         out: list = []
         for n in notices:
             if isinstance(n, StatusText):
-                out.append(_text(n.severity, n.text))
-                self.statustext_log.append((n.severity, n.text))
+                out += self.text(n.severity, n.text)
             elif isinstance(n, ItemReached):
                 out.append(M.MAVLink_mission_item_reached_message(n.seq))
             elif isinstance(n, CurrentChanged):

@@ -21,6 +21,8 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from protocol.statustext import StatusTextSender
+
 
 class ParamError(ValueError):
     """A parameter name or value is unusable; the message says which and why."""
@@ -115,8 +117,9 @@ def _name_of(raw) -> str:
 class ParamServer:
     """The PARAM protocol: message in -> messages out."""
 
-    def __init__(self, store: ParamStore):
+    def __init__(self, store: ParamStore, say: Callable[[int, str], list] | None = None):
         self.store = store
+        self._say = say or (lambda severity, text: StatusTextSender().messages(severity, text))
 
     def value_msg(self, name: str) -> mavlink.MAVLink_param_value_message:
         s = self.store.spec(name)
@@ -132,27 +135,23 @@ class ParamServer:
         if t == "PARAM_REQUEST_READ":
             if msg.param_index >= 0:
                 if msg.param_index >= len(self.store):
-                    return [_text(mavlink.MAV_SEVERITY_WARNING,
-                                  f"PARAM_REQUEST_READ: no parameter index {msg.param_index}")]
+                    return self._say(mavlink.MAV_SEVERITY_WARNING,
+                                     f"PARAM_REQUEST_READ: no parameter index {msg.param_index}")
                 return [self.value_msg(self.store.specs[msg.param_index].name)]
             name = _name_of(msg.param_id)
             if name not in self.store:
-                return [_text(mavlink.MAV_SEVERITY_WARNING, f"PARAM_REQUEST_READ: unknown parameter {name}")]
+                return self._say(mavlink.MAV_SEVERITY_WARNING, f"PARAM_REQUEST_READ: unknown parameter {name}")
             return [self.value_msg(name)]
         if t == "PARAM_SET":
             name = _name_of(msg.param_id)
             if name not in self.store:
-                return [_text(mavlink.MAV_SEVERITY_WARNING, f"PARAM_SET: unknown parameter {name}")]
+                return self._say(mavlink.MAV_SEVERITY_WARNING, f"PARAM_SET: unknown parameter {name}")
             try:
                 self.store.set(name, msg.param_value)
             except ParamError as e:
-                return [self.value_msg(name), _text(mavlink.MAV_SEVERITY_WARNING, f"PARAM_SET refused: {e}")]
+                return [self.value_msg(name), *self._say(mavlink.MAV_SEVERITY_WARNING, f"PARAM_SET refused: {e}")]
             return [self.value_msg(name)]
         return []
-
-
-def _text(severity: int, text: str) -> mavlink.MAVLink_statustext_message:
-    return mavlink.MAVLink_statustext_message(severity, text.encode("utf-8")[:50])
 
 
 # --------------------------------------------------------------------------

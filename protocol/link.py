@@ -27,10 +27,13 @@ API::
   ``heartbeat_period_s`` (1 s) of wall time from a thread, so the vehicle can
   report its current mode/armed state.
 * ``signing``: ``SigningConfig`` -> pymavlink ``setup_signing``; only the
-  message ids in ``allow_unsigned_msgids`` (HEARTBEAT, RADIO_STATUS) pass
-  unsigned; replays (old timestamps) are rejected by pymavlink.
-  ``load_signing_key(path=..., env_var=...)``: 32 raw bytes, or a passphrase
-  hashed with sha256 as MAVProxy's ``signing key`` does.
+  message ids in ``allow_unsigned_msgids`` pass unsigned (a vehicle:
+  RADIO_STATUS only, as ArduPilot; a GCS also the vehicle's HEARTBEAT);
+  replays (old timestamps) are rejected by pymavlink, and a stream's
+  timestamp moves only once a packet's signature verifies (pymavlink stores
+  it first; see ``_verify_before_storing``). ``set_signing`` changes it at run
+  time (SETUP_SIGNING). ``load_signing_key(path=..., env_var=...)``: a
+  passphrase hashed with sha256 exactly as MAVProxy's ``signing setup`` does.
   ``signing_key_from_spec("FILE"|"env"|"env:VAR", default_env_var)``: the
   same from a command-line ``--signing-key`` value (``sitl`` and ``gcs``).
 * ``on_packet(direction, raw, unix_time_s)``: called for every packet sent
@@ -64,12 +67,14 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
 __all__ = [
     "GCS_HEARTBEAT",
+    "GCS_UNSIGNED_OK",
     "HeartbeatFields",
     "LinkClosedError",
     "LinkStats",
     "MavLink",
     "SigningConfig",
     "Subscription",
+    "VEHICLE_UNSIGNED_OK",
     "load_signing_key",
     "signing_key_from_passphrase",
     "signing_key_from_spec",
@@ -108,41 +113,53 @@ GCS_HEARTBEAT = HeartbeatFields()
 
 
 def signing_key_from_passphrase(passphrase: str) -> bytes:
-    """The 32-byte key MAVProxy's ``signing key PASSPHRASE`` uses: sha256 of the text."""
-    return hashlib.sha256(passphrase.encode("utf-8")).digest()
+    """The 32-byte key MAVProxy's ``signing setup|key PASSPHRASE`` derives: sha256 of the ASCII text.
+
+    MAVProxy encodes the passphrase as ASCII (quote it there when it has
+    spaces), so a non-ASCII one could never match a MAVProxy key: it is
+    refused here with the reason.
+    """
+    if not passphrase:
+        raise ValueError("signing passphrase: empty")
+    if not passphrase.isascii():
+        raise ValueError("signing passphrase: not ASCII (MAVProxy encodes it as ASCII)")
+    return hashlib.sha256(passphrase.encode("ascii")).digest()
 
 
 def load_signing_key(path: str | os.PathLike[str] | None = None, env_var: str | None = None) -> bytes:
-    """A 32-byte signing key from a file or an environment variable.
+    """The 32-byte signing key of a passphrase in a file or an environment variable.
 
-    A file holding exactly 32 bytes is the raw key; anything else (file or
-    environment value) is a passphrase, stripped of surrounding whitespace and
-    hashed with sha256 as MAVProxy does.  Exactly one source must be given.
+    The passphrase (surrounding whitespace, e.g. the file's newline, stripped)
+    is hashed exactly as MAVProxy's ``signing setup PASSPHRASE`` does, whatever
+    its length: a file of 32 characters is a passphrase too, never a raw key,
+    so the vehicle, ``gcs`` and MAVProxy given the same text share one key.
+    Exactly one source must be given.
     """
     if (path is None) == (env_var is None):
         raise ValueError("load_signing_key: give exactly one of path= or env_var=")
     if path is not None:
+        where = f"signing key file {os.fspath(path)}"
         try:
             with open(path, "rb") as f:
                 raw = f.read()
         except OSError as e:
-            raise ValueError(f"signing key file {os.fspath(path)}: {e.strerror}") from e
-        if len(raw) == 32:
-            return raw
+            raise ValueError(f"{where}: {e.strerror}") from e
         try:
-            text = raw.decode("utf-8").strip()
-        except UnicodeDecodeError as e:
-            raise ValueError(
-                f"signing key file {os.fspath(path)}: {len(raw)} bytes, neither a 32-byte raw key "
-                "nor a text passphrase"
-            ) from e
+            text = raw.decode("ascii").strip()
+        except UnicodeDecodeError:
+            raise ValueError(f"{where}: not an ASCII passphrase (MAVProxy's signing keys are "
+                             "sha256 of an ASCII passphrase)") from None
         if not text:
-            raise ValueError(f"signing key file {os.fspath(path)}: empty")
+            raise ValueError(f"{where}: empty")
+    else:
+        where = f"signing key: environment variable {env_var}"
+        text = (os.environ.get(env_var or "") or "").strip()
+        if not text:
+            raise ValueError(f"{where} is not set or empty")
+    try:
         return signing_key_from_passphrase(text)
-    value = os.environ.get(env_var or "")
-    if value is None or not value.strip():
-        raise ValueError(f"signing key: environment variable {env_var} is not set or empty")
-    return signing_key_from_passphrase(value.strip())
+    except ValueError as e:
+        raise ValueError(f"{where}: {e}") from None
 
 
 SIGNING_KEY_SPEC = "FILE|env|env:VAR"
@@ -154,7 +171,7 @@ def signing_key_from_spec(spec: str, default_env_var: str) -> bytes:
 
     ``env`` reads the passphrase from ``default_env_var`` (each command has
     its own, e.g. ``SITL_SIGNING_KEY``), ``env:VAR`` from ``$VAR``, anything
-    else is a key or passphrase file (see :func:`load_signing_key`).
+    else is a passphrase file (see :func:`load_signing_key`).
     """
     if spec == "env":
         return load_signing_key(env_var=default_env_var)
@@ -168,22 +185,57 @@ def signing_key_from_spec(spec: str, default_env_var: str) -> bytes:
     return load_signing_key(path=spec)
 
 
+VEHICLE_UNSIGNED_OK: frozenset[int] = frozenset({mavlink.MAVLINK_MSG_ID_RADIO_STATUS})
+"""What a signed vehicle accepts unsigned: only radio status, as ArduPilot
+(``GCS_MAVLINK::accept_unsigned_callback``; the dialect here has no
+RADIO_RC_CHANNELS). An unsigned HEARTBEAT must not count as the ground station."""
+
+GCS_UNSIGNED_OK: frozenset[int] = VEHICLE_UNSIGNED_OK | {mavlink.MAVLINK_MSG_ID_HEARTBEAT}
+"""A signed ground station also reads an unsigned vehicle's HEARTBEAT, to say that
+signing does not match instead of "no vehicle"."""
+
+
 @dataclass(frozen=True)
 class SigningConfig:
-    """MAVLink 2 signing for one link (pymavlink's implementation)."""
+    """MAVLink 2 signing for one link (pymavlink's implementation, see :class:`MavLink`)."""
 
     key: bytes
     sign_outgoing: bool = True
-    # The vehicle lets unsigned HEARTBEAT and RADIO_STATUS through (so a
-    # non-signing GCS still sees it and radios still report), nothing else.
-    allow_unsigned_msgids: frozenset[int] = frozenset(
-        {mavlink.MAVLINK_MSG_ID_HEARTBEAT, mavlink.MAVLINK_MSG_ID_RADIO_STATUS}
-    )
+    allow_unsigned_msgids: frozenset[int] = VEHICLE_UNSIGNED_OK
     link_id: int | None = None
+    initial_timestamp: int | None = None
+    """Our first signing timestamp, 10 us units since 2015-01-01 (None: now), as SETUP_SIGNING."""
 
     def __post_init__(self) -> None:
         if not isinstance(self.key, bytes | bytearray) or len(self.key) != 32:
             raise ValueError("SigningConfig.key must be 32 bytes (use load_signing_key)")
+
+
+def _verify_before_storing(mav: mavlink.MAVLink) -> None:
+    """Make ``mav`` store a stream's timestamp only for a packet whose signature verifies.
+
+    pymavlink's ``check_signature`` records the timestamp of a stream (link id,
+    system, component) before it compares the signature, so one forged packet
+    with a garbage signature and a timestamp far ahead (no key needed) makes
+    every later genuine packet of that stream "old": the real ground station
+    is locked out. ArduPilot (``mavlink_signature_check``) checks the signature
+    first. Here the stream table is put back whenever the check fails.
+    """
+    check = mav.check_signature
+
+    def checked(msgbuf: bytearray, src_system: int, src_component: int) -> bool:
+        streams = mav.signing.stream_timestamps
+        stream = (msgbuf[-13], src_system, src_component)
+        before = streams.get(stream)
+        ok = check(msgbuf, src_system, src_component)
+        if not ok:
+            if before is None:
+                streams.pop(stream, None)
+            else:
+                streams[stream] = before
+        return ok
+
+    mav.check_signature = checked
 
 
 @dataclass
@@ -333,14 +385,9 @@ class MavLink:
         self.local_port: int = self._sock.getsockname()[1]
         self.is_listening = kind == "udpin"
 
+        _verify_before_storing(self._mav)
         if signing is not None:
-            allowed = signing.allow_unsigned_msgids
-            self._conn.setup_signing(
-                bytes(signing.key),
-                sign_outgoing=signing.sign_outgoing,
-                allow_unsigned_callback=lambda _mav, msgid: msgid in allowed,
-                link_id=signing.link_id,
-            )
+            self.set_signing(signing)
 
         self._subs: list[Subscription] = []
         self._default = self.subscribe(queue_size)
@@ -382,6 +429,28 @@ class MavLink:
     @property
     def closed(self) -> bool:
         return self._closed
+
+    @property
+    def signing_key(self) -> bytes | None:
+        """The key this link signs and checks with (None: no signing)."""
+        key = self._mav.signing.secret_key
+        return None if key is None else bytes(key)
+
+    def set_signing(self, signing: SigningConfig | None) -> None:
+        """Start, change or stop signing (SETUP_SIGNING on the vehicle); streams seen so far are forgotten."""
+        with self._lock:
+            if signing is None:
+                self._conn.disable_signing()
+            else:
+                allowed = signing.allow_unsigned_msgids
+                self._conn.setup_signing(
+                    bytes(signing.key),
+                    sign_outgoing=signing.sign_outgoing,
+                    allow_unsigned_callback=lambda _mav, msgid: msgid in allowed,
+                    initial_timestamp=signing.initial_timestamp,
+                    link_id=signing.link_id,
+                )
+            self._mav.signing.stream_timestamps.clear()
 
     def send(self, msg: Any) -> None:
         """Pack (and sign) ``msg`` with our ids and send it; the tx hook sees the bytes."""

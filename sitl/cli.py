@@ -11,7 +11,8 @@ port, also with ``:0``), flushed; then, unless ``--quiet``, one line per
 STATUSTEXT the vehicle sends, ``[t=   12.34s] INFO: Reached command #1``, and
 simulation-side lines ``[t=...s] SIM: ...`` (crash details; the estimator's
 error against truth at exit). A passphrase is hashed with sha256 as MAVProxy's
-``signing key`` does; signing is off by default (MAVSDK cannot sign).
+``signing setup`` / ``signing key`` do; signing is off by default (MAVSDK cannot
+sign), and a ground station may install a key with SETUP_SIGNING while disarmed.
 Exit status: 0 after SIGINT/SIGTERM or ``--duration``, 2 for bad arguments or
 a bad scenario (the message on stderr names what is wrong), 1 on a failure
 while running.
@@ -81,7 +82,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated seconds per wall second (1 = real time, max = as fast as possible)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor noise seed (integer >= 0)")
     p.add_argument("--signing-key", metavar="FILE|env|env:VAR",
-                   help="MAVLink 2 signing: a 32-byte key or passphrase file, or a passphrase in "
+                   help="MAVLink 2 signing: a passphrase file (hashed as MAVProxy's signing setup does), or a passphrase in "
                    f"${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); default: no signing")
     p.add_argument("--sysid", type=_sysid, default=1, help="MAVLink system id (1..254)")
     p.add_argument("--duration", type=float, default=None, metavar="S",

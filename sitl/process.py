@@ -228,8 +228,17 @@ class SitlProcess:
         self.link = MavLink.listen(cfg.host, cfg.port, source_system=vehicle.cfg.system_id,
                                    source_component=1, heartbeat=vehicle.node.heartbeat,
                                    signing=cfg.signing)
+        vehicle.node.on_setup_signing = self._setup_signing
         self._logged = 0
         self._crash_logged = False
+
+    def _setup_signing(self, key: bytes | None, initial_timestamp: int) -> None:
+        """SETUP_SIGNING from the ground station: sign with its key from now on (None: stop)."""
+        if key is None:
+            self.link.set_signing(None)
+            return
+        base = self.cfg.signing or SigningConfig(key)
+        self.link.set_signing(replace(base, key=key, initial_timestamp=initial_timestamp or None))
 
     @property
     def port(self) -> int:

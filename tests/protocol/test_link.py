@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import random
 import socket
 import threading
@@ -11,6 +12,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from protocol.link import (
+    GCS_UNSIGNED_OK,
     HeartbeatFields,
     LinkClosedError,
     MavLink,
@@ -285,21 +287,89 @@ def test_signed_link_accepts_signed_packets_and_signs_its_own(signed_vehicle):
         gcs.close()
 
 
-def test_signed_link_rejects_unsigned_commands_but_lets_heartbeats_through(signed_vehicle):
+def test_signed_vehicle_accepts_only_radio_status_unsigned(signed_vehicle):
     gcs = MavLink.connect("127.0.0.1", signed_vehicle.local_port)  # no signing (like MAVSDK)
     try:
         gcs.send(command(1))
-        gcs.send(HeartbeatFields().to_msg())
+        gcs.send(HeartbeatFields().to_msg())  # must not count as a ground station (failsafe)
         gcs.send(mavlink.MAVLink_radio_status_message(1, 2, 3, 4, 5, 6, 7))
         assert wait_for(signed_vehicle, "RADIO_STATUS") is not None
-        time.sleep(0.1)
         seen = []
         while (m := signed_vehicle.recv(0.0)) is not None:
             seen.append(m.get_type())
-        assert "COMMAND_LONG" not in seen
-        assert signed_vehicle.stats.rx_rejected_signature == 1
+        assert seen == []  # RADIO_STATUS came last: the rest was dropped, not delayed
+        assert signed_vehicle.stats.rx_rejected_signature == 2
     finally:
         gcs.close()
+
+
+def test_a_signed_gcs_still_reads_an_unsigned_vehicles_heartbeat():
+    vehicle = MavLink.listen("127.0.0.1", 0, source_system=1, source_component=1)
+    gcs = MavLink.connect("127.0.0.1", vehicle.local_port,
+                          signing=SigningConfig(KEY, allow_unsigned_msgids=GCS_UNSIGNED_OK))
+    try:
+        gcs.send(HeartbeatFields().to_msg())
+        assert wait_for(vehicle, "HEARTBEAT") is not None
+        vehicle.send(HeartbeatFields(type=mavlink.MAV_TYPE_QUADROTOR).to_msg())
+        vehicle.send(command(1))
+        assert wait_for(gcs, "HEARTBEAT") is not None
+        assert wait_for(gcs, "COMMAND_LONG", 0.3) is None
+    finally:
+        gcs.close()
+        vehicle.close()
+
+
+def _forged(msg, link_id: int, src: tuple[int, int], timestamp: int) -> bytes:
+    """``msg`` signed with a key nobody has, with a chosen stream and timestamp (an attacker's packet)."""
+    mav = mavlink.MAVLink(None, srcSystem=src[0], srcComponent=src[1])
+    mav.signing.secret_key = bytes(32)
+    mav.signing.link_id = link_id
+    mav.signing.timestamp = timestamp
+    mav.signing.sign_outgoing = True
+    return bytes(msg.pack(mav))
+
+
+def test_a_forged_packet_with_a_future_timestamp_does_not_lock_the_real_gcs_out(signed_vehicle):
+    gcs = MavLink.connect("127.0.0.1", signed_vehicle.local_port, signing=SigningConfig(KEY, link_id=7))
+    raw = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    try:
+        gcs.send(command(1))
+        assert wait_for(signed_vehicle, "COMMAND_LONG") is not None
+        far_future = gcs.mav.signing.timestamp + 10**12  # ~115 days ahead, 10 us units
+        for stream in ((7, (255, 190)), (8, (255, 190))):  # the GCS's own stream and a new one
+            raw.sendto(_forged(command(9), stream[0], stream[1], far_future),
+                       ("127.0.0.1", signed_vehicle.local_port))
+        gcs.send(command(2))
+        got = wait_for(signed_vehicle, "COMMAND_LONG")
+        assert got is not None and got.param1 == 2
+        assert signed_vehicle.stats.rx_rejected_signature == 2
+        assert signed_vehicle.signing_key == KEY
+    finally:
+        raw.close()
+        gcs.close()
+
+
+def test_set_signing_installs_changes_and_removes_a_key():
+    vehicle = MavLink.listen("127.0.0.1", 0, source_system=1, source_component=1)
+    other = signing_key_from_passphrase("second")
+    plain = MavLink.connect("127.0.0.1", vehicle.local_port)
+    signed = MavLink.connect("127.0.0.1", vehicle.local_port, signing=SigningConfig(other))
+    try:
+        assert vehicle.signing_key is None
+        plain.send(command(1))
+        assert wait_for(vehicle, "COMMAND_LONG", where=lambda m: m.param1 == 1) is not None
+        vehicle.set_signing(SigningConfig(other))
+        plain.send(command(2))
+        signed.send(command(3))
+        got = wait_for(vehicle, "COMMAND_LONG")
+        assert got is not None and got.param1 == 3 and vehicle.signing_key == other
+        vehicle.set_signing(None)
+        plain.send(command(4))
+        assert wait_for(vehicle, "COMMAND_LONG", where=lambda m: m.param1 == 4) is not None
+    finally:
+        plain.close()
+        signed.close()
+        vehicle.close()
 
 
 def test_signed_link_rejects_a_wrong_key_and_replays(signed_vehicle):
@@ -324,14 +394,22 @@ def test_signed_link_rejects_a_wrong_key_and_replays(signed_vehicle):
         wrong.close()
 
 
-def test_signing_key_from_a_raw_file_a_passphrase_file_or_the_environment(tmp_path, monkeypatch):
-    raw_key = bytes(range(32))
-    (tmp_path / "raw.key").write_bytes(raw_key)
-    (tmp_path / "pass.key").write_text("my secret\n")
-    assert load_signing_key(path=tmp_path / "raw.key") == raw_key
-    assert load_signing_key(path=tmp_path / "pass.key") == signing_key_from_passphrase("my secret")
-    monkeypatch.setenv("DRONE_SIGNING_KEY", "my secret")
-    assert load_signing_key(env_var="DRONE_SIGNING_KEY") == signing_key_from_passphrase("my secret")
+def test_signing_key_from_a_passphrase_file_or_the_environment_hashes_as_mavproxy(tmp_path, monkeypatch):
+    thirty_two = "abcdefghijklmnopqrstuvwxyz012345"
+    (tmp_path / "32.key").write_text(thirty_two + "\n")
+    (tmp_path / "32-raw.key").write_text(thirty_two)  # exactly 32 bytes: still a passphrase
+    (tmp_path / "pass.key").write_text("my-secret\n")
+    mavproxy = hashlib.sha256(thirty_two.encode("ascii")).digest()  # MAVProxy's passphrase_to_key
+    assert load_signing_key(path=tmp_path / "32.key") == mavproxy
+    assert load_signing_key(path=tmp_path / "32-raw.key") == mavproxy
+    assert load_signing_key(path=tmp_path / "pass.key") == signing_key_from_passphrase("my-secret")
+    (tmp_path / "words.key").write_text("correct horse battery staple\n")
+    assert load_signing_key(path=tmp_path / "words.key") == hashlib.sha256(b"correct horse battery staple").digest()
+    (tmp_path / "binary.key").write_bytes(bytes(range(128, 160)))
+    with pytest.raises(ValueError, match="binary.key: not an ASCII passphrase"):
+        load_signing_key(path=tmp_path / "binary.key")
+    monkeypatch.setenv("DRONE_SIGNING_KEY", "my-secret")
+    assert load_signing_key(env_var="DRONE_SIGNING_KEY") == signing_key_from_passphrase("my-secret")
     monkeypatch.delenv("DRONE_SIGNING_KEY")
     with pytest.raises(ValueError, match="DRONE_SIGNING_KEY"):
         load_signing_key(env_var="DRONE_SIGNING_KEY")
