@@ -345,7 +345,8 @@ class VehicleNode:
                 return failed, self.text(M.MAV_SEVERITY_WARNING, "Gripper: release refused on the ground")
             ex = self.executor
             ex.parcels_delivered += 1
-            return accepted, self.text(M.MAV_SEVERITY_INFO, f"Parcel {ex.parcels_delivered} released (command)")
+            return accepted, self.text(M.MAV_SEVERITY_INFO,
+                                       f"Parcel {ex.parcels_delivered} released (command)")
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
             if not 0 < p[1] <= 30:
                 return M.MAV_RESULT_DENIED, []

@@ -140,7 +140,8 @@ class ParamServer:
                 return [self.value_msg(self.store.specs[msg.param_index].name)]
             name = _name_of(msg.param_id)
             if name not in self.store:
-                return self._say(mavlink.MAV_SEVERITY_WARNING, f"PARAM_REQUEST_READ: unknown parameter {name}")
+                return self._say(mavlink.MAV_SEVERITY_WARNING,
+                                 f"PARAM_REQUEST_READ: unknown parameter {name}")
             return [self.value_msg(name)]
         if t == "PARAM_SET":
             name = _name_of(msg.param_id)
@@ -149,7 +150,8 @@ class ParamServer:
             try:
                 self.store.set(name, msg.param_value)
             except ParamError as e:
-                return [self.value_msg(name), *self._say(mavlink.MAV_SEVERITY_WARNING, f"PARAM_SET refused: {e}")]
+                return [self.value_msg(name),
+                        *self._say(mavlink.MAV_SEVERITY_WARNING, f"PARAM_SET refused: {e}")]
             return [self.value_msg(name)]
         return []
 

@@ -117,7 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
         from protocol.link import SIGNING_KEY_SPEC
 
         sp.add_argument("--signing-key", metavar=SIGNING_KEY_SPEC,
-                        help=f"MAVLink 2 signing{what}: a passphrase file (hashed as MAVProxy's signing setup does), or a passphrase "
+                        help=f"MAVLink 2 signing{what}: a passphrase file (hashed as MAVProxy's signing setup "
+                        "does), or a passphrase "
                         f"in ${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); the same key as the vehicle's "
                         "(sitl --signing-key); default: no signing")
 
@@ -288,7 +289,8 @@ def signing_config(args):
     if spec is None:
         return None
     try:
-        return SigningConfig(signing_key_from_spec(spec, SIGNING_KEY_ENV), allow_unsigned_msgids=GCS_UNSIGNED_OK)
+        return SigningConfig(signing_key_from_spec(spec, SIGNING_KEY_ENV),
+                             allow_unsigned_msgids=GCS_UNSIGNED_OK)
     except ValueError as e:
         raise CliError(f"--signing-key {spec}: {e}") from None
 

@@ -82,7 +82,8 @@ def build_parser() -> argparse.ArgumentParser:
                    help="simulated seconds per wall second (1 = real time, max = as fast as possible)")
     p.add_argument("--seed", type=_seed, default=0, help="sensor noise seed (integer >= 0)")
     p.add_argument("--signing-key", metavar="FILE|env|env:VAR",
-                   help="MAVLink 2 signing: a passphrase file (hashed as MAVProxy's signing setup does), or a passphrase in "
+                   help="MAVLink 2 signing: a passphrase file (hashed as MAVProxy's signing setup does), "
+                   "or a passphrase in "
                    f"${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); default: no signing")
     p.add_argument("--sysid", type=_sysid, default=1, help="MAVLink system id (1..254)")
     p.add_argument("--duration", type=float, default=None, metavar="S",

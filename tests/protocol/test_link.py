@@ -404,7 +404,8 @@ def test_signing_key_from_a_passphrase_file_or_the_environment_hashes_as_mavprox
     assert load_signing_key(path=tmp_path / "32-raw.key") == mavproxy
     assert load_signing_key(path=tmp_path / "pass.key") == signing_key_from_passphrase("my-secret")
     (tmp_path / "words.key").write_text("correct horse battery staple\n")
-    assert load_signing_key(path=tmp_path / "words.key") == hashlib.sha256(b"correct horse battery staple").digest()
+    words = hashlib.sha256(b"correct horse battery staple").digest()
+    assert load_signing_key(path=tmp_path / "words.key") == words
     (tmp_path / "binary.key").write_bytes(bytes(range(128, 160)))
     with pytest.raises(ValueError, match="binary.key: not an ASCII passphrase"):
         load_signing_key(path=tmp_path / "binary.key")

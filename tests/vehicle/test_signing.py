@@ -80,7 +80,8 @@ def test_signed_vehicle_ignores_forged_packets_and_unsigned_heartbeats(city_file
                 assert time.monotonic() < deadline, "never armed"
                 time.sleep(0.5)
             assert send_command(gcs, 1, 1, M.MAV_CMD_DO_SET_MODE, 1 | 128, 4) == M.MAV_RESULT_ACCEPTED
-            assert send_command(gcs, 1, 1, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5) == M.MAV_RESULT_ACCEPTED
+            takeoff = send_command(gcs, 1, 1, M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 5)
+            assert takeoff == M.MAV_RESULT_ACCEPTED
             with MavLink.connect("127.0.0.1", s.port, heartbeat=GCS_HEARTBEAT):  # unsigned, 1 Hz
                 gcs.close()
                 with MavLink.connect("127.0.0.1", s.port, signing=SigningConfig(key)) as listener:
