@@ -117,9 +117,8 @@ def build_parser() -> argparse.ArgumentParser:
         from protocol.link import SIGNING_KEY_SPEC
 
         sp.add_argument("--signing-key", metavar=SIGNING_KEY_SPEC,
-                        help=f"MAVLink 2 signing{what}: a passphrase file (hashed as MAVProxy's signing setup "
-                        "does), or a passphrase "
-                        f"in ${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); the same key as the vehicle's "
+                        help=f"MAVLink 2 signing{what}: a passphrase file (hashed as MAVProxy's "
+                        f"signing setup does), or a passphrase in ${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); the same key as the vehicle's "
                         "(sitl --signing-key); default: no signing")
 
     connect_help = ("vehicle address: udpout:HOST:PORT (the vehicle listens there, e.g. "
