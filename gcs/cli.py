@@ -118,8 +118,8 @@ def build_parser() -> argparse.ArgumentParser:
 
         sp.add_argument("--signing-key", metavar=SIGNING_KEY_SPEC,
                         help=f"MAVLink 2 signing{what}: a passphrase file (hashed as MAVProxy's "
-                        f"signing setup does), or a passphrase in ${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); the same key as the vehicle's "
-                        "(sitl --signing-key); default: no signing")
+                        f"signing setup does), or a passphrase in ${SIGNING_KEY_ENV} (env) or $VAR "
+                        "(env:VAR); the same key as the vehicle's (sitl --signing-key); default: no signing")
 
     connect_help = ("vehicle address: udpout:HOST:PORT (the vehicle listens there, e.g. "
                     "udpout:127.0.0.1:14550, the sitl default) or udpin:HOST:PORT (wait for it)")
