@@ -528,7 +528,10 @@ class MavLink:
 
     def _read_datagram(self) -> bytes:
         try:
-            data = self._conn.recv()  # mavudp.recv also records the peer for replies
+            # mavudp.recv also records the peer for replies, in the set a send iterates: under the
+            # lock, or a new peer arriving during a send stops the link ("Set changed size").
+            with self._lock:
+                data = self._conn.recv()
         except OSError as e:
             if e.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED, errno.EMSGSIZE):
                 return b""

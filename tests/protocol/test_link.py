@@ -418,3 +418,36 @@ def test_signing_key_from_a_passphrase_file_or_the_environment_hashes_as_mavprox
         load_signing_key(path=tmp_path / "missing.key")
     with pytest.raises(ValueError, match="32 bytes"):
         SigningConfig(b"short")
+
+
+def test_new_peers_arriving_while_the_listener_sends_do_not_break_it():
+    vehicle = MavLink.listen("127.0.0.1", 0, source_system=1, source_component=1)
+    errors: list[BaseException] = []
+    stop = threading.Event()
+
+    def send_forever():
+        while not stop.is_set():
+            try:
+                vehicle.send(HeartbeatFields().to_msg())
+            except BaseException as e:  # the failure: "Set changed size during iteration"
+                errors.append(e)
+                return
+
+    sender = threading.Thread(target=send_forever, daemon=True)
+    sender.start()
+    peers = [socket.socket(socket.AF_INET, socket.SOCK_DGRAM) for _ in range(200)]
+    try:
+        hb = bytes(HeartbeatFields().to_msg().pack(mavlink.MAVLink(None, srcSystem=255, srcComponent=190)))
+        for p in peers:
+            p.sendto(hb, ("127.0.0.1", vehicle.local_port))
+        deadline = time.monotonic() + 5
+        while len(vehicle.peers) < len(peers) and time.monotonic() < deadline and not errors:
+            time.sleep(0.01)
+    finally:
+        stop.set()
+        sender.join(2)
+        for p in peers:
+            p.close()
+        vehicle.close()
+    assert errors == []
+    assert vehicle.stats.rx_errors == 0
