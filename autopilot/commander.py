@@ -36,7 +36,7 @@ from enum import IntEnum
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.messages import Estimate, Setpoint
+from autopilot.messages import Estimate, GuidedTarget, Setpoint
 from autopilot.mission import (
     BreadcrumbTrail,
     ClimbTask,
@@ -47,9 +47,11 @@ from autopilot.mission import (
     MissionExecutor,
     MissionState,
     Notice,
+    PathTask,
     ReturnPlan,
     SequenceTask,
     StatusText,
+    VelocityTask,
     takeoff_target_z,
     yaw_of,
 )
@@ -164,6 +166,8 @@ class Commander:
         self._fs_rtl_at_wall: float | None = None
         self._fs_rtl_at_t: float | None = None
         self._task = None
+        self._guided_target: GuidedTarget | None = None
+        self._guided_paused = False
         self._notices: list[Notice] = []
         self._estimate: Estimate | None = None
         self._reported_return: ReturnPlan | None = None
@@ -217,7 +221,7 @@ class Commander:
         self._task = None
         self._say(mavlink.MAV_SEVERITY_INFO, "Arming motors")
         if self.mode == Mode.AUTO:
-            self._notices += self.executor.start(1)
+            self._notices += self.executor.start_or_resume()
         return Verdict(True)
 
     def disarm(self, force: bool = False) -> Verdict:
@@ -243,17 +247,102 @@ class Commander:
         self._enter(m)
         return Verdict(True)
 
-    def start_mission(self, first_seq: int = 0) -> Verdict:
-        """MAV_CMD_MISSION_START: AUTO, and start unless already running (as ArduCopter)."""
+    def start_mission(self, first_seq: float = 0, last_seq: float = 0) -> Verdict:
+        """MAV_CMD_MISSION_START as ArduCopter: first/last items are not supported (refused);
+        AUTO, and start or resume unless already running, from the current item."""
+        if first_seq != 0 or last_seq != 0:
+            return Verdict(False, "Mission start: first/last item not supported")
         if not self.executor.valid:
             return Verdict(False, "Mission start failed: no mission")
         if self.mode != Mode.AUTO:
             self._enter(Mode.AUTO)
         if self.armed and self.executor.state != MissionState.ACTIVE:
-            self._notices += self.executor.start(max(1, first_seq))
-        elif not self.armed and first_seq > 0:
-            self.executor.set_current(first_seq)
+            self._notices += self.executor.start_or_resume()
         return Verdict(True)
+
+    def pause(self) -> Verdict:
+        """MAV_CMD_DO_PAUSE_CONTINUE 0: stop where we are and stay in the mode (AUTO or GUIDED)."""
+        if not self.armed or self.landed:
+            return self._refuse("Failed to pause: not flying")
+        if self.mode == Mode.AUTO and self.executor.state == MissionState.ACTIVE:
+            if isinstance(_innermost(self.executor.task), LandTask):
+                return self._refuse("Failed to pause: landing")
+            self.executor.pause()
+        elif self.mode == Mode.GUIDED and not self._guided_paused:
+            self._guided_paused = True
+        else:
+            return self._refuse(f"Failed to pause in {self.mode.name}")
+        self._task = None  # hold here (the AUTO and GUIDED branches of the step)
+        self._say(mavlink.MAV_SEVERITY_INFO, "Paused")
+        return Verdict(True)
+
+    def resume(self) -> Verdict:
+        """MAV_CMD_DO_PAUSE_CONTINUE 1: continue a paused AUTO mission or GUIDED target.
+
+        Only in the mode that was paused, and only armed (ArduCopter resumes a
+        mode; it never switches to one)."""
+        if not self.armed:
+            return self._refuse("Failed to resume: disarmed")
+        if self.mode == Mode.AUTO and self.executor.state == MissionState.PAUSED:
+            self._notices += self.executor.resume()
+        elif self.mode == Mode.GUIDED and self._guided_paused:
+            self._guided_paused = False
+            self._task = None
+            if self._guided_target is not None and self._estimate is not None:
+                self._task = self._guided_task(self._guided_target, self._estimate)
+        else:
+            return self._refuse(f"Failed to resume in {self.mode.name}: not paused")
+        self._say(mavlink.MAV_SEVERITY_INFO, "Resumed")
+        return Verdict(True)
+
+    @property
+    def paused(self) -> bool:
+        return (self.mode == Mode.AUTO and self.executor.state == MissionState.PAUSED) or (
+            self.mode == Mode.GUIDED and self._guided_paused)
+
+    def guided(self, target: GuidedTarget, switch_mode: bool = False) -> Verdict:
+        """A GUIDED position and/or velocity target (ArduCopter ``ModeGuided::set_destination``).
+
+        Outside GUIDED it is ignored, unless ``switch_mode`` (DO_REPOSITION with
+        CHANGE_MODE): then the target is checked first and the mode changes only
+        if it is acceptable."""
+        if self.mode != Mode.GUIDED and not switch_mode:
+            return Verdict(False, "Guided target ignored: not in GUIDED")
+        if not self.armed or self.landed or self._estimate is None:
+            return self._refuse("Guided target refused: take off first")
+        if target.position_m is not None:
+            p = np.asarray(target.position_m, dtype=float)
+            if not np.all(np.isfinite(p)):
+                return self._refuse("Guided target refused: not a position")
+            if self.cfg.fence_enabled and not self.bounds.contains(p):
+                return self._refuse("Guided: destination outside fence")
+        elif target.velocity_mps is None or not np.all(np.isfinite(target.velocity_mps)):
+            return self._refuse("Guided target refused: neither position nor velocity")
+        if self.mode != Mode.GUIDED:
+            self.failsafe = None  # the operator took over
+            self._enter(Mode.GUIDED)
+        self._guided_target = target
+        self._guided_paused = False
+        self._task = self._guided_task(target, self._estimate)
+        return Verdict(True)
+
+    def _guided_task(self, target: GuidedTarget, est: Estimate):
+        here = np.array(est.position_m, dtype=float)
+        yaw = yaw_of(est) if target.yaw_rad is None else float(target.yaw_rad)
+        if target.position_m is None:
+            prev = _innermost(self._task)
+            start = prev.position_at(est.t_s) if isinstance(prev, VelocityTask) else here
+            return VelocityTask(start, np.asarray(target.velocity_mps, dtype=float), est.t_s,
+                                target.timeout_s, yaw)
+        goal = np.array(target.position_m, dtype=float)
+        ex = self.executor
+        speed = ex.cruise_speed_mps if target.speed_mps is None else target.speed_mps
+        go = PathTask([here, goal], ex.follower, speed, ex.cfg.waypoint_radius_m, 0.5, 0.5, yaw_rad=yaw)
+        return SequenceTask([lambda t, e: go, lambda t, e: HoldTask(goal, yaw)])
+
+    def _refuse(self, reason: str) -> Verdict:
+        self._say(mavlink.MAV_SEVERITY_WARNING, reason)
+        return Verdict(False, reason)
 
     def takeoff(self, altitude_m: float) -> Verdict:
         """MAV_CMD_NAV_TAKEOFF outside a mission: GUIDED, armed, on the ground."""
@@ -270,7 +359,7 @@ class Commander:
         yaw = yaw_of(est)
         t0 = est.t_s
         self._task = SequenceTask([
-            lambda t, e: ClimbTask(here, here[2], target, cfg.climb_speed_mps, yaw,
+            lambda t, e: ClimbTask(here, here[2], target, self.executor.climb_speed_mps, yaw,
                                    cfg.takeoff_tolerance_m, t0),
             lambda t, e: HoldTask(np.array([here[0], here[1], target]), yaw),
         ])
@@ -418,6 +507,8 @@ class Commander:
             self.executor.pause()
         self.mode = m
         self._task = None
+        self._guided_target = None
+        self._guided_paused = False
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
         if m == Mode.AUTO and self.armed:
             self._notices += self.executor.resume()

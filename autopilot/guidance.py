@@ -39,7 +39,7 @@ the controller extrapolates a held setpoint along its velocity.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -193,6 +193,10 @@ class Guidance:
         self._yaw: float | None = None
         self.last_cross_track_m = 0.0
         """Distance of the vehicle from the path at the last update (diagnostic)."""
+
+    def set_vertical_speeds(self, climb_mps: float, descent_mps: float) -> None:
+        """New climb / descent limits for sloped segments (DO_CHANGE_SPEED)."""
+        self.params = replace(self.params, climb_speed_mps=climb_mps, descent_speed_mps=descent_mps)
 
     def reset(self) -> None:
         """Forget the previous segment and held yaw (a new flight task)."""

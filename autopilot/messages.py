@@ -40,7 +40,9 @@ class GpsSample:
     """MAVLink GPS_FIX_TYPE: 0 no GPS, 1 no fix, 3 3D fix."""
     satellites: int = 12
     eph_m: float = 1.0
+    """The receiver's 1-sigma position accuracy per horizontal axis, m."""
     epv_m: float = 1.5
+    """... and vertically, m."""
 
 
 @dataclass(frozen=True)
@@ -85,6 +87,23 @@ class Setpoint:
     acceleration_mps2: np.ndarray = _vec()
     yaw_rad: float = 0.0
     """ENU yaw: 0 = facing east, counter-clockwise positive."""
+
+
+@dataclass(frozen=True)
+class GuidedTarget:
+    """Where GUIDED should go (SET_POSITION_TARGET_*, DO_REPOSITION, a current = 2 mission item), in ENU.
+
+    A position (hold there on arrival), a velocity (flown for ``timeout_s``,
+    then hold, as ArduCopter's GUID_TIMEOUT), or both (the velocity is the
+    feed-forward towards the position). ``yaw_rad`` None keeps the heading.
+    """
+
+    position_m: np.ndarray | None = None
+    velocity_mps: np.ndarray | None = None
+    yaw_rad: float | None = None
+    speed_mps: float | None = None
+    """Horizontal speed to a position (None: the cruise speed)."""
+    timeout_s: float = 3.0
 
 
 @dataclass(frozen=True)

@@ -21,7 +21,8 @@ Item semantics (ArduPilot's, where it has one):
   A waypoint followed by ``DO_GRIPPER`` release is a *delivery*: it is reached
   only within 0.3 m at under 0.1 m/s;
 * ``DO_GRIPPER`` (param2 = ``GRIPPER_ACTION_RELEASE``) releases a parcel;
-* ``DO_CHANGE_SPEED`` (param2 m/s) changes the cruise speed;
+* ``DO_CHANGE_SPEED`` (param1 speed type, param2 m/s, -1 the default) changes the
+  horizontal cruise speed (air/ground speed) or the climb / descent limit;
 * ``NAV_RETURN_TO_LAUNCH`` flies back along the path flown (SmartRTL), shortcut
   where the vehicle's city map shows a straight segment clear with the safety
   margin (:func:`shortcut_return`), and lands;
@@ -125,6 +126,8 @@ class PathFollower(Protocol):
 
     # Optional: ``reached(estimate, start_m, end_m, next_m, speed_mps) -> bool`` says a corner
     # has been rounded; a PathTask then moves on even outside its acceptance radius.
+    # Optional: ``set_vertical_speeds(climb_mps, descent_mps)`` takes DO_CHANGE_SPEED's
+    # climb / descent limits for sloped segments.
 
 
 def takeoff_target_z(altitude_m: float, z_now_m: float) -> float:
@@ -299,6 +302,31 @@ class SequenceTask:
             if not self.factories:
                 return sp, True
             self.task = None
+
+
+class VelocityTask:
+    """Fly a constant ENU velocity from ``start_m`` for ``duration_s``, then hold (GUIDED velocity).
+
+    The setpoint moves along the velocity from where the previous one was, so a
+    stream of velocity targets flies a smooth line instead of restarting from
+    the (lagging) estimate each time.
+    """
+
+    def __init__(self, start_m: np.ndarray, velocity_mps: np.ndarray, t0_s: float, duration_s: float,
+                 yaw_rad: float):
+        self.start = np.array(start_m, dtype=float)
+        self.velocity = np.array(velocity_mps, dtype=float)
+        self.t0 = t0_s
+        self.duration = duration_s
+        self.yaw = yaw_rad
+
+    def position_at(self, t_s: float) -> np.ndarray:
+        return self.start + self.velocity * min(max(0.0, t_s - self.t0), self.duration)
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        moving = t_s - self.t0 < self.duration
+        v = self.velocity.copy() if moving else np.zeros(3)
+        return Setpoint(self.position_at(t_s), v, yaw_rad=self.yaw), False
 
 
 # --------------------------------------------------------------------------
@@ -698,6 +726,9 @@ class MissionExecutor:
         self.state = MissionState.NO_MISSION
         self.task = None
         self.cruise_speed_mps = cfg.cruise_speed_mps
+        self.climb_speed_mps = cfg.climb_speed_mps
+        """Vertical speed limits now (DO_CHANGE_SPEED climb/descent; the config holds the defaults)."""
+        self.descent_speed_mps = cfg.land_speed_mps
         self.parcels_delivered = 0
         self._last_nav_m: np.ndarray | None = None
         self._notices: list[Notice] = []
@@ -708,9 +739,29 @@ class MissionExecutor:
         """A new mission (validated by the upload); resets progress."""
         self.items = list(items)
         self.positions = [self._position(it) for it in self.items]
-        self.seq = 0
+        self.seq = 1 if len(self.items) > 1 else 0
         self.task = None
         self.state = MissionState.NOT_STARTED if len(self.items) > 1 else MissionState.NO_MISSION
+
+    def edit(self, items: Sequence[MissionItem], first: int, last: int) -> None:
+        """Items ``first..last`` replaced in place (a partial write); progress is kept.
+
+        The item being flown, or the one its segment starts from, is rebuilt from
+        here on the next update, so an edited altitude or position takes effect
+        at once (ArduCopter reloads an edited current command the same way).
+        """
+        self.items = list(items)
+        self.positions = [self._position(it) for it in self.items]
+        if self.state in (MissionState.ACTIVE, MissionState.PAUSED) and first <= self.seq <= last + 1:
+            self.task = None
+            self._last_nav_m = None
+
+    def set_origin(self, origin: GeoOrigin) -> None:
+        """A new home (DO_SET_HOME): relative altitudes are re-read against it, progress kept."""
+        self.origin = origin
+        self.positions = [self._position(it) for it in self.items]
+        if self.state == MissionState.ACTIVE:
+            self.task = None
 
     @property
     def valid(self) -> bool:
@@ -739,7 +790,7 @@ class MissionExecutor:
     # -- control ------------------------------------------------------------
 
     def start(self, seq: int = 1) -> list[Notice]:
-        """Start (or restart) at ``seq`` (MISSION_START, entering AUTO)."""
+        """Start (or restart) at ``seq``."""
         if not self.valid:
             return []
         self.seq = min(max(1, seq), len(self.items) - 1)
@@ -748,14 +799,24 @@ class MissionExecutor:
         self.state = MissionState.ACTIVE
         return [CurrentChanged(self.seq)]
 
+    def start_or_resume(self) -> list[Notice]:
+        """Entering AUTO armed, arming in AUTO, MISSION_START: ArduPilot's ``start_or_resume``.
+
+        From the current item (the first, or one a GCS set before), a paused
+        mission from where it stopped, a completed one from the start.
+        """
+        if self.state == MissionState.COMPLETE:
+            return self.start(1)
+        return self.start(self.seq)
+
     def resume(self) -> list[Notice]:
-        """Continue the current item from here (re-entering AUTO mid-mission)."""
+        """Continue the current item from here (re-entering AUTO mid-mission, DO_PAUSE_CONTINUE)."""
         if self.state in (MissionState.PAUSED, MissionState.ACTIVE):
             self.task = None
             self._last_nav_m = None
             self.state = MissionState.ACTIVE
             return [CurrentChanged(self.seq)]
-        return self.start(1)
+        return self.start_or_resume()
 
     def pause(self) -> None:
         if self.state == MissionState.ACTIVE:
@@ -763,14 +824,38 @@ class MissionExecutor:
             self.task = None
 
     def set_current(self, seq: int) -> bool:
-        """MISSION_SET_CURRENT: jump to ``seq`` (False when out of range)."""
-        if not 0 <= seq < len(self.items):
+        """MISSION_SET_CURRENT as ``AP_Mission::set_current_cmd``: jump to ``seq`` (False when out of range).
+
+        0 means "restart the mission": the current item becomes 1. A completed
+        mission is stopped at ``seq`` (resumed from there); one not yet started
+        keeps ``seq`` for when it starts.
+        """
+        if not 0 <= seq < len(self.items) or len(self.items) < 2:
             return False
         self.seq = max(1, seq)
         self.task = None
         self._last_nav_m = None
         if self.state == MissionState.COMPLETE:
             self.state = MissionState.PAUSED
+        return True
+
+    def change_speed(self, speed_type: int, speed_mps: float) -> bool:
+        """DO_CHANGE_SPEED: param1 speed type, param2 m/s (-1: back to the default), as ArduCopter.
+
+        Airspeed and groundspeed set the horizontal cruise speed; climb and
+        descent set the vertical limits of sloped segments and of climbs.
+        """
+        if speed_type in (mavlink.SPEED_TYPE_AIRSPEED, mavlink.SPEED_TYPE_GROUNDSPEED):
+            self.cruise_speed_mps = self.cfg.cruise_speed_mps if speed_mps == -1 else float(speed_mps)
+        elif speed_type == mavlink.SPEED_TYPE_CLIMB_SPEED:
+            self.climb_speed_mps = self.cfg.climb_speed_mps if speed_mps == -1 else float(speed_mps)
+        elif speed_type == mavlink.SPEED_TYPE_DESCENT_SPEED:
+            self.descent_speed_mps = self.cfg.land_speed_mps if speed_mps == -1 else float(speed_mps)
+        else:
+            return False
+        vertical = getattr(self.follower, "set_vertical_speeds", None)
+        if vertical is not None:
+            vertical(self.climb_speed_mps, self.descent_speed_mps)
         return True
 
     @property
@@ -826,7 +911,7 @@ class MissionExecutor:
         if cmd == mavlink.MAV_CMD_NAV_TAKEOFF:
             target = takeoff_target_z(it.z, here[2])
             self._last_nav_m = np.array([here[0], here[1], target])
-            return ClimbTask(here, here[2], target, cfg.climb_speed_mps, yaw, cfg.takeoff_tolerance_m, t_s)
+            return ClimbTask(here, here[2], target, self.climb_speed_mps, yaw, cfg.takeoff_tolerance_m, t_s)
         if cmd == mavlink.MAV_CMD_NAV_WAYPOINT:
             goal = self.positions[self.seq]
             if goal is None:
@@ -865,10 +950,7 @@ class MissionExecutor:
                     f"Parcel {self.parcels_delivered} released (cmd #{self.seq})"))
             return None
         if cmd == mavlink.MAV_CMD_DO_CHANGE_SPEED:
-            if it.param2 > 0:
-                self.cruise_speed_mps = float(it.param2)
-            elif it.param2 == -1:
-                self.cruise_speed_mps = cfg.cruise_speed_mps
+            self.change_speed(int(it.param1), float(it.param2))
             return None
         return None  # validated at upload; unreachable
 

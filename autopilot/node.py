@@ -18,19 +18,20 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable, Iterable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.commander import Commander, Mode
-from autopilot.messages import Estimate, GpsSample
+from autopilot.messages import Estimate, GpsSample, GuidedTarget
 from autopilot.mission import (
     CurrentChanged,
     ItemReached,
     Notice,
     StatusText,
     validate_item,
+    yaw_of,
 )
 from autopilot.params import ParamServer, ParamSpec, ParamStore
 from protocol.command import command_ack
@@ -39,8 +40,11 @@ from protocol.geodesy import (
     enu_flu_quaternion_to_ned_frd_euler_rad,
     enu_to_ned,
     flu_to_frd,
+    ned_heading_to_enu_yaw_rad,
+    ned_to_enu,
 )
 from protocol.link import HeartbeatFields
+from protocol.mission_items import MissionItem
 from protocol.mission_server import MissionServer, MissionServerParams
 from protocol.statustext import StatusTextSender
 
@@ -58,6 +62,7 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
     M.MAVLINK_MSG_ID_VFR_HUD: 4.0,
     M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    M.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
 }
 
 # REQUEST_DATA_STREAM groups, as ArduPilot maps them.
@@ -67,7 +72,8 @@ DATA_STREAMS: dict[int, tuple[int, ...]] = {
     M.MAV_DATA_STREAM_POSITION: (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED),
     M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
     M.MAV_DATA_STREAM_EXTRA2: (M.MAVLINK_MSG_ID_VFR_HUD,),
-    M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_BATTERY_STATUS, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE),
+    M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_BATTERY_STATUS, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+                               M.MAVLINK_MSG_ID_SYSTEM_TIME),
 }
 _POSITION_STREAMS = (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
 DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(i for v in DATA_STREAMS.values() for i in v)
@@ -93,6 +99,21 @@ _SENSORS = (
 
 FORCE_DISARM_MAGIC = 21196
 
+GPS_UERE_M = 0.4
+"""User-equivalent range error (1 sigma, m) of the simulated receiver: the one assumption
+behind GPS_RAW_INT's HDOP/VDOP. A receiver's 1-sigma error is DOP x UERE (horizontal: the
+radial DRMS), so HDOP = DRMS / UERE. The simulated receiver's 0.2 m per-axis noise is that
+of a dual-frequency, corrected receiver (UERE ~0.4 m), which makes the HDOP ~0.8 that 14
+satellites in open sky give; a single-frequency receiver (UERE 1-2 m) would be ~5x noisier."""
+
+
+def gps_accuracy_m(g: GpsSample) -> tuple[float, float]:
+    """(horizontal DRMS, vertical 1 sigma) accuracy of a fix, m: GPS_RAW_INT h_acc / v_acc.
+
+    ``GpsSample.eph_m`` / ``epv_m`` are the receiver's 1-sigma error per horizontal
+    axis and vertically; the horizontal radial error is sqrt(2) x the per-axis one."""
+    return math.sqrt(2.0) * g.eph_m, g.epv_m
+
 
 @dataclass(frozen=True)
 class NodeConfig:
@@ -100,6 +121,8 @@ class NodeConfig:
     component_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
     """Most messages per stream per wall second."""
+    unix_time_at_t0_s: float | None = None
+    """Unix time at simulated t = 0: the GPS clock of SYSTEM_TIME (None: unknown, reported as 0)."""
 
 
 @dataclass(frozen=True)
@@ -120,6 +143,23 @@ class Snapshot:
     gps: GpsSample | None
     battery: BatteryReading
     throttle_pct: float = 0.0
+
+
+@dataclass(frozen=True)
+class _Location:
+    """The location fields of a command: frame, lat/lon in 1e-7 degrees, altitude in metres."""
+
+    frame: int
+    lat_e7: int
+    lon_e7: int
+    alt_m: float
+
+
+def _body_to_enu(frd, yaw_enu_rad: float) -> np.ndarray:
+    """A (forward, right, down) vector turned by the heading only (ArduCopter's rotate_body_frame_to_NE)."""
+    f, r, d = (float(v) for v in frd)
+    c, s = math.cos(yaw_enu_rad), math.sin(yaw_enu_rad)
+    return np.array([f * c + r * s, f * s - r * c, -d])
 
 
 def gain_param_specs(params: dict[str, float]) -> list[ParamSpec]:
@@ -153,6 +193,7 @@ class VehicleNode:
         self._snap: Snapshot | None = None
         self._boot_t_s: float | None = None
         self._last_mission_key: tuple[int, int, int] | None = None
+        self._gps_time_known = False
         self._position_known = False
         """Position streams wait for the first converged estimate (ArduPilot sends none before it)."""
         self._builders = {
@@ -164,6 +205,7 @@ class VehicleNode:
             M.MAVLINK_MSG_ID_BATTERY_STATUS: self.battery_status,
             M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: self.extended_sys_state,
             M.MAVLINK_MSG_ID_VFR_HUD: self.vfr_hud,
+            M.MAVLINK_MSG_ID_SYSTEM_TIME: self.system_time,
         }
         self.statustext_log: list[tuple[int, str]] = []
         """Every STATUSTEXT sent (severity, text), for the process's console and tests."""
@@ -194,9 +236,14 @@ class VehicleNode:
                 return []
             return self.param_server.handle(msg)
         if t == "SET_MODE":
-            if msg.target_system not in (0, self.cfg.system_id):
-                return []
-            self.commander.set_mode(msg.custom_mode)  # refusals arrive as STATUSTEXT notices
+            return self._set_mode_msg(msg)
+        if t == "TIMESYNC":
+            return self._timesync(msg, t_s)
+        if t in ("SET_POSITION_TARGET_GLOBAL_INT", "SET_POSITION_TARGET_LOCAL_NED"):
+            if msg.target_system in (0, self.cfg.system_id):
+                target = self._position_target(msg)
+                if target is not None:
+                    self.commander.guided(target)  # no answer in MAVLink; refusals are STATUSTEXT
             return []
         if t == "REQUEST_DATA_STREAM":
             if not self._for_us(msg):
@@ -208,6 +255,10 @@ class VehicleNode:
                 else:
                     self.intervals_s[i] = 1.0 / msg.req_message_rate
             return []
+        if t in ("MISSION_ITEM", "MISSION_ITEM_INT") and msg.current == 2:
+            return self._guided_item(msg) if self._for_us(msg) else []
+        if t == "MISSION_SET_CURRENT":
+            return self._mission_set_current(msg.seq) if self._for_us(msg) else []
         if t.startswith("MISSION_"):
             self._sync_server()
             return self.mission_server.handle(msg, wall_s)
@@ -234,6 +285,122 @@ class VehicleNode:
             return self.text(M.MAV_SEVERITY_INFO, "Signing disabled")
         self.on_setup_signing(key, int(msg.initial_timestamp))
         return self.text(M.MAV_SEVERITY_INFO, "Signing key installed")
+
+    def _set_mode_msg(self, msg) -> list:
+        """SET_MODE, answered with a COMMAND_ACK whose command is SET_MODE's message id, as ArduPilot."""
+        if msg.target_system not in (0, self.cfg.system_id):
+            return []
+        if not msg.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
+            result = M.MAV_RESULT_UNSUPPORTED
+        else:
+            ok = self.commander.set_mode(msg.custom_mode).ok
+            result = M.MAV_RESULT_ACCEPTED if ok else M.MAV_RESULT_FAILED
+        return [M.MAVLink_command_ack_message(M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0,
+                                              msg.get_srcSystem(), msg.get_srcComponent())]
+
+    def _timesync(self, msg, t_s: float) -> list:
+        """TIMESYNC request (tc1 = 0) -> the same ts1 with our clock in tc1 (ns of flight time since boot).
+
+        The vehicle's clock is the one its telemetry timestamps use (simulated
+        time), so a GCS that estimates the offset from TIMESYNC can line
+        ``time_boot_ms`` up with its own clock."""
+        if msg.tc1 != 0:
+            return []  # an answer to someone else's request
+        boot = self._boot_t_s if self._boot_t_s is not None else t_s
+        return [M.MAVLink_timesync_message(int(round((t_s - boot) * 1e9)), msg.ts1)]
+
+    def _mission_set_current(self, seq: int) -> list:
+        """MISSION_SET_CURRENT -> MISSION_CURRENT of the item that is current now (0 restarts at 1)."""
+        if not self.executor.set_current(seq):
+            return []
+        self._sync_server()
+        return [self.mission_current()]
+
+    def _here(self) -> np.ndarray | None:
+        snap = self._snap
+        if snap is None or not snap.estimate.converged:
+            return None
+        return np.array(snap.estimate.position_m, dtype=float)
+
+    def _global_enu(self, frame: int, lat_e7: int, lon_e7: int, alt_m: float) -> np.ndarray | None:
+        """A WGS-84 point of a MAVLink global frame -> ENU (None: a frame we cannot place, e.g. terrain)."""
+        if not (math.isfinite(alt_m) and -900_000_000 <= lat_e7 <= 900_000_000
+                and -1_800_000_000 <= lon_e7 <= 1_800_000_000):
+            return None
+        if frame in (M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT):
+            return self.origin.from_int(lat_e7, lon_e7, alt_m)
+        if frame in (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT):
+            p = self.origin.from_int(lat_e7, lon_e7, 0.0)
+            p[2] = self.origin.up_from_amsl_m(alt_m)
+            return p
+        return None
+
+    def _position_target(self, msg) -> GuidedTarget | None:
+        """SET_POSITION_TARGET_GLOBAL_INT / _LOCAL_NED -> a GUIDED target, as ArduCopter reads them.
+
+        A position needs all three position bits clear of the type mask, a
+        velocity all three velocity bits (MAVProxy and ArduCopter 4.6 never
+        ignore single axes). Local frames: LOCAL_NED is about the origin that
+        LOCAL_POSITION_NED uses; LOCAL_OFFSET_NED is an offset from here;
+        BODY_NED and BODY_OFFSET_NED are offsets from here rotated by the
+        heading (velocities rotate, never offset). Yaw is a NED heading, relative
+        in the body frames. Other frames, or a mask that ignores both, are ignored.
+        """
+        mask = msg.type_mask
+        use_pos = mask & 0b111 != 0b111
+        use_vel = mask & 0b111000 != 0b111000
+        use_yaw = not mask & M.POSITION_TARGET_TYPEMASK_YAW_IGNORE
+        if not (use_pos or use_vel):
+            return None
+        est = self._snap.estimate if self._snap is not None else None
+        here = self._here()
+        if here is None or est is None:
+            return None
+        yaw_now = yaw_of(est)
+        frame = msg.coordinate_frame
+        body = False
+        pos = vel = None
+        if msg.get_type() == "SET_POSITION_TARGET_GLOBAL_INT":
+            if use_pos:
+                pos = self._global_enu(frame, msg.lat_int, msg.lon_int, msg.alt)
+                if pos is None:
+                    return None
+            elif frame not in (M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
+                               M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, M.MAV_FRAME_GLOBAL_TERRAIN_ALT,
+                               M.MAV_FRAME_GLOBAL_TERRAIN_ALT_INT):
+                return None
+            if use_vel:
+                vel = ned_to_enu([msg.vx, msg.vy, msg.vz])
+        else:
+            body = frame in (M.MAV_FRAME_BODY_NED, M.MAV_FRAME_BODY_OFFSET_NED)
+            offset = body or frame == M.MAV_FRAME_LOCAL_OFFSET_NED
+            if not (offset or frame == M.MAV_FRAME_LOCAL_NED):
+                return None
+            if use_pos:
+                xyz = [msg.x, msg.y, msg.z]
+                d = _body_to_enu(xyz, yaw_now) if body else ned_to_enu(xyz)
+                pos = here + d if offset else d
+            if use_vel:
+                vel = (_body_to_enu([msg.vx, msg.vy, msg.vz], yaw_now) if body
+                       else ned_to_enu([msg.vx, msg.vy, msg.vz]))
+        yaw = None
+        if use_yaw and math.isfinite(msg.yaw):
+            yaw = yaw_now - msg.yaw if body else ned_heading_to_enu_yaw_rad(msg.yaw)
+        return GuidedTarget(position_m=pos, velocity_mps=vel, yaw_rad=yaw)
+
+    def _guided_item(self, msg) -> list:
+        """A MISSION_ITEM(_INT) with current = 2: QGC's and MAVProxy's "fly to here" in GUIDED.
+
+        Answered with MISSION_ACK ACCEPTED, or ERROR when refused (ArduCopter's
+        ``handle_guided_request``); it never touches the stored mission."""
+        item = MissionItem.from_msg(msg)
+        ok = False
+        if item.command == M.MAV_CMD_NAV_WAYPOINT and item.mission_type == M.MAV_MISSION_TYPE_MISSION:
+            pos = self._global_enu(item.frame, item.x, item.y, item.z)
+            ok = pos is not None and self.commander.guided(GuidedTarget(position_m=pos)).ok
+        result = M.MAV_MISSION_ACCEPTED if ok else M.MAV_MISSION_ERROR
+        return [M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(), result,
+                                              M.MAV_MISSION_TYPE_MISSION)]
 
     def poll(self, wall_s: float) -> list:
         """Wall-clock timers (mission upload re-requests)."""
@@ -276,12 +443,19 @@ class VehicleNode:
         p = [msg.param1, msg.param2, msg.param3, msg.param4]
         if msg.get_type() == "COMMAND_INT":
             p += [msg.x, msg.y, msg.z]
+            loc = _Location(msg.frame, msg.x, msg.y, msg.z)
         else:
             p += [msg.param5, msg.param6, msg.param7]
-        result, extra = self._run_command(cmd, p)
+            # COMMAND_LONG carries degrees; ArduPilot reads its altitude as in COMMAND_INT's default
+            # frame for the command (above home; AMSL for DO_SET_HOME, as the spec says).
+            frame = M.MAV_FRAME_GLOBAL if cmd == M.MAV_CMD_DO_SET_HOME else M.MAV_FRAME_GLOBAL_RELATIVE_ALT
+            ok = all(math.isfinite(v) for v in (msg.param5, msg.param6))
+            loc = _Location(frame, round(msg.param5 * 1e7) if ok else 0, round(msg.param6 * 1e7) if ok else 0,
+                            msg.param7)
+        result, extra = self._run_command(cmd, p, loc)
         return [command_ack(msg, result), *extra]
 
-    def _run_command(self, cmd: int, p: list[float]) -> tuple[int, list]:
+    def _run_command(self, cmd: int, p: list[float], loc: _Location) -> tuple[int, list]:
         c = self.commander
         snap = self._snap
         accepted, failed = M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_FAILED
@@ -299,7 +473,9 @@ class VehicleNode:
             v = c.set_mode(int(p[1]))
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_MISSION_START:
-            v = c.start_mission(int(p[0]))
+            if p[0] != 0 or p[1] != 0:
+                return M.MAV_RESULT_DENIED, []  # first/last item: ArduCopter does not support them
+            v = c.start_mission()
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_NAV_TAKEOFF:
             v = c.takeoff(float(p[6]))
@@ -309,8 +485,14 @@ class VehicleNode:
         if cmd == M.MAV_CMD_NAV_LAND:
             return (accepted if c.set_mode(Mode.LAND).ok else failed), []
         if cmd == M.MAV_CMD_DO_PAUSE_CONTINUE:
-            mode = Mode.BRAKE if int(p[0]) == 0 else Mode.AUTO
-            return (accepted if c.set_mode(mode).ok else failed), []
+            if int(p[0]) not in (0, 1):
+                return M.MAV_RESULT_DENIED, []
+            v = c.pause() if int(p[0]) == 0 else c.resume()
+            return (accepted if v.ok else failed), []
+        if cmd == M.MAV_CMD_DO_REPOSITION:
+            return self._reposition(p, loc), []
+        if cmd == M.MAV_CMD_DO_SET_HOME:
+            return self._set_home(p, loc)
         if cmd == M.MAV_CMD_GET_HOME_POSITION:
             return accepted, self._one_message(M.MAVLINK_MSG_ID_HOME_POSITION)
         if cmd == M.MAV_CMD_REQUEST_AUTOPILOT_CAPABILITIES:
@@ -335,8 +517,7 @@ class VehicleNode:
             us = 0 if iv is None else (-1 if math.isinf(iv) else round(iv * 1e6))
             return accepted, [M.MAVLink_message_interval_message(mid, us)]
         if cmd == M.MAV_CMD_DO_SET_MISSION_CURRENT:
-            self._sync_server()
-            out = self.mission_server.set_current(int(p[0]))
+            out = self._mission_set_current(int(p[0]))
             return (accepted, out) if out else (failed, [])
         if cmd == M.MAV_CMD_DO_GRIPPER:
             if int(p[1]) != M.GRIPPER_ACTION_RELEASE:
@@ -348,11 +529,49 @@ class VehicleNode:
             return accepted, self.text(M.MAV_SEVERITY_INFO,
                                        f"Parcel {ex.parcels_delivered} released (command)")
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
+            # ArduCopter: param1 > 2.9 descent, > 1.9 climb, else horizontal; param2 m/s, positive.
             if not 0 < p[1] <= 30:
                 return M.MAV_RESULT_DENIED, []
-            self.executor.cruise_speed_mps = float(p[1])
+            kind = (M.SPEED_TYPE_DESCENT_SPEED if p[0] > 2.9 else M.SPEED_TYPE_CLIMB_SPEED if p[0] > 1.9
+                    else M.SPEED_TYPE_GROUNDSPEED)
+            self.executor.change_speed(kind, float(p[1]))
             return accepted, []
         return M.MAV_RESULT_UNSUPPORTED, []
+
+    def _reposition(self, p: list[float], loc: _Location) -> int:
+        """MAV_CMD_DO_REPOSITION (QGC's "Go to location"), as ArduCopter: GUIDED to the point.
+
+        Outside GUIDED only with MAV_DO_REPOSITION_FLAGS_CHANGE_MODE; lat/lon 0
+        is DENIED; param1 > 0 is the ground speed (m/s)."""
+        c = self.commander
+        change = int(p[1]) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE if math.isfinite(p[1]) else 0
+        if c.mode != Mode.GUIDED and not change:
+            return M.MAV_RESULT_DENIED
+        if loc.lat_e7 == 0 and loc.lon_e7 == 0:
+            return M.MAV_RESULT_DENIED
+        pos = self._global_enu(loc.frame, loc.lat_e7, loc.lon_e7, loc.alt_m)
+        if pos is None:
+            return M.MAV_RESULT_DENIED
+        speed = float(p[0]) if math.isfinite(p[0]) and p[0] > 0 else None
+        v = c.guided(GuidedTarget(position_m=pos, speed_mps=speed), switch_mode=True)
+        return M.MAV_RESULT_ACCEPTED if v.ok else M.MAV_RESULT_FAILED
+
+    def _set_home(self, p: list[float], loc: _Location) -> tuple[int, list]:
+        """MAV_CMD_DO_SET_HOME: param1 = 1 (or lat/lon 0) here, else the given point (AMSL for COMMAND_LONG).
+
+        Home is where relative altitudes are measured from: HOME_POSITION,
+        ``relative_alt`` and the stored mission's relative items follow it, as
+        on ArduPilot. A home outside the fence is FAILED."""
+        use_here = p[0] == 1 or (loc.lat_e7 == 0 and loc.lon_e7 == 0)
+        new = self._here() if use_here else self._global_enu(loc.frame, loc.lat_e7, loc.lon_e7, loc.alt_m)
+        if new is None:
+            return M.MAV_RESULT_FAILED, self.text(M.MAV_SEVERITY_WARNING, "Set home: no position")
+        b = self.commander.bounds
+        if not (b.min_m[0] <= new[0] <= b.max_m[0] and b.min_m[1] <= new[1] <= b.max_m[1]):
+            return M.MAV_RESULT_FAILED, self.text(M.MAV_SEVERITY_WARNING, "Set home: outside the fence")
+        self.origin = replace(self.origin, home_enu_m=(float(new[0]), float(new[1]), float(new[2])))
+        self.executor.set_origin(self.origin)
+        return M.MAV_RESULT_ACCEPTED, [self.home_position()]
 
     # -- output -----------------------------------------------------------------
 
@@ -497,11 +716,22 @@ class VehicleNode:
         vel = float(np.hypot(g.velocity_mps[0], g.velocity_mps[1]))
         cog = (int(round(math.degrees(math.atan2(g.velocity_mps[0], g.velocity_mps[1])) * 100)) % 36000
                if vel > 0.2 else 65535)
+        h_acc_m, v_acc_m = gps_accuracy_m(g)
+        hdop, vdop = h_acc_m / GPS_UERE_M, v_acc_m / GPS_UERE_M
         return M.MAVLink_gps_raw_int_message(
             t_us, g.fix_type, lat, lon, int(round(self.origin.amsl_m(g.position_m) * 1000)),
-            int(min(65534, round(g.eph_m * 100))), int(min(65534, round(g.epv_m * 100))),
+            int(min(65534, round(hdop * 100))), int(min(65534, round(vdop * 100))),
             int(round(vel * 100)), cog, g.satellites,
+            0, int(min(2**32 - 1, round(h_acc_m * 1000))), int(min(2**32 - 1, round(v_acc_m * 1000))),
         )
+
+    def system_time(self, s: Snapshot) -> M.MAVLink_system_time_message:
+        """SYSTEM_TIME: Unix time from the GPS clock (0 until a fix has given it) and time since boot."""
+        epoch = self.cfg.unix_time_at_t0_s
+        fixed = s.gps is not None and s.gps.fix_type >= M.GPS_FIX_TYPE_3D_FIX
+        self._gps_time_known = self._gps_time_known or fixed
+        unix_us = int(round((epoch + s.t_s) * 1e6)) if epoch is not None and self._gps_time_known else 0
+        return M.MAVLink_system_time_message(unix_us, self._time_boot_ms())
 
     def battery_status(self, s: Snapshot) -> M.MAVLink_battery_status_message:
         b = s.battery

@@ -82,7 +82,9 @@ class Vehicle:
         self.params = self._make_params()
         self.node = VehicleNode(self.commander, self.params, scenario.home,
                                 NodeConfig(system_id=cfg.system_id,
-                                           telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz))
+                                           telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz,
+                                           # The simulated GPS clock starts now (SYSTEM_TIME).
+                                           unix_time_at_t0_s=time.time() - self.sim.t_s))
         self._idle_rpm = np.full(4, self.controller.airframe.rotor_min_rpm)
         self._off = np.zeros(4)
         self._rpm = np.zeros(4)
