@@ -187,6 +187,7 @@ class VehicleNode:
             validator=validate_item,
             on_mission_changed=self._mission_changed,
             on_set_current=self._set_current,
+            on_mission_edited=self._mission_edited,
         )
         self.intervals_s: dict[int, float] = {k: 1.0 / v for k, v in DEFAULT_RATES_HZ.items()}
         self._last_sent: dict[int, tuple[float, float]] = {}
@@ -415,6 +416,10 @@ class VehicleNode:
     def _mission_changed(self, items) -> None:
         self.executor.load(items)
         self.commander.mission_changed()
+
+    def _mission_edited(self, items, first: int, last: int) -> None:
+        """A partial write landed: the executor takes the edit in place, a flying mission goes on."""
+        self.executor.edit(items, first, last)
 
     def _set_current(self, seq: int) -> None:
         self.executor.set_current(seq)

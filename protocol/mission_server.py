@@ -34,6 +34,10 @@ Behaviour (MAVLink mission protocol; see ../shared/mavlink-conformance.md):
   ``item_from_msg`` reads them: always in _INT frames (a MISSION_ITEM_INT in
   frame 3, as MAVProxy sends a file's items, is stored as frame 6), x/y of
   commands without a location unscaled.
+* Partial write: MISSION_WRITE_PARTIAL_LIST(start, end) requests and checks
+  that range exactly as an upload does and replaces it in place only when all
+  of it arrived valid (``on_mission_edited(items, start, end)``; progress is
+  the owner's to keep); a bad range gets MAV_MISSION_ERROR.
 * count 0 or MISSION_CLEAR_ALL: clear, MISSION_ACK ACCEPTED.
 * Download: MISSION_REQUEST_LIST -> MISSION_COUNT; MISSION_REQUEST_INT ->
   MISSION_ITEM_INT; a legacy MISSION_REQUEST is answered with MISSION_ITEM_INT
@@ -128,10 +132,13 @@ class _Upload:
     items: list[MissionItem] = field(default_factory=list)
     last_send_s: float = 0.0
     retries: int = 0
+    first: int = 0
+    """Seq of the first item: 0 for a whole mission, start_index for a partial write."""
+    partial: bool = False
 
     @property
     def expected(self) -> int:
-        return len(self.items)
+        return self.first + len(self.items)
 
 
 class MissionServer:
@@ -145,12 +152,14 @@ class MissionServer:
         items: Iterable[MissionItem] = (),
         on_mission_changed: Callable[[tuple[MissionItem, ...]], None] | None = None,
         on_set_current: Callable[[int], None] | None = None,
+        on_mission_edited: Callable[[tuple[MissionItem, ...], int, int], None] | None = None,
     ) -> None:
         self.params = params or MissionServerParams()
         self._validator = validator or accept_all
         self._items: tuple[MissionItem, ...] = tuple(it.with_seq(i) for i, it in enumerate(items))
         self._on_mission_changed = on_mission_changed
         self._on_set_current = on_set_current
+        self._on_mission_edited = on_mission_edited
         self.version = 0
         self.current_seq = 1 if len(self._items) > 1 else 0
         self.mission_state = (
@@ -251,12 +260,44 @@ class MissionServer:
         up.items.append(item)
         up.retries = 0
         up.last_send_s = now_s
-        if up.expected < up.count:
+        if len(up.items) < up.count:
             return [self._request(peer, up.expected)]
         self._upload = None
-        self._commit(tuple(up.items), peer)
-        self._completed = (peer, up.count - 1)
+        if up.partial:
+            self._commit_edit(up.items, up.first)
+        else:
+            self._commit(tuple(up.items), peer)
+        self._completed = (peer, up.expected - 1)
         return [self._ack(peer, mavlink.MAV_MISSION_ACCEPTED)]
+
+    def _on_write_partial(self, msg: Any, now_s: float) -> list[Any]:
+        """MISSION_WRITE_PARTIAL_LIST: replace items start..end in place (MAVProxy ``wp changealt``,
+        ``wp move``, ``wp param``, ``wp sethome``).
+
+        The range is requested and checked item by item exactly as a full
+        upload, and the stored (maybe flying) mission changes only when every
+        item of the range has arrived valid. MAVProxy asks for one item past
+        the one it edits (``end = idx + 1``); an ``end_index`` equal to the
+        count therefore means "to the last item" (ArduPilot would append that
+        item, which MAVProxy never sends). Other ranges get MAV_MISSION_ERROR,
+        as ArduPilot answers them.
+        """
+        peer = self._peer(msg)
+        mtype = getattr(msg, "mission_type", _MISSION)
+        if mtype != _MISSION:
+            return [self._ack(peer, mavlink.MAV_MISSION_UNSUPPORTED, mtype)]
+        if self._upload is not None and self._upload.peer != peer:
+            return [self._ack(peer, mavlink.MAV_MISSION_DENIED)]
+        n = len(self._items)
+        start, end = msg.start_index, msg.end_index
+        if end == n and 0 <= start < n:
+            end = n - 1
+        if not 0 <= start <= end < n:
+            log.info("partial write %d..%d of a %d-item mission refused", start, end, n)
+            return [self._ack(peer, mavlink.MAV_MISSION_ERROR)]
+        self._completed = None
+        self._upload = _Upload(peer=peer, count=end - start + 1, last_send_s=now_s, first=start, partial=True)
+        return [self._request(peer, start)]
 
     def _on_ack(self, msg: Any, now_s: float) -> list[Any]:
         # A GCS cancels its own upload by sending MISSION_ACK (any result).
@@ -310,6 +351,7 @@ class MissionServer:
         "MISSION_REQUEST_INT": _on_request,
         "MISSION_REQUEST": _on_request,
         "MISSION_CLEAR_ALL": _on_clear_all,
+        "MISSION_WRITE_PARTIAL_LIST": _on_write_partial,
         "MISSION_SET_CURRENT": _on_set_current_msg,
     }
 
@@ -343,6 +385,17 @@ class MissionServer:
             mavlink.MISSION_STATE_NOT_STARTED if self._items else mavlink.MISSION_STATE_NO_MISSION
         )
         if self._on_mission_changed is not None:
+            self._on_mission_changed(self._items)
+
+    def _commit_edit(self, items: list[MissionItem], first: int) -> None:
+        new = list(self._items)
+        new[first:first + len(items)] = items
+        self._items = tuple(it.with_seq(i) for i, it in enumerate(new))
+        self.version += 1
+        last = first + len(items) - 1
+        if self._on_mission_edited is not None:
+            self._on_mission_edited(self._items, first, last)
+        elif self._on_mission_changed is not None:
             self._on_mission_changed(self._items)
 
     @staticmethod
