@@ -354,7 +354,8 @@ class Commander:
             return Verdict(False, "Takeoff refused: already flying")
         est = self._estimate
         here = np.array(est.position_m, dtype=float)
-        target = takeoff_target_z(altitude_m, float(here[2]))
+        # The altitude is above home, as ArduCopter's NAV_TAKEOFF param7.
+        target = takeoff_target_z(self.executor.origin.home_enu_m[2] + altitude_m, float(here[2]))
         cfg = self.executor.cfg
         yaw = yaw_of(est)
         t0 = est.t_s

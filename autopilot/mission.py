@@ -13,8 +13,9 @@ mission item and the commander reuses them for BRAKE/LOITER/RTL/LAND.
 Item semantics (ArduPilot's, where it has one):
 
 * item 0 is home and is never flown; a mission starts at seq 1;
-* ``NAV_TAKEOFF`` climbs vertically to ``z`` above home, at least 1 m (a ``z`` below
-  the vehicle is a height above the launch point: :func:`takeoff_target_z`);
+* ``NAV_TAKEOFF`` climbs vertically to ``z`` above home (AMSL in a GLOBAL frame), at
+  least 1 m (a target below the vehicle is a height above the launch point:
+  :func:`takeoff_target_z`);
 * ``NAV_WAYPOINT`` follows the line from the previous waypoint (cross-track
   control in the guidance), slows before turns, is reached inside ``param2``
   (acceptance radius, 0 -> the default) and then holds ``param1`` seconds.
@@ -131,11 +132,12 @@ class PathFollower(Protocol):
 
 
 def takeoff_target_z(altitude_m: float, z_now_m: float) -> float:
-    """Where NAV_TAKEOFF climbs to: its altitude above home, at least 1 m above here.
+    """Where NAV_TAKEOFF climbs to: ``altitude_m`` (ENU z: home's z plus the altitude above
+    home the command carries), at least 1 m above here.
 
-    An altitude below where the vehicle stands cannot mean "above home" (home is
-    the scenario origin, the truck may stand higher), so it is taken as a height
-    above the launch point, as a pilot asking MAVSDK for 2.5 m means it.
+    A target below where the vehicle stands (a vehicle launched above its home)
+    is taken as a height above the launch point, as a pilot asking for 2.5 m
+    means it.
     """
     if altitude_m < z_now_m:
         return z_now_m + max(altitude_m, 1.0)
@@ -909,7 +911,11 @@ class MissionExecutor:
         cfg = self.cfg
         cmd = it.command
         if cmd == mavlink.MAV_CMD_NAV_TAKEOFF:
-            target = takeoff_target_z(it.z, here[2])
+            if it.frame in (mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL):
+                z = self.origin.up_from_amsl_m(it.z)
+            else:  # above home, as ArduPilot reads a takeoff altitude
+                z = self.origin.home_enu_m[2] + it.z
+            target = takeoff_target_z(z, here[2])
             self._last_nav_m = np.array([here[0], here[1], target])
             return ClimbTask(here, here[2], target, self.climb_speed_mps, yaw, cfg.takeoff_tolerance_m, t_s)
         if cmd == mavlink.MAV_CMD_NAV_WAYPOINT:

@@ -265,7 +265,7 @@ def test_trail_simplification_and_loop_pruning():
 def test_takeoff_altitude_below_the_vehicle_is_a_height_above_the_launch_point():
     from autopilot.mission import takeoff_target_z
 
-    assert takeoff_target_z(62.5, 52.5) == 62.5  # above home (the scenario origin)
+    assert takeoff_target_z(62.5, 52.5) == 62.5  # 10 m above a home on the 52.5 m truck
     assert takeoff_target_z(2.5, 52.5) == 55.0  # MAVSDK's default 2.5 m from a 52.5 m truck
     assert takeoff_target_z(52.8, 52.5) == 53.5  # at least 1 m
     f = Flight()
