@@ -1,8 +1,9 @@
 """Commander: arming, flight modes (ArduCopter numbers) and failsafes. Pure logic.
 
-It owns the mission executor and the SmartRTL breadcrumb trail, decides what
-flies (a flight task per mode, or the executor in AUTO) and returns a
-setpoint, the motor state and notices for the ground station. The caller
+It owns the mission executor and the SmartRTL breadcrumb trail (nothing else
+reaches them: the node asks the commander), decides what flies (a flight task
+per mode, or the executor in AUTO) and returns a setpoint, the motor state
+and notices for the ground station. The caller
 passes both clocks: ``t_s`` (simulated flight time) and ``wall_s`` (wall time,
 for the link-loss failsafe, as ``mavlink-conformance.md`` requires).
 
@@ -16,12 +17,10 @@ Failsafes (latched until the mode is changed by the operator):
 Every return (RTL mode, a failsafe, NAV_RETURN_TO_LAUNCH) flies the trail
 shortcut with the vehicle's map (``MissionExecutor.return_plan``) and, when it
 starts, says how far and how long the way home is and what it should cost:
-:func:`return_estimate` (flight time at cruise speed plus the landing, times
-the battery drain rate measured since takeoff; a multirotor cruising at
-10 m/s draws close to its hover power, so the flight's own average is a fair
-and simple predictor). Flight time along the path is each segment's length at
-cruise speed or its height change at the climb/descent limit, whichever is
-longer.
+:func:`return_estimate` (flight time from :class:`protocol.flight_model.FlightModel`,
+the ground station's model, times the battery drain rate measured since
+takeoff; a multirotor cruising at 10 m/s draws close to its hover power, so
+the flight's own average is a fair and simple predictor).
 * Geofence (scenario bounds, ceiling included) -> BRAKE; after ``fence_hold_s``
   (flight time) -> RTL, which flies back inside along the trail.
 * Crash (reported by the world, as a crash detector would) -> motors off,
@@ -30,6 +29,7 @@ longer.
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
 
@@ -37,25 +37,25 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import Estimate, GuidedTarget, Setpoint
-from autopilot.mission import (
-    BreadcrumbTrail,
+from autopilot.mission import ExecutorConfig, MissionExecutor, MissionState
+from autopilot.notices import LandedAndDisarm, Notice, StatusText
+from autopilot.site import Site
+from autopilot.smart_rtl import BreadcrumbTrail, ReturnPlan
+from autopilot.tasks import (
     ClimbTask,
-    ExecutorConfig,
+    FlightPhase,
+    FlightTask,
     HoldTask,
-    LandedAndDisarm,
-    LandTask,
-    MissionExecutor,
-    MissionState,
-    Notice,
+    PathFollower,
     PathTask,
-    ReturnPlan,
     SequenceTask,
-    StatusText,
     VelocityTask,
     takeoff_target_z,
-    yaw_of,
 )
-from protocol.scenario import Bounds
+from protocol.flight_model import FlightModel
+from protocol.geodesy import GeoOrigin
+from protocol.geometry import yaw_from_quaternion
+from protocol.mission_items import MissionItem
 
 
 class Mode(IntEnum):
@@ -105,10 +105,29 @@ class CommanderOutput:
 
 @dataclass(frozen=True)
 class Verdict:
-    """Answer to a request: ``ok`` and, if refused, why (sent as STATUSTEXT)."""
+    """Answer to a request: ``ok`` and why it was refused, or what was done (sent as STATUSTEXT)."""
 
     ok: bool
     reason: str = ""
+
+
+@dataclass(frozen=True)
+class MissionStatus:
+    """The stored mission's progress, as MISSION_CURRENT and the mission protocol report it."""
+
+    seq: int
+    total: int
+    """Items without home (MISSION_CURRENT.total)."""
+    state: int
+    """MISSION_STATE_*."""
+    valid: bool
+    """A flyable mission is stored (home and at least one item)."""
+    in_progress: bool
+    parcels_delivered: int
+    cruise_speed_mps: float
+    climb_speed_mps: float
+    """Vertical limits now (DO_CHANGE_SPEED climb / descent, else the configured ones)."""
+    descent_speed_mps: float
 
 
 @dataclass(frozen=True)
@@ -119,42 +138,40 @@ class ReturnEstimate:
     """Battery the return should use (NaN while the drain rate is unknown)."""
 
 
-def return_estimate(plan: ReturnPlan, cruise_speed_mps: float, cfg: ExecutorConfig, ground_z_m: float,
-                    drain_pct_per_s: float) -> ReturnEstimate:
-    """Time and battery for a return, times the measured drain.
+def flight_model(cfg: ExecutorConfig) -> FlightModel:
+    """The flight-time model with the executor's own climb, descent and landing limits."""
+    return FlightModel(climb_speed_mps=cfg.climb_speed_mps, descent_speed_mps=cfg.land_speed_mps,
+                       land_speed_mps=cfg.land_speed_mps, land_final_speed_mps=cfg.land_final_speed_mps,
+                       land_slow_height_m=cfg.land_slow_height_m)
 
-    Each segment takes its length at cruise speed or its height change at the
-    climb / descent limit, whichever is longer (the guidance holds sloped
-    segments to those, as the GCS energy model assumes), then the landing.
-    """
+
+def return_estimate(plan: ReturnPlan, cruise_speed_mps: float, model: FlightModel, ground_z_m: float,
+                    drain_pct_per_s: float) -> ReturnEstimate:
+    """Time along the return path, then the vertical landing; battery = time x the measured drain."""
     pts = np.asarray(plan.path_m, dtype=float)
-    t = 0.0
-    for a, b in zip(pts[:-1], pts[1:], strict=True):
-        dz = float(b[2] - a[2])
-        t += max(float(np.linalg.norm(b - a)) / max(cruise_speed_mps, 0.1),
-                 dz / cfg.climb_speed_mps, -dz / cfg.land_speed_mps)
-    height = max(0.0, float(pts[-1][2]) - ground_z_m)
-    slow = min(height, cfg.land_slow_height_m)
-    t += (height - slow) / cfg.land_speed_mps + slow / cfg.land_final_speed_mps
+    height_m = max(0.0, float(pts[-1][2]) - ground_z_m)
+    t = model.path_time_s(pts, cruise_speed_mps) + model.landing_time_s(height_m)
     return ReturnEstimate(t, t * drain_pct_per_s)
 
 
-def _innermost(task):
-    while isinstance(task, SequenceTask):
-        task = task.task
-    return task
+_LANDED_STATE = {
+    FlightPhase.ON_GROUND: mavlink.MAV_LANDED_STATE_ON_GROUND,
+    FlightPhase.TAKEOFF: mavlink.MAV_LANDED_STATE_TAKEOFF,
+    FlightPhase.LANDING: mavlink.MAV_LANDED_STATE_LANDING,
+}
 
 
 class Commander:
     """Arming, modes and failsafes; ``update`` once per control step returns what to fly."""
 
-    def __init__(self, cfg: CommanderConfig, executor: MissionExecutor, bounds: Bounds,
-                 trail: BreadcrumbTrail | None = None):
+    def __init__(self, cfg: CommanderConfig, site: Site, follower: PathFollower,
+                 executor_cfg: ExecutorConfig | None = None):
         self.cfg = cfg
-        self.executor = executor
-        self.bounds = bounds
-        self.trail = trail or BreadcrumbTrail()
-        executor.return_path = self.trail.return_path
+        self.site = site
+        self.bounds = site.bounds
+        self._trail = BreadcrumbTrail()
+        self._executor = MissionExecutor(site, follower, executor_cfg or ExecutorConfig(),
+                                         self._trail.return_path)
         self.mode = cfg.boot_mode
         self.armed = False
         self.landed = True
@@ -165,7 +182,7 @@ class Commander:
         self._gcs_lost = False
         self._fs_rtl_at_wall: float | None = None
         self._fs_rtl_at_t: float | None = None
-        self._task = None
+        self._task: FlightTask | None = None
         self._guided_target: GuidedTarget | None = None
         self._guided_paused = False
         self._notices: list[Notice] = []
@@ -179,6 +196,59 @@ class Commander:
 
     def configure(self, cfg: CommanderConfig) -> None:
         self.cfg = cfg
+
+    @property
+    def executor_cfg(self) -> ExecutorConfig:
+        return self._executor.cfg
+
+    def configure_executor(self, cfg: ExecutorConfig) -> None:
+        self._executor.configure(cfg)
+
+    # -- the stored mission ------------------------------------------------------
+
+    def load_mission(self, items: Sequence[MissionItem]) -> None:
+        """A new mission (validated by the upload): stored; if AUTO was flying the old one, hold."""
+        self._executor.load(items)
+        if self.mode == Mode.AUTO and self.armed and not self.landed:
+            self._enter(Mode.BRAKE)
+            self._say(mavlink.MAV_SEVERITY_WARNING, "Mission replaced in flight: holding")
+
+    def edit_mission(self, items: Sequence[MissionItem], first: int, last: int) -> None:
+        """A partial write (items ``first..last`` replaced): a flying mission goes on, edited."""
+        self._executor.edit(items, first, last)
+
+    def set_current(self, seq: int) -> bool:
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (False when out of range; 0 restarts at 1)."""
+        return self._executor.set_current(seq)
+
+    def set_home(self, origin: GeoOrigin) -> None:
+        """DO_SET_HOME: relative altitudes (the stored mission's too) are measured from the new home."""
+        self._executor.set_origin(origin)
+
+    @property
+    def mission_status(self) -> MissionStatus:
+        ex = self._executor
+        return MissionStatus(ex.seq, ex.total, ex.state, ex.valid, ex.in_progress, ex.parcels_delivered,
+                             ex.cruise_speed_mps, ex.climb_speed_mps, ex.descent_speed_mps)
+
+    @property
+    def last_return(self) -> ReturnPlan | None:
+        """The latest return's plan (trail, shortcut path, queries), None before the first return."""
+        return self._executor.last_return
+
+    def release_parcel(self) -> Verdict:
+        """MAV_CMD_DO_GRIPPER release outside the mission: only armed and flying."""
+        if not self.armed or self.landed:
+            return Verdict(False, "Gripper: release refused on the ground")
+        return Verdict(True, f"Parcel {self._executor.release_parcel()} released (command)")
+
+    def change_speed(self, speed_mps: float, speed_type: int = mavlink.SPEED_TYPE_GROUNDSPEED) -> Verdict:
+        """MAV_CMD_DO_CHANGE_SPEED: a new cruise (air/ground), climb or descent speed, 0 < speed <= 30 m/s."""
+        if not 0 < speed_mps <= 30:
+            return Verdict(False, f"Speed {speed_mps:g} m/s out of range")
+        if not self._executor.change_speed(speed_mps, speed_type):
+            return Verdict(False, f"Speed type {speed_type} not supported")
+        return Verdict(True)
 
     # -- requests from the ground station ------------------------------------
 
@@ -201,7 +271,7 @@ class Commander:
             return Verdict(False, "PreArm: estimator degraded (no GPS fix)")
         if battery_pct <= self.cfg.battery_reserve_pct:
             return Verdict(False, f"PreArm: battery {battery_pct:.0f}% at or below reserve")
-        if self.mode == Mode.AUTO and not self.executor.valid:
+        if self.mode == Mode.AUTO and not self._executor.valid:
             return Verdict(False, "PreArm: AUTO needs a mission")
         if self.mode not in _ARMABLE_MODES:
             return Verdict(False, f"PreArm: cannot arm in {self.mode.name}")
@@ -217,11 +287,11 @@ class Commander:
         self.armed = True
         self.failsafe = None
         self._battery_fs_done = False
-        self.trail.clear()
+        self._trail.clear()
         self._task = None
         self._say(mavlink.MAV_SEVERITY_INFO, "Arming motors")
         if self.mode == Mode.AUTO:
-            self._notices += self.executor.start_or_resume()
+            self._notices += self._executor.start_or_resume()
         return Verdict(True)
 
     def disarm(self, force: bool = False) -> Verdict:
@@ -239,7 +309,7 @@ class Commander:
             m = Mode(mode)
         except ValueError:
             return Verdict(False, f"Mode {mode} not supported")
-        if m == Mode.AUTO and self.armed and not self.executor.valid:
+        if m == Mode.AUTO and self.armed and not self._executor.valid:
             v = Verdict(False, "Mode change to AUTO failed: no mission")
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
             return v
@@ -252,22 +322,22 @@ class Commander:
         AUTO, and start or resume unless already running, from the current item."""
         if first_seq != 0 or last_seq != 0:
             return Verdict(False, "Mission start: first/last item not supported")
-        if not self.executor.valid:
+        if not self._executor.valid:
             return Verdict(False, "Mission start failed: no mission")
         if self.mode != Mode.AUTO:
             self._enter(Mode.AUTO)
-        if self.armed and self.executor.state != MissionState.ACTIVE:
-            self._notices += self.executor.start_or_resume()
+        if self.armed and self._executor.state != MissionState.ACTIVE:
+            self._notices += self._executor.start_or_resume()
         return Verdict(True)
 
     def pause(self) -> Verdict:
         """MAV_CMD_DO_PAUSE_CONTINUE 0: stop where we are and stay in the mode (AUTO or GUIDED)."""
         if not self.armed or self.landed:
             return self._refuse("Failed to pause: not flying")
-        if self.mode == Mode.AUTO and self.executor.state == MissionState.ACTIVE:
-            if isinstance(_innermost(self.executor.task), LandTask):
+        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+            if self._executor.phase == FlightPhase.LANDING:
                 return self._refuse("Failed to pause: landing")
-            self.executor.pause()
+            self._executor.pause()
         elif self.mode == Mode.GUIDED and not self._guided_paused:
             self._guided_paused = True
         else:
@@ -283,8 +353,8 @@ class Commander:
         mode; it never switches to one)."""
         if not self.armed:
             return self._refuse("Failed to resume: disarmed")
-        if self.mode == Mode.AUTO and self.executor.state == MissionState.PAUSED:
-            self._notices += self.executor.resume()
+        if self.mode == Mode.AUTO and self._executor.state == MissionState.PAUSED:
+            self._notices += self._executor.resume()
         elif self.mode == Mode.GUIDED and self._guided_paused:
             self._guided_paused = False
             self._task = None
@@ -297,7 +367,7 @@ class Commander:
 
     @property
     def paused(self) -> bool:
-        return (self.mode == Mode.AUTO and self.executor.state == MissionState.PAUSED) or (
+        return (self.mode == Mode.AUTO and self._executor.state == MissionState.PAUSED) or (
             self.mode == Mode.GUIDED and self._guided_paused)
 
     def guided(self, target: GuidedTarget, switch_mode: bool = False) -> Verdict:
@@ -326,16 +396,16 @@ class Commander:
         self._task = self._guided_task(target, self._estimate)
         return Verdict(True)
 
-    def _guided_task(self, target: GuidedTarget, est: Estimate):
+    def _guided_task(self, target: GuidedTarget, est: Estimate) -> FlightTask:
         here = np.array(est.position_m, dtype=float)
-        yaw = yaw_of(est) if target.yaw_rad is None else float(target.yaw_rad)
+        yaw = yaw_from_quaternion(est.quaternion) if target.yaw_rad is None else float(target.yaw_rad)
         if target.position_m is None:
-            prev = _innermost(self._task)
+            prev = self._task
             start = prev.position_at(est.t_s) if isinstance(prev, VelocityTask) else here
             return VelocityTask(start, np.asarray(target.velocity_mps, dtype=float), est.t_s,
                                 target.timeout_s, yaw)
         goal = np.array(target.position_m, dtype=float)
-        ex = self.executor
+        ex = self._executor
         speed = ex.cruise_speed_mps if target.speed_mps is None else target.speed_mps
         go = PathTask([here, goal], ex.follower, speed, ex.cfg.waypoint_radius_m, 0.5, 0.5, yaw_rad=yaw)
         return SequenceTask([lambda t, e: go, lambda t, e: HoldTask(goal, yaw)])
@@ -355,37 +425,34 @@ class Commander:
         est = self._estimate
         here = np.array(est.position_m, dtype=float)
         # The altitude is above home, as ArduCopter's NAV_TAKEOFF param7.
-        target = takeoff_target_z(self.executor.origin.home_enu_m[2] + altitude_m, float(here[2]))
-        cfg = self.executor.cfg
-        yaw = yaw_of(est)
+        target = takeoff_target_z(self._executor.origin.home_enu_m[2] + altitude_m, float(here[2]))
+        cfg = self._executor.cfg
+        climb_mps = self._executor.climb_speed_mps
+        yaw = yaw_from_quaternion(est.quaternion)
         t0 = est.t_s
         self._task = SequenceTask([
-            lambda t, e: ClimbTask(here, here[2], target, self.executor.climb_speed_mps, yaw,
+            lambda t, e: ClimbTask(here, here[2], target, climb_mps, yaw,
                                    cfg.takeoff_tolerance_m, t0),
             lambda t, e: HoldTask(np.array([here[0], here[1], target]), yaw),
         ])
         self.landed = False
         return Verdict(True)
 
-    def mission_changed(self) -> None:
-        """A new mission was stored: if AUTO was flying the old one, hold instead."""
-        if self.mode == Mode.AUTO and self.armed and not self.landed:
-            self._enter(Mode.BRAKE)
-            self._say(mavlink.MAV_SEVERITY_WARNING, "Mission replaced in flight: holding")
-
     # -- status ----------------------------------------------------------------
+
+    @property
+    def phase(self) -> FlightPhase:
+        """What the vehicle is doing: on the ground, taking off, cruising, holding or landing."""
+        if self.landed:
+            return FlightPhase.ON_GROUND
+        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+            return self._executor.phase
+        return self._task.phase if self._task is not None else FlightPhase.HOLD
 
     @property
     def landed_state(self) -> int:
         """MAV_LANDED_STATE for EXTENDED_SYS_STATE."""
-        if self.landed:
-            return mavlink.MAV_LANDED_STATE_ON_GROUND
-        task = _innermost(self.executor.task if self.mode == Mode.AUTO else self._task)
-        if isinstance(task, LandTask):
-            return mavlink.MAV_LANDED_STATE_LANDING
-        if isinstance(task, ClimbTask) and task.z1 > task.z0:
-            return mavlink.MAV_LANDED_STATE_TAKEOFF
-        return mavlink.MAV_LANDED_STATE_IN_AIR
+        return _LANDED_STATE.get(self.phase, mavlink.MAV_LANDED_STATE_IN_AIR)
 
     @property
     def system_status(self) -> int:
@@ -406,7 +473,7 @@ class Commander:
         elif self._drain_from is None:
             self._drain_from = (t_s, battery_pct)
         out = self._update(t_s, wall_s, estimate, battery_pct, crashed, crash_reason)
-        plan = self.executor.last_return
+        plan = self._executor.last_return
         if plan is not None and plan is not self._reported_return:
             self._reported_return = plan
             self._report_return(plan, t_s)
@@ -421,9 +488,9 @@ class Commander:
         return max(0.0, pct0 - self._battery_pct) / (t_s - t0)
 
     def _report_return(self, plan: ReturnPlan, t_s: float) -> None:
-        ex = self.executor
-        est = return_estimate(plan, ex.cruise_speed_mps, ex.cfg, ex.ground_z_at(plan.path_m[-1]),
-                              self.drain_pct_per_s(t_s))
+        ex = self._executor
+        est = return_estimate(plan, ex.cruise_speed_mps, flight_model(ex.cfg),
+                              self.site.ground_z_at(plan.path_m[-1]), self.drain_pct_per_s(t_s))
         self._say(mavlink.MAV_SEVERITY_INFO,
                   f"SmartRTL: {plan.length_m:.0f} m home, trail {plan.trail_length_m:.0f} m")
         if est.battery_pct != est.battery_pct:  # NaN: no drain rate yet
@@ -441,18 +508,18 @@ class Commander:
             self._say(mavlink.MAV_SEVERITY_EMERGENCY, f"CRASH: {crash_reason or 'collision'}; motors off")
             if self.armed:
                 self._disarm("Disarmed: crash")
-            self.executor.pause()
+            self._executor.pause()
         if not self.armed or self.crashed:
             return self._out(None, Motors.OFF)
 
         if not self.landed and not self._returning():
-            self.trail.record(estimate.position_m)
+            self._trail.record(estimate.position_m)
         self._failsafes(t_s, wall_s, estimate, battery_pct)
 
         if self.mode == Mode.AUTO:
-            if self.executor.state == MissionState.ACTIVE:
+            if self._executor.state == MissionState.ACTIVE:
                 self.landed = False
-                sp, notices = self.executor.update(t_s, estimate)
+                sp, notices = self._executor.update(t_s, estimate)
                 self._notices += notices
                 if any(isinstance(n, LandedAndDisarm) for n in notices):
                     self.landed = True
@@ -463,7 +530,8 @@ class Commander:
             if self.landed:
                 return self._out(None, Motors.IDLE)
             if self._task is None:
-                self._task = HoldTask(np.array(estimate.position_m, dtype=float), yaw_of(estimate))
+                self._task = HoldTask(np.array(estimate.position_m, dtype=float),
+                                      yaw_from_quaternion(estimate.quaternion))
         elif self._task is None:
             self._task = self._mode_task(t_s, estimate)
             if self._task is None:
@@ -481,8 +549,8 @@ class Commander:
     def _returning(self) -> bool:
         if self.mode in (Mode.RTL, Mode.LAND):
             return True
-        if self.mode == Mode.AUTO and self.executor.state == MissionState.ACTIVE:
-            it = self.executor.items[self.executor.seq]
+        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+            it = self._executor.items[self._executor.seq]
             return it.command in (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_NAV_LAND)
         return False
 
@@ -492,27 +560,27 @@ class Commander:
                 self._disarm("Landed: disarming")
             return None
         here = np.array(est.position_m, dtype=float)
-        yaw = yaw_of(est)
+        yaw = yaw_from_quaternion(est.quaternion)
         if self.mode in _HOLD_MODES:
             return HoldTask(here, yaw)
         if self.mode == Mode.RTL:
-            return self.executor.rtl_task(t_s, est)
+            return self._executor.rtl_task(t_s, est)
         if self.mode == Mode.LAND:
-            return self.executor.land_task(here, None, yaw)
+            return self._executor.land_task(here, None, yaw)
         return HoldTask(here, yaw)
 
     def _enter(self, m: Mode) -> None:
-        if m == self.mode and not (m == Mode.AUTO and self.executor.state != MissionState.ACTIVE):
+        if m == self.mode and not (m == Mode.AUTO and self._executor.state != MissionState.ACTIVE):
             return
         if self.mode == Mode.AUTO and m != Mode.AUTO:
-            self.executor.pause()
+            self._executor.pause()
         self.mode = m
         self._task = None
         self._guided_target = None
         self._guided_paused = False
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
         if m == Mode.AUTO and self.armed:
-            self._notices += self.executor.resume()
+            self._notices += self._executor.resume()
 
     def _failsafes(self, t_s: float, wall_s: float, est: Estimate, battery_pct: float) -> None:
         if self.landed:
@@ -578,5 +646,5 @@ class Commander:
         return notices
 
 
-__all__ = ["Commander", "CommanderConfig", "CommanderOutput", "Mode", "Motors", "ReturnEstimate",
-           "Verdict", "return_estimate"]
+__all__ = ["Commander", "CommanderConfig", "CommanderOutput", "FlightPhase", "MissionStatus", "Mode",
+           "Motors", "ReturnEstimate", "Verdict", "flight_model", "return_estimate"]

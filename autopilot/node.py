@@ -24,16 +24,10 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.commander import Commander, Mode
-from autopilot.messages import Estimate, GpsSample, GuidedTarget
-from autopilot.mission import (
-    CurrentChanged,
-    ItemReached,
-    Notice,
-    StatusText,
-    validate_item,
-    yaw_of,
-)
-from autopilot.params import ParamServer, ParamSpec, ParamStore
+from autopilot.messages import BatterySample, Estimate, GpsSample, GuidedTarget
+from autopilot.mission import validate_item
+from autopilot.notices import CurrentChanged, ItemReached, Notice, StatusText
+from autopilot.params import ParamServer, ParamStore
 from protocol.command import command_ack
 from protocol.geodesy import (
     GeoOrigin,
@@ -43,6 +37,7 @@ from protocol.geodesy import (
     ned_heading_to_enu_yaw_rad,
     ned_to_enu,
 )
+from protocol.geometry import yaw_from_quaternion
 from protocol.link import HeartbeatFields
 from protocol.mission_items import MissionItem
 from protocol.mission_server import MissionServer, MissionServerParams
@@ -126,22 +121,13 @@ class NodeConfig:
 
 
 @dataclass(frozen=True)
-class BatteryReading:
-    voltage_v: float
-    current_a: float
-    remaining_pct: float
-    consumed_mah: float
-    energy_used_j: float
-
-
-@dataclass(frozen=True)
 class Snapshot:
     """What the vehicle knows at ``t_s`` (simulated): its estimate, last GPS fix, battery."""
 
     t_s: float
     estimate: Estimate
     gps: GpsSample | None
-    battery: BatteryReading
+    battery: BatterySample
     throttle_pct: float = 0.0
 
 
@@ -162,11 +148,6 @@ def _body_to_enu(frd, yaw_enu_rad: float) -> np.ndarray:
     return np.array([f * c + r * s, f * s - r * c, -d])
 
 
-def gain_param_specs(params: dict[str, float]) -> list[ParamSpec]:
-    """ParamSpecs for controller gains (name -> value), non-negative, up to 10x their default."""
-    return [ParamSpec(n, v, 0.0, max(10.0 * v, 1.0)) for n, v in params.items()]
-
-
 class VehicleNode:
     """The vehicle's MAVLink face: commands, parameters, mission protocol, telemetry streams."""
 
@@ -174,7 +155,6 @@ class VehicleNode:
                  cfg: NodeConfig | None = None, capacity: int = 1000):
         self.cfg = cfg or NodeConfig()
         self.commander = commander
-        self.executor = commander.executor
         self.params = params
         self._texts = StatusTextSender()
         self.param_server = ParamServer(params, say=self.text)
@@ -246,6 +226,7 @@ class VehicleNode:
                 if target is not None:
                     self.commander.guided(target)  # no answer in MAVLink; refusals are STATUSTEXT
             return []
+
         if t == "REQUEST_DATA_STREAM":
             if not self._for_us(msg):
                 return []
@@ -287,6 +268,7 @@ class VehicleNode:
         self.on_setup_signing(key, int(msg.initial_timestamp))
         return self.text(M.MAV_SEVERITY_INFO, "Signing key installed")
 
+
     def _set_mode_msg(self, msg) -> list:
         """SET_MODE, answered with a COMMAND_ACK whose command is SET_MODE's message id, as ArduPilot."""
         if msg.target_system not in (0, self.cfg.system_id):
@@ -312,7 +294,7 @@ class VehicleNode:
 
     def _mission_set_current(self, seq: int) -> list:
         """MISSION_SET_CURRENT -> MISSION_CURRENT of the item that is current now (0 restarts at 1)."""
-        if not self.executor.set_current(seq):
+        if not self.commander.set_current(seq):
             return []
         self._sync_server()
         return [self.mission_current()]
@@ -357,7 +339,7 @@ class VehicleNode:
         here = self._here()
         if here is None or est is None:
             return None
-        yaw_now = yaw_of(est)
+        yaw_now = yaw_from_quaternion(est.quaternion)
         frame = msg.coordinate_frame
         body = False
         pos = vel = None
@@ -414,24 +396,24 @@ class VehicleNode:
     # -- mission storage --------------------------------------------------------
 
     def _mission_changed(self, items) -> None:
-        self.executor.load(items)
-        self.commander.mission_changed()
+        self.commander.load_mission(items)
 
     def _mission_edited(self, items, first: int, last: int) -> None:
-        """A partial write landed: the executor takes the edit in place, a flying mission goes on."""
-        self.executor.edit(items, first, last)
+        """A partial write landed: the mission is edited in place, a flying mission goes on."""
+        self.commander.edit_mission(items, first, last)
 
     def _set_current(self, seq: int) -> None:
-        self.executor.set_current(seq)
-        self.mission_server.mission_state = self.executor.state
+        self.commander.set_current(seq)
+        self.mission_server.mission_state = self.commander.mission_status.state
 
     def _sync_server(self) -> None:
         s = self.mission_server
-        s.current_seq = max(self.executor.seq, 1 if self.executor.valid else 0)
-        s.mission_state = self.executor.state
+        ms = self.commander.mission_status
+        s.current_seq = max(ms.seq, 1 if ms.valid else 0)
+        s.mission_state = ms.state
 
     def mission_current(self) -> M.MAVLink_mission_current_message:
-        ex = self.executor
+        ex = self.commander.mission_status
         seq = max(ex.seq, 1 if ex.valid else 0)
         total = ex.total if ex.valid else 0xFFFF
         mode = 1 if self.commander.mode == Mode.AUTO else (2 if ex.in_progress else 0)
@@ -461,6 +443,7 @@ class VehicleNode:
         return [command_ack(msg, result), *extra]
 
     def _run_command(self, cmd: int, p: list[float], loc: _Location) -> tuple[int, list]:
+
         c = self.commander
         snap = self._snap
         accepted, failed = M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_FAILED
@@ -527,20 +510,15 @@ class VehicleNode:
         if cmd == M.MAV_CMD_DO_GRIPPER:
             if int(p[1]) != M.GRIPPER_ACTION_RELEASE:
                 return accepted, []
-            if not c.armed or c.landed:
-                return failed, self.text(M.MAV_SEVERITY_WARNING, "Gripper: release refused on the ground")
-            ex = self.executor
-            ex.parcels_delivered += 1
-            return accepted, self.text(M.MAV_SEVERITY_INFO,
-                                       f"Parcel {ex.parcels_delivered} released (command)")
+            v = c.release_parcel()
+            if not v.ok:
+                return failed, self.text(M.MAV_SEVERITY_WARNING, v.reason)
+            return accepted, self.text(M.MAV_SEVERITY_INFO, v.reason)
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
             # ArduCopter: param1 > 2.9 descent, > 1.9 climb, else horizontal; param2 m/s, positive.
-            if not 0 < p[1] <= 30:
-                return M.MAV_RESULT_DENIED, []
             kind = (M.SPEED_TYPE_DESCENT_SPEED if p[0] > 2.9 else M.SPEED_TYPE_CLIMB_SPEED if p[0] > 1.9
                     else M.SPEED_TYPE_GROUNDSPEED)
-            self.executor.change_speed(kind, float(p[1]))
-            return accepted, []
+            return (accepted if c.change_speed(float(p[1]), kind).ok else M.MAV_RESULT_DENIED), []
         return M.MAV_RESULT_UNSUPPORTED, []
 
     def _reposition(self, p: list[float], loc: _Location) -> int:
@@ -575,7 +553,7 @@ class VehicleNode:
         if not (b.min_m[0] <= new[0] <= b.max_m[0] and b.min_m[1] <= new[1] <= b.max_m[1]):
             return M.MAV_RESULT_FAILED, self.text(M.MAV_SEVERITY_WARNING, "Set home: outside the fence")
         self.origin = replace(self.origin, home_enu_m=(float(new[0]), float(new[1]), float(new[2])))
-        self.executor.set_origin(self.origin)
+        self.commander.set_home(self.origin)
         return M.MAV_RESULT_ACCEPTED, [self.home_position()]
 
     # -- output -----------------------------------------------------------------
@@ -604,7 +582,8 @@ class VehicleNode:
         if self._boot_t_s is None:
             self._boot_t_s = snap.t_s
         out = self.notices(self.commander.take_notices())
-        key = (self.executor.seq, self.executor.state, int(self.commander.mode == Mode.AUTO))
+        ms = self.commander.mission_status
+        key = (ms.seq, ms.state, int(self.commander.mode == Mode.AUTO))
         if key != self._last_mission_key:
             self._last_mission_key = key
             out.append(self.mission_current())
@@ -760,6 +739,5 @@ class VehicleNode:
 
 
 __all__ = [
-    "BatteryReading", "CAPABILITIES", "DEFAULT_RATES_HZ", "NodeConfig", "Snapshot", "VehicleNode",
-    "gain_param_specs",
+    "CAPABILITIES", "DEFAULT_RATES_HZ", "NodeConfig", "Snapshot", "VehicleNode",
 ]

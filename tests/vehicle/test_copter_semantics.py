@@ -14,13 +14,13 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.commander import Mode
-from autopilot.messages import GpsSample
+from autopilot.commander import Commander, CommanderConfig, Mode
+from autopilot.messages import BatterySample, GpsSample
 from autopilot.mission import MissionState
-from autopilot.node import GPS_UERE_M, BatteryReading, NodeConfig, Snapshot, VehicleNode
+from autopilot.node import GPS_UERE_M, NodeConfig, Snapshot, VehicleNode
 from autopilot.params import VEHICLE_PARAMS, ParamStore
 
-from .kinematic import ORIGIN, Flight, delivery_mission
+from .kinematic import ORIGIN, SITE, Flight, LineFollower, delivery_mission
 
 M = mavlink
 IGNORE_VEL_ACC_YAW = 0b0000_0101_1111_1000  # position only (MAVProxy's build_pt_ignoremask X,Y,Z)
@@ -37,6 +37,16 @@ class Vehicle:
 
     def __init__(self, unix_t0=None):
         self.f = Flight()
+        self.speeds: list[float] = []
+        """Every speed the commander asked the path follower for."""
+        follower = LineFollower()
+
+        class Recording:
+            def setpoint(_, estimate, start_m, end_m, next_m, speed_mps):
+                self.speeds.append(speed_mps)
+                return follower.setpoint(estimate, start_m, end_m, next_m, speed_mps)
+
+        self.f.c = Commander(CommanderConfig(), SITE, Recording())
         self.node = VehicleNode(self.f.c, ParamStore(VEHICLE_PARAMS), ORIGIN,
                                 NodeConfig(unix_time_at_t0_s=unix_t0))
         self.out: list = []
@@ -45,7 +55,7 @@ class Vehicle:
     def snapshot(self) -> Snapshot:
         est = self.f.v.estimate()
         gps = GpsSample(est.t_s, est.position_m, est.velocity_mps, eph_m=0.22, epv_m=0.36)
-        return Snapshot(est.t_s, est, gps, BatteryReading(16.0, 5.0, 90.0, 100.0, 3600.0))
+        return Snapshot(est.t_s, est, gps, BatterySample(est.t_s, 16.0, 5.0, 90.0, 100.0, 3600.0))
 
     def tick(self):
         self.out += self.node.tick(self.snapshot(), self.f.wall)
@@ -163,24 +173,16 @@ def test_do_reposition_changes_mode_only_with_the_flag_and_denies_lat_lon_0():
     # COMMAND_LONG carries degrees, altitude above home.
     goal2 = goal + [0.0, -20.0, 5.0]
     lat2, lon2, alt2 = ORIGIN.to_int(goal2)
-    speeds = []
-    follower = v.f.c.executor.follower
-
-    class Recording:
-        def setpoint(self, estimate, start_m, end_m, next_m, speed_mps):
-            speeds.append(speed_mps)
-            return follower.setpoint(estimate, start_m, end_m, next_m, speed_mps)
-
-    v.f.c.executor.follower = Recording()
+    v.speeds.clear()
     assert v.command(R, 3.0, 0, 0, 0, lat2 * 1e-7, lon2 * 1e-7, alt2) == M.MAV_RESULT_ACCEPTED
     assert v.run(30, until=lambda v: np.linalg.norm(v.p - goal2) < 1.0)  # float32 degrees: ~1 m
-    assert set(speeds) == {3.0}  # param1: the ground speed
+    assert set(v.speeds) == {3.0}  # param1: the ground speed
 
 
 def test_guided_mission_item_current_2_is_acked_and_never_stored():
     v = Vehicle()
     mission = delivery_mission()
-    v.f.c.executor.load(mission)
+    v.f.c.load_mission(mission)
     v.fly_guided()
     goal = v.p + [-15.0, 12.0, 2.0]
     lat, lon, alt = ORIGIN.to_int(goal)
@@ -189,7 +191,7 @@ def test_guided_mission_item_current_2_is_acked_and_never_stored():
                                                     M.MAV_CMD_NAV_WAYPOINT, 2, 0, 0, 0, 0, 0, lat, lon, alt))
     assert [(m.get_type(), m.type) for m in out] == [("MISSION_ACK", M.MAV_MISSION_ACCEPTED)]
     assert v.run(30, until=lambda v: np.linalg.norm(v.p - goal) < 0.5)
-    assert v.f.c.executor.items == mission
+    assert v.f.c.mission_status.state == MissionState.NOT_STARTED  # the stored mission is untouched
     v.f.c.set_mode(Mode.LOITER)  # not GUIDED: the item is refused with ERROR
     out = v.send(M.MAVLink_mission_item_message(1, 1, 0, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                                                 M.MAV_CMD_NAV_WAYPOINT, 2, 0, 0, 0, 0, 0, lat * 1e-7,
@@ -201,10 +203,10 @@ def test_guided_mission_item_current_2_is_acked_and_never_stored():
 
 
 def _fly_auto(v: Vehicle, until_seq: int):
-    v.f.c.executor.load(delivery_mission())
+    v.f.c.load_mission(delivery_mission())
     assert v.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
     assert v.command(M.MAV_CMD_DO_SET_MODE, 1 | 128, Mode.AUTO) == M.MAV_RESULT_ACCEPTED
-    assert v.run(60, until=lambda v: v.f.c.executor.seq >= until_seq)
+    assert v.run(60, until=lambda v: v.f.c.mission_status.seq >= until_seq)
 
 
 def test_pause_stays_in_auto_holds_and_continue_resumes_the_same_item():
@@ -213,31 +215,31 @@ def test_pause_stays_in_auto_holds_and_continue_resumes_the_same_item():
     v.run(2)
     P = M.MAV_CMD_DO_PAUSE_CONTINUE
     assert v.command(P, 0) == M.MAV_RESULT_ACCEPTED
-    assert v.f.c.mode == Mode.AUTO and v.f.c.executor.state == MissionState.PAUSED
+    assert v.f.c.mode == Mode.AUTO and v.f.c.mission_status.state == MissionState.PAUSED
     v.run(10)  # brake from cruise speed and settle
     held = v.p.copy()
     v.run(3)
-    assert np.linalg.norm(v.p - held) < 0.05 and v.f.c.executor.seq == 2
+    assert np.linalg.norm(v.p - held) < 0.05 and v.f.c.mission_status.seq == 2
     assert v.node.mission_current().mission_state == M.MISSION_STATE_PAUSED
     assert v.command(P, 1) == M.MAV_RESULT_ACCEPTED
-    assert v.run(30, until=lambda v: v.f.c.executor.seq >= 3)
+    assert v.run(30, until=lambda v: v.f.c.mission_status.seq >= 3)
 
 
 def test_continue_fails_unless_paused_armed_in_auto():
     v = Vehicle()
-    v.f.c.executor.load(delivery_mission())
+    v.f.c.load_mission(delivery_mission())
     P = M.MAV_CMD_DO_PAUSE_CONTINUE
     assert v.command(P, 1) == M.MAV_RESULT_FAILED  # disarmed, LOITER: no switch to AUTO
     assert v.f.c.mode == Mode.LOITER
     v.f.c.set_mode(Mode.AUTO)
     assert v.command(P, 1) == M.MAV_RESULT_FAILED  # disarmed in AUTO
     assert v.command(P, 0) == M.MAV_RESULT_FAILED  # nothing flying to pause
-    assert not v.f.c.armed and v.f.c.executor.state == MissionState.NOT_STARTED
+    assert not v.f.c.armed and v.f.c.mission_status.state == MissionState.NOT_STARTED
 
 
 def test_mission_start_with_first_or_last_item_is_denied():
     v = Vehicle()
-    v.f.c.executor.load(delivery_mission())
+    v.f.c.load_mission(delivery_mission())
     S = M.MAV_CMD_MISSION_START
     assert v.command(S, 2, 0) == M.MAV_RESULT_DENIED
     assert v.command(S, 0, 5) == M.MAV_RESULT_DENIED
@@ -247,7 +249,7 @@ def test_mission_start_with_first_or_last_item_is_denied():
 
 def test_mission_set_current_0_restarts_at_1_and_a_current_set_before_arming_is_kept():
     v = Vehicle()
-    v.f.c.executor.load(delivery_mission())
+    v.f.c.load_mission(delivery_mission())
     out = v.send(M.MAVLink_mission_set_current_message(1, 1, 0))
     assert [m.seq for m in out] == [1]
     v.tick()
@@ -257,21 +259,23 @@ def test_mission_set_current_0_restarts_at_1_and_a_current_set_before_arming_is_
     v.f.c.set_mode(Mode.AUTO)
     assert v.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
     v.run(0.5)
-    assert v.f.c.executor.state == MissionState.ACTIVE and v.f.c.executor.seq == 3
+    assert v.f.c.mission_status.state == MissionState.ACTIVE and v.f.c.mission_status.seq == 3
     assert v.node.mission_current().seq == 3
 
 
 def test_do_change_speed_honours_the_speed_type():
     v = Vehicle()
-    ex = v.f.c.executor
-    cruise, climb = ex.cruise_speed_mps, ex.climb_speed_mps
+    def status():
+        return v.f.c.mission_status
+
+    cruise, climb = status().cruise_speed_mps, status().climb_speed_mps
     C = M.MAV_CMD_DO_CHANGE_SPEED
     assert v.command(C, M.SPEED_TYPE_CLIMB_SPEED, 1.2) == M.MAV_RESULT_ACCEPTED
-    assert (ex.cruise_speed_mps, ex.climb_speed_mps) == pytest.approx((cruise, 1.2))
+    assert (status().cruise_speed_mps, status().climb_speed_mps) == pytest.approx((cruise, 1.2))
     assert v.command(C, M.SPEED_TYPE_DESCENT_SPEED, 0.8) == M.MAV_RESULT_ACCEPTED
-    assert (ex.descent_speed_mps, ex.cruise_speed_mps) == pytest.approx((0.8, cruise))
+    assert (status().descent_speed_mps, status().cruise_speed_mps) == pytest.approx((0.8, cruise))
     assert v.command(C, M.SPEED_TYPE_GROUNDSPEED, 6.0) == M.MAV_RESULT_ACCEPTED
-    assert (ex.cruise_speed_mps, ex.climb_speed_mps) == pytest.approx((6.0, 1.2))
+    assert (status().cruise_speed_mps, status().climb_speed_mps) == pytest.approx((6.0, 1.2))
     assert v.command(C, M.SPEED_TYPE_AIRSPEED, -3.0) == M.MAV_RESULT_DENIED
     # The climb limit is what a takeoff flies.
     v.f.c.set_mode(Mode.GUIDED)
