@@ -115,7 +115,9 @@ def test_mavproxy_wp_changealt_and_move_edit_the_flying_mission(city_file, tmp_p
             assert mon.at_reached[3].relative_alt / 1000.0 == pytest.approx(13.0, abs=0.5)
             assert _until(lambda: 5 in mon.at_reached, 60), s.lines[-10:]
             p5 = HOME.from_int(mon.at_reached[5].lat, mon.at_reached[5].lon, 0.0)
-            assert math.hypot(p5[0] - 4.0, p5[1] - 6.0) < 2.5  # within the acceptance radius
+            # Reached inside its 2 m acceptance radius (the last position seen can be ~1 m older),
+            # far from where item 5 was before the move.
+            assert math.hypot(p5[0] - 4.0, p5[1] - 6.0) < 3.5 and math.hypot(p5[0], p5[1]) > 6.0
             assert _until(mon.landed_on_truck, 60), s.lines[-10:]
         finally:
             mp.stop()
