@@ -70,13 +70,18 @@ from protocol.mission_items import MissionItem
 @dataclass(frozen=True)
 class ExecutorConfig:
     cruise_speed_mps: float = 10.0
+    """WPNAV_SPEED."""
     climb_speed_mps: float = 2.5
+    """Takeoffs and sloped segments (WPNAV_SPEED_UP)."""
     land_speed_mps: float = 1.5
-    """Descent speed until ``land_slow_height_m`` above the expected ground."""
+    """Descent speed of sloped segments and of a landing until ``land_slow_height_m`` above the
+    expected ground (WPNAV_SPEED_DN: ArduCopter lands at it above LAND_ALT_LOW by default)."""
     land_final_speed_mps: float = 0.5
+    """LAND_SPEED."""
     land_slow_height_m: float = 5.0
+    """LAND_ALT_LOW."""
     waypoint_radius_m: float = 2.0
-    """Acceptance radius when an item's param2 is 0 (ArduCopter WPNAV_RADIUS)."""
+    """Acceptance radius when an item's param2 is 0 (WPNAV_RADIUS)."""
     delivery_radius_m: float = 0.3
     delivery_speed_mps: float = 0.1
     takeoff_tolerance_m: float = 0.5
@@ -168,7 +173,8 @@ class MissionExecutor:
     With the site's ``return_map`` the trail is shortcut through the free space
     the map shows; without one it is flown as recorded. ``last_return`` is the
     latest return's plan (the commander reports it). The cruise speed is the
-    configured one (WP_SPEED_MPS) unless a DO_CHANGE_SPEED overrides it.
+    configured one (WPNAV_SPEED) unless a DO_CHANGE_SPEED overrides it; so are the
+    climb and descent limits (WPNAV_SPEED_UP / _DN), which the path follower gets too.
     """
 
     def __init__(self, site: Site, follower: PathFollower, cfg: ExecutorConfig,
@@ -190,6 +196,7 @@ class MissionExecutor:
         self.parcels_delivered = 0
         self._last_nav_m: np.ndarray | None = None
         self._notices: list[Notice] = []
+        self._vertical_limits_to_follower()
 
     # -- configuration -----------------------------------------------------
 
@@ -203,7 +210,15 @@ class MissionExecutor:
             self._speed_override_mps = None
         if cfg.climb_speed_mps != self._cfg.climb_speed_mps:
             self._climb_override_mps = None
+        if cfg.land_speed_mps != self._cfg.land_speed_mps:
+            self._descent_override_mps = None
         self._cfg = cfg
+        self._vertical_limits_to_follower()
+
+    def _vertical_limits_to_follower(self) -> None:
+        vertical = getattr(self.follower, "set_vertical_speeds", None)
+        if vertical is not None:
+            vertical(self.climb_speed_mps, self.descent_speed_mps)
 
     @property
     def cruise_speed_mps(self) -> float:
@@ -235,9 +250,7 @@ class MissionExecutor:
             self._descent_override_mps = value
         else:
             return False
-        vertical = getattr(self.follower, "set_vertical_speeds", None)
-        if vertical is not None:
-            vertical(self.climb_speed_mps, self.descent_speed_mps)
+        self._vertical_limits_to_follower()
         return True
 
     @property

@@ -8,9 +8,12 @@ their INT32 type, as ArduPilot sends them). A rejected PARAM_SET is answered
 with the unchanged value (the protocol's way of saying no) and a STATUSTEXT
 naming the reason.
 
-Names follow MAVLink's 16-character limit; units are in the names where
-ArduPilot's own name would mislead (ours are SI: ``WP_SPEED_MPS`` is m/s,
-not ArduPilot's cm/s ``WPNAV_SPEED``).
+Where ArduCopter has the parameter, it has ArduCopter's name and unit
+(``WPNAV_SPEED`` in cm/s, ``LAND_ALT_LOW`` in cm, ``FS_GCS_TIMEOUT`` in s), so
+a ground station's parameter documentation and a copied ArduCopter parameter
+file mean the same here; :class:`ParamSpec.si_scale` converts to the SI
+configuration the autopilot runs on. The project's own parameters (no
+ArduCopter equivalent) carry their unit in the name where it is not obvious.
 """
 
 from __future__ import annotations
@@ -36,6 +39,8 @@ class ParamSpec:
     max: float
     integer: bool = False
     doc: str = ""
+    si_scale: float = 1.0
+    """SI value = parameter value x si_scale (0.01 for ArduCopter's cm and cm/s)."""
 
     def __post_init__(self):
         if not 0 < len(self.name) <= 16 or not self.name.isascii():
@@ -157,22 +162,32 @@ class ParamServer:
 
 
 # --------------------------------------------------------------------------
-# The vehicle's own parameters (controller gains are added by the node from
-# the controller's dataclasses; see autopilot.node.vehicle_params).
+# The vehicle's parameters (controller gains are added by autopilot.vehicle from the
+# controller's dataclasses). ArduCopter's names and units first, then the project's own.
+
+CM = 0.01
+"""cm or cm/s -> m or m/s."""
 
 VEHICLE_PARAMS: tuple[ParamSpec, ...] = (
+    # ArduCopter's
     ParamSpec("FS_GCS_ENABLE", 1, 0, 1, integer=True, doc="GCS heartbeat-loss failsafe on/off"),
     ParamSpec("FS_GCS_TIMEOUT", 5.0, 0.5, 120.0, doc="s of wall time without GCS heartbeat"),
-    ParamSpec("FS_GCS_HOLD", 10.0, 0.0, 600.0, doc="s (wall) of BRAKE before returning"),
-    ParamSpec("FS_BATT_RESERVE", 20.0, 0.0, 99.0, doc="% remaining that triggers return and land"),
     ParamSpec("FENCE_ENABLE", 1, 0, 1, integer=True, doc="geofence (scenario bounds and ceiling)"),
+    ParamSpec("WPNAV_SPEED", 1000.0, 50.0, 2000.0, doc="cruise speed, cm/s", si_scale=CM),
+    ParamSpec("WPNAV_RADIUS", 200.0, 10.0, 5000.0, doc="acceptance radius when an item's param2 is 0, cm",
+              si_scale=CM),
+    ParamSpec("WPNAV_SPEED_UP", 250.0, 20.0, 600.0, doc="climb speed (takeoff, sloped segments), cm/s",
+              si_scale=CM),
+    ParamSpec("WPNAV_SPEED_DN", 150.0, 20.0, 300.0,
+              doc="descent speed (sloped segments, landing above LAND_ALT_LOW), cm/s", si_scale=CM),
+    ParamSpec("LAND_SPEED", 50.0, 10.0, 150.0, doc="final descent speed below LAND_ALT_LOW, cm/s",
+              si_scale=CM),
+    ParamSpec("LAND_ALT_LOW", 500.0, 50.0, 5000.0, doc="height above ground to slow the landing, cm",
+              si_scale=CM),
+    # The project's own (no ArduCopter equivalent)
+    ParamSpec("FS_GCS_HOLD", 10.0, 0.0, 600.0, doc="s (wall) of BRAKE waiting for the link before returning"),
+    ParamSpec("FS_BATT_RESERVE", 20.0, 0.0, 99.0, doc="% remaining that triggers return and land"),
     ParamSpec("FENCE_HOLD", 3.0, 0.0, 600.0, doc="s (flight) of BRAKE after a breach before returning"),
-    ParamSpec("WP_SPEED_MPS", 10.0, 0.5, 20.0, doc="cruise speed, m/s"),
-    ParamSpec("WP_RADIUS_M", 2.0, 0.1, 50.0, doc="acceptance radius when an item's param2 is 0, m"),
-    ParamSpec("WP_CLIMB_MPS", 2.5, 0.2, 6.0, doc="takeoff climb speed, m/s"),
-    ParamSpec("LAND_SPEED_MPS", 1.5, 0.2, 3.0, doc="descent speed above LAND_SLOW_ALT_M, m/s"),
-    ParamSpec("LAND_FINAL_MPS", 0.5, 0.1, 1.5, doc="final descent speed, m/s"),
-    ParamSpec("LAND_SLOW_ALT_M", 5.0, 0.5, 50.0, doc="height above ground to slow the descent, m"),
     ParamSpec("DLV_RADIUS_M", 0.3, 0.05, 2.0, doc="delivery arrival radius, m"),
     ParamSpec("DLV_SPEED_MPS", 0.1, 0.02, 1.0, doc="delivery arrival speed limit, m/s"),
 )

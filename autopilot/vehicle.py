@@ -89,16 +89,17 @@ def gain_param_specs(params: dict[str, float]) -> list[ParamSpec]:
     return [ParamSpec(n, v, 0.0, max(10.0 * v, 1.0)) for n, v in params.items()]
 
 
-# Parameter -> (configuration field, type) of the object the parameter sets.
+# Parameter -> (configuration field, type) of the object the parameter sets; the value
+# reaches the field in SI (ParamSpec.si_scale).
 _COMMANDER_PARAMS = {
     "FS_GCS_ENABLE": ("gcs_failsafe_enabled", bool), "FS_GCS_TIMEOUT": ("gcs_timeout_s", float),
     "FS_GCS_HOLD": ("gcs_hold_s", float), "FS_BATT_RESERVE": ("battery_reserve_pct", float),
     "FENCE_ENABLE": ("fence_enabled", bool), "FENCE_HOLD": ("fence_hold_s", float),
 }
 _EXECUTOR_PARAMS = {
-    "WP_SPEED_MPS": ("cruise_speed_mps", float), "WP_RADIUS_M": ("waypoint_radius_m", float),
-    "WP_CLIMB_MPS": ("climb_speed_mps", float), "LAND_SPEED_MPS": ("land_speed_mps", float),
-    "LAND_FINAL_MPS": ("land_final_speed_mps", float), "LAND_SLOW_ALT_M": ("land_slow_height_m", float),
+    "WPNAV_SPEED": ("cruise_speed_mps", float), "WPNAV_RADIUS": ("waypoint_radius_m", float),
+    "WPNAV_SPEED_UP": ("climb_speed_mps", float), "WPNAV_SPEED_DN": ("land_speed_mps", float),
+    "LAND_SPEED": ("land_final_speed_mps", float), "LAND_ALT_LOW": ("land_slow_height_m", float),
     "DLV_RADIUS_M": ("delivery_radius_m", float), "DLV_SPEED_MPS": ("delivery_speed_mps", float),
 }
 
@@ -196,7 +197,8 @@ class Autopilot:
         c, ex = self._commander.cfg, self._commander.executor_cfg
         defaults = {n: float(getattr(c, f)) for n, (f, _) in _COMMANDER_PARAMS.items()}
         defaults |= {n: float(getattr(ex, f)) for n, (f, _) in _EXECUTOR_PARAMS.items()}
-        specs = [replace(s, default=defaults.get(s.name, s.default)) for s in VEHICLE_PARAMS]
+        specs = [replace(s, default=round(defaults[s.name] / s.si_scale, 6)) if s.name in defaults else s
+                 for s in VEHICLE_PARAMS]
         specs += gain_param_specs(self._controller.gains.params())
         store = ParamStore(specs)
         store.on_change.append(self._param_changed)
@@ -204,6 +206,7 @@ class Autopilot:
 
     def _param_changed(self, name: str, value: float) -> None:
         cm = self._commander
+        value *= self.params.spec(name).si_scale
         if name in _COMMANDER_PARAMS:
             field, typ = _COMMANDER_PARAMS[name]
             cm.configure(replace(cm.cfg, **{field: typ(value)}))

@@ -46,11 +46,11 @@ class FlightModel:
     """Shaft power / electrical power (motor and ESC); matches the simulator's battery model."""
     avionics_power_w: float = 5.0
     climb_speed_mps: float = 2.5
-    """Vertical speed limit climbing: NAV_TAKEOFF and sloped path segments (WP_CLIMB_MPS)."""
+    """Vertical speed limit climbing: NAV_TAKEOFF and sloped path segments (WPNAV_SPEED_UP)."""
     descent_speed_mps: float = 1.5
     """Vertical speed limit descending on path segments (the guidance's descent limit)."""
     land_speed_mps: float = 1.5
-    """NAV_LAND descent down to ``land_slow_height_m`` (LAND_SPEED_MPS), then the final speed."""
+    """NAV_LAND descent down to ``land_slow_height_m`` (WPNAV_SPEED_DN), then the final speed."""
     land_final_speed_mps: float = 0.5
     land_slow_height_m: float = 5.0
     stop_overhead_s: float = 8.0

@@ -145,8 +145,14 @@ def test_gains_and_failsafe_params_reach_the_controller_and_commander():
     v.set_param("FENCE_ENABLE", 0)
     sys_status = next(m for m in ap.telemetry(0.0, 0.0) if m.get_type() == "SYS_STATUS")
     assert not sys_status.onboard_control_sensors_present & M.MAV_SYS_STATUS_GEOFENCE
-    v.set_param("WP_SPEED_MPS", 7.0)
+    assert ap.params.get("WPNAV_SPEED") == 800.0  # the test city's 8 m/s, in ArduCopter's cm/s
+    v.set_param("WPNAV_SPEED", 700.0)
     assert ap.mission.cruise_speed_mps == 7.0
+    v.set_param("WPNAV_SPEED_UP", 150.0)
+    v.set_param("LAND_ALT_LOW", 300.0)
+    assert ap.mission.climb_speed_mps == 1.5
+    with pytest.raises(ParamError, match="WPNAV_SPEED"):
+        v.set_param("WPNAV_SPEED", 7.0)  # m/s where cm/s is meant: below the 50 cm/s minimum
     with pytest.raises(ParamError, match="ATC_TILT_MAX"):
         v.set_param("ATC_TILT_MAX", 85.0)  # the controller's own validation refuses it
     assert ap.params.get("ATC_TILT_MAX") == ap.inner.controller.gains.tilt_max_deg == 35.0

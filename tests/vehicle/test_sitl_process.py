@@ -206,7 +206,7 @@ def test_param_protocol_list_read_set(city_file):
                 count = m.param_count
         assert count and sorted(got) == list(range(count))
         names = {m.param_id for m in got.values()}
-        assert {"FS_GCS_TIMEOUT", "FS_BATT_RESERVE", "WP_RADIUS_M", "WP_SPEED_MPS", "PSC_POSXY_P",
+        assert {"FS_GCS_TIMEOUT", "FS_BATT_RESERVE", "WPNAV_RADIUS", "WPNAV_SPEED", "PSC_POSXY_P",
                 "ATC_RAT_RP_P"} <= names
         link.send(M.MAVLink_param_request_read_message(1, 1, b"FS_GCS_TIMEOUT", -1))
         m = _wait(link, lambda m: m.get_type() == "PARAM_VALUE", 3)
