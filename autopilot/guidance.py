@@ -39,11 +39,12 @@ the controller extrapolates a held setpoint along its velocity.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 
 from autopilot.messages import Estimate, Setpoint
+from protocol.geometry import yaw_from_quaternion
 
 Vec = tuple[float, float, float]
 
@@ -194,6 +195,10 @@ class Guidance:
         self.last_cross_track_m = 0.0
         """Distance of the vehicle from the path at the last update (diagnostic)."""
 
+    def set_vertical_speeds(self, climb_mps: float, descent_mps: float) -> None:
+        """New climb / descent limits for sloped segments (DO_CHANGE_SPEED)."""
+        self.params = replace(self.params, climb_speed_mps=climb_mps, descent_speed_mps=descent_mps)
+
     def reset(self) -> None:
         """Forget the previous segment and held yaw (a new flight task)."""
         self._cur = None
@@ -335,8 +340,7 @@ class Guidance:
         if horiz >= pr.yaw_min_horizontal:
             self._yaw = math.atan2(tangent[1], tangent[0])
         elif self._yaw is None:
-            q = estimate.quaternion
-            self._yaw = math.atan2(2.0 * (q[0] * q[3] + q[1] * q[2]), 1.0 - 2.0 * (q[2] ** 2 + q[3] ** 2))
+            self._yaw = yaw_from_quaternion(estimate.quaternion)
         return Setpoint(np.array(point), np.array((tangent[0] * v, tangent[1] * v, tangent[2] * v)),
                         np.array(acc_ff), float(self._yaw))
 

@@ -45,7 +45,7 @@ import numba
 import numpy as np
 from scipy.optimize import minimize
 
-from protocol.obstacles import rpy_to_matrix
+from protocol.geometry import rpy_deg_to_matrix
 from protocol.scenario import Bounds, Box, OrientedBox
 
 Point = tuple[float, float, float]
@@ -86,7 +86,7 @@ def box_obstacles(obstacles: Sequence) -> tuple[np.ndarray, np.ndarray] | None:
             lo.append(o.min_m)
             hi.append(o.max_m)
         elif isinstance(o, OrientedBox):
-            half = np.abs(rpy_to_matrix(o.rpy_deg)) @ (np.asarray(o.size_m, float) / 2)
+            half = np.abs(rpy_deg_to_matrix(o.rpy_deg)) @ (np.asarray(o.size_m, float) / 2)
             lo.append(np.asarray(o.center_m) - half)
             hi.append(np.asarray(o.center_m) + half)
         else:
