@@ -357,9 +357,11 @@ class MissionServer:
         return [self._request(peer, start)]
 
     def _on_ack(self, msg: Any, now_s: float) -> list[Any]:
-        # A GCS cancels its own upload by sending MISSION_ACK (any result).
+        # A GCS cancels its own upload with a MISSION_ACK of an error result.  ACCEPTED is how
+        # it ends a download: one arriving late (a slow or reordering link) must not cancel the
+        # upload it started since.
         up = self._upload
-        if up is not None and up.peer == self._peer(msg):
+        if up is not None and up.peer == self._peer(msg) and msg.type != mavlink.MAV_MISSION_ACCEPTED:
             if getattr(msg, "mission_type", _MISSION) == _MISSION:
                 self._upload = None
         return []

@@ -354,6 +354,19 @@ def test_gcs_cancel_ack_ends_the_upload_without_changing_the_mission():
     assert server.poll(5.0) == []
 
 
+def test_a_late_accepted_ack_of_the_last_download_does_not_cancel_a_new_upload():
+    # The GCS ends each download with MISSION_ACK ACCEPTED; a reordering link can deliver it
+    # after the MISSION_COUNT of the upload that follows.
+    server = MissionServer(items=make_items(2))
+    new = make_items(3, seed=4)
+    server.handle(to_vehicle(mavlink.MAVLink_mission_count_message(1, 1, 3)), 0.0)
+    server.handle(to_vehicle(mavlink.MAVLink_mission_ack_message(1, 1, mavlink.MAV_MISSION_ACCEPTED)), 0.01)
+    assert server.upload_in_progress
+    for seq, t in ((0, 0.02), (1, 0.03), (2, 0.04)):
+        out = server.handle(to_vehicle(new[seq].to_msg(1, 1)), t)
+    assert out[0].type == mavlink.MAV_MISSION_ACCEPTED and server.items == tuple(new)
+
+
 def test_a_crashing_validator_rejects_the_mission_instead_of_crashing_the_vehicle():
     def validator(item):
         raise KeyError(item.command)
