@@ -38,6 +38,7 @@ the controller extrapolates a held setpoint along its velocity.
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -146,6 +147,7 @@ class Fillet:
         return r * phi, pt, tan
 
 
+@functools.lru_cache(maxsize=16)  # the same few corners are asked for at every 50 Hz update
 def corner_fillet(a: Vec, v: Vec, c: Vec, tolerance_m: float, lateral_accel_mps2: float,
                   cruise_mps: float) -> Fillet | None:
     """The fillet at vertex ``v`` between A->V and V->C; None when (nearly) straight or degenerate."""

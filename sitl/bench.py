@@ -114,11 +114,14 @@ def mission(scenario: Scenario) -> list[MissionItem]:
 
 # -- the mission's geometry (pure) ---------------------------------------------
 
-def _dist_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    den = float(ab @ ab)
-    s = 0.0 if den == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / den))
-    return float(np.linalg.norm(p - (a + s * ab)))
+def _dist_to_segment(p, a, b) -> float:
+    # Plain floats: the bench measures at 50 Hz inside the loop whose speed it reports.
+    px, py, pz = float(p[0]), float(p[1]), float(p[2])
+    ax, ay, az = float(a[0]), float(a[1]), float(a[2])
+    abx, aby, abz = float(b[0]) - ax, float(b[1]) - ay, float(b[2]) - az
+    den = abx * abx + aby * aby + abz * abz
+    s = 0.0 if den == 0.0 else min(1.0, max(0.0, ((px - ax) * abx + (py - ay) * aby + (pz - az) * abz) / den))
+    return math.sqrt((px - ax - s * abx) ** 2 + (py - ay - s * aby) ** 2 + (pz - az - s * abz) ** 2)
 
 
 @dataclass(frozen=True)
@@ -226,14 +229,17 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
             rec["armed_at"], rec["wall0"], rec["t0"] = v.k, time.perf_counter(), v.sim.t_s
             rec["cpu0"] = time.process_time()
         x = v.sim.x[0:3]
-        e = ap.estimate
-        rec["est"].append(float(np.linalg.norm(np.asarray(e.position_m) - x)))
+        e = ap.estimate.position_m
+        rec["est"].append(math.sqrt((float(e[0]) - float(x[0])) ** 2 + (float(e[1]) - float(x[1])) ** 2
+                                    + (float(e[2]) - float(x[2])) ** 2))
         seq = ap.mission.seq
         if ap.mode != Mode.AUTO or not 0 < seq < len(items):
             return
         phase = ap.phase
         if phase == FlightPhase.HOLD and seq in lines.holds:
-            rec["hover"].append(float(np.linalg.norm(x - lines.holds[seq])))
+            h = lines.holds[seq]
+            rec["hover"].append(math.sqrt((float(x[0]) - h[0]) ** 2 + (float(x[1]) - h[1]) ** 2
+                                          + (float(x[2]) - h[2]) ** 2))
         elif phase == FlightPhase.CRUISE and items[seq].command == W and seq in lines.index:
             rec["xtrack"].append(lines.cross_track_m(x, seq))
 

@@ -24,14 +24,54 @@ arrays; :class:`sitl.process.Vehicle` runs the slow events between its chunks.
 
 from __future__ import annotations
 
+import hashlib
+import os
+import sys
+
 import numpy as np
 from numba import njit
+from numba.core import caching
 
 from autopilot.messages import ImuSample
 from autopilot.vehicle import InnerLoopArrays, motor_command, propagate_imu
 from sitl.dynamics import P_MASS, P_WIND
 from sitl.sensors import SensorSuite, sample_imu
 from sitl.simulation import EV_NONE, Simulation, physics_step
+
+
+def _kernel_sources() -> tuple[str, ...]:
+    """Every file whose compiled functions the kernel links in."""
+    names = ("autopilot.inner_loop", "autopilot.control", "autopilot.estimator", "sitl.sensors",
+             "sitl.simulation", "sitl.dynamics", "sitl.world")
+    return tuple(os.path.abspath(sys.modules[n].__file__) for n in names)
+
+
+class _KernelCacheLocator(caching.InTreeCacheLocator):
+    """numba's on-disk cache for this module's kernels, stamped with every file they link in.
+
+    numba stamps a cached function with its own file only, so after an edit to
+    the PID or the estimator a cached kernel would keep running the old code;
+    here an edit to any of :func:`_kernel_sources` recompiles it.
+    """
+
+    def get_source_stamp(self):
+        deps = []
+        for path in _kernel_sources():
+            with open(path, "rb") as f:
+                deps.append(hashlib.sha256(f.read()).hexdigest())
+        return super().get_source_stamp(), tuple(deps)
+
+    @classmethod
+    def from_function(cls, py_func, py_file):
+        if os.path.abspath(py_file) != os.path.abspath(__file__):
+            return None
+        return super().from_function(py_func, py_file)
+
+
+# numba < 0.68 names the class _CacheImpl
+_CACHE_IMPL = getattr(caching, "CacheImpl", None) or caching._CacheImpl
+if _KernelCacheLocator not in _CACHE_IMPL._locator_classes:
+    _CACHE_IMPL._locator_classes.insert(0, _KernelCacheLocator)
 
 # Why the kernel returned.
 DONE = 0
@@ -64,9 +104,9 @@ def _imu(k, dt, x, sf, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out, est, 
 
 
 @njit(cache=True)
-def run_steps(n_max, k0, dt, mass_kg, wind_mps,
-              x, P, work, mode, pad, aabbs, radius, hard_speed, sf,
-              imu_clock, imu_noise, imu_sigma, imu_bias, imu_out, imu_pending,
+def run_steps(n_max, k0, imu_pending, mode, mass_kg, wind_mps, dt,
+              x, P, work, pad, aabbs, radius, hard_speed, sf,
+              imu_clock, imu_noise, imu_sigma, imu_bias, imu_out,
               est, ring, g, cycle_s, strapdown_on, cmd, G, A, M, info, rotor_cmd):
     """Up to ``n_max`` steps from step ``k0``; returns (steps done, why, event, obstacle, speed).
 
@@ -109,11 +149,30 @@ class FastLoop:
             raise ValueError("FastLoop needs a Simulation with its SensorSuite (sensors=True)")
         self.sim = sim
         self.inner = inner
-        self._imu = sim.sensors.imu_arrays()
         self._imu_out = np.zeros(6)
         self._imu_pending = False
         self._no_ring = np.zeros((1, 7))
         self._no_state = np.zeros(64)
+        self._statics: tuple = ()
+        self._statics_key: tuple = ()
+
+    def _static_args(self) -> tuple:
+        """The kernel's arguments that change only at start-up or a gain change (cached: the
+        kernel is called ~80 times a simulated second and numba checks every argument)."""
+        inner = self.inner
+        on = inner.started
+        key = (on, id(inner.gains))
+        if key != self._statics_key:
+            s, ring, g, cycle_s = inner.strapdown() if on else (self._no_state, self._no_ring, 0.0, 0.0)
+            x, P, work, _mode, pad, aabbs, radius, hard, sf = self.sim.kernel_state()
+            clock, noise, sigma, bias = self.sim.sensors.imu_arrays()
+            self._statics = (self.sim.dt_s, x, P, work, pad, aabbs, radius, hard, sf,
+                             clock, noise, sigma, bias, self._imu_out,
+                             s, ring, g, cycle_s, on, inner.cmd, inner.gains, inner.airframe, inner.memory,
+                             inner.info, inner.rotor_cmd_rpm)
+            self._wind = P[P_WIND:P_WIND + 3]
+            self._statics_key = key
+        return self._statics
 
     def run(self, n_steps: int) -> None:
         """``n_steps`` steps, ending with the IMU sample of the last one taken (and its filter
@@ -121,19 +180,10 @@ class FastLoop:
         sim, inner = self.sim, self.inner
         done = 0
         while done < n_steps or self._imu_pending:
-            on = inner.started
-            if on:
-                s, ring, g, cycle_s = inner.strapdown()
-            else:
-                s, ring, g, cycle_s = self._no_state, self._no_ring, 0.0, 0.0
-            x, P, work, mode, pad, aabbs, radius, hard, sf = sim.kernel_state()
-            clock, noise, sigma, bias = self._imu
-            n, why, ev, idx, speed = run_steps(
-                n_steps - done, sim.steps, sim.dt_s, sim.mass_kg, sim.wind_mps,
-                x, P, work, mode, pad, aabbs, radius, hard, sf,
-                clock, noise, sigma, bias, self._imu_out, self._imu_pending,
-                s, ring, g, cycle_s, on, inner.cmd, inner.gains, inner.airframe, inner.memory, inner.info,
-                inner.rotor_cmd_rpm)
+            statics = self._static_args()
+            on = statics[18]
+            n, why, ev, idx, speed = run_steps(n_steps - done, sim.steps, self._imu_pending, sim.mode,
+                                               sim.mass_kg, self._wind, *statics)
             done += n
             if n:
                 sim.stepped(n, ev, idx, speed)

@@ -292,6 +292,11 @@ class Simulation:
         return self.battery.state()
 
     @property
+    def mode(self) -> int:
+        """MODE_FLYING, MODE_LANDED or MODE_CRASHED (what :func:`physics_step` takes)."""
+        return self._mode
+
+    @property
     def live_state(self):
         """The truth as the sensors read it (VehicleState-shaped, arrays live: no copies)."""
         return self._live

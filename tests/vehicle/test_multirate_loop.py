@@ -1,0 +1,57 @@
+"""The whole vehicle's multi-rate loop: chunking does not change the flight; slow events keep their rates."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from protocol.scenario import scenario_from_dict
+from sitl.process import Vehicle, VehicleConfig
+
+from .conftest import arm_in_auto, short_delivery, small_city
+
+
+def _armed_vehicle(seed: int) -> Vehicle:
+    v = Vehicle(scenario_from_dict(small_city()), VehicleConfig(seed=seed, telemetry_wall_cap_hz=1e6))
+    v.autopilot.load_mission(short_delivery())
+    arm_in_auto(v)
+    return v
+
+
+@pytest.mark.timeout(90)
+def test_the_flight_is_the_same_stepped_one_step_or_a_navigation_period_at_a_time():
+    a, b = _armed_vehicle(4), _armed_vehicle(4)
+    assert a.k == b.k
+    end = a.k + 7500  # 15 s: takeoff and the first leg
+    while a.k < end:
+        a.step(a.sim.t_s)
+    while b.k < end:
+        assert b.advance(b.sim.t_s, end - b.k) <= 10
+    assert a.sim.x[2] > a.scenario.truck.position_m[2] + 5.0  # it flew
+    assert np.array_equal(a.sim.x, b.sim.x)
+    assert [m.get_type() for m in a.take_outbox()] == [m.get_type() for m in b.take_outbox()]
+
+
+@pytest.mark.timeout(90)
+def test_slow_events_run_at_their_rates_in_simulated_time():
+    v = _armed_vehicle(6)
+    ap = v.autopilot
+    est = ap.inner.estimator
+    v.take_outbox()
+    fused0 = est.gps_fused
+    navigations = 0
+    last = ap.setpoint
+    v.advance(v.sim.t_s)  # to a navigation step
+    start = v.k
+    while v.k < start + 5000:  # 10 s of flight
+        v.advance(v.sim.t_s)
+        if ap.setpoint is not last:
+            navigations, last = navigations + 1, ap.setpoint
+        assert v.k % 10 == 0  # a chunk ends at a navigation step
+    kinds = [m.get_type() for m in v.take_outbox()]
+    assert est.gps_fused - fused0 == pytest.approx(100, abs=1)  # GPS at 10 Hz
+    assert navigations == 500  # navigation at 50 Hz: a new setpoint every 20 ms
+    # The node looks for due streams every 20 steps (25 Hz): a 10 Hz stream goes out on
+    # every third look (0.12 s), as it did when the loop ran one Python step at a time.
+    assert kinds.count("ATTITUDE") == pytest.approx(10.0 / 0.12, abs=1)
+    assert kinds.count("GLOBAL_POSITION_INT") == pytest.approx(10.0 / 0.12, abs=1)
