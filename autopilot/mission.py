@@ -13,15 +13,17 @@ executor: nothing else calls it.
 Item semantics (ArduPilot's, where it has one):
 
 * item 0 is home and is never flown; a mission starts at seq 1;
-* ``NAV_TAKEOFF`` climbs vertically to ``z`` above home, at least 1 m (a ``z`` below
-  the vehicle is a height above the launch point: :func:`takeoff_target_z`);
+* ``NAV_TAKEOFF`` climbs vertically to ``z`` above home (AMSL in a GLOBAL frame), at
+  least 1 m (a target below the vehicle is a height above the launch point:
+  :func:`takeoff_target_z`);
 * ``NAV_WAYPOINT`` follows the line from the previous waypoint (cross-track
   control in the guidance), slows before turns, is reached inside ``param2``
   (acceptance radius, 0 -> the default) and then holds ``param1`` seconds.
   A waypoint followed by ``DO_GRIPPER`` release is a *delivery*: it is reached
   only within 0.3 m at under 0.1 m/s;
 * ``DO_GRIPPER`` (param2 = ``GRIPPER_ACTION_RELEASE``) releases a parcel;
-* ``DO_CHANGE_SPEED`` (param2 m/s) changes the cruise speed;
+* ``DO_CHANGE_SPEED`` (param1 speed type, param2 m/s, -1 the default) changes the
+  horizontal cruise speed (air/ground speed) or the climb / descent limit;
 * ``NAV_RETURN_TO_LAUNCH`` flies back along the path flown (SmartRTL), shortcut
   where the vehicle's city map shows a straight segment clear with the safety
   margin (:func:`autopilot.smart_rtl.shortcut_return`), and lands;
@@ -57,6 +59,7 @@ from autopilot.tasks import (
     takeoff_target_z,
     yaw_towards,
 )
+from protocol.geodesy import GeoOrigin
 from protocol.geometry import yaw_from_quaternion
 from protocol.mission_items import MissionItem
 
@@ -67,13 +70,18 @@ from protocol.mission_items import MissionItem
 @dataclass(frozen=True)
 class ExecutorConfig:
     cruise_speed_mps: float = 10.0
+    """WPNAV_SPEED."""
     climb_speed_mps: float = 2.5
+    """Takeoffs and sloped segments (WPNAV_SPEED_UP)."""
     land_speed_mps: float = 1.5
-    """Descent speed until ``land_slow_height_m`` above the expected ground."""
+    """Descent speed of sloped segments and of a landing until ``land_slow_height_m`` above the
+    expected ground (WPNAV_SPEED_DN: ArduCopter lands at it above LAND_ALT_LOW by default)."""
     land_final_speed_mps: float = 0.5
+    """LAND_SPEED."""
     land_slow_height_m: float = 5.0
+    """LAND_ALT_LOW."""
     waypoint_radius_m: float = 2.0
-    """Acceptance radius when an item's param2 is 0 (ArduCopter WPNAV_RADIUS)."""
+    """Acceptance radius when an item's param2 is 0 (WPNAV_RADIUS)."""
     delivery_radius_m: float = 0.3
     delivery_speed_mps: float = 0.1
     takeoff_tolerance_m: float = 0.5
@@ -165,7 +173,8 @@ class MissionExecutor:
     With the site's ``return_map`` the trail is shortcut through the free space
     the map shows; without one it is flown as recorded. ``last_return`` is the
     latest return's plan (the commander reports it). The cruise speed is the
-    configured one (WP_SPEED_MPS) unless a DO_CHANGE_SPEED overrides it.
+    configured one (WPNAV_SPEED) unless a DO_CHANGE_SPEED overrides it; so are the
+    climb and descent limits (WPNAV_SPEED_UP / _DN), which the path follower gets too.
     """
 
     def __init__(self, site: Site, follower: PathFollower, cfg: ExecutorConfig,
@@ -182,9 +191,12 @@ class MissionExecutor:
         self.state = MissionState.NO_MISSION
         self.task: FlightTask | None = None
         self._speed_override_mps: float | None = None
+        self._climb_override_mps: float | None = None
+        self._descent_override_mps: float | None = None
         self.parcels_delivered = 0
         self._last_nav_m: np.ndarray | None = None
         self._notices: list[Notice] = []
+        self._vertical_limits_to_follower()
 
     # -- configuration -----------------------------------------------------
 
@@ -193,19 +205,53 @@ class MissionExecutor:
         return self._cfg
 
     def configure(self, cfg: ExecutorConfig) -> None:
-        """New limits (a PARAM_SET); a new cruise speed replaces any DO_CHANGE_SPEED."""
+        """New limits (a PARAM_SET); a new speed replaces that DO_CHANGE_SPEED override."""
         if cfg.cruise_speed_mps != self._cfg.cruise_speed_mps:
             self._speed_override_mps = None
+        if cfg.climb_speed_mps != self._cfg.climb_speed_mps:
+            self._climb_override_mps = None
+        if cfg.land_speed_mps != self._cfg.land_speed_mps:
+            self._descent_override_mps = None
         self._cfg = cfg
+        self._vertical_limits_to_follower()
+
+    def _vertical_limits_to_follower(self) -> None:
+        vertical = getattr(self.follower, "set_vertical_speeds", None)
+        if vertical is not None:
+            vertical(self.climb_speed_mps, self.descent_speed_mps)
 
     @property
     def cruise_speed_mps(self) -> float:
         override = self._speed_override_mps
         return override if override is not None else self._cfg.cruise_speed_mps
 
-    def change_speed(self, speed_mps: float) -> None:
-        """DO_CHANGE_SPEED: ``speed_mps`` > 0 sets the cruise speed, -1 goes back to the configured one."""
-        self._speed_override_mps = float(speed_mps) if speed_mps > 0 else None
+    @property
+    def climb_speed_mps(self) -> float:
+        """Climb limit now (takeoffs, sloped segments): the configured one unless DO_CHANGE_SPEED set it."""
+        override = self._climb_override_mps
+        return override if override is not None else self._cfg.climb_speed_mps
+
+    @property
+    def descent_speed_mps(self) -> float:
+        """Descent limit of sloped segments now (the landing speeds are LAND_* and stay)."""
+        override = self._descent_override_mps
+        return override if override is not None else self._cfg.land_speed_mps
+
+    def change_speed(self, speed_mps: float, speed_type: int = mavlink.SPEED_TYPE_GROUNDSPEED) -> bool:
+        """DO_CHANGE_SPEED as ArduCopter: ``speed_type`` air- or groundspeed sets the horizontal
+        cruise speed, climb / descent the vertical limits; ``speed_mps`` > 0, or -1 for the
+        configured value. False for an unknown speed type."""
+        value = float(speed_mps) if speed_mps > 0 else None
+        if speed_type in (mavlink.SPEED_TYPE_AIRSPEED, mavlink.SPEED_TYPE_GROUNDSPEED):
+            self._speed_override_mps = value
+        elif speed_type == mavlink.SPEED_TYPE_CLIMB_SPEED:
+            self._climb_override_mps = value
+        elif speed_type == mavlink.SPEED_TYPE_DESCENT_SPEED:
+            self._descent_override_mps = value
+        else:
+            return False
+        self._vertical_limits_to_follower()
+        return True
 
     @property
     def phase(self) -> FlightPhase:
@@ -223,9 +269,29 @@ class MissionExecutor:
         """A new mission (validated by the upload); resets progress."""
         self.items = list(items)
         self.positions = [self._position(it) for it in self.items]
-        self.seq = 0
+        self.seq = 1 if len(self.items) > 1 else 0
         self.task = None
         self.state = MissionState.NOT_STARTED if len(self.items) > 1 else MissionState.NO_MISSION
+
+    def edit(self, items: Sequence[MissionItem], first: int, last: int) -> None:
+        """Items ``first..last`` replaced in place (a partial write); progress is kept.
+
+        The item being flown, or the one its segment starts from, is rebuilt from
+        here on the next update, so an edited altitude or position takes effect
+        at once (ArduCopter reloads an edited current command the same way).
+        """
+        self.items = list(items)
+        self.positions = [self._position(it) for it in self.items]
+        if self.state in (MissionState.ACTIVE, MissionState.PAUSED) and first <= self.seq <= last + 1:
+            self.task = None
+            self._last_nav_m = None
+
+    def set_origin(self, origin: GeoOrigin) -> None:
+        """A new home (DO_SET_HOME): relative altitudes are re-read against it, progress kept."""
+        self.origin = origin
+        self.positions = [self._position(it) for it in self.items]
+        if self.state == MissionState.ACTIVE:
+            self.task = None
 
     @property
     def valid(self) -> bool:
@@ -247,7 +313,7 @@ class MissionExecutor:
     # -- control ------------------------------------------------------------
 
     def start(self, seq: int = 1) -> list[Notice]:
-        """Start (or restart) at ``seq`` (MISSION_START, entering AUTO)."""
+        """Start (or restart) at ``seq``."""
         if not self.valid:
             return []
         self.seq = min(max(1, seq), len(self.items) - 1)
@@ -256,14 +322,24 @@ class MissionExecutor:
         self.state = MissionState.ACTIVE
         return [CurrentChanged(self.seq)]
 
+    def start_or_resume(self) -> list[Notice]:
+        """Entering AUTO armed, arming in AUTO, MISSION_START: ArduPilot's ``start_or_resume``.
+
+        From the current item (the first, or one a GCS set before), a paused
+        mission from where it stopped, a completed one from the start.
+        """
+        if self.state == MissionState.COMPLETE:
+            return self.start(1)
+        return self.start(self.seq)
+
     def resume(self) -> list[Notice]:
-        """Continue the current item from here (re-entering AUTO mid-mission)."""
+        """Continue the current item from here (re-entering AUTO mid-mission, DO_PAUSE_CONTINUE)."""
         if self.state in (MissionState.PAUSED, MissionState.ACTIVE):
             self.task = None
             self._last_nav_m = None
             self.state = MissionState.ACTIVE
             return [CurrentChanged(self.seq)]
-        return self.start(1)
+        return self.start_or_resume()
 
     def pause(self) -> None:
         if self.state == MissionState.ACTIVE:
@@ -271,8 +347,13 @@ class MissionExecutor:
             self.task = None
 
     def set_current(self, seq: int) -> bool:
-        """MISSION_SET_CURRENT: jump to ``seq`` (False when out of range)."""
-        if not 0 <= seq < len(self.items):
+        """MISSION_SET_CURRENT as ``AP_Mission::set_current_cmd``: jump to ``seq`` (False when out of range).
+
+        0 means "restart the mission": the current item becomes 1. A completed
+        mission is stopped at ``seq`` (resumed from there); one not yet started
+        keeps ``seq`` for when it starts.
+        """
+        if not 0 <= seq < len(self.items) or len(self.items) < 2:
             return False
         self.seq = max(1, seq)
         self.task = None
@@ -333,9 +414,13 @@ class MissionExecutor:
         cfg = self.cfg
         cmd = it.command
         if cmd == mavlink.MAV_CMD_NAV_TAKEOFF:
-            target = takeoff_target_z(it.z, here[2])
+            if it.frame in (mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL):
+                z = self.origin.up_from_amsl_m(it.z)
+            else:  # above home, as ArduPilot reads a takeoff altitude
+                z = self.origin.home_enu_m[2] + it.z
+            target = takeoff_target_z(z, here[2])
             self._last_nav_m = np.array([here[0], here[1], target])
-            return ClimbTask(here, here[2], target, cfg.climb_speed_mps, yaw, cfg.takeoff_tolerance_m, t_s)
+            return ClimbTask(here, here[2], target, self.climb_speed_mps, yaw, cfg.takeoff_tolerance_m, t_s)
         if cmd == mavlink.MAV_CMD_NAV_WAYPOINT:
             goal = self.positions[self.seq]
             if goal is None:
@@ -374,7 +459,7 @@ class MissionExecutor:
                     f"Parcel {self.parcels_delivered} released (cmd #{self.seq})"))
             return None
         if cmd == mavlink.MAV_CMD_DO_CHANGE_SPEED:
-            self.change_speed(it.param2)
+            self.change_speed(it.param2, int(it.param1))
             return None
         return None  # validated at upload; unreachable
 

@@ -29,7 +29,7 @@ module and :mod:`autopilot.messages`.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -83,6 +83,8 @@ class AutopilotConfig:
     navigation_every_steps: int = NAVIGATION_EVERY_STEPS
     step_s: float = 0.002
     """The period ``step`` is called at (the PID's time step)."""
+    unix_time_at_t0_s: float | None = None
+    """Unix time at simulated t = 0, the GPS clock SYSTEM_TIME reports (None: unknown, sent as 0)."""
 
     def __post_init__(self) -> None:
         if not self.step_s > 0:
@@ -97,16 +99,17 @@ def gain_param_specs(params: dict[str, float]) -> list[ParamSpec]:
     return [ParamSpec(n, v, 0.0, max(10.0 * v, 1.0)) for n, v in params.items()]
 
 
-# Parameter -> (configuration field, type) of the object the parameter sets.
+# Parameter -> (configuration field, type) of the object the parameter sets; the value
+# reaches the field in SI (ParamSpec.si_scale).
 _COMMANDER_PARAMS = {
     "FS_GCS_ENABLE": ("gcs_failsafe_enabled", bool), "FS_GCS_TIMEOUT": ("gcs_timeout_s", float),
     "FS_GCS_HOLD": ("gcs_hold_s", float), "FS_BATT_RESERVE": ("battery_reserve_pct", float),
     "FENCE_ENABLE": ("fence_enabled", bool), "FENCE_HOLD": ("fence_hold_s", float),
 }
 _EXECUTOR_PARAMS = {
-    "WP_SPEED_MPS": ("cruise_speed_mps", float), "WP_RADIUS_M": ("waypoint_radius_m", float),
-    "WP_CLIMB_MPS": ("climb_speed_mps", float), "LAND_SPEED_MPS": ("land_speed_mps", float),
-    "LAND_FINAL_MPS": ("land_final_speed_mps", float), "LAND_SLOW_ALT_M": ("land_slow_height_m", float),
+    "WPNAV_SPEED": ("cruise_speed_mps", float), "WPNAV_RADIUS": ("waypoint_radius_m", float),
+    "WPNAV_SPEED_UP": ("climb_speed_mps", float), "WPNAV_SPEED_DN": ("land_speed_mps", float),
+    "LAND_SPEED": ("land_final_speed_mps", float), "LAND_ALT_LOW": ("land_slow_height_m", float),
     "DLV_RADIUS_M": ("delivery_radius_m", float), "DLV_SPEED_MPS": ("delivery_speed_mps", float),
 }
 
@@ -170,7 +173,8 @@ class Autopilot:
         self.params = self._bind_params()
         self._node = VehicleNode(self._commander, self.params, site.origin,
                                  NodeConfig(system_id=cfg.system_id,
-                                            telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz))
+                                            telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz,
+                                            unix_time_at_t0_s=cfg.unix_time_at_t0_s))
         self._nav_every = cfg.navigation_every_steps
         self._dt_s = cfg.step_s
         self._idle_rpm = np.full(4, self._controller.airframe.rotor_min_rpm)
@@ -204,7 +208,8 @@ class Autopilot:
         c, ex = self._commander.cfg, self._commander.executor_cfg
         defaults = {n: float(getattr(c, f)) for n, (f, _) in _COMMANDER_PARAMS.items()}
         defaults |= {n: float(getattr(ex, f)) for n, (f, _) in _EXECUTOR_PARAMS.items()}
-        specs = [replace(s, default=defaults.get(s.name, s.default)) for s in VEHICLE_PARAMS]
+        specs = [replace(s, default=round(defaults[s.name] / s.si_scale, 6)) if s.name in defaults else s
+                 for s in VEHICLE_PARAMS]
         specs += gain_param_specs(self._controller.gains.params())
         store = ParamStore(specs)
         store.on_change.append(self._param_changed)
@@ -212,6 +217,7 @@ class Autopilot:
 
     def _param_changed(self, name: str, value: float) -> None:
         cm = self._commander
+        value *= self.params.spec(name).si_scale
         if name in _COMMANDER_PARAMS:
             field, typ = _COMMANDER_PARAMS[name]
             cm.configure(replace(cm.cfg, **{field: typ(value)}))
@@ -312,6 +318,10 @@ class Autopilot:
 
     def heartbeat(self) -> HeartbeatFields:
         return self._node.heartbeat()
+
+    def on_setup_signing(self, install: Callable[[bytes | None, int], None]) -> None:
+        """Who installs a key a GCS sends with SETUP_SIGNING (the link's owner): (key, timestamp) or None."""
+        self._node.on_setup_signing = install
 
     def snapshot(self, t_s: float) -> Snapshot:
         """What the vehicle knows at ``t_s``; the throttle is the rotor command's share of full speed."""

@@ -34,7 +34,7 @@ from numba.core import caching
 
 from autopilot.messages import ImuSample
 from autopilot.vehicle import InnerLoopArrays, motor_command, propagate_imu
-from sitl.dynamics import P_MASS, P_WIND
+from sitl.dynamics import IX_RATE, P_MASS, P_WIND
 from sitl.sensors import SensorSuite, sample_imu
 from sitl.simulation import EV_NONE, Simulation, physics_step
 
@@ -91,7 +91,7 @@ def _imu(k, dt, x, sf, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out, est, 
          strapdown_on):
     """Sample the IMU at step ``k`` and run the strapdown on it; DONE or why to stop."""
     t = k * dt
-    r = sample_imu(sf, x[10:13], t, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out)
+    r = sample_imu(sf, x[IX_RATE:IX_RATE + 3], t, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out)
     if r < 0:
         return REFILL
     if r == 0:

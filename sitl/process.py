@@ -37,6 +37,7 @@ from autopilot.vehicle import NAVIGATION_EVERY_STEPS, Autopilot, AutopilotConfig
 from protocol.link import MavLink, SigningConfig
 from protocol.scenario import Scenario
 from sitl.clock import PacedClock
+from sitl.dynamics import POS
 from sitl.fast_loop import FastLoop
 from sitl.simulation import Simulation
 
@@ -64,8 +65,10 @@ class Vehicle:
         self.cfg = cfg = cfg or VehicleConfig()
         self.scenario = scenario
         self.sim = Simulation(scenario, seed=cfg.seed)
+        # The simulated GPS clock (SYSTEM_TIME) starts now.
         ap_cfg = replace(cfg.autopilot or AutopilotConfig(), system_id=cfg.system_id,
-                         telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s)
+                         telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s,
+                         unix_time_at_t0_s=time.time() - self.sim.t_s)
         self.autopilot = Autopilot.for_scenario(scenario, ap_cfg)
         self._crash_reported = False
         # The 500 Hz part runs in one compiled kernel (sitl.fast_loop) between the slow events.
@@ -134,7 +137,7 @@ class Vehicle:
         if k % ESTIMATION_ERROR_EVERY_STEPS == 0:
             est = ap.estimate
             if est.converged:
-                d = est.position_m - sim.x[0:3]
+                d = est.position_m - sim.x[POS]
                 self.est_err_sq_sum += float(d @ d)
                 self.est_err_n += 1
 
@@ -189,8 +192,17 @@ class SitlProcess:
         self.link = MavLink.listen(cfg.host, cfg.port, source_system=vehicle.cfg.system_id,
                                    source_component=1, heartbeat=vehicle.autopilot.heartbeat,
                                    signing=cfg.signing)
+        vehicle.autopilot.on_setup_signing(self._setup_signing)
         self._logged = 0
         self._crash_logged = False
+
+    def _setup_signing(self, key: bytes | None, initial_timestamp: int) -> None:
+        """SETUP_SIGNING from the ground station: sign with its key from now on (None: stop)."""
+        if key is None:
+            self.link.set_signing(None)
+            return
+        base = self.cfg.signing or SigningConfig(key)
+        self.link.set_signing(replace(base, key=key, initial_timestamp=initial_timestamp or None))
 
     @property
     def port(self) -> int:
