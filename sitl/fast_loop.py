@@ -46,12 +46,12 @@ def _kernel_sources() -> tuple[str, ...]:
     return tuple(os.path.abspath(sys.modules[n].__file__) for n in names)
 
 
-class _KernelCacheLocator(caching.InTreeCacheLocator):
+class _KernelStamp:
     """numba's on-disk cache for this module's kernels, stamped with every file they link in.
 
     numba stamps a cached function with its own file only, so after an edit to
     the PID or the estimator a cached kernel would keep running the old code;
-    here an edit to any of :func:`_kernel_sources` recompiles it.
+    with this stamp an edit to any of :func:`_kernel_sources` recompiles it.
     """
 
     def get_source_stamp(self):
@@ -68,10 +68,18 @@ class _KernelCacheLocator(caching.InTreeCacheLocator):
         return super().from_function(py_func, py_file)
 
 
+class _UserDirKernelLocator(_KernelStamp, caching.UserProvidedCacheLocator):
+    """In ``NUMBA_CACHE_DIR`` when it is set."""
+
+
+class _InTreeKernelLocator(_KernelStamp, caching.InTreeCacheLocator):
+    """Next to this file otherwise."""
+
+
 # numba < 0.68 names the class _CacheImpl
 _CACHE_IMPL = getattr(caching, "CacheImpl", None) or caching._CacheImpl
-if _KernelCacheLocator not in _CACHE_IMPL._locator_classes:
-    _CACHE_IMPL._locator_classes.insert(0, _KernelCacheLocator)
+if _InTreeKernelLocator not in _CACHE_IMPL._locator_classes:
+    _CACHE_IMPL._locator_classes[:0] = [_UserDirKernelLocator, _InTreeKernelLocator]
 
 # Why the kernel returned.
 DONE = 0
@@ -155,6 +163,10 @@ class FastLoop:
         self._no_state = np.zeros(64)
         self._statics: tuple = ()
         self._statics_key: tuple = ()
+        self._wind = self._wind_view()
+        # Compile (or load from the disk cache) now, before the process answers MAVLink:
+        # a first compilation takes seconds a ground station would see as silence.
+        run_steps(0, sim.steps, False, sim.mode, sim.mass_kg, self._wind_view(), *self._static_args())
 
     def _static_args(self) -> tuple:
         """The kernel's arguments that change only at start-up or a gain change (cached: the
@@ -170,9 +182,12 @@ class FastLoop:
                              clock, noise, sigma, bias, self._imu_out,
                              s, ring, g, cycle_s, on, inner.cmd, inner.gains, inner.airframe, inner.memory,
                              inner.info, inner.rotor_cmd_rpm)
-            self._wind = P[P_WIND:P_WIND + 3]
             self._statics_key = key
         return self._statics
+
+    def _wind_view(self) -> np.ndarray:
+        """The air's velocity the simulation holds (a view: read at every chunk)."""
+        return self.sim.kernel_state()[1][P_WIND:P_WIND + 3]
 
     def run(self, n_steps: int) -> None:
         """``n_steps`` steps, ending with the IMU sample of the last one taken (and its filter
