@@ -62,6 +62,7 @@ from autopilot.tasks import (
 from protocol.geodesy import GeoOrigin
 from protocol.geometry import yaw_from_quaternion
 from protocol.mission_items import MissionItem
+from protocol.scenario import FlightLimits
 
 # --------------------------------------------------------------------------
 # Parameters
@@ -69,8 +70,8 @@ from protocol.mission_items import MissionItem
 
 @dataclass(frozen=True)
 class ExecutorConfig:
-    cruise_speed_mps: float = 10.0
-    """WPNAV_SPEED."""
+    cruise_speed_mps: float = FlightLimits.cruise_speed_mps
+    """WPNAV_SPEED; the scenario's planning speed by default (one default for both processes)."""
     climb_speed_mps: float = 2.5
     """Takeoffs and sloped segments (WPNAV_SPEED_UP)."""
     land_speed_mps: float = 1.5

@@ -52,6 +52,7 @@ from sitl.dynamics import (
     rk4_step,
     specific_force_body,
 )
+from sitl.sensors import SensorSuite
 from sitl.state import VehicleState
 from sitl.world import (
     CONTACT_BUILDING_CANDIDATE,
@@ -180,7 +181,6 @@ class Simulation:
         # A live view of the truth for the sensors: arrays are views into self.x.
         self._live = _LiveState(self)
         if sensors is True:
-            from sitl.sensors import SensorSuite
             self.sensors = SensorSuite(seed=seed, home_alt_amsl_m=scenario.home.alt_amsl_m)
         else:
             self.sensors = sensors or None

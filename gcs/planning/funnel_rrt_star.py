@@ -310,7 +310,7 @@ def check_endpoint(world: CollisionWorld, name: str, p: Sequence[float], radius_
     return q
 
 
-class _InteriorGrid:
+class InteriorGrid:
     """Cells of a regular grid that lie wholly inside an axis-aligned box obstacle.
 
     A pre-rejection for the tree's steered edges, never an acceptance: an edge
@@ -386,7 +386,7 @@ class _InteriorGrid:
         return self._cells[i * self._strides[0] + j * self._strides[1] + k] == 1
 
 
-class _SegmentMemo:
+class SegmentMemo:
     """The collision world with every segment answer of one leg remembered.
 
     The tree steers from the same nearest node towards the goal again and
@@ -394,11 +394,11 @@ class _SegmentMemo:
     pass: about 7 % of a leg's queries repeat one already answered. Segment
     queries are symmetric, so a -> b and b -> a share an answer. A segment
     that the interior grid sees entering a building is answered "not free"
-    without FCL (see :meth:`_InteriorGrid.segment_enters`). Everything else
+    without FCL (see :meth:`InteriorGrid.segment_enters`). Everything else
     is the world's.
     """
 
-    def __init__(self, world: CollisionWorld, interior: _InteriorGrid | None = None):
+    def __init__(self, world: CollisionWorld, interior: InteriorGrid | None = None):
         self._world = world
         self._enters = interior.segment_enters if interior is not None and interior.any else None
         self._answers: dict[tuple, bool] = {}
@@ -521,7 +521,7 @@ class _Tree:
         return out[::-1]
 
 
-def _side_normal(path: Sequence[Point] | None, s: Point, g: Point, offset_m: float) -> np.ndarray | None:
+def side_normal(path: Sequence[Point] | None, s: Point, g: Point, offset_m: float) -> np.ndarray | None:
     """Horizontal unit normal of the start-goal line pointing to the side ``path`` passes on.
 
     None when there is no path, the line is vertical, or the path's mean
@@ -558,7 +558,7 @@ class FunnelRRTStar:
     def __init__(self, world: CollisionWorld, config: PlannerConfig | None = None):
         self.world = world
         self.config = config or PlannerConfig()
-        self._interior = _InteriorGrid(world)
+        self._interior = InteriorGrid(world)
         self._graphs: dict[float, object] = {}
         self._pocket: Pocket | None = None
 
@@ -584,7 +584,7 @@ class FunnelRRTStar:
 
         iterations, attempts, nodes, grown = 0, 0, 2, 0
         method, timed_out = "straight", False
-        memo = _SegmentMemo(world, self._interior)  # the final re-verification below asks the world itself
+        memo = SegmentMemo(world, self._interior)  # the final re-verification below asks the world itself
         if cfg.try_straight_first and memo.segment_free(s, g, r):
             path = [s, g]
             tree_len = straight
@@ -602,10 +602,10 @@ class FunnelRRTStar:
                 reverse = cfg.alternate_direction and c % 2 == 1
                 mirror = None  # the second tree: the other way round, if the first went round
                 if cfg.other_side and c == 1:
-                    mirror = _side_normal(best, s, g, cfg.other_side_offset_frac * straight)
+                    mirror = side_normal(best, s, g, cfg.other_side_offset_frac * straight)
                 informed = polyline_length_m(best) if best is not None else None
                 a, b = (g, s) if reverse else (s, g)
-                search = _Search(memo, cfg, a, b, r, rng, self._interior, mirror, deadline, informed)
+                search = TreeSearch(memo, cfg, a, b, r, rng, self._interior, mirror, deadline, informed)
                 rescue = c == 0 and cfg.complete
                 found, att, found_method = self._solve(search, memo if rescue else None, s, g, r, reverse)
                 attempts = max(attempts, att)
@@ -655,7 +655,7 @@ class FunnelRRTStar:
         return LegPlan(wp, stats)
 
     def _taut(
-        self, memo: _SegmentMemo, found: list[Point], r: float, rng: np.random.Generator
+        self, memo: SegmentMemo, found: list[Point], r: float, rng: np.random.Generator
     ) -> list[Point]:
         """The tree path pulled taut (rough corner sliding, then partial shortcuts), or as it is."""
         cfg = self.config
@@ -676,8 +676,8 @@ class FunnelRRTStar:
 
     def _solve(
         self,
-        search: _Search,
-        memo: _SegmentMemo | None,
+        search: TreeSearch,
+        memo: SegmentMemo | None,
         s: Point,
         g: Point,
         r: float,
@@ -708,7 +708,7 @@ class FunnelRRTStar:
         search.next_budget, search.next_connect_m = budget, connect
         return None, cfg.max_attempts, "funnel"
 
-    def _graph_path(self, memo: _SegmentMemo, search: _Search, s: Point, g: Point, r: float):
+    def _graph_path(self, memo: SegmentMemo, search: TreeSearch, s: Point, g: Point, r: float):
         """The visibility graph's path s -> g, verified on the exact world (None: no box city / none)."""
         graph = self._graph(r)
         if graph is None:
@@ -723,7 +723,7 @@ class FunnelRRTStar:
         return None
 
     def _rescue(
-        self, memo: _SegmentMemo, search: _Search, s: Point, g: Point, r: float, reverse: bool
+        self, memo: SegmentMemo, search: TreeSearch, s: Point, g: Point, r: float, reverse: bool
     ) -> tuple[list[Point] | None, str]:
         """After the funnel attempts: the study's widening carried to its limit, then beyond.
 
@@ -803,18 +803,18 @@ class FunnelRRTStar:
         )
 
 
-class _Search:
+class TreeSearch:
     """One RRT* tree between two points, grown attempt by attempt (see the module docstring)."""
 
     def __init__(
         self,
-        world: CollisionWorld | _SegmentMemo,
+        world: CollisionWorld | SegmentMemo,
         config: PlannerConfig,
         s: Point,
         g: Point,
         r: float,
         rng: np.random.Generator,
-        interior: _InteriorGrid | None = None,
+        interior: InteriorGrid | None = None,
         mirror: np.ndarray | None = None,
         deadline: float | None = None,
         informed_cost_m: float | None = None,
@@ -893,7 +893,7 @@ class _Search:
         q[todo] = lo + u[todo] * (hi - lo)
         return q
 
-    def _samples(self, budget: int, theta: float) -> np.ndarray:
+    def samples(self, budget: int, theta: float) -> np.ndarray:
         """All ``budget`` samples of one attempt (row i for iteration i + 1), drawn at once.
 
         Each sample is the goal, a point of the funnel of eq. (8), of the cube
@@ -976,7 +976,7 @@ class _Search:
         seg_free = self.world.segment_free
         interior = self.interior
         step, gamma = cfg.step_m, self.gamma
-        qs = self._samples(budget, theta)  # theta is the full apex angle
+        qs = self.samples(budget, theta)  # theta is the full apex angle
         samples = qs.tolist()
         blocked = interior.inside_many(qs).tolist() if interior is not None else [False] * budget
         # Nearest tree node of every sample (the tree is not empty on a retry).

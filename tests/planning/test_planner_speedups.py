@@ -15,11 +15,11 @@ import pytest
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import (
     FunnelRRTStar,
+    InteriorGrid,
     PlannerConfig,
-    _InteriorGrid,
-    _Search,
-    _SegmentMemo,
-    _side_normal,
+    SegmentMemo,
+    TreeSearch,
+    side_normal,
 )
 from protocol.geometry import polyline_length_m
 from protocol.scenario import Bounds, Box, OrientedBox
@@ -32,7 +32,7 @@ def test_interior_grid_flags_only_points_fcl_finds_inside_a_box():
     box = Box((23.0, -33.0, 0.0), (47.0, 61.0, 83.0))  # faces off the 10 m cells
     tilted = OrientedBox((-100.0, 0.0, 40.0), (60.0, 60.0, 60.0), (0.0, 0.0, 30.0))
     world = CollisionWorld([box, tilted], BOUNDS, 1.5)
-    grid = _InteriorGrid(world)
+    grid = InteriorGrid(world)
     rng = np.random.default_rng(4)
     lo, hi = np.array(box.min_m) - 15.0, np.array(box.max_m) + 15.0  # the box and around it
     pts = np.concatenate([lo + rng.random((3000, 3)) * (hi - lo), rng.uniform(-140, -60, (1000, 3))])
@@ -52,7 +52,7 @@ def test_interior_grid_flags_only_points_fcl_finds_inside_a_box():
 @pytest.mark.timeout(20)
 def test_segment_memo_gives_the_worlds_answers_once():
     world = CollisionWorld([Box((10.0, -60.0, 0.0), (2.0, 120.0, 100.0))], BOUNDS, 1.5)
-    memo = _SegmentMemo(world)
+    memo = SegmentMemo(world)
     segs = [((0.0, 0.0, 50.0), (100.0, 0.0, 50.0)), ((0.0, 0.0, 120.0), (100.0, 0.0, 120.0))]
     answers = [world.segment_free(a, b) for a, b in segs]
     assert answers == [False, True]
@@ -65,10 +65,10 @@ def test_segment_memo_gives_the_worlds_answers_once():
     assert memo.radius_m == world.radius_m and memo.bounds is world.bounds
 
 
-def _search(cfg: PlannerConfig, mirror=None) -> _Search:
+def _search(cfg: PlannerConfig, mirror=None) -> TreeSearch:
     world = CollisionWorld([], BOUNDS, 1.5)
     s, g = (0.0, 0.0, 50.0), (100.0, 20.0, 60.0)
-    return _Search(world, cfg, s, g, 1.5 + 1e-3, np.random.default_rng(2), None, mirror)
+    return TreeSearch(world, cfg, s, g, 1.5 + 1e-3, np.random.default_rng(2), None, mirror)
 
 
 @pytest.mark.timeout(20)
@@ -76,7 +76,7 @@ def test_funnel_samples_lie_in_the_cone_of_eq_8():
     cfg = PlannerConfig(cube_probability=0.0, goal_bias=0.0)
     search = _search(cfg)
     theta, budget = 0.25 * math.pi, 400
-    q = search._samples(budget, theta)
+    q = search.samples(budget, theta)
     v = q - np.array(search.s)
     axis = np.array(search.g) - np.array(search.s)
     cos_angle = (v @ axis) / (np.linalg.norm(v, axis=1) * np.linalg.norm(axis))
@@ -93,7 +93,7 @@ def test_study_funnel_draws_l_r_alpha_uniformly():
     cfg = PlannerConfig(cube_probability=0.0, goal_bias=0.0, funnel_density="study", reach_min_frac=0.2)
     search = _search(cfg)
     theta, budget = 0.25 * math.pi, 4000
-    q = search._samples(budget, theta)
+    q = search.samples(budget, theta)
     v = q - np.array(search.s)
     axis = (np.array(search.g) - np.array(search.s)) / search.length
     along = v @ axis
@@ -110,7 +110,7 @@ def test_study_funnel_draws_l_r_alpha_uniformly():
 @pytest.mark.timeout(20)
 def test_goal_and_cube_samples_of_eq_9():
     search = _search(PlannerConfig(cube_probability=0.5, goal_bias=0.2))
-    q = search._samples(2000, 0.25 * math.pi)
+    q = search.samples(2000, 0.25 * math.pi)
     goal = (q == np.array(search.g)).all(axis=1)
     assert 0.15 < goal.mean() < 0.25
     lo, hi = np.array(search.lo), np.array(search.hi)
@@ -123,7 +123,7 @@ def test_goal_and_cube_samples_of_eq_9():
 def test_mirrored_samples_keep_to_the_other_side():
     w = np.array([-20.0, 100.0, 0.0]) / math.hypot(20.0, 100.0)  # horizontal, normal to s -> g
     search = _search(PlannerConfig(cube_probability=0.3), mirror=w)
-    q = search._samples(1000, math.cos(0.5 * math.pi))
+    q = search.samples(1000, math.cos(0.5 * math.pi))
     assert ((q - np.array(search.s)) @ w <= 1e-9).all()
 
 
@@ -131,11 +131,11 @@ def test_side_normal_points_to_the_side_the_path_goes_round():
     s, g = (0.0, 0.0, 50.0), (200.0, 0.0, 50.0)
     north = [s, (100.0, 80.0, 50.0), g]
     south = [s, (100.0, -80.0, 55.0), g]
-    assert np.allclose(_side_normal(north, s, g, 20.0), (0.0, 1.0, 0.0))
-    assert np.allclose(_side_normal(south, s, g, 20.0), (0.0, -1.0, 0.0))
-    assert _side_normal([s, (100.0, 5.0, 140.0), g], s, g, 20.0) is None  # over the top
-    assert _side_normal(None, s, g, 20.0) is None
-    assert _side_normal(north, (0.0, 0.0, 10.0), (0.0, 0.0, 90.0), 20.0) is None  # vertical line
+    assert np.allclose(side_normal(north, s, g, 20.0), (0.0, 1.0, 0.0))
+    assert np.allclose(side_normal(south, s, g, 20.0), (0.0, -1.0, 0.0))
+    assert side_normal([s, (100.0, 5.0, 140.0), g], s, g, 20.0) is None  # over the top
+    assert side_normal(None, s, g, 20.0) is None
+    assert side_normal(north, (0.0, 0.0, 10.0), (0.0, 0.0, 90.0), 20.0) is None  # vertical line
 
 
 @pytest.mark.timeout(60)
@@ -158,7 +158,7 @@ def test_second_tree_takes_the_shorter_way_round_a_tower(seed):
 def test_segments_seen_entering_a_box_are_ones_fcl_finds_colliding():
     box = Box((23.0, -33.0, 0.0), (47.0, 61.0, 83.0))
     world = CollisionWorld([box], BOUNDS, 1.5)
-    grid = _InteriorGrid(world)
+    grid = InteriorGrid(world)
     assert grid.segment_enters((0.0, 0.0, 40.0), (100.0, 0.0, 40.0))  # straight through
     assert not grid.segment_enters((0.0, 0.0, 90.0), (100.0, 0.0, 90.0))  # over the roof
     assert not grid.segment_enters((0.0, 0.0, 40.0), (21.0, 0.0, 40.0))  # short of the wall
@@ -171,7 +171,7 @@ def test_segments_seen_entering_a_box_are_ones_fcl_finds_colliding():
             seen += 1
             assert not world.obstacle_set.segment_free(a, b, 1e-3)
     assert seen > 100
-    memo = _SegmentMemo(world, grid)
+    memo = SegmentMemo(world, grid)
     q0 = world.segment_queries
     assert not memo.segment_free((0.0, 0.0, 40.0), (100.0, 0.0, 40.0))
     assert world.segment_queries == q0  # answered without FCL

@@ -44,7 +44,7 @@ def test_heartbeat_identity_and_armed_bit():
     hb = node.heartbeat()
     assert (hb.type, hb.autopilot, hb.custom_mode) == (M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA, 5)
     assert hb.base_mode == M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-    c.armed = True
+    assert c.arm(_snap().estimate, 100.0).ok
     assert node.heartbeat().base_mode == M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED
 
 
