@@ -163,3 +163,22 @@ def test_bench_cities_json_counts_solved_and_enclosed(capsys):
     assert all(leg["reference_m"] > 0 for leg in legs)
     assert np.isfinite(a["leg_time_s"]["median"])
     assert bench_cities.main(["--count", "0"]) == 2
+
+
+@pytest.mark.timeout(20)
+def test_bad_input_keeps_its_clear_errors():
+    world, inside = _room(door_m=6.0)
+    planner = FunnelRRTStar(world)
+    with pytest.raises(PlanningError, match=r"goal .*: not three finite numbers"):
+        planner.plan((80.0, 20.0, 20.0), (20.0, math.nan, 20.0))
+    with pytest.raises(PlanningError, match=r"goal \(0\.50, 20\.00, 20\.00\): inside an obstacle"):
+        planner.plan((80.0, 20.0, 20.0), (0.5, 20.0, 20.0))
+    # No free volume: a ceiling lower than the clearance leaves nowhere to fly.
+    flat = CollisionWorld([Box((0, 0, 0), (10, 10, 1))], Bounds((-50, -50, 0), (50, 50, 2.0)), 1.5)
+    with pytest.raises(PlanningError, match=r"start .*: outside the city bounds .*within 1\.50 m"):
+        FunnelRRTStar(flat).plan((20.0, 20.0, 1.0), (30.0, 30.0, 1.0))
+    assert find_pocket(flat, (20.0, 20.0, 1.0), (30.0, 30.0, 1.0), 1.5) is None
+    with pytest.raises(ValueError, match="time_limit_s"):
+        PlannerConfig(time_limit_s=-1.0)
+    with pytest.raises(ValueError, match="funnel_density"):
+        PlannerConfig(funnel_density="cone")
