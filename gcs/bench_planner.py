@@ -12,6 +12,13 @@ pad is left out of the obstacles here: the study's start is the pad top and
 its legs begin there, with nothing under them. ``gcs plan`` flies the real
 route (takeoff point, balcony approaches, the pad as an obstacle).
 
+This runs the product planner (``PlannerConfig()``: reach fixed at L, the
+straight segment first, candidate trees, shortcutting), which is what plans
+best, and most of whose tuning helps both samplers alike, so funnel and
+uniform come out close here. ``--study`` runs the study's experiment as the
+study describes it instead, with flight time flown in a sitl as the fourth
+metric (:mod:`gcs.bench_study`).
+
 Timings are wall time on one core (the planner is single-threaded); the
 machine is shared, so compare medians of several invocations.
 """
