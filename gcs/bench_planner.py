@@ -64,6 +64,8 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
                         "from 0.2 L, bounded eq. (9) cube, one tree, no straight segment or shortcutting) "
                         "and its fourth metric, flight time per leg flown in a sitl (gcs/bench_study.py)")
     parser.add_argument("--no-fly", action="store_true", help="with --study: skip the sitl flights")
+    parser.add_argument("--fly-runs", type=int, default=None, metavar="N",
+                        help="with --study: fly only the first N runs per sampler (default: every run)")
     parser.add_argument("--out", default="out/bench_study",
                         help="with --study: folder for the flown scenario and the sitl logs "
                         "(default out/bench_study)")
@@ -266,6 +268,9 @@ def run(args: argparse.Namespace) -> int:
               file=sys.stderr)
         return 2
     samplers = SAMPLERS if args.sampler == "both" else (args.sampler,)
+    if args.fly_runs is not None and args.fly_runs < 0:
+        print(f"gcs bench planner: --fly-runs {args.fly_runs}: must be 0 or more", file=sys.stderr)
+        return 2
     if args.study:
         return _run_study(args, samplers)
     try:
@@ -288,7 +293,8 @@ def _run_study(args: argparse.Namespace, samplers: tuple[str, ...]) -> int:
     from gcs import bench_study
 
     try:
-        res = bench_study.run_study(args.scenario, args.runs, args.seed, samplers, not args.no_fly,
+        fly_runs = 0 if args.no_fly else (args.runs if args.fly_runs is None else args.fly_runs)
+        res = bench_study.run_study(args.scenario, args.runs, args.seed, samplers, fly_runs,
                                     Path(args.out), bench_study.progress_to_stderr)
     except (PlanningError, ValueError, OSError, RuntimeError) as e:
         print(f"gcs bench planner --study: {e}", file=sys.stderr)

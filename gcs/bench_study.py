@@ -18,6 +18,10 @@ the funnel itself is worth. This mode runs the study's experiment instead
 - ``--runs`` (default 10, like the study's uniform runs) seeded runs per
   sampler per leg.
 
+Flying is the slow part (a whole unshortened route is about 10 km, 15-20
+simulated minutes); ``--fly-runs N`` flies only the first N runs of each
+sampler.
+
 The fourth metric is flight time: every run whose five legs were all planned
 is flown in the simulator, a ``sitl`` process started here at
 ``--speedup max`` (lockstep) and driven over MAVLink like ``gcs demo``: the
@@ -133,7 +137,7 @@ class _Route:
     legs: tuple
 
 
-def fly_runs(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int, progress=None) -> None:
+def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int, progress=None) -> None:
     """Fly every fully planned run in a fresh ``sitl`` (lockstep, max speed-up); fills flight_times_s."""
     from gcs.demo import SitlProcess
     from gcs.fly import GroundStation, LinkConfig, VehicleError, fly_mission
@@ -298,6 +302,9 @@ def format_table(res: dict) -> str:
         lines += [f"  {v}" for v in res["verdict"]]
     if res.get("flight_skipped"):
         lines.append("flight time: not measured (--no-fly)")
+    elif res.get("fly_runs", res["runs"]) < res["runs"]:
+        lines.append(f"flight time: the first {res['fly_runs']} of {res['runs']} runs per sampler flown "
+                     "(--fly-runs)")
     return "\n".join(lines)
 
 
@@ -334,8 +341,9 @@ def write_plot(res: dict, path: str) -> None:
     plt.close(fig)
 
 
-def run_study(scenario_path: str, runs: int, seed: int, samplers, fly: bool, out_dir: Path,
+def run_study(scenario_path: str, runs: int, seed: int, samplers, fly_runs: int, out_dir: Path,
               progress=None) -> dict:
+    """Plan ``runs`` runs per sampler and fly the first ``fly_runs`` of each; JSON-ready results."""
     from protocol.scenario import load_scenario
 
     scenario = load_scenario(scenario_path)
@@ -343,10 +351,11 @@ def run_study(scenario_path: str, runs: int, seed: int, samplers, fly: bool, out
         raise PlanningError(f"{scenario_path}: needs {len(LEGS)} targets for the study's legs")
     t0 = time.perf_counter()
     planned = plan_study_runs(scenario, runs, seed, samplers, progress)
-    if fly:
-        fly_runs(Path(scenario_path), planned, out_dir, seed, progress)
+    if fly_runs > 0:
+        fly_planned(Path(scenario_path), [r for r in planned if r.run < fly_runs], out_dir, seed, progress)
     res = summarise(planned, samplers)
-    res.update(scenario=str(scenario_path), runs=runs, seed=seed, flight_skipped=not fly,
+    res.update(scenario=str(scenario_path), runs=runs, seed=seed, flight_skipped=fly_runs == 0,
+               fly_runs=min(fly_runs, runs),
                flight_battery_wh=FLIGHT_BATTERY_WH, wall_time_s=time.perf_counter() - t0)
     return res
 

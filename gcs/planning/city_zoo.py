@@ -32,6 +32,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from gcs.planning.collision_world import CollisionWorld
 from protocol.geodesy import GeoOrigin
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import Bounds, Box, FlightLimits, Scenario, Target, Truck
@@ -85,21 +86,26 @@ class _City:
 def _finish(c: _City, name: str, min_targets: int = 1) -> Scenario | None:
     """The scenario, or None when the random draw left too few valid balconies or no truck spot."""
     need = LIMITS.vehicle_radius_m + LIMITS.balcony_margin_m
-    lo = np.min([b.min_m for b in c.boxes], axis=0) - 60.0
-    hi = np.max([b.max_m for b in c.boxes], axis=0) + 60.0
-    ceiling = c.ceiling_m if c.ceiling_m is not None else float(hi[2] - 60.0 + 40.0)
+    truck = c.truck
+    if truck is None:
+        return None
+    corners = [b.min_m for b in c.boxes] + [b.max_m for b in c.boxes]
+    lo = np.minimum(np.min(corners, axis=0) - 60.0, np.array(truck) - 30.0)
+    hi = np.maximum(np.max(corners, axis=0) + 60.0, np.array(truck) + 30.0)
+    ceiling = c.ceiling_m if c.ceiling_m is not None else float(np.max(corners, axis=0)[2] + 40.0)
     bounds = Bounds((float(lo[0]), float(lo[1]), 0.0), (float(hi[0]), float(hi[1]), ceiling))
     obs = ObstacleSet(c.boxes)
     r = LIMITS.vehicle_radius_m + LIMITS.safety_margin_m
-    truck = c.truck
-    if truck is None or obs.clearance_m((truck[0], truck[1], 1.0 + LIMITS.takeoff_altitude_m)) < r + 1.0:
+    world = CollisionWorld(obs, bounds, r)
+    if obs.clearance_m((truck[0], truck[1], 1.0 + LIMITS.takeoff_altitude_m)) < r + 1.0:
         return None
     if obs.clearance_m((truck[0], truck[1], 0.5)) < 4.0:
         return None
     targets, enclosed = [], []
     for i, p in enumerate(c.targets):
         inside = all(bounds.min_m[k] + need < p[k] < bounds.max_m[k] - need for k in range(3))
-        if inside and p[2] > need + 0.5 and obs.clearance_m(p) >= need + 0.05:
+        clear = inside and p[2] > need + 0.5 and obs.clearance_m(p) >= need + 0.05
+        if clear and _approachable(world, p, c.rng):
             targets.append(Target(f"G{len(targets) + 1}", p))
             if i in c.enclosed:
                 enclosed.append(targets[-1].name)
@@ -116,6 +122,23 @@ def _finish(c: _City, name: str, min_targets: int = 1) -> Scenario | None:
         source=f"city zoo {name}",
     )
     return scenario, tuple(enclosed)
+
+
+def _approachable(world: CollisionWorld, p: tuple, rng: np.random.Generator, tries: int = 4000) -> bool:
+    """Some point within the approach distance is clear by the full margin and in straight view.
+
+    Random points of the ball round the balcony, independent of the planner's
+    own search (which tries rings of directions): a balcony the planner then
+    cannot approach counts against it.
+    """
+    need = LIMITS.vehicle_radius_m + LIMITS.balcony_margin_m
+    d = rng.normal(size=(tries, 3))
+    d /= np.linalg.norm(d, axis=1)[:, None]
+    q = np.asarray(p) + d * (LIMITS.approach_distance_m * np.cbrt(rng.random(tries)))[:, None]
+    for x in q.tolist():
+        if world.point_free(x) and world.segment_free(p, x, need):
+            return True
+    return False
 
 
 def _dead_end(c: _City) -> None:

@@ -1,11 +1,11 @@
 """Proof that a point is shut in: no path leaves its pocket of free space at a clearance.
 
 A planner that fails has not shown the goal is unreachable; this module can.
-The free space for a sphere of radius ``r`` is cut into voxels of ``r / 2``.
+The free space for a sphere of radius ``r`` is cut into voxels of at most ``r / 4``.
 A voxel is *blocked* only when every point of it is surely within ``r`` of a
-box: it lies wholly inside a box grown by ``r`` along one axis (each of the
-three axis-grown copies lies inside the box's sphere-swept shape), or wholly
-outside the flyable volume. Every other voxel is *possibly free*. A free path
+box: it lies wholly inside a grown copy of the box that lies inside the box's
+sphere-swept shape (grown by r along one axis, by r / sqrt 2 along two, by
+r / sqrt 3 along all three), or outside the flyable volume. Every other voxel is *possibly free*. A free path
 passes only through possibly-free voxels, from face to face (free space is
 open, so a path through a voxel edge or corner can be moved off it), so when
 the 6-connected component of possibly-free voxels around a point is closed
@@ -75,7 +75,7 @@ def find_pocket(
 
 
 def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> Pocket | None:
-    v = 0.5 * r
+    v_max = 0.25 * r  # a door narrower than 2 r by at least v is sealed (see _blocked)
     lo_b = np.array(world.bounds.min_m, float)
     lo_b[2] = max(lo_b[2], 0.0)
     free_lo, free_hi = lo_b + r, np.array(world.bounds.max_m, float) - r
@@ -89,20 +89,13 @@ def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> 
     while True:
         wlo = np.maximum(pa - half, free_lo)
         whi = np.minimum(pa + half, free_hi)
-        shape = np.maximum(1, np.ceil((whi - wlo) / v).astype(int))
+        # The voxels tile the window exactly (each edge <= v_max), so none sticks out past the
+        # flyable volume, where a voxel half outside and half in a grown box would stay open.
+        shape = np.maximum(1, np.ceil((whi - wlo) / v_max - 1e-9).astype(int))
+        v = (whi - wlo) / shape
         if int(np.prod(shape)) > max_voxels:
             return None
-        blocked = np.zeros(shape, dtype=bool)
-        for _, o in boxes:
-            bmin, bmax = np.array(o.min_m, float), np.array(o.max_m, float)
-            for axis in range(3):
-                g_lo, g_hi = bmin.copy(), bmax.copy()
-                g_lo[axis] -= r
-                g_hi[axis] += r
-                i0 = np.clip(np.ceil((g_lo - wlo) / v - 1e-9).astype(int), 0, shape)
-                i1 = np.clip(np.floor((g_hi - wlo) / v + 1e-9).astype(int), 0, shape)
-                if (i1 > i0).all():
-                    blocked[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] = True
+        blocked = _blocked(boxes, wlo, v, shape, r)
         labels, _ = ndimage.label(~blocked)
         ip = tuple(np.clip(((pa - wlo) / v).astype(int), 0, shape - 1))
         lab = labels[ip]
@@ -124,13 +117,39 @@ def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> 
                 io = tuple(np.clip(((oa - wlo) / v).astype(int), 0, shape - 1))
                 if labels[io] == lab:
                     return None  # both ends in one component: nothing proven
+            elif not (open_lo.any() or open_hi.any()):
+                return None  # the other end is outside the flyable volume: nothing to compare
             return _describe(comp, wlo, v, r, boxes, p)
         if not (open_lo.any() or open_hi.any()):
             return None
         half *= 2.0
 
 
-def _describe(comp: np.ndarray, wlo: np.ndarray, v: float, r: float, boxes, p: Point) -> Pocket:
+def _blocked(boxes, wlo: np.ndarray, v: np.ndarray, shape: np.ndarray, r: float) -> np.ndarray:
+    """Voxels wholly inside a grown copy of a box that lies within ``r`` of it.
+
+    The copies: grown by r along one axis (the faces), by r / sqrt 2 along two
+    (the edges: a door's lintel) and by r / sqrt 3 along all three (the
+    corners); every point of each is within r of the box. Two boxes whose
+    grown copies overlap by at least a voxel edge leave no open voxel between
+    them: a gap narrower than 2 r - v is sealed.
+    """
+    grow = [np.eye(3)[a] * r for a in range(3)]
+    grow += [(np.ones(3) - np.eye(3)[a]) * (r / np.sqrt(2.0)) for a in range(3)]
+    grow.append(np.ones(3) * (r / np.sqrt(3.0)))
+    blocked = np.zeros(shape, dtype=bool)
+    for _, o in boxes:
+        bmin, bmax = np.array(o.min_m, float), np.array(o.max_m, float)
+        for d in grow:
+            g_lo, g_hi = bmin - d, bmax + d
+            i0 = np.clip(np.ceil((g_lo - wlo) / v - 1e-9).astype(int), 0, shape)
+            i1 = np.clip(np.floor((g_hi - wlo) / v + 1e-9).astype(int), 0, shape)
+            if (i1 > i0).all():
+                blocked[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] = True
+    return blocked
+
+
+def _describe(comp: np.ndarray, wlo: np.ndarray, v: np.ndarray, r: float, boxes, p: Point) -> Pocket:
     idx = np.argwhere(comp)
     cmin = wlo + idx.min(axis=0) * v
     cmax = wlo + (idx.max(axis=0) + 1) * v
@@ -147,7 +166,7 @@ def _describe(comp: np.ndarray, wlo: np.ndarray, v: float, r: float, boxes, p: P
             walls.append(i)
     return Pocket(
         point=p,
-        volume_m3=float(len(idx) * v**3),
+        volume_m3=float(len(idx) * np.prod(v)),
         min_m=tuple(float(x) for x in cmin),
         max_m=tuple(float(x) for x in cmax),
         walls=tuple(walls),

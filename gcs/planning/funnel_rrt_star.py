@@ -155,6 +155,10 @@ class PlannerConfig:
     """Keep growing the same tree on a retry (False: start every attempt from scratch)."""
     candidates: int = 3
     """Most independent trees per leg; the shortest after shortcutting wins."""
+    candidate_attempts: int = 2
+    """Most attempts of a candidate tree after the first (it only improves a path already
+    found). The reference route's candidates never need a third attempt (20 seeds); in the
+    city zoo a third and fourth attempt of an extra candidate cost up to 9 s per leg."""
     candidate_detour_ratio: float = 1.2
     """Grow a further candidate only while the best path is longer than this times the
     straight line (0: always grow all ``candidates``)."""
@@ -195,6 +199,11 @@ class PlannerConfig:
     Measured on a dead-end street: the funnel's attempts 3 and 4 and the widened attempt
     (11500 iterations) cost 8 s and found nothing; the graph found the way in 0.3 s. The
     reference route never needs a third attempt (20 seeds), so it is never asked there."""
+    graph_detour_ratio: float = 2.0
+    """After the candidate trees, a path longer than this times the straight line is
+    compared with the visibility graph's (``complete``, box cities) and the shorter kept.
+    Measured in the city zoo: a dead-end street entered from its far side made a leg 1.5 x
+    the graph's; the reference route's longest detour is 1.49 x, so it never asks."""
     whole_city_iterations: int = 64_000
     """Iteration budget of the whole-city sampling that ends the search (``complete``)."""
     time_limit_s: float | None = 30.0
@@ -215,7 +224,7 @@ class PlannerConfig:
                 raise ValueError(f"PlannerConfig.{name} = {v!r}: must be a positive number or None")
         positive = (
             "theta_rad", "reach_max_frac", "step_m", "theta_growth", "budget_growth", "corner_tol_frac",
-            "rough_corner_tol_frac",
+            "rough_corner_tol_frac", "graph_detour_ratio",
         )
         for f in fields(self):
             v = getattr(self, f.name)
@@ -233,7 +242,8 @@ class PlannerConfig:
                 f"[0, reach_max_frac = {self.reach_max_frac!r}]"
             )
         positive_ints = (
-            "max_iterations", "max_attempts", "candidates", "rough_corner_passes", "graph_after_attempts"
+            "max_iterations", "max_attempts", "candidates", "rough_corner_passes", "graph_after_attempts",
+            "candidate_attempts",
         )
         for name in positive_ints:
             v = getattr(self, name)
@@ -606,9 +616,13 @@ class FunnelRRTStar:
                 a, b = (g, s) if reverse else (s, g)
                 search = _Search(memo, cfg, a, b, r, rng, self._interior, mirror, deadline, informed)
                 rescue = c == 0 and cfg.complete
-                found, att, found_method = self._solve(search, memo if rescue else None, s, g, r, reverse)
+                limit = cfg.max_attempts if c == 0 else min(cfg.max_attempts, cfg.candidate_attempts)
+                found, att, found_method = self._solve(
+                    search, memo if rescue else None, s, g, r, reverse, limit
+                )
                 attempts = max(attempts, att)
-                if found is None and best is None and cfg.complete and not search.timed_out:
+                stuck = found is None and best is None and not search.timed_out and self._pocket is None
+                if stuck and cfg.complete:
                     found, found_method = self._rescue(memo, search, s, g, r, reverse)
                     reverse = False  # the rescue returns start -> goal
                 iterations += search.iterations_total
@@ -630,6 +644,20 @@ class FunnelRRTStar:
                 if mirror is not None or found_method != "funnel":
                     break  # both ways round tried / the search already went to its last resort
             assert best is not None
+            if (
+                cfg.complete
+                and method == "funnel"
+                and path_length_m(best) > cfg.graph_detour_ratio * straight
+                and not (deadline is not None and time.perf_counter() > deadline)
+            ):
+                # A long detour: the trees may all have gone round the long way (a dead end
+                # entered from its far side); a box city's graph knows the shortest way round.
+                probe = _Search(memo, cfg, s, g, r, rng, self._interior, None, deadline)
+                vis = self._graph_path(memo, probe, s, g, r)
+                if vis is not None:
+                    vis = self._taut(memo, vis, r, rng)
+                    if path_length_m(vis) < path_length_m(best) - 1e-6:
+                        best, tree_len, method = vis, path_length_m(vis), "visibility"
             path = best
         if not world.path_free(path, r_exact):  # shortcutting only accepts free segments; belt and braces
             raise PlanningError(f"internal error: path {_fmt(s)} -> {_fmt(g)} failed re-verification")
@@ -681,6 +709,7 @@ class FunnelRRTStar:
         g: Point,
         r: float,
         reverse: bool,
+        max_attempts: int,
     ) -> tuple[list[Point] | None, int, str]:
         """Grow one tree, widening the funnel on failure: (path or None, attempts, method).
 
@@ -689,7 +718,7 @@ class FunnelRRTStar:
         """
         cfg = self.config
         theta, budget, connect = cfg.theta_rad, cfg.max_iterations, cfg.goal_connect_radius_m
-        for attempts in range(1, cfg.max_attempts + 1):
+        for attempts in range(1, max_attempts + 1):
             if not cfg.keep_tree:
                 search.restart()
             path = search.run(min(theta, 2.0 * math.pi), budget, connect)
@@ -701,11 +730,15 @@ class FunnelRRTStar:
                     return (path[::-1] if reverse else path), attempts, "visibility"
                 if search.timed_out:
                     return None, attempts, "visibility"
+                if self._graph(r) is not None:  # no way on the graph: a shut-in end is cheap to prove
+                    self._pocket = find_pocket(self.world, s, g, r)
+                    if self._pocket is not None:
+                        return None, attempts, "visibility"
             theta *= cfg.theta_growth
             budget = int(math.ceil(budget * cfg.budget_growth))
             connect *= 2.0
         search.next_budget, search.next_connect_m = budget, connect
-        return None, cfg.max_attempts, "funnel"
+        return None, max_attempts, "funnel"
 
     def _graph_path(self, memo: _SegmentMemo, search: _Search, s: Point, g: Point, r: float):
         """The visibility graph's path s -> g, verified on the exact world (None: no box city / none)."""
