@@ -62,14 +62,17 @@ class PathFollower(Protocol):
 
     # Optional: ``reached(estimate, start_m, end_m, next_m, speed_mps) -> bool`` says a corner
     # has been rounded; a PathTask then moves on even outside its acceptance radius.
+    # Optional: ``set_vertical_speeds(climb_mps, descent_mps)`` takes DO_CHANGE_SPEED's
+    # climb / descent limits for sloped segments.
 
 
 def takeoff_target_z(altitude_m: float, z_now_m: float) -> float:
-    """Where NAV_TAKEOFF climbs to: its altitude above home, at least 1 m above here.
+    """Where NAV_TAKEOFF climbs to: ``altitude_m`` (ENU z: home's z plus the altitude above
+    home the command carries), at least 1 m above here.
 
-    An altitude below where the vehicle stands cannot mean "above home" (home is
-    the scenario origin, the truck may stand higher), so it is taken as a height
-    above the launch point, as a pilot asking MAVSDK for 2.5 m means it.
+    A target below where the vehicle stands (a vehicle launched above its home)
+    is taken as a height above the launch point, as a pilot asking for 2.5 m
+    means it.
     """
     if altitude_m < z_now_m:
         return z_now_m + max(altitude_m, 1.0)
@@ -231,6 +234,33 @@ class LandTask:
         return sp, done
 
 
+class VelocityTask:
+    """Fly a constant ENU velocity from ``start_m`` for ``duration_s``, then hold (GUIDED velocity).
+
+    The setpoint moves along the velocity from where the previous one was, so a
+    stream of velocity targets flies a smooth line instead of restarting from
+    the (lagging) estimate each time.
+    """
+
+    phase = FlightPhase.CRUISE
+
+    def __init__(self, start_m: np.ndarray, velocity_mps: np.ndarray, t0_s: float, duration_s: float,
+                 yaw_rad: float):
+        self.start = np.array(start_m, dtype=float)
+        self.velocity = np.array(velocity_mps, dtype=float)
+        self.t0 = t0_s
+        self.duration = duration_s
+        self.yaw = yaw_rad
+
+    def position_at(self, t_s: float) -> np.ndarray:
+        return self.start + self.velocity * min(max(0.0, t_s - self.t0), self.duration)
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        moving = t_s - self.t0 < self.duration
+        v = self.velocity.copy() if moving else np.zeros(3)
+        return Setpoint(self.position_at(t_s), v, yaw_rad=self.yaw), False
+
+
 class SequenceTask:
     """Run tasks one after another; done when the last is."""
 
@@ -256,4 +286,4 @@ class SequenceTask:
 
 
 __all__ = ["ClimbTask", "FlightPhase", "FlightTask", "HoldTask", "LandTask", "LandingLimits", "PathFollower",
-           "PathTask", "SequenceTask", "TimedHoldTask", "takeoff_target_z", "yaw_towards"]
+           "PathTask", "SequenceTask", "TimedHoldTask", "VelocityTask", "takeoff_target_z", "yaw_towards"]
