@@ -648,7 +648,7 @@ class FunnelRRTStar:
             if (
                 cfg.complete
                 and method == "funnel"
-                and path_length_m(best) > cfg.graph_detour_ratio * straight
+                and polyline_length_m(best) > cfg.graph_detour_ratio * straight
                 and not (deadline is not None and time.perf_counter() > deadline)
             ):
                 # A long detour: the trees may all have gone round the long way (a dead end
@@ -657,8 +657,8 @@ class FunnelRRTStar:
                 vis = self._graph_path(memo, probe, s, g, r)
                 if vis is not None:
                     vis = self._taut(memo, vis, r, rng)
-                    if path_length_m(vis) < path_length_m(best) - 1e-6:
-                        best, tree_len, method = vis, path_length_m(vis), "visibility"
+                    if polyline_length_m(vis) < polyline_length_m(best) - 1e-6:
+                        best, tree_len, method = vis, polyline_length_m(vis), "visibility"
             path = best
         if not world.path_free(path, r_exact):  # shortcutting only accepts free segments; belt and braces
             raise PlanningError(f"internal error: path {_fmt(s)} -> {_fmt(g)} failed re-verification")
