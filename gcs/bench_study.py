@@ -177,6 +177,9 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
             rec = FlightRecorder(origin=scenario.home)
             with GroundStation(LinkConfig(f"udpout:127.0.0.1:{port}", heartbeat_timeout_s=30.0)) as gs:
                 gs.wait_vehicle()
+                ready = time.monotonic() + 180.0  # a cold sitl compiles its kernels before it streams
+                while rec.position_m is None and time.monotonic() < ready:
+                    gs.pump(rec, 0.2)
                 try:
                     outcome = fly_mission(gs, mission, rec, flight_timeout_s=1800.0)
                     run.flight_note = outcome.message
