@@ -653,7 +653,7 @@ class FunnelRRTStar:
             ):
                 # A long detour: the trees may all have gone round the long way (a dead end
                 # entered from its far side); a box city's graph knows the shortest way round.
-                probe = _Search(memo, cfg, s, g, r, rng, self._interior, None, deadline)
+                probe = TreeSearch(memo, cfg, s, g, r, rng, self._interior, None, deadline)
                 vis = self._graph_path(memo, probe, s, g, r)
                 if vis is not None:
                     vis = self._taut(memo, vis, r, rng)
