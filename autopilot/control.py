@@ -46,6 +46,12 @@ The rate loop was also flown with P 60 and 90 and with a 50 ms motor lag
 (Michael et al.'s identified value) without oscillation; 30 is kept for
 margin against estimator noise.
 
+Mass: the thrust ``f = m (a + g e_z)`` uses :attr:`Controller.mass_kg`, the
+airframe with its pack plus the payload the mission declares (each
+``DO_GRIPPER`` release gives its parcel's mass in param3, see
+``gcs/mission_builder.py``); the velocity integrator absorbs what the
+declaration gets wrong, up to ``PSC_VEL_IMAX``.
+
 The controller flies on the estimate (:class:`autopilot.messages.Estimate`),
 never on the simulator's truth. Rotor order as in ``sitl.dynamics``:
 1 front (+x), 2 left (+y), 3 back (-x), 4 right (-y); rotors 1 and 3 make
@@ -460,6 +466,17 @@ class Controller:
         self._sp_age_s = 0.0
         self.info = np.zeros(INFO_SIZE)
         """Diagnostics of the last update (layout ``I_*``)."""
+
+    @property
+    def mass_kg(self) -> float:
+        """The flying mass the thrust is computed for (airframe + pack + declared payload)."""
+        return float(self._a[A_MASS])
+
+    @mass_kg.setter
+    def mass_kg(self, value: float) -> None:
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"Controller.mass_kg = {value!r}: must be positive")
+        self._a[A_MASS] = value
 
     @property
     def gains(self) -> ControlGains:

@@ -20,7 +20,10 @@ Item semantics (ArduPilot's, where it has one):
   (acceptance radius, 0 -> the default) and then holds ``param1`` seconds.
   A waypoint followed by ``DO_GRIPPER`` release is a *delivery*: it is reached
   only within 0.3 m at under 0.1 m/s;
-* ``DO_GRIPPER`` (param2 = ``GRIPPER_ACTION_RELEASE``) releases a parcel;
+* ``DO_GRIPPER`` (param2 = ``GRIPPER_ACTION_RELEASE``) releases a parcel; its
+  param3, empty in MAVLink's definition (ArduPilot ignores it), is this
+  project's convention for the parcel's mass in kg (0: not declared), so the
+  vehicle knows what it carries (:meth:`MissionExecutor.declared_payload_kg`);
 * ``DO_CHANGE_SPEED`` (param2 m/s) changes the cruise speed;
 * ``NAV_RETURN_TO_LAUNCH`` flies back along the path flown (SmartRTL), shortcut
   where the vehicle's city map shows a straight segment clear with the safety
@@ -74,6 +77,8 @@ class ParcelReleased:
     seq: int
     count: int
     position_m: tuple[float, float, float]
+    mass_kg: float = 0.0
+    """The mass the mission declared for it (DO_GRIPPER param3; 0: not declared)."""
 
 
 @dataclass(frozen=True)
@@ -716,6 +721,21 @@ class MissionExecutor:
     def valid(self) -> bool:
         return len(self.items) > 1
 
+    def releases(self) -> list[tuple[int, np.ndarray | None, float]]:
+        """Every parcel release in the mission: (seq, the balcony before it, declared kg)."""
+        out = []
+        last = None
+        for it, pos in zip(self.items, self.positions, strict=True):
+            if pos is not None:
+                last = pos
+            if it.command == mavlink.MAV_CMD_DO_GRIPPER and it.param2 == mavlink.GRIPPER_ACTION_RELEASE:
+                out.append((it.seq, last, max(0.0, float(it.param3))))
+        return out
+
+    def declared_payload_kg(self) -> float:
+        """What the mission says the vehicle carries at takeoff: its parcels' declared masses."""
+        return sum(m for _, _, m in self.releases())
+
     @property
     def total(self) -> int:
         """MISSION_CURRENT.total: the item count without home."""
@@ -859,7 +879,8 @@ class MissionExecutor:
             if it.param2 == mavlink.GRIPPER_ACTION_RELEASE:
                 self.parcels_delivered += 1
                 p = tuple(round(float(v), 2) for v in here)
-                self._notices.append(ParcelReleased(self.seq, self.parcels_delivered, p))
+                self._notices.append(ParcelReleased(self.seq, self.parcels_delivered, p,
+                                                    max(0.0, float(it.param3))))
                 self._notices.append(StatusText(
                     mavlink.MAV_SEVERITY_INFO,
                     f"Parcel {self.parcels_delivered} released (cmd #{self.seq})"))

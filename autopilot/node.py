@@ -17,7 +17,7 @@ simulation at 100x does not flood the ground station.
 from __future__ import annotations
 
 import math
-from collections.abc import Iterable
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 import numpy as np
@@ -57,6 +57,7 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
     M.MAVLINK_MSG_ID_VFR_HUD: 4.0,
     M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    M.MAVLINK_MSG_ID_WIND: 1.0,
 }
 
 # REQUEST_DATA_STREAM groups, as ArduPilot maps them.
@@ -66,7 +67,8 @@ DATA_STREAMS: dict[int, tuple[int, ...]] = {
     M.MAV_DATA_STREAM_POSITION: (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED),
     M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
     M.MAV_DATA_STREAM_EXTRA2: (M.MAVLINK_MSG_ID_VFR_HUD,),
-    M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_BATTERY_STATUS, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE),
+    M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_BATTERY_STATUS, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
+                               M.MAVLINK_MSG_ID_WIND),
 }
 _POSITION_STREAMS = (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
 DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(i for v in DATA_STREAMS.values() for i in v)
@@ -119,6 +121,8 @@ class Snapshot:
     gps: GpsSample | None
     battery: BatteryReading
     throttle_pct: float = 0.0
+    wind: tuple[float, float] | None = None
+    """The vehicle's wind estimate: (speed m/s, direction it blows from, degrees); None: none yet."""
 
 
 def gain_param_specs(params: dict[str, float]) -> list[ParamSpec]:
@@ -166,9 +170,13 @@ class VehicleNode:
             M.MAVLINK_MSG_ID_BATTERY_STATUS: self.battery_status,
             M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: self.extended_sys_state,
             M.MAVLINK_MSG_ID_VFR_HUD: self.vfr_hud,
+            M.MAVLINK_MSG_ID_WIND: self.wind,
         }
         self.statustext_log: list[tuple[int, str]] = []
         """Every STATUSTEXT sent (severity, text), for the process's console and tests."""
+        self.on_battery_reset: Callable[[float], None] | None = None
+        """MAV_CMD_BATTERY_RESET accepted on the ground: the battery monitor now counts from
+        this percentage (the pack was swapped); the vehicle's battery owner resets it."""
 
     # -- identity -------------------------------------------------------------
 
@@ -324,6 +332,19 @@ class VehicleNode:
             ex = self.executor
             ex.parcels_delivered += 1
             return accepted, [_text(M.MAV_SEVERITY_INFO, f"Parcel {ex.parcels_delivered} released (command)")]
+        if cmd == M.MAV_CMD_BATTERY_RESET:
+            # param1: bitmask of battery instances (ours is instance 0), param2: percentage.
+            if not int(p[0]) & 1:
+                return failed, [_text(M.MAV_SEVERITY_WARNING, "Battery reset: no battery 0 in mask")]
+            if not 0 <= p[1] <= 100:
+                return M.MAV_RESULT_DENIED, [_text(M.MAV_SEVERITY_WARNING,
+                                                   f"Battery reset: {p[1]:g}% outside 0..100")]
+            if c.armed or not c.landed:
+                return failed, [_text(M.MAV_SEVERITY_WARNING, "Battery reset refused: armed")]
+            if self.on_battery_reset is None:
+                return M.MAV_RESULT_UNSUPPORTED, []
+            self.on_battery_reset(float(p[1]))
+            return accepted, [_text(M.MAV_SEVERITY_INFO, f"Battery reset to {p[1]:.0f}%")]
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
             if not 0 < p[1] <= 30:
                 return M.MAV_RESULT_DENIED, []
@@ -484,6 +505,11 @@ class VehicleNode:
             int(round(b.current_a * 100)), int(round(b.consumed_mah)), int(round(b.energy_used_j / 100.0)),
             int(max(0, min(100, round(b.remaining_pct)))),
         )
+
+    def wind(self, s: Snapshot) -> M.MAVLink_wind_message:
+        """ardupilotmega WIND: direction the wind comes from (deg), speed, vertical speed (0)."""
+        speed, from_deg = s.wind if s.wind is not None else (0.0, 0.0)
+        return M.MAVLink_wind_message(from_deg, speed, 0.0)
 
     def extended_sys_state(self, s: Snapshot) -> M.MAVLink_extended_sys_state_message:
         return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, self.commander.landed_state)

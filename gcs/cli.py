@@ -18,6 +18,8 @@ import sys
 import time
 from pathlib import Path
 
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
 from missions import MANHATTAN
 
 EXIT_FAILED, EXIT_INPUT, EXIT_VEHICLE, EXIT_INTERRUPTED = 1, 2, 3, 130
@@ -57,6 +59,26 @@ def _int_at_least(minimum: int, what: str):
         return v
 
     return parse
+
+
+def nonneg_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number >= 0")
+    return v
+
+
+def finite_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
+    return v
 
 
 positive_int = _int_at_least(1, "at least 1")
@@ -121,6 +143,14 @@ def build_parser() -> argparse.ArgumentParser:
                         f"in ${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); the same key as the vehicle's "
                         "(sitl --signing-key); default: no signing")
 
+    def wind_args(sp, what: str):
+        sp.add_argument("--wind-speed", type=nonneg_float, metavar="MPS",
+                        help=f"steady wind speed, m/s ({what}; default the scenario's [wind])")
+        sp.add_argument("--wind-from", type=finite_float, metavar="DEG",
+                        help="direction the wind blows from, degrees clockwise from north")
+        sp.add_argument("--turbulence", type=nonneg_float, metavar="MPS",
+                        help="turbulence: rms gust speed per horizontal axis, m/s")
+
     connect_help = ("vehicle address: udpout:HOST:PORT (the vehicle listens there, e.g. "
                     "udpout:127.0.0.1:14550, the sitl default) or udpin:HOST:PORT (wait for it)")
     timeout_help = "wait this many wall seconds for the vehicle's first HEARTBEAT (default 10)"
@@ -130,6 +160,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--out", default="out/plan", help="output folder (default out/plan)")
     sp.add_argument("--json", action="store_true", help="machine-readable output")
     city_args(sp)
+    wind_args(sp, "the forecast planned with")
     sp.set_defaults(func=cmd_plan)
 
     sp = sub.add_parser("upload", help="upload a QGC WPL mission, read it back and verify")
@@ -150,6 +181,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="give up monitoring after this many wall seconds (default 3600)")
     signing_arg(sp, "")
     city_args(sp)
+    wind_args(sp, "the forecast planned with")
     sp.set_defaults(func=cmd_fly)
 
     sp = sub.add_parser("demo", help="start a sitl vehicle and fly the reference route on it")
@@ -170,6 +202,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
                     help="give up after this many wall seconds (default 1800)")
     signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
+    wind_args(sp, "the forecast planned with and the air the sitl flies in")
     sp.set_defaults(func=cmd_demo)
 
     sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
@@ -346,8 +379,10 @@ def plan_mission(scenario, seed: int, candidates: int = 1, log=None):
     return best[2], best[3], best[4], best[1]
 
 
-def plan_table(route, preds, limits) -> tuple[str, dict]:
+def plan_table(route, preds, scenario) -> tuple[str, dict]:
     from gcs.mission_builder import usable_energy_wh
+
+    limits = scenario.limits
 
     rows = []
     for leg, pr in zip(route.legs, preds, strict=False):
@@ -363,7 +398,7 @@ def plan_table(route, preds, limits) -> tuple[str, dict]:
     data = {"legs": rows, "total_length_m": sum(p.length_m for p in preds),
             "total_planning_time_s": sum(r["planning_time_s"] or 0.0 for r in rows),
             "total_time_s": sum(p.time_s for p in preds), "total_energy_wh": total_e,
-            "usable_energy_wh": usable_energy_wh(limits)}
+            "usable_energy_wh": usable_energy_wh(scenario)}
     head = (f"{'leg':<12} {'length m':>9} {'straight m':>10} {'plan ms':>8} {'pred s':>7} "
             f"{'pred Wh':>8} {'clear m':>8}")
     lines = [head, "-" * len(head)]
@@ -381,7 +416,8 @@ def plan_table(route, preds, limits) -> tuple[str, dict]:
                  f"{data['total_planning_time_s'] * 1000:8.1f} {data['total_time_s']:7.1f} "
                  f"{total_e:8.2f}")
     lines.append(f"usable battery {data['usable_energy_wh']:.1f} Wh "
-                 f"({limits.battery_capacity_wh:g} Wh minus {limits.battery_reserve_pct:g} % reserve)")
+                 f"({scenario.battery.capacity_wh:.1f} Wh {scenario.battery.name} minus "
+                 f"{limits.battery_reserve_pct:g} % reserve)")
     return "\n".join(lines), data
 
 
@@ -416,37 +452,111 @@ def plan_scenario(args):
     return scenario, route, mission, preds, seed
 
 
-def cmd_plan(args) -> int:
-    from gcs.mapplot import plot_map
-    from gcs.mission_builder import check_energy
+def apply_wind(args, scenario):
+    """The scenario with the wind flags' forecast (each flag replaces one field of ``[wind]``)."""
+    changes = {k: v for k, v in (("speed_mps", getattr(args, "wind_speed", None)),
+                                 ("from_deg", getattr(args, "wind_from", None)),
+                                 ("turbulence_mps", getattr(args, "turbulence", None))) if v is not None}
+    if not changes:
+        return scenario
+    try:
+        wind = dataclasses.replace(scenario.wind, **changes)
+    except ValueError as e:
+        raise CliError(str(e).replace("wind.speed_mps", "--wind-speed").replace(
+            "wind.turbulence_mps", "--turbulence")) from None
+    return dataclasses.replace(scenario, wind=wind)
+
+
+def plan_delivery(args, scenario):
+    """The sorties that deliver the scenario's parcels (:mod:`gcs.sorties`)."""
+    from gcs.sorties import plan_sorties
+
+    def plan(sub):
+        return plan_mission(sub, args.seed, args.candidates)
+
+    return plan_sorties(scenario, plan, log=lambda t: _info(args, t))
+
+
+def sorties_table(sorties, scenario) -> tuple[str, dict]:
+    """The plan table: a block per sortie (its legs and totals), then the delivery's totals."""
+    from gcs.mission_builder import usable_energy_wh
+
+    blocks, data_sorties = [], []
+    for s in sorties:
+        table, data = plan_table(s.route, list(s.predictions), scenario)
+        mass = scenario.empty_mass_kg + s.payload_kg
+        head = (f"sortie {s.index} of {len(sorties)}: truck -> {' -> '.join(t.name for t in s.targets)}"
+                f" -> truck; parcels {s.payload_kg:.2f} kg of {scenario.payload_limit_kg:.2f} kg, "
+                f"take-off mass {mass:.2f} kg, {s.energy_wh:.2f} Wh of {usable_energy_wh(scenario):.1f} Wh "
+                f"usable")
+        blocks.append(head + "\n" + table)
+        data.update(sortie=s.index, targets=[t.name for t in s.targets], payload_kg=s.payload_kg,
+                    takeoff_mass_kg=mass, seed=s.seed, items=len(s.mission.items))
+        data_sorties.append(data)
+    if len(sorties) == 1:
+        blocks.append("one sortie: every parcel in a single pass")
+    else:
+        blocks.append(f"{len(sorties)} sorties from the truck (payload and pack do not carry every "
+                      f"parcel in one flight): land on the truck, swap the pack, load the next parcels")
+    blocks.append(f"vehicle {scenario.empty_mass_kg:.2f} kg with {scenario.battery.name} "
+                  f"({scenario.battery.mass_kg:.2f} kg, {scenario.battery.capacity_wh:.1f} Wh); "
+                  f"forecast wind: {scenario.wind.describe()}")
+    data = {"sorties": data_sorties, "scenario": scenario.name,
+            "legs": [leg for d in data_sorties for leg in d["legs"]],
+            "total_length_m": sum(d["total_length_m"] for d in data_sorties),
+            "total_time_s": sum(d["total_time_s"] for d in data_sorties),
+            "total_energy_wh": sum(d["total_energy_wh"] for d in data_sorties),
+            "total_planning_time_s": sum(d["total_planning_time_s"] for d in data_sorties),
+            "usable_energy_wh": usable_energy_wh(scenario), "payload_limit_kg": scenario.payload_limit_kg,
+            "empty_mass_kg": scenario.empty_mass_kg, "battery": scenario.battery.name,
+            "wind": dataclasses.asdict(scenario.wind)}
+    return "\n\n".join(blocks), data
+
+
+def write_sortie_missions(out: Path, sorties) -> dict[str, str]:
+    """``sortieN.waypoints`` per sortie, and ``mission.waypoints`` when there is only one."""
     from protocol.wpl import write_wpl
 
-    out = make_out_dir(Path(args.out))  # before planning: fail fast
-    scenario, route, mission, preds, seed = plan_scenario(args)
-    table, data = plan_table(route, preds, scenario.limits)
-    refusal = None
-    try:
-        check_energy(preds, scenario.limits)
-    except ValueError as e:
-        refusal = str(e)
     files = {}
-    if refusal is None:
+    for s in sorties:
+        path = out / f"sortie{s.index}.waypoints"
+        write_wpl(path, list(s.mission.items))
+        files[f"sortie{s.index}"] = str(path)
+    if len(sorties) == 1:
+        write_wpl(out / "mission.waypoints", list(sorties[0].mission.items))
         files["mission"] = str(out / "mission.waypoints")
-        write_wpl(out / "mission.waypoints", list(mission.items))
+    return files
+
+
+def cmd_plan(args) -> int:
+    import numpy as np
+
+    from gcs.mapplot import plot_map
+    from gcs.sorties import SortieError
+
+    out = make_out_dir(Path(args.out))  # before planning: fail fast
+    scenario = apply_wind(args, load_city_scenario(args.scenario, args.city_csv, args.city_mesh,
+                                                   args.scale, args.targets))
+    try:
+        sorties = plan_delivery(args, scenario)
+    except SortieError as e:
+        raise CliError(f"mission refused: {e}", EXIT_FAILED) from None
+    table, data = sorties_table(sorties, scenario)
+    files = write_sortie_missions(out, sorties)
     files["map"] = str(out / "map.png")
-    plot_map(out / "map.png", scenario.obstacles, truck_m=mission.truck_m,
-             targets=[(t.name, t.position_m) for t in scenario.targets], planned_m=mission.polyline_m,
-             title=f"{scenario.name}: planned route, {data['total_length_m']:.0f} m",
+    planned = np.vstack([s.mission.polyline_m for s in sorties])
+    plot_map(out / "map.png", scenario.obstacles, truck_m=sorties[0].mission.truck_m,
+             targets=[(t.name, t.position_m) for t in scenario.targets], planned_m=planned,
+             title=f"{scenario.name}: {len(sorties)} sortie(s), {data['total_length_m']:.0f} m",
              bounds=scenario.bounds)
-    data.update(files=files, refused=refusal, items=len(mission.items), scenario=scenario.name, seed=seed)
+    data.update(files=files, refused=None, items=sum(len(s.mission.items) for s in sorties),
+                seed=sorties[0].seed)
     if args.json:
         print(json.dumps(data, indent=2))
     else:
         print(table)
         for k, v in files.items():
             print(f"{k}: {v}")
-    if refusal is not None:
-        raise CliError(f"mission refused: {refusal}", EXIT_FAILED)
     return 0
 
 
@@ -474,22 +584,25 @@ def cmd_upload(args) -> int:
 
 
 def _plan_for_flight(args, scenario, out: Path):
-    """Plan and build, refuse over budget, write the mission file; the mission."""
-    from gcs.mission_builder import check_energy
-    from protocol.wpl import write_wpl
-
-    route, mission, preds, seed = plan_mission(scenario, args.seed, args.candidates,
-                                               log=lambda t: _info(args, t))
-    table, _ = plan_table(route, preds, scenario.limits)
+    """Plan the sorties, print their table, write their mission files; the sorties."""
+    sorties = plan_delivery(args, scenario)
+    table, _ = sorties_table(sorties, scenario)
     _info(args, table)
-    check_energy(preds, scenario.limits)
     make_out_dir(out)
-    write_wpl(out / "mission.waypoints", list(mission.items))
-    return mission
+    write_sortie_missions(out, sorties)
+    return sorties
 
 
-def _fly(args, scenario, mission, scenario_path: str, connect: str, out: Path, timeout_s: float) -> int:
-    """Connect, fly, report; shared by fly and demo."""
+def _fly(args, scenario, sorties, scenario_path: str, connect: str, out: Path, timeout_s: float) -> int:
+    """Fly the sorties in sequence (connect, [pack swap], upload, arm, fly, land), report; fly and demo.
+
+    Between sorties the vehicle is on the truck, disarmed: the crew swaps the pack
+    (``MAV_CMD_BATTERY_RESET`` to 100 % tells the vehicle's battery monitor, as
+    after a swap on ArduPilot) and loads the next parcels, then the next mission
+    is uploaded and flown. One sortie writes ``flight.tlog``, ``report.*`` and
+    ``map.png``; several write them per sortie (``sortieN_*``) plus a summary
+    ``report.json`` / ``report.txt`` with a row per sortie.
+    """
     from gcs.fly import (
         GroundStation,
         LinkConfig,
@@ -498,75 +611,112 @@ def _fly(args, scenario, mission, scenario_path: str, connect: str, out: Path, t
         fly_mission,
         write_flight_outputs,
     )
-    from gcs.report import FlightRecorder, build_report, format_report
+    from gcs.mission_builder import EnergyModel
+    from gcs.report import FlightRecorder, build_report, format_report, format_sorties, sorties_summary
     from protocol.obstacles import ObstacleSet
 
     t0 = time.monotonic()
-    rec = FlightRecorder(origin=scenario.home)
-    status = StatusPrinter()
-    tlog = out / "flight.tlog"
+    deadline = time.monotonic() + timeout_s
     make_out_dir(out)
     config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
-    with GroundStation(config, tlog) as gs:
-        v = gs.wait_vehicle()
-        _vehicle_line(args, v, connect)
-        gs.announce_scenario(_scenario_ref(scenario_path))
-        lost: VehicleError | None = None
-        try:
-            outcome = fly_mission(gs, mission, rec, status=lambda s, f=False: status(s, f),
-                                  log=lambda s: _info(args, s), flight_timeout_s=timeout_s)
-        except VehicleError as e:
-            if not rec.armed_changes:
-                raise  # nothing flew: no report to give
-            lost, outcome = e, None  # report what was seen, then the error
-        finally:
-            status.done()
-            gs.finish(rec)
-    report = build_report(rec, mission, ObstacleSet(scenario.obstacles), scenario.limits,
-                          scenario=scenario.name, log=str(tlog))
-    paths = write_flight_outputs(out, report, mission, scenario, rec)
-    if args.json:
-        files = {k: str(v) for k, v in paths.items()} | {"tlog": str(tlog)}
-        extra = {"files": files, "wall_time_s": round(time.monotonic() - t0, 2)}
-        print(json.dumps(json.loads(report.to_json()) | extra, indent=2))
+    many = len(sorties) > 1
+    energy = EnergyModel.for_scenario(scenario)
+    obstacles = ObstacleSet(scenario.obstacles)
+    reports, all_paths = [], []
+    lost: VehicleError | None = None
+    outcome = None
+    for s in sorties:
+        prefix = f"sortie{s.index}_" if many else ""
+        tlog = out / f"{prefix}flight.tlog"
+        rec = FlightRecorder(origin=scenario.home)
+        status = StatusPrinter()
+        with GroundStation(config, tlog) as gs:
+            v = gs.wait_vehicle()
+            if s.index == 1:
+                _vehicle_line(args, v, connect)
+            gs.announce_scenario(_scenario_ref(scenario_path))
+            try:
+                if s.index > 1:
+                    _info(args, f"sortie {s.index}: pack swapped on the truck, parcels "
+                          f"{' '.join(t.name for t in s.targets)} loaded ({s.payload_kg:.2f} kg)")
+                    gs.command(mavlink.MAV_CMD_BATTERY_RESET, 1.0, 100.0, what="battery reset after the swap")
+                elif many:
+                    _info(args, f"sortie 1: parcels {' '.join(t.name for t in s.targets)} loaded "
+                          f"({s.payload_kg:.2f} kg)")
+                outcome = fly_mission(gs, s.mission, rec, status=status,
+                                      log=lambda t: _info(args, t),
+                                      flight_timeout_s=max(1.0, deadline - time.monotonic()))
+            except VehicleError as e:
+                if not rec.armed_changes:
+                    raise  # nothing flew: no report to give
+                lost, outcome = e, None  # report what was seen, then the error
+            finally:
+                status.done()
+                gs.finish(rec)
+        report = build_report(rec, s.mission, obstacles, scenario.limits, energy=energy,
+                              scenario=scenario.name, log=str(tlog), sortie=s.index if many else None,
+                              wind_forecast=scenario.wind.describe())
+        paths = write_flight_outputs(out, report, s.mission, scenario, rec, prefix=prefix)
+        paths["tlog"] = tlog
+        reports.append(report)
+        all_paths.append(paths)
+        if lost is not None or outcome.interrupted or not report.success:
+            break
+    if many:
+        summary = sorties_summary(reports, len(sorties))
+        (out / "report.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+        text = format_sorties(reports, len(sorties))
+        (out / "report.txt").write_text(text + "\n", encoding="utf-8")
     else:
-        print(format_report(report))
+        summary = json.loads(reports[0].to_json())
+        text = format_report(reports[0])
+    success = (len(reports) == len(sorties) and all(r.success for r in reports))
+    if args.json:
+        files = [{k: str(v) for k, v in p.items()} for p in all_paths]
+        extra = {"files": files[0] if not many else files, "wall_time_s": round(time.monotonic() - t0, 2)}
+        print(json.dumps(summary | extra, indent=2))
+    else:
+        print(text)
         print(f"wall time {time.monotonic() - t0:.1f} s")
     if lost is not None:
-        raise CliError(f"{lost} (report of the flight so far: {paths['report_txt']})", EXIT_VEHICLE)
+        raise CliError(f"{lost} (report of the flight so far: {all_paths[-1]['report_txt']})", EXIT_VEHICLE)
     if outcome.message:
         _info(args, f"flight ended early: {outcome.message}")
     if outcome.interrupted:
         _info(args, "flight interrupted by Ctrl-C; the vehicle was sent home (RTL)")
-    return 0 if report.success and not outcome.interrupted else EXIT_FAILED
+    return 0 if success and not outcome.interrupted else EXIT_FAILED
 
 
 def cmd_fly(args) -> int:
     signing_config(args)  # a bad key fails before planning
     make_out_dir(Path(args.out))
-    scenario = load_city_scenario(args.scenario, args.city_csv, args.city_mesh, args.scale, args.targets)
-    mission = _plan_for_flight(args, scenario, Path(args.out))
-    return _fly(args, scenario, mission, args.scenario, args.connect, Path(args.out), args.flight_timeout)
+    scenario = apply_wind(args, load_city_scenario(args.scenario, args.city_csv, args.city_mesh,
+                                                   args.scale, args.targets))
+    sorties = _plan_for_flight(args, scenario, Path(args.out))
+    return _fly(args, scenario, sorties, args.scenario, args.connect, Path(args.out), args.flight_timeout)
 
 
 def cmd_demo(args) -> int:
     from gcs.demo import SitlProcess
 
     signing_config(args)  # a bad key fails before anything starts
-    scenario = load_city_scenario(args.scenario, targets=args.targets)
+    scenario = apply_wind(args, load_city_scenario(args.scenario, targets=args.targets))
     out = make_out_dir(Path(args.out))
     args.timeout = 30.0
     t0 = time.monotonic()
-    mission = _plan_for_flight(args, scenario, out)  # before starting a vehicle: fail fast
+    sorties = _plan_for_flight(args, scenario, out)  # before starting a vehicle: fail fast
     extra = ["--telemetry-wall-hz", f"{args.telemetry_hz:g}"]
     if args.signing_key is not None:
         extra += ["--signing-key", _sitl_signing_spec(args.signing_key)]
+    w = scenario.wind  # the sitl flies in the air the demo forecasts
+    extra += ["--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
+              "--turbulence", f"{w.turbulence_mps:g}"]
     sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
                        extra_args=tuple(extra))
     port = sitl.start()
     try:
         _info(args, f"sitl vehicle listening on udpin:127.0.0.1:{port} (pid {sitl.proc.pid})")
-        code = _fly(args, scenario, mission, args.scenario, f"udpout:127.0.0.1:{port}", out,
+        code = _fly(args, scenario, sorties, args.scenario, f"udpout:127.0.0.1:{port}", out,
                     args.flight_timeout)
     finally:
         rc = sitl.stop()
@@ -609,12 +759,14 @@ def _known_errors() -> tuple[tuple[type, int], ...]:
     from gcs.mission_builder import EnergyBudgetError, MissionBuildError
     from gcs.planning.funnel_rrt_star import PlanningError
     from gcs.replay import ReplayError
+    from gcs.sorties import SortieError
     from gcs.tlog import TlogError
     from protocol.scenario import ScenarioError
     from protocol.wpl import MissionFileError
 
     return (
-        (EnergyBudgetError, EXIT_FAILED), (MissionBuildError, EXIT_INPUT), (ScenarioError, EXIT_INPUT),
+        (EnergyBudgetError, EXIT_FAILED), (SortieError, EXIT_FAILED), (MissionBuildError, EXIT_INPUT),
+        (ScenarioError, EXIT_INPUT),
         (ReplayError, EXIT_INPUT), (TlogError, EXIT_INPUT), (MissionFileError, EXIT_INPUT),
         (VehicleError, EXIT_VEHICLE), (SitlError, EXIT_FAILED), (PlanningError, EXIT_FAILED),
         (OSError, EXIT_INPUT),

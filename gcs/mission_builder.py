@@ -16,35 +16,56 @@ The same item list is parsed back into legs by :func:`mission_from_items`, so
 a mission read from a file, downloaded from the vehicle or found in a tlog is
 understood exactly as the one just built.
 
-Prediction model (documented, deliberately simple), with the vehicle's own
-speeds: a path segment takes ``max(L / v_cruise, dz_up / 2.5 m/s, dz_down /
-1.5 m/s)`` (the guidance caps vertical speed on sloped segments), the takeoff
-climbs at 2.5 m/s, the landing descends at 1.5 m/s and its last 5 m at
-0.5 m/s; each balcony adds its hold time and ``stop_overhead_s`` (braking to
-a standstill, the slow final approach, accelerating again). Power is the hover power of
-the Hummingbird rotor model for the whole time, plus the potential energy of
-every climb divided by the drive efficiency. Hover power per rotor: thrust
-``T = m g / 4``, rotor speed ``w^2 = T / k_F``, shaft power ``k_M w^2 * w``;
-electrical power = 4 * shaft / efficiency + avionics. Corner slow-downs and
-drag are ignored (at 10 m/s the model's body drag is small against hover).
+Payload convention: each ``DO_GRIPPER`` release carries its parcel's mass in
+kg in param3 (empty in MAVLink's definition; ArduPilot ignores it), so the
+vehicle knows what it carries and a mission read back from the vehicle or a
+tlog predicts the same energy as the one built.
+
+Prediction model (documented, deliberately simple; the physics and its
+constants are ``protocol.airframe``'s, see docs/PHYSICS.md), with the
+vehicle's own speeds: a path segment takes ``max(L / v_cruise, dz_up / 2.5
+m/s, dz_down / 1.5 m/s)`` (the guidance caps vertical speed on sloped
+segments), the takeoff climbs at 2.5 m/s, the landing descends at 1.5 m/s and
+its last 5 m at 0.5 m/s; each balcony adds its hold time and
+``stop_overhead_s`` (braking to a standstill, the slow final approach,
+accelerating again). Power on each piece is the steady-flight power at its
+ground velocity ``v`` in the forecast wind ``w`` (air-relative ``v - w``),
+for the mass on board (airframe + pack + the parcels not yet delivered):
+thrust ``T = m g e_z + c (v - w)`` (weight and linear drag), rotor shaft
+power ``4 kM w_r^3 (2 pi / 60)`` at ``w_r^2 = |T| / (4 kF)`` plus the thrust's
+work on the air ``T . (v - w)`` (climb and parasite power, as the simulator
+integrates it), electrical load = shaft / drive efficiency + avionics, and the
+cells also give the ``I^2 R`` heat of their internal resistance at the pack's
+nominal voltage. Accelerations and corner slow-downs are ignored.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from protocol.airframe import HUMMINGBIRD
+from protocol.airframe import (
+    AVIONICS_POWER_W,
+    DRAG_N_PER_MPS,
+    DRIVE_EFFICIENCY,
+    GRAVITY_MPS2,
+    HUMMINGBIRD,
+    STOCK_PACK,
+    BatteryPack,
+    pack_current_a,
+    rotor_shaft_power_w,
+    vehicle_mass_kg,
+)
 from protocol.geodesy import GeoOrigin
 from protocol.mission_items import MissionItem
-from protocol.scenario import FlightLimits, Scenario
+from protocol.scenario import FlightLimits, Scenario, Wind
 
-G_MPS2 = 9.80665
+G_MPS2 = GRAVITY_MPS2
 FRAME = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
@@ -56,24 +77,28 @@ class EnergyBudgetError(MissionBuildError):
     """The predicted energy exceeds the battery capacity minus the reserve."""
 
 
+class PayloadError(MissionBuildError):
+    """The parcels of one flight weigh more than the vehicle can lift with its pack."""
+
+
 @dataclass(frozen=True)
 class EnergyModel:
-    """Hummingbird hover-power model.
+    """Time and energy of flying a polyline: the Hummingbird with its pack in the forecast wind.
 
-    Rotor constants and mass are the shared airframe's (``protocol.airframe``);
-    drive efficiency and avionics power match the simulator's battery model
-    (sitl/battery.py), copied, not imported: the GCS must not depend on the
-    vehicle's code.
+    The airframe, drive and drag constants are the shared ones
+    (``protocol.airframe``, calibrated against the published endurance); the
+    pack and the wind come from the scenario (:meth:`for_scenario`).
     """
 
-    mass_kg: float = HUMMINGBIRD.mass_kg
-    thrust_coeff_n_per_rpm2: float = HUMMINGBIRD.k_force_n_per_rpm2
-    """k_F: rotor thrust = k_F * w^2, w in rpm."""
-    moment_coeff_nm_per_rpm2: float = HUMMINGBIRD.k_moment_nm_per_rpm2
-    """k_M: rotor drag torque = k_M * w^2."""
-    drive_efficiency: float = 0.70
+    empty_mass_kg: float = vehicle_mass_kg(STOCK_PACK)
+    """Airframe + pack, no parcel."""
+    pack: BatteryPack = STOCK_PACK
+    wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Forecast steady wind, ENU (turbulence averages out of the mean power)."""
+    drag_n_per_mps: float = DRAG_N_PER_MPS
+    drive_efficiency: float = DRIVE_EFFICIENCY
     """Shaft power / electrical power (motor and ESC)."""
-    avionics_power_w: float = 5.0
+    avionics_power_w: float = AVIONICS_POWER_W
     climb_speed_mps: float = 2.5
     """Vertical speed limit climbing: NAV_TAKEOFF and sloped path segments (WP_CLIMB_MPS)."""
     descent_speed_mps: float = 1.5
@@ -85,34 +110,59 @@ class EnergyModel:
     stop_overhead_s: float = 8.0
     """Extra time of a stop at a balcony over flying through it (measured on the SITL)."""
 
-    def hover_power_w(self) -> float:
-        thrust_n = self.mass_kg * G_MPS2 / 4.0
-        w2_rpm2 = thrust_n / self.thrust_coeff_n_per_rpm2
-        omega_radps = math.sqrt(w2_rpm2) * 2.0 * math.pi / 60.0
-        shaft_w = self.moment_coeff_nm_per_rpm2 * w2_rpm2 * omega_radps
-        return 4.0 * shaft_w / self.drive_efficiency + self.avionics_power_w
+    @classmethod
+    def for_scenario(cls, scenario: Scenario, wind: Wind | None = None) -> EnergyModel:
+        """The scenario's pack and forecast wind (``wind`` overrides the scenario's)."""
+        w = scenario.wind if wind is None else wind
+        return cls(empty_mass_kg=scenario.empty_mass_kg, pack=scenario.battery,
+                   wind_mps=tuple(float(v) for v in w.velocity_mps))
 
-    def segment_time_s(self, a_m, b_m, kind: str, cruise_speed_mps: float) -> float:
-        """Time of one straight segment: ``kind`` is "takeoff", "land" or "path"."""
+    def power_w(self, mass_kg: float, velocity_mps=(0.0, 0.0, 0.0)) -> float:
+        """Power drawn from the cells in steady flight at ground velocity ``velocity_mps``."""
+        air = np.asarray(velocity_mps, float) - np.asarray(self.wind_mps, float)
+        thrust = np.array([0.0, 0.0, mass_kg * G_MPS2]) + self.drag_n_per_mps * air
+        shaft = max(0.0, rotor_shaft_power_w(float(np.linalg.norm(thrust)), HUMMINGBIRD)
+                    + float(thrust @ air))
+        load = shaft / self.drive_efficiency + self.avionics_power_w
+        i = pack_current_a(load, self.pack.nominal_voltage_v, self.pack.internal_resistance_ohm)
+        return load + i * i * self.pack.internal_resistance_ohm
+
+    def hover_power_w(self, mass_kg: float | None = None) -> float:
+        """Power drawn hovering (in the forecast wind) at ``mass_kg`` (default: no parcel)."""
+        return self.power_w(self.empty_mass_kg if mass_kg is None else mass_kg)
+
+    def _pieces(self, a_m, b_m, kind: str, cruise_speed_mps: float) -> list[tuple[float, np.ndarray]]:
+        """(duration s, ground velocity) of the steady pieces one segment is flown in."""
         d = np.asarray(b_m, float) - np.asarray(a_m, float)
         if kind == "takeoff":
-            return abs(float(d[2])) / self.climb_speed_mps
+            t = abs(float(d[2])) / self.climb_speed_mps
+            return [(t, np.array([0.0, 0.0, math.copysign(self.climb_speed_mps, d[2])]))]
         if kind == "land":
             h = abs(float(d[2]))
             slow = min(h, self.land_slow_height_m)
-            return (h - slow) / self.land_speed_mps + slow / self.land_final_speed_mps
-        return max(float(np.linalg.norm(d)) / cruise_speed_mps, float(d[2]) / self.climb_speed_mps,
-                   -float(d[2]) / self.descent_speed_mps)
+            return [((h - slow) / self.land_speed_mps, np.array([0.0, 0.0, -self.land_speed_mps])),
+                    (slow / self.land_final_speed_mps, np.array([0.0, 0.0, -self.land_final_speed_mps]))]
+        length = float(np.linalg.norm(d))
+        t = max(length / cruise_speed_mps, float(d[2]) / self.climb_speed_mps,
+                -float(d[2]) / self.descent_speed_mps)
+        return [(t, d / t if t > 0 else np.zeros(3))]
+
+    def segment_time_s(self, a_m, b_m, kind: str, cruise_speed_mps: float) -> float:
+        """Time of one straight segment: ``kind`` is "takeoff", "land" or "path"."""
+        return sum(t for t, _ in self._pieces(a_m, b_m, kind, cruise_speed_mps))
 
     def predict(self, polyline_m: np.ndarray, kinds: Sequence[str], cruise_speed_mps: float,
-                hold_s: float = 0.0) -> tuple[float, float]:
-        """(time_s, energy_wh) to fly a polyline (segment kinds as above) and hold at its end."""
+                hold_s: float = 0.0, payload_kg: float = 0.0) -> tuple[float, float]:
+        """(time_s, energy_wh) to fly a polyline (segment kinds as above) carrying ``payload_kg``
+        and hold at its end."""
+        m = self.empty_mass_kg + payload_kg
         t = hold_s
-        climb_j = 0.0
+        e_j = self.power_w(m) * hold_s
         for a, b, kind in zip(polyline_m[:-1], polyline_m[1:], kinds, strict=True):
-            t += self.segment_time_s(a, b, kind, cruise_speed_mps)
-            climb_j += self.mass_kg * G_MPS2 * max(0.0, float(b[2] - a[2])) / self.drive_efficiency
-        return t, (self.hover_power_w() * t + climb_j) / 3600.0
+            for dt, v in self._pieces(a, b, kind, cruise_speed_mps):
+                t += dt
+                e_j += self.power_w(m, v) * dt
+        return t, e_j / 3600.0
 
 
 @dataclass(frozen=True)
@@ -123,7 +173,8 @@ class MissionConfig:
     """Hover at each balcony before the release."""
     balcony_acceptance_m: float = 0.5
     gripper_id: int = 1
-    energy: EnergyModel = field(default_factory=EnergyModel)
+    energy: EnergyModel | None = None
+    """None: the scenario's pack and forecast wind (:meth:`EnergyModel.for_scenario`)."""
 
 
 class LegLike(Protocol):
@@ -156,6 +207,8 @@ class MissionLeg:
     balcony_seq: int | None
     gripper_seq: int | None
     hold_s: float
+    parcel_kg: float = 0.0
+    """The parcel released at the end of a delivery leg (its DO_GRIPPER param3)."""
 
     @property
     def is_delivery(self) -> bool:
@@ -172,6 +225,8 @@ class LegPrediction:
     length_m: float
     time_s: float
     energy_wh: float
+    payload_kg: float = 0.0
+    """Parcels on board during the leg."""
 
 
 @dataclass(frozen=True)
@@ -191,13 +246,21 @@ class Mission:
         pts = [self.legs[0].polyline_m[:1]] + [leg.polyline_m[1:] for leg in self.legs]
         return np.vstack(pts)
 
+    @property
+    def payload_kg(self) -> float:
+        """Parcels on board at takeoff: every release's declared mass."""
+        return sum(leg.parcel_kg for leg in self.legs)
+
     def predict(self, limits: FlightLimits, energy: EnergyModel | None = None) -> list[LegPrediction]:
+        """Per leg: the parcels still on board fly it (each release lightens the legs after it)."""
         energy = energy or EnergyModel()
         out = []
+        on_board = self.payload_kg
         for leg in self.legs:
             hold = leg.hold_s + (energy.stop_overhead_s if leg.is_delivery else 0.0)
-            t, e = energy.predict(leg.polyline_m, leg.kinds, limits.cruise_speed_mps, hold)
-            out.append(LegPrediction(leg.name, leg.length_m, t, e))
+            t, e = energy.predict(leg.polyline_m, leg.kinds, limits.cruise_speed_mps, hold, on_board)
+            out.append(LegPrediction(leg.name, leg.length_m, t, e, on_board))
+            on_board = max(0.0, on_board - leg.parcel_kg)
         return out
 
 
@@ -208,19 +271,30 @@ def polyline_length_m(p: np.ndarray) -> float:
     return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
 
 
-def usable_energy_wh(limits: FlightLimits) -> float:
-    return limits.battery_capacity_wh * (1.0 - limits.battery_reserve_pct / 100.0)
+def usable_energy_wh(scenario: Scenario) -> float:
+    """The pack's nominal energy above the reserve (nominal voltage: conservative by a few %)."""
+    return scenario.battery.capacity_wh * (1.0 - scenario.limits.battery_reserve_pct / 100.0)
 
 
-def check_energy(predictions: Sequence[LegPrediction], limits: FlightLimits) -> None:
+def check_energy(predictions: Sequence[LegPrediction], scenario: Scenario) -> None:
     """Refuse a mission whose predicted energy exceeds the battery minus the reserve."""
     total = sum(p.energy_wh for p in predictions)
-    usable = usable_energy_wh(limits)
+    usable = usable_energy_wh(scenario)
     if total > usable:
         raise EnergyBudgetError(
             f"predicted energy {total:.1f} Wh exceeds the usable battery {usable:.1f} Wh "
-            f"({limits.battery_capacity_wh:g} Wh minus {limits.battery_reserve_pct:g} % reserve) "
-            f"by {total - usable:.1f} Wh")
+            f"({scenario.battery.capacity_wh:.1f} Wh {scenario.battery.name} minus "
+            f"{scenario.limits.battery_reserve_pct:g} % reserve) by {total - usable:.1f} Wh")
+
+
+def check_payload(mission: Mission, scenario: Scenario) -> None:
+    """Refuse a flight whose parcels are over the payload limit with the scenario's pack."""
+    limit = scenario.payload_limit_kg
+    if mission.payload_kg > limit + 1e-9:
+        raise PayloadError(
+            f"parcels {' '.join(leg.name.split('->')[-1] for leg in mission.delivery_legs)} weigh "
+            f"{mission.payload_kg:.3f} kg together, over the payload limit {limit:.3f} kg of the "
+            f"{scenario.empty_mass_kg:.3f} kg vehicle with {scenario.battery.name}")
 
 
 # --------------------------------------------------------------------------
@@ -291,9 +365,11 @@ def build_items(scenario: Scenario, route: RouteLike, config: MissionConfig | No
             items.append(_nav(len(items), mavlink.MAV_CMD_NAV_WAYPOINT, origin, p))
         items.append(_nav(len(items), mavlink.MAV_CMD_NAV_WAYPOINT, origin, goal,
                           p1=config.hold_s, p2=config.balcony_acceptance_m))
+        parcel = next(t.parcel_kg for t in scenario.targets
+                      if np.linalg.norm(goal - np.asarray(t.position_m, float)) < 1e-3)
         items.append(MissionItem(seq=len(items), command=mavlink.MAV_CMD_DO_GRIPPER, frame=FRAME,
                                  param1=float(config.gripper_id),
-                                 param2=float(mavlink.GRIPPER_ACTION_RELEASE)))
+                                 param2=float(mavlink.GRIPPER_ACTION_RELEASE), param3=_f32(parcel)))
         delivered += 1
     if items[-1].command != mavlink.MAV_CMD_NAV_LAND:
         raise MissionBuildError("route has no leg back to the truck")
@@ -308,9 +384,10 @@ def build_mission(scenario: Scenario, route: RouteLike, config: MissionConfig | 
     # Leg names come from the items (as for a downloaded or logged mission), so a live
     # report and a replayed one name legs the same way.
     mission = mission_from_items(items, scenario.home, target_names=_target_names(scenario))
-    predictions = mission.predict(scenario.limits, config.energy)
+    predictions = mission.predict(scenario.limits, config.energy or EnergyModel.for_scenario(scenario))
     if check_budget:
-        check_energy(predictions, scenario.limits)
+        check_payload(mission, scenario)
+        check_energy(predictions, scenario)
     return mission, predictions
 
 
@@ -359,7 +436,8 @@ def mission_from_items(items: Sequence[MissionItem], origin: GeoOrigin,
                 polyline_m=np.array(pts), kinds=tuple(kinds), target_m=target,
                 balcony_seq=last_nav_seq if is_gripper else None,
                 gripper_seq=it.seq if is_gripper else None,
-                hold_s=hold_s if is_gripper else 0.0))
+                hold_s=hold_s if is_gripper else 0.0,
+                parcel_kg=max(0.0, float(it.param3)) if is_gripper else 0.0))
             pts = [pts[-1]]
             kinds = []
             first = it.seq + 1

@@ -13,12 +13,14 @@ paced by the log's timestamps divided by X, so another ground station
 
 from __future__ import annotations
 
+import re
 import socket
 import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from gcs.mission_builder import EnergyModel
 from gcs.report import DeliveryReport, FlightRecorder, build_report
 from gcs.tlog import TlogReadResult, read_tlog
 from missions import MISSIONS_DIR
@@ -74,8 +76,11 @@ def replay_log(path: str | Path, scenario_path: str | Path | None = None) -> Rep
         raise ReplayError(f"{path}: no complete mission upload in the log "
                           f"({log.summary()}); cannot rebuild the planned route")
     where = f"{path}: {log.summary()}"
+    sortie = re.match(r"sortie(\d+)_", Path(path).name)  # gcs fly/demo name each sortie's log so
     report = build_report(rec, mission, ObstacleSet(scenario.obstacles), scenario.limits,
-                          scenario=scenario.name, log=where)
+                          energy=EnergyModel.for_scenario(scenario), scenario=scenario.name, log=where,
+                          sortie=int(sortie.group(1)) if sortie else None,
+                          wind_forecast=scenario.wind.describe())
     return Replay(log, rec, mission, scenario, report)
 
 

@@ -11,7 +11,9 @@ STATUSTEXT, mode/armed (HEARTBEAT) and landed state (EXTENDED_SYS_STATE).
 
 Figures and how they are measured:
 
-* a leg starts when the previous one ends (leg 1 when the vehicle lifts off)
+* a leg starts when the previous one ends (leg 1 when the vehicle lifts off:
+  the last track sample at rest before it first moves 0.3 m from where it was
+  when it armed, so the wait on the pad before arming is not flight time)
   and ends when the vehicle reports its last item reached (MISSION_ITEM_REACHED
   of the DO_GRIPPER / NAV_LAND, or MISSION_CURRENT moving past it); the return
   leg ends at touchdown (EXTENDED_SYS_STATE on ground after flight);
@@ -26,6 +28,8 @@ Figures and how they are measured:
   spacing). A collision is a run of samples closer than the vehicle radius,
   or a vehicle STATUSTEXT that reports a crash (the simulator detects contact
   at its physics rate);
+* the wind flown is the mean of the vehicle's own estimate (WIND, the
+  ardupilotmega message ArduPilot sends) while airborne;
 * a parcel is delivered when the vehicle reports the leg's DO_GRIPPER reached
   (or a STATUSTEXT "Parcel N released") while within ``delivery_tolerance_m`` of
   the balcony.
@@ -100,6 +104,8 @@ class FlightRecorder:
     vehicle_sysid: int | None = None
     scenario_path: str | None = None
     mission_acks: list[tuple[float, int]] = field(default_factory=list)
+    wind: list[tuple[float, float, float]] = field(default_factory=list)
+    """(t_s, east m/s, north m/s): the vehicle's wind estimate (WIND) while airborne."""
     messages: int = 0
     _items: tuple[MissionItem, ...] | None = None
     _transfers: dict[int, tuple[int, dict[int, MissionItem]]] = field(default_factory=dict)
@@ -209,6 +215,11 @@ class FlightRecorder:
             elif (m.landed_state == mavlink.MAV_LANDED_STATE_ON_GROUND and self.airborne_seen
                   and self.touchdown_t_s is None):
                 self.touchdown_t_s = self._t_s
+        elif t == "WIND":
+            if self.airborne_seen and self.touchdown_t_s is None and math.isfinite(m.speed):
+                # WIND.direction: where the wind comes from, degrees (ArduPilot's convention).
+                a = math.radians(m.direction)
+                self.wind.append((self._t_s, -m.speed * math.sin(a), -m.speed * math.cos(a)))
         elif t == "SYS_STATUS":
             self.prearm_ok = bool(m.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_PREARM_CHECK)
         elif t == "MISSION_ACK":
@@ -271,6 +282,8 @@ class LegReport:
     release_error_m: float | None
     """Distance from the balcony when the parcel was released."""
     completed: bool
+    payload_kg: float = 0.0
+    """Parcels on board during the leg."""
 
 
 @dataclass(frozen=True)
@@ -302,6 +315,15 @@ class DeliveryReport:
     """The vehicle's STATUSTEXTs of severity WARNING or worse (failsafes, refusals, crashes)."""
     log: str | None = None
     """Where the log came from and whether it was whole (replay)."""
+    sortie: int | None = None
+    """Which sortie from the truck this flight was (1-based)."""
+    predicted_time_s: float | None = None
+    predicted_energy_wh: float | None = None
+    payload_kg: float = 0.0
+    """Parcels on board at takeoff (the mission's declared masses)."""
+    wind_forecast: str | None = None
+    wind_flown: str | None = None
+    """Mean of the vehicle's wind estimate while airborne."""
 
     @property
     def success(self) -> bool:
@@ -362,24 +384,47 @@ def _energy_at(rec: FlightRecorder, t_s: float) -> float | None:
     return best
 
 
+def _arming_t_s(rec: FlightRecorder) -> float | None:
+    """When the vehicle armed: its "Arming motors" STATUSTEXT (sent at once), else the HEARTBEAT."""
+    said = next((t for t, src, _sev, s in rec.statustext
+                 if src != rec.gcs_sysid and s.startswith("Arming motors")), None)
+    armed_t = next((t for t, a in rec.armed_changes if a), None)
+    known = [t for t in (said, armed_t) if t is not None]
+    return min(known) if known else None
+
+
 def _liftoff_t_s(rec: FlightRecorder, times: np.ndarray, pos: np.ndarray, moved_m: float = 0.3
                  ) -> float | None:
-    """When the flight began: the last sample at rest before the vehicle first moved ``moved_m``.
+    """When the flight began: the last sample at rest before the vehicle first moved ``moved_m``
+    from where it was when it armed.
 
-    Not the armed time: HEARTBEAT comes at 1 Hz of wall time, which is many
-    simulated seconds when the simulation runs faster than real time.
+    Measured from the arming position, not the first sample: before its
+    estimate converges the vehicle's reported position wanders on the pad. Not
+    the armed time itself: the climb starts a little after it.
     """
-    armed_t = next((t for t, a in rec.armed_changes if a), None)
+    armed_t = _arming_t_s(rec)
     if len(times):
-        moved = np.nonzero(np.linalg.norm(pos - pos[0], axis=1) > moved_m)[0]
+        i0 = 0
+        if armed_t is not None:
+            at = np.nonzero(times <= armed_t + 1e-9)[0]
+            i0 = int(at[-1]) if len(at) else 0
+        moved = np.nonzero(np.linalg.norm(pos[i0:] - pos[i0], axis=1) > moved_m)[0]
         if len(moved):
-            return float(times[max(0, moved[0] - 1)])
+            return float(times[i0 + max(0, moved[0] - 1)])
     return armed_t
+
+
+def wind_text(east_mps: float, north_mps: float) -> str:
+    """A wind vector as a forecast says it: speed and the direction it blows from."""
+    speed = math.hypot(east_mps, north_mps)
+    from_deg = math.degrees(math.atan2(-east_mps, -north_mps)) % 360.0
+    return f"{speed:.1f} m/s from {from_deg:03.0f} deg"
 
 
 def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: FlightLimits | None = None,
                  config: ReportConfig | None = None, energy: EnergyModel | None = None,
-                 scenario: str | None = None, log: str | None = None) -> DeliveryReport:
+                 scenario: str | None = None, log: str | None = None, sortie: int | None = None,
+                 wind_forecast: str | None = None) -> DeliveryReport:
     """The delivery report of a flight (see the module docstring for every figure).
 
     ``obstacles`` is a :class:`protocol.obstacles.ObstacleSet` of the buildings
@@ -444,7 +489,7 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
             predicted_time_s=pred.time_s, flown_time_s=flown_t, predicted_energy_wh=pred.energy_wh,
             energy_used_wh=used, max_cross_track_m=xt, min_clearance_m=clr,
             delivery=leg.is_delivery, delivered=delivered, release_error_m=release_err,
-            completed=completed))
+            completed=completed, payload_kg=pred.payload_kg))
         leg_start = end_t if end_t is not None else None
 
     collisions, notes = _collisions(rec, pos, times, clear_samples, limits)
@@ -473,7 +518,11 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
         modes=tuple(COPTER_MODE_NAMES.get(m, str(m)) for m in rec.modes_seen),
         vehicle_warnings=tuple(f"t={t:.1f} s {s}" for t, src, sev, s in rec.statustext
                                if src != rec.gcs_sysid and sev <= mavlink.MAV_SEVERITY_WARNING),
-        log=log)
+        log=log, sortie=sortie, predicted_time_s=sum(p.time_s for p in predictions),
+        predicted_energy_wh=sum(p.energy_wh for p in predictions), payload_kg=mission.payload_kg,
+        wind_forecast=wind_forecast,
+        wind_flown=(wind_text(float(np.mean([w[1] for w in rec.wind])),
+                              float(np.mean([w[2] for w in rec.wind]))) if rec.wind else None))
 
 
 def _collisions(rec, pos, times, clear_samples, limits) -> tuple[int, list[str]]:
@@ -503,7 +552,10 @@ def _f(v, fmt: str, none: str = "-") -> str:
 def format_report(r: DeliveryReport) -> str:
     head = (f"{'leg':<14} {'plan m':>8} {'flown m':>8} {'pred s':>7} {'flown s':>8} "
             f"{'pred Wh':>7} {'used Wh':>7} {'xtrack m':>8} {'clear m':>7}  parcel")
-    lines = [f"Delivery report{(' - ' + r.scenario) if r.scenario else ''}", head, "-" * len(head)]
+    title = f"Delivery report{(' - ' + r.scenario) if r.scenario else ''}"
+    if r.sortie is not None:
+        title += f", sortie {r.sortie}"
+    lines = [title, head, "-" * len(head)]
     for leg in r.legs:
         if leg.delivery:
             parcel = (f"delivered ({leg.release_error_m:.2f} m)" if leg.delivered
@@ -529,6 +581,15 @@ def format_report(r: DeliveryReport) -> str:
                  f"energy used {_f(r.energy_used_wh, '.2f')} Wh, battery left "
                  f"{_f(r.battery_remaining_pct, 'd')} %; {r.track_samples} track samples "
                  f"{_f(r.track_spacing_median_m, '.1f')} m apart (median)")
+    if r.predicted_energy_wh is not None:
+        err = (f" ({100 * (r.energy_used_wh / r.predicted_energy_wh - 1):+.1f} %)"
+               if r.energy_used_wh is not None and r.predicted_energy_wh > 0 else "")
+        lines.append(f"predicted {r.predicted_time_s:.0f} s, {r.predicted_energy_wh:.2f} Wh; used "
+                     f"{_f(r.energy_used_wh, '.2f')} Wh{err}; parcels on board at takeoff "
+                     f"{r.payload_kg:.2f} kg")
+    if r.wind_forecast is not None or r.wind_flown is not None:
+        lines.append(f"wind: forecast {r.wind_forecast or '-'}; flown {r.wind_flown or '-'} "
+                     "(the vehicle's estimate, mean while airborne)")
     lines.append("modes: " + (" -> ".join(r.modes) if r.modes else "-")
                  + ("" if r.mission_completed else "; the mission was NOT completed in AUTO"))
     for w in r.vehicle_warnings:
@@ -536,4 +597,72 @@ def format_report(r: DeliveryReport) -> str:
     if r.log:
         lines.append(f"log: {r.log}")
     lines.append("RESULT: " + ("all deliveries done" if r.success else "DELIVERY FAILED"))
+    return "\n".join(lines)
+
+
+# --------------------------------------------------------------------------
+# Several sorties
+
+
+def _pct(used: float | None, predicted: float | None) -> float | None:
+    if used is None or not predicted:
+        return None
+    return 100.0 * (used / predicted - 1.0)
+
+
+def sortie_row(r: DeliveryReport) -> dict:
+    """One sortie's figures: predicted against flown time and energy, parcels, battery left."""
+    flown_t = r.flight_time_s
+    return {"sortie": r.sortie, "targets": [leg.name.split("->")[-1] for leg in r.legs if leg.delivery],
+            "payload_kg": r.payload_kg, "predicted_time_s": r.predicted_time_s, "flown_time_s": flown_t,
+            "time_error_pct": _pct(flown_t, r.predicted_time_s),
+            "predicted_energy_wh": r.predicted_energy_wh, "energy_used_wh": r.energy_used_wh,
+            "energy_error_pct": _pct(r.energy_used_wh, r.predicted_energy_wh),
+            "battery_remaining_pct": r.battery_remaining_pct, "parcels_planned": r.parcels_planned,
+            "parcels_delivered": r.parcels_delivered, "landed": r.landed, "success": r.success,
+            "wind_flown": r.wind_flown}
+
+
+def sorties_summary(reports: list[DeliveryReport], planned: int) -> dict:
+    """The whole delivery over its sorties (a row each, and every sortie's report)."""
+    return _clean({
+        "scenario": reports[0].scenario if reports else None,
+        "sorties_planned": planned, "sorties_flown": len(reports),
+        "parcels_planned": sum(r.parcels_planned for r in reports),
+        "parcels_delivered": sum(r.parcels_delivered for r in reports),
+        "collisions": sum(r.collisions for r in reports),
+        "landed": all(r.landed for r in reports) and bool(reports),
+        "mission_completed": all(r.mission_completed for r in reports) and len(reports) == planned,
+        "success": len(reports) == planned and all(r.success for r in reports),
+        "wind_forecast": reports[0].wind_forecast if reports else None,
+        "rows": [sortie_row(r) for r in reports],
+        "reports": [r.to_dict() for r in reports],
+    })
+
+
+def format_sorties(reports: list[DeliveryReport], planned: int) -> str:
+    """A row per sortie, then each sortie's report (a row per leg)."""
+    head = (f"{'sortie':<7} {'parcels':<16} {'kg':>5} {'pred s':>7} {'flown s':>8} {'err %':>6} "
+            f"{'pred Wh':>7} {'used Wh':>7} {'err %':>6} {'batt %':>6}  result")
+    lines = [f"Delivery in {planned} sorties from the truck" + (f" - {reports[0].scenario}"
+                                                                 if reports and reports[0].scenario else ""),
+             head, "-" * len(head)]
+    for r in reports:
+        row = sortie_row(r)
+        lines.append(
+            f"{r.sortie!s:<7} {' '.join(row['targets']):<16} {r.payload_kg:5.2f} "
+            f"{_f(r.predicted_time_s, '7.0f')} {_f(r.flight_time_s, '8.0f', '       -')} "
+            f"{_f(row['time_error_pct'], '+6.1f', '     -')} {_f(r.predicted_energy_wh, '7.2f')} "
+            f"{_f(r.energy_used_wh, '7.2f', '      -')} {_f(row['energy_error_pct'], '+6.1f', '     -')} "
+            f"{_f(r.battery_remaining_pct, '6d', '     -')}  "
+            f"{r.parcels_delivered}/{r.parcels_planned} {'landed' if r.landed else 'NOT landed'}")
+    lines.append("-" * len(head))
+    ok = len(reports) == planned and all(r.success for r in reports)
+    lines.append(f"parcels delivered: {sum(r.parcels_delivered for r in reports)} of "
+                 f"{sum(r.parcels_planned for r in reports)} in {len(reports)} of {planned} sorties")
+    for r in reports:
+        lines.append("")
+        lines.append(format_report(r))
+    lines.append("")
+    lines.append("RESULT: " + ("all deliveries done" if ok else "DELIVERY FAILED"))
     return "\n".join(lines)

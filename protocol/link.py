@@ -459,7 +459,11 @@ class MavLink:
 
     def _read_datagram(self) -> bytes:
         try:
-            data = self._conn.recv()  # mavudp.recv also records the peer for replies
+            # mavudp.recv also records the peer for replies, in the set send() iterates:
+            # under the send lock, so a new peer (a second ground station) cannot change
+            # the set while a reply goes out (the socket is non-blocking: this is brief).
+            with self._lock:
+                data = self._conn.recv()
         except OSError as e:
             if e.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED, errno.EMSGSIZE):
                 return b""

@@ -19,6 +19,14 @@ from typing import Any
 
 import numpy as np
 
+from protocol.airframe import (
+    DEFAULT_PARCEL_KG,
+    MAX_TAKEOFF_MASS_KG,
+    STOCK_PACK,
+    BatteryPack,
+    payload_limit_kg,
+    vehicle_mass_kg,
+)
 from protocol.geodesy import GeoOrigin
 
 
@@ -61,10 +69,54 @@ Obstacle = Box | OrientedBox | MeshObstacle
 
 @dataclass(frozen=True)
 class Target:
-    """A delivery point (a balcony), in ENU metres."""
+    """A delivery point (a balcony), in ENU metres, and the parcel for it."""
 
     name: str
     position_m: tuple[float, float, float]
+    parcel_kg: float = DEFAULT_PARCEL_KG
+
+
+@dataclass(frozen=True)
+class Wind:
+    """Steady wind plus turbulence: the forecast the GCS plans with and the air the sitl flies in.
+
+    ``from_deg`` is where the wind blows from, clockwise from north (as METAR
+    and forecasts give it). Turbulence is a seeded random gust field (``sitl.wind``)
+    with standard deviation ``turbulence_mps`` per horizontal axis (0.7 of it
+    vertically) and correlation length ``turbulence_length_m``.
+    """
+
+    speed_mps: float = 0.0
+    from_deg: float = 0.0
+    turbulence_mps: float = 0.0
+    turbulence_length_m: float = 200.0
+    seed: int = 0
+
+    def __post_init__(self):
+        for name in ("speed_mps", "turbulence_mps"):
+            v = getattr(self, name)
+            if not (math.isfinite(v) and 0 <= v <= 30):
+                raise ValueError(f"wind.{name} = {v!r}: must be within [0, 30] m/s")
+        if not math.isfinite(self.from_deg):
+            raise ValueError(f"wind.from_deg = {self.from_deg!r}: must be finite")
+        if not (math.isfinite(self.turbulence_length_m) and self.turbulence_length_m > 0):
+            raise ValueError(f"wind.turbulence_length_m = {self.turbulence_length_m!r}: must be positive")
+        if not (isinstance(self.seed, int) and self.seed >= 0):
+            raise ValueError(f"wind.seed = {self.seed!r}: must be an integer >= 0")
+
+    @property
+    def velocity_mps(self) -> np.ndarray:
+        """The steady wind as an ENU velocity (the air moves away from ``from_deg``)."""
+        a = math.radians(self.from_deg)
+        return np.array([-self.speed_mps * math.sin(a), -self.speed_mps * math.cos(a), 0.0])
+
+    def describe(self) -> str:
+        if self.speed_mps == 0 and self.turbulence_mps == 0:
+            return "still air"
+        text = f"{self.speed_mps:.1f} m/s from {self.from_deg % 360:03.0f} deg"
+        if self.turbulence_mps > 0:
+            text += f", turbulence {self.turbulence_mps:.1f} m/s rms"
+        return text
 
 
 @dataclass(frozen=True)
@@ -111,8 +163,8 @@ class FlightLimits:
     cruise_speed_mps: float = 10.0
     takeoff_altitude_m: float = 10.0
     """Climb above the truck before the first planned leg."""
-    battery_capacity_wh: float = 45.0
     battery_reserve_pct: float = 20.0
+    """Charge every flight lands with (the vehicle returns when it reaches it)."""
 
 
 @dataclass(frozen=True)
@@ -125,6 +177,18 @@ class Scenario:
     bounds: Bounds
     limits: FlightLimits = field(default_factory=FlightLimits)
     source: str = "<memory>"
+    battery: BatteryPack = STOCK_PACK
+    """The pack each flight starts with (swapped for a full one between sorties)."""
+    wind: Wind = field(default_factory=Wind)
+
+    @property
+    def empty_mass_kg(self) -> float:
+        """The vehicle with its pack and no parcel."""
+        return vehicle_mass_kg(self.battery)
+
+    @property
+    def payload_limit_kg(self) -> float:
+        return payload_limit_kg(self.battery)
 
     @property
     def all_obstacles(self) -> tuple[Obstacle, ...]:
@@ -216,6 +280,8 @@ class _Reader:
 
 
 _LIMIT_FIELDS = {f for f in FlightLimits.__dataclass_fields__}
+_BATTERY_FIELDS = {"name", "cells", "capacity_mah", "mass_kg", "internal_resistance_ohm"}
+_WIND_FIELDS = {"speed_mps", "from_deg", "turbulence_mps", "turbulence_length_m", "seed"}
 
 
 def load_scenario(path: str | Path) -> Scenario:
@@ -241,7 +307,8 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
 
     r = _Reader(src)
     base_dir = base_dir or Path(".")
-    r.no_unknown(data, {"name", "home", "truck", "targets", "city", "limits"}, "")
+    r.no_unknown(data, {"name", "home", "truck", "targets", "city", "limits", "battery", "parcels",
+                        "wind"}, "")
     name = r.string(data, "name", "")
 
     home_t = r.table(data, "home", "")
@@ -313,7 +380,9 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
     if extend:
         obstacles = [extend_to_ground(o) for o in obstacles]
 
-    limits_t = r.table(data, "limits", "", required=False)
+    limits_t = dict(r.table(data, "limits", "", required=False))
+    battery = _battery(r, data, limits_t)
+    wind = _wind(r, data)
     r.no_unknown(limits_t, _LIMIT_FIELDS, "limits.")
     defaults = FlightLimits()
     limits = FlightLimits(**{
@@ -330,6 +399,12 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
         elif v <= 0:
             raise _fail(src, f"limits.{k}", v, "must be positive")
 
+    parcels_t = r.table(data, "parcels", "", required=False)
+    r.no_unknown(parcels_t, {"default_kg"}, "parcels.")
+    default_parcel = r.number(parcels_t, "default_kg", "parcels.", DEFAULT_PARCEL_KG)
+    payload_max = payload_limit_kg(battery)
+    if not default_parcel > 0:
+        raise _fail(src, "parcels.default_kg", default_parcel, "must be positive")
     if "targets" not in data:
         raise ScenarioError(f"{src}: targets: missing")
     raw_targets = data["targets"]
@@ -340,12 +415,73 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
         p = f"targets[{i}]."
         if not isinstance(t, dict):
             raise _fail(src, f"targets[{i}]", t, "must be a table")
-        r.no_unknown(t, {"name", "position_m"}, p)
-        targets.append(Target(r.string(t, "name", p, f"G{i + 1}"), r.vector(t, "position_m", p)))
+        r.no_unknown(t, {"name", "position_m", "parcel_kg"}, p)
+        parcel = r.number(t, "parcel_kg", p, default_parcel)
+        if parcel <= 0:
+            raise _fail(src, f"{p}parcel_kg", parcel, "must be positive")
+        if parcel > payload_max:
+            raise _fail(src, f"{p}parcel_kg" if "parcel_kg" in t else "parcels.default_kg", parcel,
+                        f"over the payload limit {payload_max:.3f} kg (maximum take-off mass "
+                        f"{MAX_TAKEOFF_MASS_KG:.2f} kg, vehicle with its pack "
+                        f"{vehicle_mass_kg(battery):.3f} kg)")
+        targets.append(Target(r.string(t, "name", p, f"G{i + 1}"), r.vector(t, "position_m", p), parcel))
 
-    scenario = Scenario(name, home, truck, tuple(targets), tuple(obstacles), bounds, limits, src)
+    scenario = Scenario(name, home, truck, tuple(targets), tuple(obstacles), bounds, limits, src,
+                        battery=battery, wind=wind)
     _check_points(scenario)
     return scenario
+
+
+def _battery(r: _Reader, data: dict, limits_t: dict) -> BatteryPack:
+    """The ``[battery]`` pack (default the stock pack); ``limits.battery_capacity_wh`` is shorthand
+    for a pack of the stock pack's chemistry and specific energy scaled to that capacity."""
+    src = r.src
+    bt = r.table(data, "battery", "", required=False)
+    r.no_unknown(bt, _BATTERY_FIELDS, "battery.")
+    legacy = limits_t.pop("battery_capacity_wh", None)
+    if legacy is not None and bt:
+        raise _fail(src, "limits.battery_capacity_wh", legacy, "give the pack in [battery] only")
+    if legacy is not None:
+        wh = r.number({"battery_capacity_wh": legacy}, "battery_capacity_wh", "limits.")
+        if wh <= 0:
+            raise _fail(src, "limits.battery_capacity_wh", wh, "must be positive")
+        scale = wh / STOCK_PACK.capacity_wh
+        pack = BatteryPack(name=f"3S LiPo {wh:g} Wh", capacity_mah=STOCK_PACK.capacity_mah * scale,
+                           mass_kg=STOCK_PACK.mass_kg * scale,
+                           internal_resistance_ohm=STOCK_PACK.internal_resistance_ohm / scale)
+    else:
+        s = STOCK_PACK
+        cells = r.number(bt, "cells", "battery.", float(s.cells))
+        if cells != int(cells) or not 1 <= cells <= 12:
+            raise _fail(src, "battery.cells", cells, "must be an integer within [1, 12]")
+        values = {k: r.number(bt, k, "battery.", getattr(s, k))
+                  for k in ("capacity_mah", "mass_kg", "internal_resistance_ohm")}
+        for k, v in values.items():
+            if v < 0 or (v == 0 and k != "internal_resistance_ohm"):
+                raise _fail(src, f"battery.{k}", v, "must be positive")
+        pack = BatteryPack(name=r.string(bt, "name", "battery.", s.name if not bt else "pack"),
+                           cells=int(cells), **values)
+    if payload_limit_kg(pack) <= 0:
+        field_name = "limits.battery_capacity_wh" if legacy is not None else "battery.mass_kg"
+        raise _fail(src, field_name, legacy if legacy is not None else pack.mass_kg,
+                    f"the vehicle with this {pack.mass_kg:.3f} kg pack weighs "
+                    f"{vehicle_mass_kg(pack):.3f} kg, not under the maximum take-off mass "
+                    f"{MAX_TAKEOFF_MASS_KG:.2f} kg: it cannot lift off with a parcel")
+    return pack
+
+
+def _wind(r: _Reader, data: dict) -> Wind:
+    wt = r.table(data, "wind", "", required=False)
+    r.no_unknown(wt, _WIND_FIELDS, "wind.")
+    d = Wind()
+    values = {k: r.number(wt, k, "wind.", float(getattr(d, k))) for k in _WIND_FIELDS}
+    seed = values.pop("seed")
+    if seed != int(seed) or seed < 0:
+        raise _fail(r.src, "wind.seed", seed, "must be an integer >= 0")
+    try:
+        return Wind(seed=int(seed), **values)
+    except ValueError as e:
+        raise ScenarioError(f"{r.src}: {e}") from None
 
 
 def _array_of_tables(r: _Reader, data: dict, key: str, prefix: str) -> list[dict]:

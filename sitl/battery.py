@@ -20,6 +20,15 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from protocol.airframe import (
+    AVIONICS_POWER_W,
+    DRIVE_EFFICIENCY,
+    GRAVITY_MPS2,
+    STOCK_PACK,
+    BatteryPack,
+    rotor_shaft_power_w,
+)
+
 # Typical LiPo open-circuit voltage per cell vs state of charge (0..1).
 _SOC = (0.0, 0.05, 0.10, 0.20, 0.30, 0.40, 0.50, 0.60, 0.70, 0.80, 0.90, 1.0)
 _OCV_CELL_V = (3.27, 3.61, 3.69, 3.73, 3.77, 3.79, 3.82, 3.87, 3.92, 3.97, 4.06, 4.20)
@@ -37,15 +46,23 @@ def cell_ocv_v(soc: float) -> float:
 
 @dataclass(frozen=True)
 class BatteryParams:
-    capacity_wh: float = 45.0
-    cells: int = 3
-    nominal_cell_v: float = 3.7
-    internal_resistance_ohm: float = 0.06
+    """The pack (default the Hummingbird's stock 3S 2100 mAh) and the drive it feeds
+    (efficiency and avionics from ``protocol.airframe``, where they are calibrated)."""
+
+    capacity_wh: float = STOCK_PACK.capacity_wh
+    cells: int = STOCK_PACK.cells
+    nominal_cell_v: float = STOCK_PACK.nominal_cell_v
+    internal_resistance_ohm: float = STOCK_PACK.internal_resistance_ohm
     """Whole pack, series."""
-    motor_efficiency: float = 0.70
-    """Shaft power / electrical power of motor and ESC together (an assumption)."""
-    avionics_w: float = 5.0
+    motor_efficiency: float = DRIVE_EFFICIENCY
+    """Shaft power / electrical power of motor and ESC together."""
+    avionics_w: float = AVIONICS_POWER_W
     """Autopilot, radio, GPS: drawn whenever the battery is connected."""
+
+    @classmethod
+    def from_pack(cls, pack: BatteryPack) -> BatteryParams:
+        return cls(capacity_wh=pack.capacity_wh, cells=pack.cells, nominal_cell_v=pack.nominal_cell_v,
+                   internal_resistance_ohm=pack.internal_resistance_ohm)
 
     def __post_init__(self):
         if not self.capacity_wh > 0:
@@ -79,14 +96,16 @@ class BatteryState:
 class Battery:
     """Integrates the electrical load; call :meth:`update` with rotor shaft energy."""
 
-    def __init__(self, params: BatteryParams | None = None):
+    def __init__(self, params: BatteryParams | None = None, remaining_pct: float = 100.0):
         self.params = params or BatteryParams()
-        self._charge_used_c = 0.0
+        if not 0 <= remaining_pct <= 100:
+            raise ValueError(f"Battery remaining_pct = {remaining_pct!r}: must be within [0, 100]")
+        self._charge_used_c = (1.0 - remaining_pct / 100.0) * self.params.capacity_c
         self._energy_used_j = 0.0
         self._load_energy_j = 0.0
         self._current_a = 0.0
         self._power_w = 0.0
-        self._voltage_v = self.params.cells * cell_ocv_v(1.0)
+        self._voltage_v = self.params.cells * cell_ocv_v(self.soc)
 
     @property
     def soc(self) -> float:
@@ -123,3 +142,23 @@ class Battery:
             load_energy_j=self._load_energy_j,
             power_w=self._power_w,
         )
+
+
+def hover_endurance_s(mass_kg: float, params: BatteryParams | None = None, dt_s: float = 1.0) -> float:
+    """Time a full pack keeps a vehicle of ``mass_kg`` hovering (to 0 % charge).
+
+    The Table I rotors at hover thrust (``protocol.airframe.rotor_shaft_power_w``),
+    drained through this module's pack model: the figure calibrated against
+    AscTec's published endurance (docs/PHYSICS.md).
+    """
+    bat = Battery(params)
+    capacity_mah = bat.params.capacity_c / 3.6
+    shaft_w = rotor_shaft_power_w(mass_kg * GRAVITY_MPS2)
+    t = 0.0
+    while True:
+        before = bat.state().consumed_mah
+        bat.update(shaft_w * dt_s, dt_s)
+        after = bat.state().consumed_mah
+        if after >= capacity_mah:
+            return t + dt_s * (capacity_mah - before) / (after - before)  # the last step, in part
+        t += dt_s

@@ -27,6 +27,13 @@ Figures (truth from the simulation; the vehicle only sees its estimate):
 * estimator position error: |estimate - truth| over the flight (RMS, max);
 * parcels released and whether the flight ended disarmed on the truck pad.
 
+The reference route is the study's single pass, which the real Hummingbird
+cannot fly (five parcels are over its payload, the route over its stock
+pack). To keep the figures comparable as the planner changes, the bench
+flies it with :func:`bench_vehicle`: the stock pack's mass but 60 Wh, and
+massless parcels; a performance benchmark, not a delivery (``gcs demo`` flies
+the honest sorties).
+
 A run that crashed or did not end on the truck is marked INVALID; medians
 are over valid runs only. Prints each run and the medians, or with
 ``--json`` one JSON object. Exit status 1 when no run is valid.
@@ -50,6 +57,7 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from missions import MANHATTAN, MISSIONS_DIR
+from protocol.airframe import STOCK_PACK
 from protocol.command import send_command
 from protocol.geodesy import GeoOrigin
 from protocol.link import GCS_HEARTBEAT, MavLink
@@ -71,6 +79,20 @@ _LOCATED_NAV = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAN
 
 
 # -- the short route ----------------------------------------------------------
+
+BENCH_PACK_WH = 60.0
+
+
+def bench_vehicle(scenario: Scenario) -> Scenario:
+    """The scenario with the benchmark's vehicle: a 60 Wh pack at the stock pack's mass, no parcel mass."""
+    from dataclasses import replace
+
+    scale = BENCH_PACK_WH / STOCK_PACK.capacity_wh
+    pack = replace(STOCK_PACK, name="bench pack (60 Wh at the stock mass)",
+                   capacity_mah=STOCK_PACK.capacity_mah * scale)
+    targets = tuple(replace(t, parcel_kg=0.0) for t in scenario.targets)
+    return replace(scenario, battery=pack, targets=targets)
+
 
 def route(scenario: Scenario) -> list[np.ndarray]:
     """Short route: truck, over the truck at cruise height, the corner, the delivery point (ENU m)."""
@@ -359,7 +381,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.runs < 1:
         p.error("--runs must be >= 1")
-    scenario = load_scenario(args.scenario)
+    scenario = bench_vehicle(load_scenario(args.scenario))
     items, name = load_items(args, scenario)
     try:
         lines = PlannedLines.from_items(items, scenario.home)

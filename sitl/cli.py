@@ -3,6 +3,13 @@
     sitl SCENARIO.toml [--listen udpin:127.0.0.1:14550] [--speedup N|max] [--seed S]
                        [--signing-key FILE|env|env:VAR] [--sysid 1] [--duration S]
                        [--telemetry-wall-hz 25] [--quiet]
+                       [--wind-speed MPS] [--wind-from DEG] [--turbulence MPS]
+                       [--turbulence-length M] [--wind-seed N]
+
+The air is the scenario's ``[wind]``; each wind flag replaces one of its
+fields (steady speed, the direction it blows from, rms gust per horizontal
+axis, gust correlation length, the turbulence's own seed, independent of the
+sensor ``--seed``), so a campaign can fly one scenario in many winds.
     sitl bench [--json] ...                     (see sitl/bench.py)
 
 Stdout contract (parsed by ``gcs demo`` and the tests): once the socket is
@@ -72,6 +79,22 @@ def _sysid(text: str) -> int:
     return v
 
 
+def _number(minimum: float | None, positive: bool = False):
+    def parse(text: str) -> float:
+        import math
+
+        try:
+            v = float(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+        if not math.isfinite(v) or (minimum is not None and v < minimum) or (positive and v <= 0):
+            need = "> 0" if positive else (f">= {minimum:g}" if minimum is not None else "finite")
+            raise argparse.ArgumentTypeError(f"{text!r}: must be {need}")
+        return v
+
+    return parse
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sitl", description="Simulated Hummingbird autopilot over MAVLink 2.")
     p.add_argument("scenario", help="scenario TOML file (e.g. missions/manhattan.toml), or 'bench'")
@@ -89,7 +112,27 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--telemetry-wall-hz", type=float, default=25.0,
                    help="most messages per stream per wall second")
     p.add_argument("--quiet", action="store_true", help="print only the listening line")
+    w = p.add_argument_group("wind (default: the scenario's [wind])")
+    w.add_argument("--wind-speed", type=_number(0.0), metavar="MPS", help="steady wind speed, m/s")
+    w.add_argument("--wind-from", type=_number(None), metavar="DEG",
+                   help="direction the wind blows from, degrees clockwise from north")
+    w.add_argument("--turbulence", type=_number(0.0), metavar="MPS",
+                   help="turbulence: rms gust per horizontal axis, m/s (0.7 of it vertically)")
+    w.add_argument("--turbulence-length", type=_number(None, positive=True), metavar="M",
+                   help="gust correlation length, m")
+    w.add_argument("--wind-seed", type=_seed, metavar="N", help="turbulence seed (integer >= 0)")
     return p
+
+
+def wind_from_args(args, scenario):
+    """The scenario's wind with the command line's overrides (ValueError names a bad value)."""
+    import dataclasses
+
+    changes = {k: v for k, v in (("speed_mps", args.wind_speed), ("from_deg", args.wind_from),
+                                 ("turbulence_mps", args.turbulence),
+                                 ("turbulence_length_m", args.turbulence_length),
+                                 ("seed", args.wind_seed)) if v is not None}
+    return dataclasses.replace(scenario.wind, **changes)
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -120,11 +163,21 @@ def main(argv: list[str] | None = None) -> int:
             return 2
         signing = SigningConfig(key)
 
+    try:
+        wind = wind_from_args(args, scenario)
+    except ValueError as e:
+        text = str(e)
+        for field, flag in (("wind.speed_mps", "--wind-speed"), ("wind.turbulence_mps", "--turbulence"),
+                            ("wind.turbulence_length_m", "--turbulence-length")):
+            text = text.replace(field, flag)
+        print(f"sitl: {text}", file=sys.stderr)
+        return 2
+
     from sitl.process import ProcessConfig, SitlProcess, Vehicle, VehicleConfig, print_log
 
     host, port = args.listen
     vehicle = Vehicle(scenario, VehicleConfig(seed=args.seed, system_id=args.sysid,
-                                              telemetry_wall_cap_hz=args.telemetry_wall_hz))
+                                              telemetry_wall_cap_hz=args.telemetry_wall_hz, wind=wind))
     try:
         proc = SitlProcess(vehicle, ProcessConfig(host=host, port=port, speedup=args.speedup, signing=signing,
                                                   duration_s=args.duration,
@@ -139,6 +192,11 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, _stop)
     signal.signal(signal.SIGTERM, _stop)
     print(f"listening on udpin:{host}:{proc.port}", flush=True)
+    if not args.quiet:
+        print(f"[t=     0.00s] SIM: air: {wind.describe()}"
+              + (f", gust length {wind.turbulence_length_m:g} m, seed {wind.seed}"
+                 if wind.turbulence_mps > 0 else "")
+              + f"; vehicle {vehicle.sim.mass_kg:.3f} kg with {scenario.battery.name}", flush=True)
     try:
         proc.run()
     except Exception as e:  # a bug: say so, non-zero exit

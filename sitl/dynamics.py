@@ -6,8 +6,8 @@ Multiple Micro UAV Testbed" (IEEE RAM 2010):
 * (1)-(2) rotor force and moment ``F_i = kF * w_i**2``, ``M_i = kM * w_i**2``
   with ``w_i`` in rpm;
 * (3) first-order motor lag ``dw_i/dt = (w_cmd_i - w_i) / motor_tau_s``;
-* (4) Newton: ``m dv/dt = R @ [0, 0, sum F_i] - drag_n_per_mps * v - m g e_z``
-  (linear aerodynamic drag in the world frame);
+* (4) Newton: ``m dv/dt = R @ [0, 0, sum F_i] - drag_n_per_mps * (v - v_wind) - m g e_z``
+  (linear aerodynamic drag on the air-relative velocity, in the world frame);
 * (5) Euler: ``I dOmega/dt = M - Omega x (I Omega)`` with
   ``M = [L (F2 - F4), L (F3 - F1), M1 - M2 + M3 - M4]``;
 * (6) the plus-configuration mixing that relates the four ``w_i**2`` to
@@ -35,7 +35,22 @@ motor as first order with gain ``k_m = 20 s^-1`` (50 ms); the project brief
 asks for ~20 ms. The value is a parameter; the controller is tested to fly
 with both (tests/sim/test_control.py).
 
-Not modelled: rotor gyroscopic torque, blade flapping, ground effect, wind.
+Mass and wind are inputs of the kernel, not constants: ``P[P_MASS]`` is the
+flying mass now (airframe + pack + parcels on board, ``protocol.airframe``)
+and ``P[P_WIND:P_WIND + 3]`` the air's velocity at the vehicle (ENU, m/s,
+steady wind plus turbulence, ``sitl.wind``); the simulation writes both as
+parcels drop and the air moves.
+
+Rotor shaft power (``IX_MECH_ENERGY``) is ``sum kM w_i**2 * Omega_i`` (the
+static rotor's induced and profile power, Table I) plus the thrust's work on
+the air-relative motion ``T . (v - v_wind)``: the first-order momentum-theory
+terms for climbing (``m g v_z``) and for pushing the body through the air
+(parasite power ``drag * airspeed**2``); descending gives some back. The
+constants are calibrated against AscTec's published hover endurance
+(docs/PHYSICS.md).
+
+Not modelled: rotor gyroscopic torque, blade flapping, ground effect,
+translational lift, the parcel's own drag and inertia.
 
 The hot path is :func:`rk4_step`, a numba kernel on a flat float64 state
 (layout in ``IX_*``); :class:`HummingbirdParams` is the typed boundary.
@@ -49,7 +64,7 @@ from dataclasses import dataclass
 import numpy as np
 from numba import njit
 
-from protocol.airframe import Airframe
+from protocol.airframe import DRAG_N_PER_MPS, Airframe
 
 RPM_TO_RADPS = 2.0 * math.pi / 60.0
 
@@ -65,7 +80,8 @@ STATE_SIZE = 18
 # Flat parameter layout (float64[PARAM_SIZE]), see HummingbirdParams.as_array.
 P_MASS, P_ARM, P_KF, P_KM, P_IXX, P_IYY, P_IZZ = 0, 1, 2, 3, 4, 5, 6
 P_RPM_MIN, P_RPM_MAX, P_TAU, P_DRAG, P_G = 7, 8, 9, 10, 11
-PARAM_SIZE = 12
+P_WIND = 12  # 12:15 air velocity at the vehicle, ENU m/s (an input that changes every step)
+PARAM_SIZE = 15
 
 
 @dataclass(frozen=True)
@@ -74,9 +90,8 @@ class HummingbirdParams(Airframe):
     (``protocol.airframe``) plus what only the simulation knows."""
 
     motor_tau_s: float = 0.02
-    drag_n_per_mps: float = 0.05
-    """Linear aerodynamic drag coefficient: 0.5 N at 10 m/s (about a 6 degree
-    cruise tilt); an assumption, the study gives no value."""
+    drag_n_per_mps: float = DRAG_N_PER_MPS
+    """Linear aerodynamic drag on the air-relative velocity (``protocol.airframe``)."""
 
     def __post_init__(self):
         super().__post_init__()
@@ -91,7 +106,7 @@ class HummingbirdParams(Airframe):
             self.mass_kg, self.arm_length_m, self.k_force_n_per_rpm2, self.k_moment_nm_per_rpm2,
             self.inertia_xx_kgm2, self.inertia_yy_kgm2, self.inertia_zz_kgm2,
             self.rotor_min_rpm, self.rotor_max_rpm, self.motor_tau_s, self.drag_n_per_mps,
-            self.gravity_mps2,
+            self.gravity_mps2, 0.0, 0.0, 0.0,
         ])
 
 
@@ -150,12 +165,15 @@ def derivative(x, w_cmd, P, dx):
     bzy = 2.0 * (qy * qz - qw * qx)
     bzz = 1.0 - 2.0 * (qx * qx + qy * qy)
     drag = P[P_DRAG]
+    ax = x[3] - P[P_WIND]
+    ay = x[4] - P[P_WIND + 1]
+    az = x[5] - P[P_WIND + 2]
     dx[0] = x[3]
     dx[1] = x[4]
     dx[2] = x[5]
-    dx[3] = (thrust * bzx - drag * x[3]) / m
-    dx[4] = (thrust * bzy - drag * x[4]) / m
-    dx[5] = (thrust * bzz - drag * x[5]) / m - P[P_G]
+    dx[3] = (thrust * bzx - drag * ax) / m
+    dx[4] = (thrust * bzy - drag * ay) / m
+    dx[5] = (thrust * bzz - drag * az) / m - P[P_G]
     p = x[10]
     q = x[11]
     r = x[12]
@@ -173,8 +191,10 @@ def derivative(x, w_cmd, P, dx):
     inv_tau = 1.0 / P[P_TAU]
     for i in range(4):
         dx[13 + i] = (w_cmd[i] - x[13 + i]) * inv_tau
-    # Shaft power M_i * Omega_i = kM w^2 * w * 2pi/60 (rotor speeds are >= 0).
-    dx[17] = km * (s1 * abs(w1) + s2 * abs(w2) + s3 * abs(w3) + s4 * abs(w4)) * (2.0 * np.pi / 60.0)
+    # Shaft power M_i * Omega_i = kM w^2 * w * 2pi/60 (rotor speeds are >= 0), plus the
+    # thrust's work on the air-relative motion (climb and parasite power).
+    static = km * (s1 * abs(w1) + s2 * abs(w2) + s3 * abs(w3) + s4 * abs(w4)) * (2.0 * np.pi / 60.0)
+    dx[17] = max(0.0, static + thrust * (bzx * ax + bzy * ay + bzz * az))
 
 
 @njit(cache=True)
@@ -223,10 +243,10 @@ def specific_force_body(x, P, out):
     qx = x[7]
     qy = x[8]
     qz = x[9]
-    # Drag in the world frame, rotated into the body by R^T.
-    fx = -d * x[3]
-    fy = -d * x[4]
-    fz = -d * x[5]
+    # Drag on the air-relative velocity in the world frame, rotated into the body by R^T.
+    fx = -d * (x[3] - P[P_WIND])
+    fy = -d * (x[4] - P[P_WIND + 1])
+    fz = -d * (x[5] - P[P_WIND + 2])
     out[0] = ((1 - 2 * (qy * qy + qz * qz)) * fx + 2 * (qx * qy + qw * qz) * fy
               + 2 * (qx * qz - qw * qy) * fz) / m
     out[1] = (2 * (qx * qy - qw * qz) * fx + (1 - 2 * (qx * qx + qz * qz)) * fy
@@ -275,11 +295,30 @@ class Dynamics:
     def step(self, rotor_cmd_rpm: np.ndarray) -> None:
         rk4_step(self.x, rotor_cmd_rpm, self.p, self.dt_s, self.work)
 
+    @property
+    def mass_kg(self) -> float:
+        return float(self.p[P_MASS])
+
+    @mass_kg.setter
+    def mass_kg(self, value: float) -> None:
+        if not (math.isfinite(value) and value > 0):
+            raise ValueError(f"Dynamics mass_kg = {value!r}: must be positive")
+        self.p[P_MASS] = value
+
+    @property
+    def wind_mps(self) -> np.ndarray:
+        return self.p[P_WIND:P_WIND + 3].copy()
+
+    @wind_mps.setter
+    def wind_mps(self, value) -> None:
+        self.p[P_WIND:P_WIND + 3] = value
+
     def total_energy_j(self) -> float:
         """Kinetic (translation + rotation) plus potential energy; rotors excluded."""
         x, pr = self.x, self.params
+        m = self.mass_kg
         v2 = float(x[3] ** 2 + x[4] ** 2 + x[5] ** 2)
         w = x[IX_RATE:IX_RATE + 3]
         rot = 0.5 * (pr.inertia_xx_kgm2 * w[0] ** 2 + pr.inertia_yy_kgm2 * w[1] ** 2
                      + pr.inertia_zz_kgm2 * w[2] ** 2)
-        return 0.5 * pr.mass_kg * v2 + rot + pr.mass_kg * pr.gravity_mps2 * float(x[2])
+        return 0.5 * m * v2 + rot + m * pr.gravity_mps2 * float(x[2])

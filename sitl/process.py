@@ -30,15 +30,17 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.commander import Commander, CommanderConfig, Motors
-from autopilot.control import Controller
+from autopilot.control import I_THRUST_N, AirframeParams, Controller
 from autopilot.estimator import Estimator
 from autopilot.guidance import Guidance
 from autopilot.messages import GpsSample
-from autopilot.mission import BreadcrumbTrail, ExecutorConfig, MissionExecutor, ReturnMap
+from autopilot.mission import BreadcrumbTrail, ExecutorConfig, MissionExecutor, ParcelReleased, ReturnMap
 from autopilot.node import BatteryReading, NodeConfig, Snapshot, VehicleNode, gain_param_specs
 from autopilot.params import VEHICLE_PARAMS, ParamError, ParamStore
+from autopilot.wind_estimator import WindEstimator
+from protocol.airframe import DEFAULT_PARCEL_KG, vehicle_mass_kg
 from protocol.link import MavLink, SigningConfig
-from protocol.scenario import Scenario
+from protocol.scenario import Scenario, Wind
 from sitl.clock import PacedClock
 from sitl.simulation import Simulation, feed_estimator
 
@@ -57,6 +59,11 @@ class VehicleConfig:
     telemetry_wall_cap_hz: float = 25.0
     commander: CommanderConfig | None = None
     """None: from the scenario's limits (battery reserve) and defaults."""
+    wind: Wind | None = None
+    """The air flown in (None: the scenario's ``[wind]``)."""
+
+PARCEL_MATCH_M = 2.0
+"""A release within this of a scenario balcony drops that balcony's parcel."""
 
 
 class Vehicle:
@@ -66,9 +73,11 @@ class Vehicle:
         self.cfg = cfg = cfg or VehicleConfig()
         self.scenario = scenario
         lim = scenario.limits
-        self.sim = Simulation(scenario, seed=cfg.seed)
+        self.sim = Simulation(scenario, seed=cfg.seed, wind=cfg.wind)
         self.estimator = Estimator(origin=scenario.home)
-        self.controller = Controller()
+        # The autopilot is configured with its airframe and pack; the mission tells it the payload.
+        self._empty_mass_kg = vehicle_mass_kg(scenario.battery)
+        self.controller = Controller(airframe=AirframeParams(mass_kg=self._empty_mass_kg))
         self.guidance = Guidance()
         truck = np.array(scenario.truck.position_m, dtype=float)
         half = (scenario.truck.pad_size_m[0] / 2, scenario.truck.pad_size_m[1] / 2)
@@ -83,6 +92,9 @@ class Vehicle:
         self.node = VehicleNode(self.commander, self.params, scenario.home,
                                 NodeConfig(system_id=cfg.system_id,
                                            telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz))
+        self.node.on_battery_reset = self.sim.swap_battery  # the crew fitted a pack at that charge
+        self._was_armed = False
+        self.wind_estimator = WindEstimator()
         self._idle_rpm = np.full(4, self.controller.airframe.rotor_min_rpm)
         self._off = np.zeros(4)
         self._rpm = np.zeros(4)
@@ -150,6 +162,14 @@ class Vehicle:
             crash = sim.crash
             out = self.commander.update(sim.t_s, wall_s, est, self.sim.battery.state().remaining_pct,
                                         crash is not None, crash.describe() if crash is not None else "")
+            armed = self.commander.armed
+            if armed and not self._was_armed and sim.landed:
+                self._load_parcels()
+            self._was_armed = armed
+            for n in out.notices:
+                if type(n) is ParcelReleased:
+                    sim.release_parcel()
+                    self.controller.mass_kg = max(self._empty_mass_kg, self.controller.mass_kg - n.mass_kg)
             if out.motors == Motors.FLY and self._motors != Motors.FLY:
                 self.controller.reset()
                 self.guidance.reset()
@@ -159,6 +179,9 @@ class Vehicle:
             if out.notices:
                 self.outbox += self.node.notices(out.notices)
         sp = self._setpoint
+        if k % CONTROL_EVERY_STEPS == 0 and self._motors == Motors.FLY and not sim.landed:
+            self.wind_estimator.update(CONTROL_EVERY_STEPS * sim.dt_s, est.velocity_mps, est.quaternion,
+                                       float(self.controller.info[I_THRUST_N]))
         if self._motors == Motors.FLY and sp is not None:
             # The controller's array-level update (no per-step conversions or message objects).
             self._cmd = self.controller.update_arrays(
@@ -178,6 +201,23 @@ class Vehicle:
             self.est_err_sq_sum += float(d @ d)
             self.est_err_n += 1
 
+    def _load_parcels(self) -> None:
+        """Armed on the pad: the crew has loaded the parcels of the stored mission.
+
+        What they weigh is the world's truth (the scenario's parcel for the balcony
+        each release is at); what the controller assumes is what the mission declares.
+        """
+        truth = []
+        for _, pos, declared in self.executor.releases():
+            mass = declared or DEFAULT_PARCEL_KG
+            if pos is not None:
+                near = min(self.scenario.targets, key=lambda t: float(np.linalg.norm(pos - t.position_m)))
+                if float(np.linalg.norm(pos - near.position_m)) <= PARCEL_MATCH_M:
+                    mass = near.parcel_kg
+            truth.append(mass)
+        self.sim.load_parcels(truth)
+        self.controller.mass_kg = self._empty_mass_kg + self.executor.declared_payload_kg()
+
     def snapshot(self, est=None) -> Snapshot:
         b = self.sim.battery.state()
         est = est if est is not None else self.estimator.estimate()
@@ -186,7 +226,7 @@ class Vehicle:
         return Snapshot(self.sim.t_s, est, self._last_gps,
                         BatteryReading(b.voltage_v, b.current_a, b.remaining_pct, b.consumed_mah,
                                        b.energy_used_j),
-                        throttle_pct)
+                        throttle_pct, self.wind_estimator.speed_and_from_deg())
 
     def handle(self, msg, wall_s: float) -> None:
         self.outbox += self.node.handle(msg, self.sim.t_s, wall_s)

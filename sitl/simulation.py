@@ -41,11 +41,14 @@ from autopilot.messages import (
     Setpoint,
 )
 from missions import MANHATTAN
-from protocol.scenario import Scenario
+from protocol.airframe import vehicle_mass_kg
+from protocol.scenario import Scenario, Wind
 from sitl.battery import Battery, BatteryParams, BatteryState
 from sitl.dynamics import (
     IX_MECH_ENERGY,
     P_G,
+    P_MASS,
+    P_WIND,
     STATE_SIZE,
     HummingbirdParams,
     gravity_reaction_body,
@@ -54,6 +57,7 @@ from sitl.dynamics import (
     specific_force_body,
 )
 from sitl.state import VehicleState
+from sitl.wind import WindField
 from sitl.world import (
     CONTACT_BUILDING_CANDIDATE,
     CONTACT_HARD_LANDING,
@@ -70,6 +74,8 @@ from sitl.world import (
 DT_S = 0.002
 BATTERY_EVERY_STEPS = 10
 """The battery integrates every 20 ms; rotor energy is exact per step regardless."""
+WIND_EVERY_STEPS = 10
+"""The gusts move every 20 ms (their correlation time is tens of seconds)."""
 
 MODE_FLYING, MODE_LANDED, MODE_CRASHED = 0, 1, 2
 EV_NONE, EV_TOUCHDOWN, EV_LIFTOFF, EV_CRASH, EV_CANDIDATE = 0, 1, 2, 3, 4
@@ -137,9 +143,13 @@ class Simulation:
                  battery: BatteryParams | None = None,
                  world: WorldParams | None = None,
                  sensors: object | None | bool = True,
-                 start_position_m=None, start_yaw_rad: float = 0.0, dt_s: float = DT_S):
+                 start_position_m=None, start_yaw_rad: float = 0.0, dt_s: float = DT_S,
+                 wind: Wind | None = None):
         """Start landed on the truck pad (or at ``start_position_m``, flying if above the surface).
 
+        The vehicle weighs the airframe plus the scenario's pack (``params`` given:
+        its ``mass_kg`` as is) and carries no parcel until :meth:`load_parcels`.
+        The air is ``wind`` (default the scenario's ``[wind]``).
         ``sensors``: True builds ``sitl.sensors.SensorSuite(seed=seed)``; False
         disables sensing (truth-only tests); an object with ``sample(state, t_s)``
         is used as given.
@@ -148,11 +158,15 @@ class Simulation:
             raise ValueError(f"Simulation dt_s = {dt_s!r}: must be positive")
         self.scenario = scenario
         self.seed = seed
-        self.params = params or HummingbirdParams()
+        self.params = params or HummingbirdParams(mass_kg=vehicle_mass_kg(scenario.battery))
         self._p = self.params.as_array()
         self.dt_s = float(dt_s)
         self.world = World(scenario, world)
-        self.battery = Battery(battery or BatteryParams(capacity_wh=scenario.limits.battery_capacity_wh))
+        self._battery_params = battery or BatteryParams.from_pack(scenario.battery)
+        self.battery = Battery(self._battery_params)
+        self._parcels_kg: list[float] = []
+        self.wind = WindField(scenario.wind if wind is None else wind)
+        self._p[P_WIND:P_WIND + 3] = self.wind.velocity_mps
         start = scenario.truck.position_m if start_position_m is None else tuple(map(float, start_position_m))
         if len(start) != 3 or not all(math.isfinite(v) for v in start):
             raise ValueError(f"Simulation start_position_m = {start_position_m!r}: need 3 finite numbers")
@@ -210,6 +224,8 @@ class Simulation:
             self._event(ev, idx, speed)
         if self._k - self._battery_k >= BATTERY_EVERY_STEPS:
             self._drain_battery()
+        if self._k % WIND_EVERY_STEPS == 0 and self.wind.turbulent:
+            self._p[P_WIND:P_WIND + 3] = self.wind.update(WIND_EVERY_STEPS * self.dt_s, self.x[3:6])
         if self.sensors is not None:
             self.samples = self.sensors.sample(self._live, self._k * self.dt_s)
 
@@ -244,6 +260,40 @@ class Simulation:
         self._sf[:] = 0.0
         gravity_reaction_body(self.x, self.params.gravity_mps2, self._sf)
         self._events.append(event)
+
+    # ----- what the crew and the gripper change -----------------------------------------
+    def load_parcels(self, masses_kg) -> None:
+        """The crew loads parcels (delivery order) for the next flight; the mass adds up."""
+        self._parcels_kg = [float(m) for m in masses_kg]
+        self._set_mass()
+
+    def release_parcel(self) -> float:
+        """The gripper opens: the next parcel leaves the vehicle; its mass (0 when empty)."""
+        m = self._parcels_kg.pop(0) if self._parcels_kg else 0.0
+        self._set_mass()
+        return m
+
+    def swap_battery(self, remaining_pct: float = 100.0) -> None:
+        """A pack of the same kind charged to ``remaining_pct`` replaces the one in the vehicle."""
+        self._drain_battery()  # the old pack's account is closed up to now
+        self.battery = Battery(self._battery_params, remaining_pct)
+
+    @property
+    def payload_kg(self) -> float:
+        return sum(self._parcels_kg)
+
+    @property
+    def mass_kg(self) -> float:
+        """Flying mass now: airframe + pack + parcels on board."""
+        return float(self._p[P_MASS])
+
+    @property
+    def wind_mps(self) -> np.ndarray:
+        """The air's velocity at the vehicle now (ENU)."""
+        return self._p[P_WIND:P_WIND + 3].copy()
+
+    def _set_mass(self) -> None:
+        self._p[P_MASS] = self.params.mass_kg + self.payload_kg
 
     def _drain_battery(self) -> None:
         e = float(self.x[IX_MECH_ENERGY])

@@ -119,7 +119,19 @@ BAD = [
     (("limits",), {"cruise_speed_mps": -1.0}, "limits.cruise_speed_mps", "positive"),
     (("limits",), {"speed": 3.0}, "limits.speed", "unknown field"),
     (("targets",), [], "targets", "non-empty"),
-    (("wind",), 3, "wind", "unknown field"),
+    (("weather",), 3, "weather", "unknown field"),
+    (("wind",), 3, "wind", "must be a table"),
+    (("wind",), {"speed_mps": -2.0}, "wind.speed_mps", "[0, 30]"),
+    (("wind",), {"gusts": 2.0}, "wind.gusts", "unknown field"),
+    (("wind",), {"seed": 1.5}, "wind.seed", "integer"),
+    (("targets", 0, "parcel_kg"), 0.25, "targets[0].parcel_kg", "over the payload limit 0.200 kg"),
+    (("targets", 0, "parcel_kg"), -0.1, "targets[0].parcel_kg", "positive"),
+    (("parcels",), {"default_kg": 0.3}, "parcels.default_kg", "payload limit"),
+    (("parcels",), {"default_kg": 0.0}, "parcels.default_kg", "positive"),
+    (("battery",), {"mass_kg": 0.45, "capacity_mah": 5400.0}, "battery.mass_kg", "cannot lift off"),
+    (("battery",), {"cells": 2.5}, "battery.cells", "integer"),
+    (("battery",), {"capacity_mah": 0.0}, "battery.capacity_mah", "positive"),
+    (("limits",), {"battery_capacity_wh": 60.0}, "limits.battery_capacity_wh", "cannot lift off"),
 ]
 
 
@@ -149,3 +161,26 @@ def test_minimal_scenario_loads_and_reference_is_not_mutated(tmp_path):
     s = load_scenario(_write(tmp_path, d))
     assert d == before
     assert s.limits.safety_margin_m == 5.0 and s.truck.pad.max_m[2] == pytest.approx(2.0)
+
+
+def test_battery_parcels_and_wind_load_with_their_defaults_and_the_mass_adds_up(tmp_path):
+    s = load_scenario(_write(tmp_path, _minimal()))
+    assert s.battery.name.startswith("AscTec 3S 2100") and s.battery.capacity_wh == pytest.approx(23.31)
+    assert s.empty_mass_kg == pytest.approx(0.5)  # the study's mass includes the stock pack
+    assert s.payload_limit_kg == pytest.approx(0.2)
+    assert all(t.parcel_kg == pytest.approx(0.05) for t in s.targets)
+    assert s.wind.speed_mps == 0 and s.wind.describe() == "still air"
+    d = _minimal()
+    d["battery"] = {"name": "small", "capacity_mah": 1300.0, "mass_kg": 0.11}
+    d["parcels"] = {"default_kg": 0.2}
+    d["wind"] = {"speed_mps": 5.0, "from_deg": 90.0, "turbulence_mps": 0.7, "seed": 3}
+    s = load_scenario(_write(tmp_path, d))
+    assert s.empty_mass_kg == pytest.approx(0.44) and s.payload_limit_kg == pytest.approx(0.26)
+    assert s.targets[0].parcel_kg == pytest.approx(0.2)
+    # From the east: the air moves west.
+    assert s.wind.velocity_mps == pytest.approx([-5.0, 0.0, 0.0], abs=1e-12)
+    assert s.wind.turbulence_mps == 0.7 and s.wind.seed == 3
+    d = _minimal()
+    d["limits"] = {"battery_capacity_wh": 11.655}  # half the stock pack: half its mass
+    s = load_scenario(_write(tmp_path, d))
+    assert s.battery.mass_kg == pytest.approx(0.085) and s.battery.capacity_wh == pytest.approx(11.655)

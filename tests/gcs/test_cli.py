@@ -61,12 +61,11 @@ def test_plan_json_has_every_leg(capsys, tmp_path):
 @pytest.mark.timeout(60)
 def test_plan_refuses_a_mission_over_the_battery(capsys, tmp_path):
     small = tmp_path / "small.toml"
-    small.write_text(MANHATTAN.read_text().replace("battery_capacity_wh = 60.0", "battery_capacity_wh = 5.0"))
+    small.write_text(MANHATTAN.read_text().replace("capacity_mah = 2100.0", "capacity_mah = 450.0"))
     code, out, err = run_main(capsys, "plan", str(small), "--targets", "1", "--out", str(tmp_path / "o"))
     assert code == EXIT_FAILED
-    assert "mission refused: predicted energy" in err and "exceeds the usable battery 4.0 Wh" in err
-    assert " by " in err and not (tmp_path / "o" / "mission.waypoints").exists()
-    assert "S->G1" in out  # the table is still printed
+    assert "mission refused: target G1: no sortie can reach it with the reserve" in err
+    assert "the usable pack is 4.0 Wh" in err and not (tmp_path / "o" / "mission.waypoints").exists()
 
 
 @pytest.mark.timeout(30)

@@ -54,7 +54,7 @@ def test_items_follow_the_delivery_layout(manhattan):
 
 def test_items_parse_back_into_the_same_legs(manhattan):
     route = straight_route(manhattan, n_mid=3)
-    mission, preds = build_mission(manhattan, route)
+    mission, preds = build_mission(manhattan, route, check_budget=False)
     again = mission_from_items(mission.items, manhattan.home,
                                target_names={t.position_m: t.name for t in manhattan.targets})
     assert [leg.name for leg in again.legs] == ["S->G1", "G1->G2", "G2->G3", "G3->G4", "G4->G5", "G5->S"]
@@ -70,50 +70,87 @@ def test_items_parse_back_into_the_same_legs(manhattan):
 
 
 def test_prediction_follows_the_documented_model(manhattan):
+    from protocol.airframe import DRIVE_EFFICIENCY, rotor_shaft_power_w
+
     em = EnergyModel()
-    # hover: 4 rotors at w^2 = m g / (4 kF) rpm^2, shaft kM w^3 2pi/60, / 0.7 + 5 W avionics
-    assert em.hover_power_w() == pytest.approx(85.66, abs=0.05)
+    # hover: Table I rotors at m g, / drive efficiency + avionics, + I^2 R in the pack
+    load = rotor_shaft_power_w(0.5 * 9.81) / DRIVE_EFFICIENCY + 3.0
+    i = load / 11.1
+    assert em.hover_power_w() == pytest.approx(load + i * i * 0.06, rel=5e-3)
+    assert em.hover_power_w() == pytest.approx(72.8, abs=1.0)  # 23.3 Wh in ~19 min (nominal Wh)
     poly = np.array([[0, 0, 0], [0, 0, 30], [100, 0, 50], [100, 0, 10]], float)
     t, e = em.predict(poly, ("takeoff", "path", "land"), cruise_speed_mps=10.0, hold_s=5.0)
     assert t == pytest.approx(30 / 2.5 + (100**2 + 20**2) ** 0.5 / 10.0 + 35 / 1.5 + 5 / 0.5 + 5.0)
     # a steep segment is limited by the vertical speeds
     assert em.segment_time_s([0, 0, 0], [10, 0, 100], "path", 10.0) == pytest.approx(100 / 2.5)
     assert em.segment_time_s([0, 0, 100], [10, 0, 0], "path", 10.0) == pytest.approx(100 / 1.5)
-    climb_wh = 0.5 * 9.80665 * 50 / 0.7 / 3600
-    assert e == pytest.approx(em.hover_power_w() * t / 3600 + climb_wh)
+    # climbing costs at least m g v_z more shaft power (plus drag and pack heat); descending
+    # gives some back
+    up = em.power_w(0.5, (0.0, 0.0, 2.5)) - em.hover_power_w()
+    climb_w = 0.5 * 9.81 * 2.5 / DRIVE_EFFICIENCY
+    assert climb_w < up < 1.35 * climb_w
+    assert em.power_w(0.5, (0.0, 0.0, -1.5)) < em.hover_power_w()
+    # parcels on board cost power (~ m^1.5); a headwind more than a tailwind
+    assert em.hover_power_w(0.7) / em.hover_power_w(0.5) == pytest.approx(1.6, abs=0.1)
+    windy = dataclasses.replace(em, wind_mps=(-5.0, 0.0, 0.0))
+    assert windy.power_w(0.5, (10.0, 0.0, 0.0)) > windy.power_w(0.5, (-10.0, 0.0, 0.0))
+    assert windy.hover_power_w() > em.hover_power_w()
+    _, e_parcel = em.predict(poly, ("takeoff", "path", "land"), 10.0, 5.0, payload_kg=0.2)
+    assert e_parcel > 1.4 * e
 
 
-@pytest.mark.timeout(30)
-def test_reference_route_fits_the_battery():
-    """The route `gcs plan missions/manhattan.toml` plans (default seed and candidates) keeps the reserve."""
-    from gcs.cli import build_parser, plan_scenario
+@pytest.mark.timeout(60)
+def test_reference_delivery_splits_into_sorties_that_fit_the_stock_pack():
+    """`gcs plan missions/manhattan.toml`: every sortie within the payload and the usable pack."""
+    from gcs.cli import build_parser, load_city_scenario, plan_delivery
 
     from .conftest import MANHATTAN
 
     args = build_parser().parse_args(["plan", str(MANHATTAN)])
-    scenario, route, mission, preds, seed = plan_scenario(args)
-    assert [leg.name for leg in route.legs] == ["S->G1", "G1->G2", "G2->G3", "G3->G4", "G4->G5", "G5->S"]
-    total = sum(p.energy_wh for p in preds)
-    usable = usable_energy_wh(scenario.limits)
-    margin = (f"seed {seed}: predicted {total:.2f} Wh of {usable:.1f} Wh usable, "
-              f"margin {usable - total:.2f} Wh")
-    try:
-        check_energy(preds, scenario.limits)
-    except EnergyBudgetError as e:
-        pytest.fail(f"{e} ({margin})")
-    assert 20.0 < total < usable, margin
+    scenario = load_city_scenario(args.scenario)
+    sorties = plan_delivery(args, scenario)
+    assert [t.name for s in sorties for t in s.targets] == ["G1", "G2", "G3", "G4", "G5"]
+    assert len(sorties) > 1  # 0.51 kg of parcels, 0.2 kg payload
+    usable = usable_energy_wh(scenario)
+    for s in sorties:
+        names = [leg.name for leg in s.route.legs]
+        assert names[0].startswith("S->") and names[-1].endswith("->S")
+        assert s.payload_kg <= scenario.payload_limit_kg + 1e-9
+        assert 0 < s.energy_wh <= usable, (s.index, s.energy_wh, usable)
+        check_energy(list(s.predictions), scenario)
+        # the mission declares its parcels: DO_GRIPPER param3
+        assert s.mission.payload_kg == pytest.approx(s.payload_kg, abs=1e-6)
 
 
 def test_mission_over_the_energy_budget_is_refused_with_the_excess(manhattan):
-    small = dataclasses.replace(manhattan, limits=dataclasses.replace(
-        manhattan.limits, battery_capacity_wh=10.0, battery_reserve_pct=20.0))
-    _, preds = build_mission(manhattan, straight_route(manhattan))
+    from protocol.airframe import STOCK_PACK
+
+    one = dataclasses.replace(manhattan, targets=manhattan.targets[:1])
+    _, preds = build_mission(one, straight_route(one))
     total = sum(p.energy_wh for p in preds)
+    small = dataclasses.replace(one, battery=dataclasses.replace(STOCK_PACK, capacity_mah=450.0))
     with pytest.raises(EnergyBudgetError) as e:
         build_mission(small, straight_route(small))
     msg = str(e.value)
-    assert "exceeds the usable battery 8.0 Wh" in msg
-    assert f"by {total - 8.0:.1f} Wh" in msg
+    usable = small.battery.capacity_wh * 0.8
+    assert f"exceeds the usable battery {usable:.1f} Wh" in msg
+    assert f"by {total - usable:.1f} Wh" in msg
+
+
+def test_parcels_over_the_payload_are_refused_naming_them(manhattan):
+    from gcs.mission_builder import PayloadError
+
+    with pytest.raises(PayloadError) as e:
+        build_mission(manhattan, straight_route(manhattan))
+    assert "parcels G1 G2 G3 G4 G5 weigh 0.510 kg together, over the payload limit 0.200 kg" in str(e.value)
+
+
+def test_the_lighter_vehicle_flies_the_legs_after_each_release(manhattan):
+    two = dataclasses.replace(manhattan, targets=manhattan.targets[:2])
+    mission, preds = build_mission(two, straight_route(two))
+    assert [p.payload_kg for p in preds] == pytest.approx([0.2, 0.08, 0.0], abs=1e-6)
+    grippers = [it for it in mission.items if it.command == mavlink.MAV_CMD_DO_GRIPPER]
+    assert [g.param3 for g in grippers] == pytest.approx([0.12, 0.08], abs=1e-6)
 
 
 def test_route_not_ending_at_the_truck_is_refused(manhattan):

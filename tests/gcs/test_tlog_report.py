@@ -22,7 +22,7 @@ MAVLOGDUMP = Path(sys.executable).parent / "mavlogdump.py"
 
 @pytest.fixture(scope="module")
 def mission(manhattan):
-    m, _ = build_mission(manhattan, straight_route(manhattan, n_mid=1))
+    m, _ = build_mission(manhattan, straight_route(manhattan, n_mid=1), check_budget=False)
     return m
 
 

@@ -5,7 +5,14 @@ import math
 import numpy as np
 import pytest
 
-from sitl.battery import Battery, BatteryParams, cell_ocv_v
+from protocol.airframe import (
+    AVIONICS_POWER_W,
+    DRIVE_EFFICIENCY,
+    MAX_TAKEOFF_MASS_KG,
+    PUBLISHED_HOVER_ENDURANCE_S,
+    STOCK_PACK,
+)
+from sitl.battery import Battery, BatteryParams, cell_ocv_v, hover_endurance_s
 from sitl.dynamics import RPM_TO_RADPS
 from sitl.simulation import Simulation
 
@@ -48,18 +55,18 @@ def test_voltage_sags_under_load_and_with_discharge():
     heavy = bat.state()
     assert heavy.current_a > light.current_a and heavy.voltage_v < light.voltage_v
     assert heavy.voltage_v == pytest.approx(ocv - heavy.current_a * bat.params.internal_resistance_ohm)
-    assert heavy.power_w == pytest.approx(200.0 / 0.7 + 5.0)
+    assert heavy.power_w == pytest.approx(200.0 / DRIVE_EFFICIENCY + AVIONICS_POWER_W)
 
 
 def test_remaining_percent_counts_charge_against_capacity():
     bp = BatteryParams(capacity_wh=45.0)
     bat = Battery(bp)
-    for _ in range(600):  # 10 min at ~85 W load
+    for _ in range(600):  # 10 min at ~70 W load
         bat.update(56.0, 1.0)
     s = bat.state()
     assert s.remaining_pct == pytest.approx(100.0 * (1 - s.consumed_mah * 3.6 / bp.capacity_c))
-    # 85 W for 10 min is ~14 Wh of 45 Wh: roughly 30 % used.
-    assert 60.0 < s.remaining_pct < 75.0
+    # 70 W for 10 min is ~12 Wh of 45 Wh: roughly 25 % used.
+    assert 65.0 < s.remaining_pct < 80.0
     assert s.voltage_v < 12.0
 
 
@@ -82,3 +89,21 @@ def test_battery_state_is_current_between_updates(open_world):
     sim.run(hover, 3)  # fewer steps than the battery's update period
     assert sim.battery_state().load_energy_j > 0
     assert math.isfinite(sim.battery_state().voltage_v)
+
+
+def test_hover_endurance_on_the_stock_pack_is_the_published_figure_within_10_percent():
+    """AscTec: ~20 min hover without payload, ~12 min with the full 200 g (stock 3S 2100 mAh)."""
+    assert STOCK_PACK.capacity_wh == pytest.approx(23.31)
+    for mass_kg, published_s in PUBLISHED_HOVER_ENDURANCE_S:
+        model_s = hover_endurance_s(mass_kg)
+        assert model_s == pytest.approx(published_s, rel=0.10), (mass_kg, model_s / 60)
+    # The heavier vehicle empties the pack sooner, as momentum theory says (P ~ m^1.5).
+    assert hover_endurance_s(MAX_TAKEOFF_MASS_KG) < 0.65 * hover_endurance_s(0.5)
+
+
+def test_a_pack_fitted_part_charged_starts_there():
+    bat = Battery(BatteryParams(), remaining_pct=40.0)
+    assert bat.state().remaining_pct == pytest.approx(40.0)
+    assert bat.state().voltage_v == pytest.approx(3 * cell_ocv_v(0.4))
+    with pytest.raises(ValueError, match="remaining_pct"):
+        Battery(BatteryParams(), remaining_pct=120.0)

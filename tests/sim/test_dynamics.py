@@ -123,3 +123,43 @@ def test_autopilot_airframe_knowledge_matches_the_simulated_airframe():
 def test_bad_parameters_are_named(bad):
     with pytest.raises(ValueError, match="HummingbirdParams"):
         HummingbirdParams(**bad)
+
+
+def test_drag_acts_on_the_air_relative_velocity():
+    """In a steady wind a body at rest is pushed downwind; moving with the air it feels no drag."""
+    p = HummingbirdParams()
+    d = Dynamics(p, state=initial_state((0, 0, 100), 0.0, rotor_rpm=p.hover_rpm))
+    d.wind_mps = (5.0, 0.0, 0.0)
+    d.step(np.full(4, p.hover_rpm))
+    # Starting at rest: a = c w / m along the wind.
+    assert d.x[3] / 0.002 == pytest.approx(p.drag_n_per_mps * 5.0 / p.mass_kg, rel=1e-3)
+    d = Dynamics(p, state=initial_state((0, 0, 100), 0.0, (5.0, 0.0, 0.0), rotor_rpm=p.hover_rpm))
+    d.wind_mps = (5.0, 0.0, 0.0)
+    d.step(np.full(4, p.hover_rpm))
+    assert d.x[3] == pytest.approx(5.0, abs=1e-12)
+
+
+def test_a_heavier_vehicle_sinks_at_the_old_hover_speed_and_the_mass_is_an_input():
+    p = HummingbirdParams()
+    d = Dynamics(p, state=initial_state((0, 0, 100), 0.0, rotor_rpm=p.hover_rpm))
+    d.mass_kg = 0.7
+    for _ in range(50):
+        d.step(np.full(4, p.hover_rpm))
+    assert d.x[5] / 0.1 == pytest.approx(-9.81 * 0.2 / 0.7, rel=0.02)
+    with pytest.raises(ValueError, match="mass_kg"):
+        d.mass_kg = 0.0
+
+
+def test_rotor_power_includes_the_work_of_climbing():
+    """Climbing steadily, the shaft power exceeds the static rotor power by about m g v_z."""
+    from sitl.dynamics import IX_MECH_ENERGY, RPM_TO_RADPS
+
+    p = HummingbirdParams(drag_n_per_mps=0.0)
+    v_up = 2.5
+    d = Dynamics(p, state=initial_state((0, 0, 100), 0.0, (0.0, 0.0, v_up), rotor_rpm=p.hover_rpm))
+    cmd = np.full(4, p.hover_rpm)
+    for _ in range(500):
+        d.step(cmd)
+    static_w = 4 * p.k_moment_nm_per_rpm2 * p.hover_rpm ** 3 * RPM_TO_RADPS
+    assert d.x[IX_MECH_ENERGY] / 1.0 == pytest.approx(static_w + p.mass_kg * p.gravity_mps2 * v_up,
+                                                      rel=1e-6)

@@ -285,7 +285,8 @@ def test_battery_reserve_returns_behind_the_building_along_the_flown_path(city_f
     with SitlProc(city_file()) as s:
         link = _gcs(s.port)
         _wait_armable(link)
-        assert _set_param(link, "FS_BATT_RESERVE", 99.0) == 99.0  # ~20 s of flight use 1 %
+        # The stock pack (23 Wh at ~73 W): ~29 s of flight use 2.5 %, past item 4.
+        assert _set_param(link, "FS_BATT_RESERVE", 97.5) == 97.5
         upload_mission(link, mission)
         _arm_auto(link)
         assert _wait(link, lambda m: m.get_type() == "MISSION_CURRENT" and m.seq == 4, 30)

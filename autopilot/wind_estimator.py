@@ -1,0 +1,46 @@
+"""The vehicle's own wind estimate, from the drag its thrust balances (what WIND reports).
+
+A multirotor holding a steady velocity tilts its thrust against the drag of
+the air moving past it: horizontally ``T_xy = c (v - w)_xy`` (linear drag
+``c`` of ``protocol.airframe``), so ``w = v - T_xy / c`` with the thrust
+the controller commands along the estimated body z axis. PX4 estimates wind
+from the same balance (its multirotor drag fusion). Accelerations and gusts
+are averaged out by a first-order low-pass (``tau_s``); only flight counts.
+Pure logic.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from protocol.airframe import DRAG_N_PER_MPS
+
+
+class WindEstimator:
+    def __init__(self, drag_n_per_mps: float = DRAG_N_PER_MPS, tau_s: float = 10.0):
+        self.drag_n_per_mps = drag_n_per_mps
+        self.tau_s = tau_s
+        self.wind_mps: np.ndarray | None = None
+        """Horizontal wind estimate (east, north), m/s; None before any flight."""
+
+    def update(self, dt_s: float, velocity_mps, quaternion, thrust_n: float) -> None:
+        """One flying step: estimated velocity and attitude, the commanded total thrust."""
+        w, x, y, z = (float(q) for q in quaternion)
+        bx = 2.0 * (x * z + w * y)
+        by = 2.0 * (y * z - w * x)
+        sample = np.array([float(velocity_mps[0]) - thrust_n * bx / self.drag_n_per_mps,
+                           float(velocity_mps[1]) - thrust_n * by / self.drag_n_per_mps])
+        if self.wind_mps is None:
+            self.wind_mps = sample
+        else:
+            a = 1.0 - math.exp(-dt_s / self.tau_s)
+            self.wind_mps = self.wind_mps + a * (sample - self.wind_mps)
+
+    def speed_and_from_deg(self) -> tuple[float, float] | None:
+        """(speed m/s, direction it blows from, degrees clockwise from north) as WIND carries it."""
+        if self.wind_mps is None:
+            return None
+        e, n = float(self.wind_mps[0]), float(self.wind_mps[1])
+        return math.hypot(e, n), math.degrees(math.atan2(-e, -n)) % 360.0
