@@ -21,27 +21,14 @@ kg in param3 (empty in MAVLink's definition; ArduPilot ignores it), so the
 vehicle knows what it carries and a mission read back from the vehicle or a
 tlog predicts the same energy as the one built.
 
-Prediction model (documented, deliberately simple; the physics and its
-constants are ``protocol.airframe``'s, see docs/PHYSICS.md), with the
-vehicle's own speeds: a path segment takes ``max(L / v_cruise, dz_up / 2.5
-m/s, dz_down / 1.5 m/s)`` (the guidance caps vertical speed on sloped
-segments), the takeoff climbs at 2.5 m/s, the landing descends at 1.5 m/s and
-its last 5 m at 0.5 m/s; each balcony adds its hold time and
-``stop_overhead_s`` (braking to a standstill, the slow final approach,
-accelerating again). Power on each piece is the steady-flight power at its
-ground velocity ``v`` in the forecast wind ``w`` (air-relative ``v - w``),
-for the mass on board (airframe + pack + the parcels not yet delivered):
-thrust ``T = m g e_z + c (v - w)`` (weight and linear drag), rotor shaft
-power ``4 kM w_r^3 (2 pi / 60)`` at ``w_r^2 = |T| / (4 kF)`` plus the thrust's
-work on the air ``T . (v - w)`` (climb and parasite power, as the simulator
-integrates it), electrical load = shaft / drive efficiency + avionics, and the
-cells also give the ``I^2 R`` heat of their internal resistance at the pack's
-nominal voltage. Accelerations and corner slow-downs are ignored.
+Prediction: :class:`protocol.flight_model.FlightModel` per leg (the vehicle
+predicts its returns with the same model), for the parcels still on board on
+that leg, in the forecast wind; each balcony adds its hold time and
+``stop_overhead_s``.
 """
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import Protocol
@@ -49,21 +36,11 @@ from typing import Protocol
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from protocol.airframe import (
-    AVIONICS_POWER_W,
-    DRAG_N_PER_MPS,
-    DRIVE_EFFICIENCY,
-    GRAVITY_MPS2,
-    HUMMINGBIRD,
-    STOCK_PACK,
-    BatteryPack,
-    pack_current_a,
-    rotor_shaft_power_w,
-    vehicle_mass_kg,
-)
+from protocol.airframe import GRAVITY_MPS2
+from protocol.flight_model import FlightModel
 from protocol.geodesy import GeoOrigin
 from protocol.mission_items import MissionItem
-from protocol.scenario import FlightLimits, Scenario, Wind
+from protocol.scenario import FlightLimits, Scenario
 
 G_MPS2 = GRAVITY_MPS2
 FRAME = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -82,90 +59,6 @@ class PayloadError(MissionBuildError):
 
 
 @dataclass(frozen=True)
-class EnergyModel:
-    """Time and energy of flying a polyline: the Hummingbird with its pack in the forecast wind.
-
-    The airframe, drive and drag constants are the shared ones
-    (``protocol.airframe``, calibrated against the published endurance); the
-    pack and the wind come from the scenario (:meth:`for_scenario`).
-    """
-
-    empty_mass_kg: float = vehicle_mass_kg(STOCK_PACK)
-    """Airframe + pack, no parcel."""
-    pack: BatteryPack = STOCK_PACK
-    wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    """Forecast steady wind, ENU (turbulence averages out of the mean power)."""
-    drag_n_per_mps: float = DRAG_N_PER_MPS
-    drive_efficiency: float = DRIVE_EFFICIENCY
-    """Shaft power / electrical power (motor and ESC)."""
-    avionics_power_w: float = AVIONICS_POWER_W
-    climb_speed_mps: float = 2.5
-    """Vertical speed limit climbing: NAV_TAKEOFF and sloped path segments (WP_CLIMB_MPS)."""
-    descent_speed_mps: float = 1.5
-    """Vertical speed limit descending on path segments (the guidance's descent limit)."""
-    land_speed_mps: float = 1.5
-    """NAV_LAND descent down to ``land_slow_height_m`` (LAND_SPEED_MPS), then the final speed."""
-    land_final_speed_mps: float = 0.5
-    land_slow_height_m: float = 5.0
-    stop_overhead_s: float = 8.0
-    """Extra time of a stop at a balcony over flying through it (measured on the SITL)."""
-
-    @classmethod
-    def for_scenario(cls, scenario: Scenario, wind: Wind | None = None) -> EnergyModel:
-        """The scenario's pack and forecast wind (``wind`` overrides the scenario's)."""
-        w = scenario.wind if wind is None else wind
-        return cls(empty_mass_kg=scenario.empty_mass_kg, pack=scenario.battery,
-                   wind_mps=tuple(float(v) for v in w.velocity_mps))
-
-    def power_w(self, mass_kg: float, velocity_mps=(0.0, 0.0, 0.0)) -> float:
-        """Power drawn from the cells in steady flight at ground velocity ``velocity_mps``."""
-        air = np.asarray(velocity_mps, float) - np.asarray(self.wind_mps, float)
-        thrust = np.array([0.0, 0.0, mass_kg * G_MPS2]) + self.drag_n_per_mps * air
-        shaft = max(0.0, rotor_shaft_power_w(float(np.linalg.norm(thrust)), HUMMINGBIRD)
-                    + float(thrust @ air))
-        load = shaft / self.drive_efficiency + self.avionics_power_w
-        i = pack_current_a(load, self.pack.nominal_voltage_v, self.pack.internal_resistance_ohm)
-        return load + i * i * self.pack.internal_resistance_ohm
-
-    def hover_power_w(self, mass_kg: float | None = None) -> float:
-        """Power drawn hovering (in the forecast wind) at ``mass_kg`` (default: no parcel)."""
-        return self.power_w(self.empty_mass_kg if mass_kg is None else mass_kg)
-
-    def _pieces(self, a_m, b_m, kind: str, cruise_speed_mps: float) -> list[tuple[float, np.ndarray]]:
-        """(duration s, ground velocity) of the steady pieces one segment is flown in."""
-        d = np.asarray(b_m, float) - np.asarray(a_m, float)
-        if kind == "takeoff":
-            t = abs(float(d[2])) / self.climb_speed_mps
-            return [(t, np.array([0.0, 0.0, math.copysign(self.climb_speed_mps, d[2])]))]
-        if kind == "land":
-            h = abs(float(d[2]))
-            slow = min(h, self.land_slow_height_m)
-            return [((h - slow) / self.land_speed_mps, np.array([0.0, 0.0, -self.land_speed_mps])),
-                    (slow / self.land_final_speed_mps, np.array([0.0, 0.0, -self.land_final_speed_mps]))]
-        length = float(np.linalg.norm(d))
-        t = max(length / cruise_speed_mps, float(d[2]) / self.climb_speed_mps,
-                -float(d[2]) / self.descent_speed_mps)
-        return [(t, d / t if t > 0 else np.zeros(3))]
-
-    def segment_time_s(self, a_m, b_m, kind: str, cruise_speed_mps: float) -> float:
-        """Time of one straight segment: ``kind`` is "takeoff", "land" or "path"."""
-        return sum(t for t, _ in self._pieces(a_m, b_m, kind, cruise_speed_mps))
-
-    def predict(self, polyline_m: np.ndarray, kinds: Sequence[str], cruise_speed_mps: float,
-                hold_s: float = 0.0, payload_kg: float = 0.0) -> tuple[float, float]:
-        """(time_s, energy_wh) to fly a polyline (segment kinds as above) carrying ``payload_kg``
-        and hold at its end."""
-        m = self.empty_mass_kg + payload_kg
-        t = hold_s
-        e_j = self.power_w(m) * hold_s
-        for a, b, kind in zip(polyline_m[:-1], polyline_m[1:], kinds, strict=True):
-            for dt, v in self._pieces(a, b, kind, cruise_speed_mps):
-                t += dt
-                e_j += self.power_w(m, v) * dt
-        return t, e_j / 3600.0
-
-
-@dataclass(frozen=True)
 class MissionConfig:
     """How the builder turns legs into items."""
 
@@ -173,8 +66,8 @@ class MissionConfig:
     """Hover at each balcony before the release."""
     balcony_acceptance_m: float = 0.5
     gripper_id: int = 1
-    energy: EnergyModel | None = None
-    """None: the scenario's pack and forecast wind (:meth:`EnergyModel.for_scenario`)."""
+    energy: FlightModel | None = None
+    """None: the scenario's pack and forecast wind (:meth:`FlightModel.for_scenario`)."""
 
 
 class LegLike(Protocol):
@@ -251,9 +144,9 @@ class Mission:
         """Parcels on board at takeoff: every release's declared mass."""
         return sum(leg.parcel_kg for leg in self.legs)
 
-    def predict(self, limits: FlightLimits, energy: EnergyModel | None = None) -> list[LegPrediction]:
+    def predict(self, limits: FlightLimits, energy: FlightModel | None = None) -> list[LegPrediction]:
         """Per leg: the parcels still on board fly it (each release lightens the legs after it)."""
-        energy = energy or EnergyModel()
+        energy = energy or FlightModel()
         out = []
         on_board = self.payload_kg
         for leg in self.legs:
@@ -384,7 +277,7 @@ def build_mission(scenario: Scenario, route: RouteLike, config: MissionConfig | 
     # Leg names come from the items (as for a downloaded or logged mission), so a live
     # report and a replayed one name legs the same way.
     mission = mission_from_items(items, scenario.home, target_names=_target_names(scenario))
-    predictions = mission.predict(scenario.limits, config.energy or EnergyModel.for_scenario(scenario))
+    predictions = mission.predict(scenario.limits, config.energy or FlightModel.for_scenario(scenario))
     if check_budget:
         check_payload(mission, scenario)
         check_energy(predictions, scenario)

@@ -46,12 +46,12 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.mission_builder import (
-    EnergyModel,
     Mission,
     MissionBuildError,
     mission_from_items,
     polyline_length_m,
 )
+from protocol.flight_model import FlightModel
 from protocol.geodesy import GeoOrigin
 from protocol.mission_items import MissionItem
 from protocol.mission_server import item_from_msg
@@ -422,7 +422,7 @@ def wind_text(east_mps: float, north_mps: float) -> str:
 
 
 def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: FlightLimits | None = None,
-                 config: ReportConfig | None = None, energy: EnergyModel | None = None,
+                 config: ReportConfig | None = None, energy: FlightModel | None = None,
                  scenario: str | None = None, log: str | None = None, sortie: int | None = None,
                  wind_forecast: str | None = None) -> DeliveryReport:
     """The delivery report of a flight (see the module docstring for every figure).

@@ -25,7 +25,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, fields
 
-GRAVITY_MPS2 = 9.81
+GRAVITY_MPS2 = 9.80665
+"""Standard gravity (CGPM 1901): the one value the simulator, the autopilot and the ground station use."""
 
 
 @dataclass(frozen=True)

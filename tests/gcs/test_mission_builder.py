@@ -10,7 +10,6 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.mission_builder import (
     EnergyBudgetError,
-    EnergyModel,
     MissionBuildError,
     MissionConfig,
     build_items,
@@ -19,6 +18,8 @@ from gcs.mission_builder import (
     mission_from_items,
     usable_energy_wh,
 )
+from protocol.airframe import GRAVITY_MPS2
+from protocol.flight_model import FlightModel
 
 from .conftest import FakeRoute, straight_route
 
@@ -72,9 +73,9 @@ def test_items_parse_back_into_the_same_legs(manhattan):
 def test_prediction_follows_the_documented_model(manhattan):
     from protocol.airframe import DRIVE_EFFICIENCY, rotor_shaft_power_w
 
-    em = EnergyModel()
+    em = FlightModel()
     # hover: Table I rotors at m g, / drive efficiency + avionics, + I^2 R in the pack
-    load = rotor_shaft_power_w(0.5 * 9.81) / DRIVE_EFFICIENCY + 3.0
+    load = rotor_shaft_power_w(0.5 * GRAVITY_MPS2) / DRIVE_EFFICIENCY + 3.0
     i = load / 11.1
     assert em.hover_power_w() == pytest.approx(load + i * i * 0.06, rel=5e-3)
     assert em.hover_power_w() == pytest.approx(72.8, abs=1.0)  # 23.3 Wh in ~19 min (nominal Wh)
@@ -87,7 +88,7 @@ def test_prediction_follows_the_documented_model(manhattan):
     # climbing costs at least m g v_z more shaft power (plus drag and pack heat); descending
     # gives some back
     up = em.power_w(0.5, (0.0, 0.0, 2.5)) - em.hover_power_w()
-    climb_w = 0.5 * 9.81 * 2.5 / DRIVE_EFFICIENCY
+    climb_w = 0.5 * GRAVITY_MPS2 * 2.5 / DRIVE_EFFICIENCY
     assert climb_w < up < 1.35 * climb_w
     assert em.power_w(0.5, (0.0, 0.0, -1.5)) < em.hover_power_w()
     # parcels on board cost power (~ m^1.5); a headwind more than a tailwind
