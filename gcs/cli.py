@@ -622,8 +622,8 @@ def _fly(args, scenario, sorties, scenario_path: str, connect: str, out: Path, t
         fly_mission,
         write_flight_outputs,
     )
-    from gcs.mission_builder import EnergyModel
     from gcs.report import FlightRecorder, build_report, format_report, format_sorties, sorties_summary
+    from protocol.flight_model import FlightModel
     from protocol.obstacles import ObstacleSet
 
     t0 = time.monotonic()
@@ -631,7 +631,7 @@ def _fly(args, scenario, sorties, scenario_path: str, connect: str, out: Path, t
     make_out_dir(out)
     config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
     many = len(sorties) > 1
-    energy = EnergyModel.for_scenario(scenario)
+    energy = FlightModel.for_scenario(scenario)
     obstacles = ObstacleSet(scenario.obstacles)
     reports, all_paths = [], []
     lost: VehicleError | None = None

@@ -20,10 +20,10 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from gcs.mission_builder import EnergyModel
 from gcs.report import DeliveryReport, FlightRecorder, build_report
 from gcs.tlog import TlogReadResult, read_tlog
 from missions import MISSIONS_DIR
+from protocol.flight_model import FlightModel
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import Scenario, ScenarioError, load_scenario
 
@@ -78,7 +78,7 @@ def replay_log(path: str | Path, scenario_path: str | Path | None = None) -> Rep
     where = f"{path}: {log.summary()}"
     sortie = re.match(r"sortie(\d+)_", Path(path).name)  # gcs fly/demo name each sortie's log so
     report = build_report(rec, mission, ObstacleSet(scenario.obstacles), scenario.limits,
-                          energy=EnergyModel.for_scenario(scenario), scenario=scenario.name, log=where,
+                          energy=FlightModel.for_scenario(scenario), scenario=scenario.name, log=where,
                           sortie=int(sortie.group(1)) if sortie else None,
                           wind_forecast=scenario.wind.describe())
     return Replay(log, rec, mission, scenario, report)

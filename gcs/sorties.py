@@ -5,7 +5,7 @@ within the maximum take-off mass, ``protocol.airframe``) and must land back
 on the truck with the reserve, so the delivery order is cut into sorties,
 each truck -> balconies -> truck, greedily: a sortie takes the next balcony
 while its parcels stay within the payload limit and the planned route's
-predicted energy (:class:`gcs.mission_builder.EnergyModel`, forecast wind
+predicted energy (:class:`protocol.flight_model.FlightModel`, forecast wind
 and the mass on board per leg) stays within the usable pack. Between sorties
 the vehicle lands on the truck, the crew swaps the pack and loads the next
 parcels. When everything fits, the one sortie is the study's single pass.
