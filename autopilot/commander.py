@@ -5,7 +5,7 @@ reaches them: the node asks the commander), decides what flies (a flight task
 per mode, or the executor in AUTO) and returns a setpoint, the motor state
 and notices for the ground station. The caller
 passes both clocks: ``t_s`` (simulated flight time) and ``wall_s`` (wall time,
-for the link-loss failsafe, as ``mavlink-conformance.md`` requires).
+for the link-loss failsafe: ground stations keep wall time, docs/MAVLINK.md).
 
 Failsafes (latched until the mode is changed by the operator):
 
@@ -34,9 +34,10 @@ from dataclasses import dataclass, field
 from enum import IntEnum
 
 import numpy as np
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from autopilot.messages import Estimate, Setpoint
+from autopilot.messages import Estimate, GuidedTarget, Setpoint
 from autopilot.mission import ExecutorConfig, MissionExecutor, MissionState
 from autopilot.notices import LandedAndDisarm, Notice, StatusText
 from autopilot.site import Site
@@ -47,24 +48,22 @@ from autopilot.tasks import (
     FlightTask,
     HoldTask,
     PathFollower,
+    PathTask,
     SequenceTask,
+    VelocityTask,
     takeoff_target_z,
 )
 from protocol.flight_model import FlightModel
+from protocol.geodesy import GeoOrigin
 from protocol.geometry import yaw_from_quaternion
 from protocol.mission_items import MissionItem
 
+_ACM_NUMBER = {name: number for number, name in mavutil.mode_mapping_acm.items()}
 
-class Mode(IntEnum):
-    """ArduCopter custom_mode numbers (the identity both MAVProxy and MAVSDK can drive)."""
-
-    STABILIZE = 0
-    AUTO = 3
-    GUIDED = 4
-    LOITER = 5
-    RTL = 6
-    LAND = 9
-    BRAKE = 17
+Mode = IntEnum("Mode", {name: _ACM_NUMBER[name] for name in
+                        ("STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND", "BRAKE")})
+"""The ArduCopter modes this vehicle flies, numbered as pymavlink's ``mode_mapping_acm``
+(the identity both MAVProxy and MAVSDK can drive)."""
 
 
 class Motors(IntEnum):
@@ -122,6 +121,9 @@ class MissionStatus:
     in_progress: bool
     parcels_delivered: int
     cruise_speed_mps: float
+    climb_speed_mps: float
+    """Vertical limits now (DO_CHANGE_SPEED climb / descent, else the configured ones)."""
+    descent_speed_mps: float
 
 
 @dataclass(frozen=True)
@@ -177,6 +179,8 @@ class Commander:
         self._fs_rtl_at_wall: float | None = None
         self._fs_rtl_at_t: float | None = None
         self._task: FlightTask | None = None
+        self._guided_target: GuidedTarget | None = None
+        self._guided_paused = False
         self._notices: list[Notice] = []
         self._estimate: Estimate | None = None
         self._reported_return: ReturnPlan | None = None
@@ -205,15 +209,23 @@ class Commander:
             self._enter(Mode.BRAKE)
             self._say(mavlink.MAV_SEVERITY_WARNING, "Mission replaced in flight: holding")
 
+    def edit_mission(self, items: Sequence[MissionItem], first: int, last: int) -> None:
+        """A partial write (items ``first..last`` replaced): a flying mission goes on, edited."""
+        self._executor.edit(items, first, last)
+
     def set_current(self, seq: int) -> bool:
-        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (False when out of range)."""
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (False when out of range; 0 restarts at 1)."""
         return self._executor.set_current(seq)
+
+    def set_home(self, origin: GeoOrigin) -> None:
+        """DO_SET_HOME: relative altitudes (the stored mission's too) are measured from the new home."""
+        self._executor.set_origin(origin)
 
     @property
     def mission_status(self) -> MissionStatus:
         ex = self._executor
         return MissionStatus(ex.seq, ex.total, ex.state, ex.valid, ex.in_progress, ex.parcels_delivered,
-                             ex.cruise_speed_mps)
+                             ex.cruise_speed_mps, ex.climb_speed_mps, ex.descent_speed_mps)
 
     @property
     def last_return(self) -> ReturnPlan | None:
@@ -234,11 +246,12 @@ class Commander:
             return Verdict(False, "Gripper: release refused on the ground")
         return Verdict(True, f"Parcel {self._executor.release_parcel()} released (command)")
 
-    def change_speed(self, speed_mps: float) -> Verdict:
-        """MAV_CMD_DO_CHANGE_SPEED: a new cruise speed (0 < speed <= 30 m/s)."""
+    def change_speed(self, speed_mps: float, speed_type: int = mavlink.SPEED_TYPE_GROUNDSPEED) -> Verdict:
+        """MAV_CMD_DO_CHANGE_SPEED: a new cruise (air/ground), climb or descent speed, 0 < speed <= 30 m/s."""
         if not 0 < speed_mps <= 30:
             return Verdict(False, f"Speed {speed_mps:g} m/s out of range")
-        self._executor.change_speed(speed_mps)
+        if not self._executor.change_speed(speed_mps, speed_type):
+            return Verdict(False, f"Speed type {speed_type} not supported")
         return Verdict(True)
 
     # -- requests from the ground station ------------------------------------
@@ -282,7 +295,7 @@ class Commander:
         self._task = None
         self._say(mavlink.MAV_SEVERITY_INFO, "Arming motors")
         if self.mode == Mode.AUTO:
-            self._notices += self._executor.start(1)
+            self._notices += self._executor.start_or_resume()
         return Verdict(True)
 
     def disarm(self, force: bool = False) -> Verdict:
@@ -308,17 +321,102 @@ class Commander:
         self._enter(m)
         return Verdict(True)
 
-    def start_mission(self, first_seq: int = 0) -> Verdict:
-        """MAV_CMD_MISSION_START: AUTO, and start unless already running (as ArduCopter)."""
+    def start_mission(self, first_seq: float = 0, last_seq: float = 0) -> Verdict:
+        """MAV_CMD_MISSION_START as ArduCopter: first/last items are not supported (refused);
+        AUTO, and start or resume unless already running, from the current item."""
+        if first_seq != 0 or last_seq != 0:
+            return Verdict(False, "Mission start: first/last item not supported")
         if not self._executor.valid:
             return Verdict(False, "Mission start failed: no mission")
         if self.mode != Mode.AUTO:
             self._enter(Mode.AUTO)
         if self.armed and self._executor.state != MissionState.ACTIVE:
-            self._notices += self._executor.start(max(1, first_seq))
-        elif not self.armed and first_seq > 0:
-            self._executor.set_current(first_seq)
+            self._notices += self._executor.start_or_resume()
         return Verdict(True)
+
+    def pause(self) -> Verdict:
+        """MAV_CMD_DO_PAUSE_CONTINUE 0: stop where we are and stay in the mode (AUTO or GUIDED)."""
+        if not self.armed or self.landed:
+            return self._refuse("Failed to pause: not flying")
+        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+            if self._executor.phase == FlightPhase.LANDING:
+                return self._refuse("Failed to pause: landing")
+            self._executor.pause()
+        elif self.mode == Mode.GUIDED and not self._guided_paused:
+            self._guided_paused = True
+        else:
+            return self._refuse(f"Failed to pause in {self.mode.name}")
+        self._task = None  # hold here (the AUTO and GUIDED branches of the step)
+        self._say(mavlink.MAV_SEVERITY_INFO, "Paused")
+        return Verdict(True)
+
+    def resume(self) -> Verdict:
+        """MAV_CMD_DO_PAUSE_CONTINUE 1: continue a paused AUTO mission or GUIDED target.
+
+        Only in the mode that was paused, and only armed (ArduCopter resumes a
+        mode; it never switches to one)."""
+        if not self.armed:
+            return self._refuse("Failed to resume: disarmed")
+        if self.mode == Mode.AUTO and self._executor.state == MissionState.PAUSED:
+            self._notices += self._executor.resume()
+        elif self.mode == Mode.GUIDED and self._guided_paused:
+            self._guided_paused = False
+            self._task = None
+            if self._guided_target is not None and self._estimate is not None:
+                self._task = self._guided_task(self._guided_target, self._estimate)
+        else:
+            return self._refuse(f"Failed to resume in {self.mode.name}: not paused")
+        self._say(mavlink.MAV_SEVERITY_INFO, "Resumed")
+        return Verdict(True)
+
+    @property
+    def paused(self) -> bool:
+        return (self.mode == Mode.AUTO and self._executor.state == MissionState.PAUSED) or (
+            self.mode == Mode.GUIDED and self._guided_paused)
+
+    def guided(self, target: GuidedTarget, switch_mode: bool = False) -> Verdict:
+        """A GUIDED position and/or velocity target (ArduCopter ``ModeGuided::set_destination``).
+
+        Outside GUIDED it is ignored, unless ``switch_mode`` (DO_REPOSITION with
+        CHANGE_MODE): then the target is checked first and the mode changes only
+        if it is acceptable."""
+        if self.mode != Mode.GUIDED and not switch_mode:
+            return Verdict(False, "Guided target ignored: not in GUIDED")
+        if not self.armed or self.landed or self._estimate is None:
+            return self._refuse("Guided target refused: take off first")
+        if target.position_m is not None:
+            p = np.asarray(target.position_m, dtype=float)
+            if not np.all(np.isfinite(p)):
+                return self._refuse("Guided target refused: not a position")
+            if self.cfg.fence_enabled and not self.bounds.contains(p):
+                return self._refuse("Guided: destination outside fence")
+        elif target.velocity_mps is None or not np.all(np.isfinite(target.velocity_mps)):
+            return self._refuse("Guided target refused: neither position nor velocity")
+        if self.mode != Mode.GUIDED:
+            self.failsafe = None  # the operator took over
+            self._enter(Mode.GUIDED)
+        self._guided_target = target
+        self._guided_paused = False
+        self._task = self._guided_task(target, self._estimate)
+        return Verdict(True)
+
+    def _guided_task(self, target: GuidedTarget, est: Estimate) -> FlightTask:
+        here = np.array(est.position_m, dtype=float)
+        yaw = yaw_from_quaternion(est.quaternion) if target.yaw_rad is None else float(target.yaw_rad)
+        if target.position_m is None:
+            prev = self._task
+            start = prev.position_at(est.t_s) if isinstance(prev, VelocityTask) else here
+            return VelocityTask(start, np.asarray(target.velocity_mps, dtype=float), est.t_s,
+                                target.timeout_s, yaw)
+        goal = np.array(target.position_m, dtype=float)
+        ex = self._executor
+        speed = ex.cruise_speed_mps if target.speed_mps is None else target.speed_mps
+        go = PathTask([here, goal], ex.follower, speed, ex.cfg.waypoint_radius_m, 0.5, 0.5, yaw_rad=yaw)
+        return SequenceTask([lambda t, e: go, lambda t, e: HoldTask(goal, yaw)])
+
+    def _refuse(self, reason: str) -> Verdict:
+        self._say(mavlink.MAV_SEVERITY_WARNING, reason)
+        return Verdict(False, reason)
 
     def takeoff(self, altitude_m: float) -> Verdict:
         """MAV_CMD_NAV_TAKEOFF outside a mission: GUIDED, armed, on the ground."""
@@ -330,12 +428,14 @@ class Commander:
             return Verdict(False, "Takeoff refused: already flying")
         est = self._estimate
         here = np.array(est.position_m, dtype=float)
-        target = takeoff_target_z(altitude_m, float(here[2]))
+        # The altitude is above home, as ArduCopter's NAV_TAKEOFF param7.
+        target = takeoff_target_z(self._executor.origin.home_enu_m[2] + altitude_m, float(here[2]))
         cfg = self._executor.cfg
+        climb_mps = self._executor.climb_speed_mps
         yaw = yaw_from_quaternion(est.quaternion)
         t0 = est.t_s
         self._task = SequenceTask([
-            lambda t, e: ClimbTask(here, here[2], target, cfg.climb_speed_mps, yaw,
+            lambda t, e: ClimbTask(here, here[2], target, climb_mps, yaw,
                                    cfg.takeoff_tolerance_m, t0),
             lambda t, e: HoldTask(np.array([here[0], here[1], target]), yaw),
         ])
@@ -480,6 +580,8 @@ class Commander:
             self._executor.pause()
         self.mode = m
         self._task = None
+        self._guided_target = None
+        self._guided_paused = False
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
         if m == Mode.AUTO and self.armed:
             self._notices += self._executor.resume()

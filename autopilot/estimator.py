@@ -65,6 +65,7 @@ from numba import njit
 from autopilot.messages import BaroSample, Estimate, GpsSample, ImuSample, MagSample
 from protocol.airframe import GRAVITY_MPS2
 from protocol.geodesy import GeoOrigin, GeoPoint
+from protocol.geometry import matrix_to_quaternion, quaternion_to_matrix, yaw_from_quaternion
 
 # Nominal state vector layout (one float64 array so the numba kernels take few arguments).
 _P, _V, _Q, _BA, _BG, _BB = 0, 3, 6, 10, 13, 16
@@ -74,6 +75,8 @@ _W = 27  # last bias-corrected body rates
 _T = 30  # time of the last IMU sample
 _RING_I, _RING_N = 31, 32
 _NS = 33
+STATE_POS, STATE_VEL, STATE_QUAT, STATE_RATE = _P, _V, _Q, _W
+"""Offsets of position, velocity, attitude and bias-corrected body rates in the nominal state."""
 
 # Error state layout.
 _EP, _EV, _ETH, _EBA, _EBG, _EBB = 0, 3, 6, 9, 12, 15
@@ -158,6 +161,23 @@ def _propagate(s, ring, accel, gyro, t, dt, g):
 
 
 @njit(cache=True)
+def propagate_imu(s, ring, accel, gyro, t_s, gravity_mps2, cycle_s):
+    """The strapdown for one IMU sample at ``t_s`` on the arrays of :meth:`Estimator.strapdown_arrays`.
+
+    For compiled loops that run the strapdown themselves between filter cycles;
+    returns 1 when a filter cycle is due (call :meth:`Estimator.imu_integrated`
+    with ``cycle_due=True`` before the estimate is used), 0 otherwise, and -1
+    for a sample not after the previous one (ignored).
+    """
+    dt = t_s - s[_T]
+    if not dt > 0.0:
+        return -1
+    if _propagate(s, ring, accel, gyro, t_s, dt, gravity_mps2) >= cycle_s:
+        return 1
+    return 0
+
+
+@njit(cache=True)
 def _fill_transition(s, F):
     """Error-state transition over the accumulated cycle (global attitude error); resets the accumulators."""
     dt = s[26]
@@ -223,49 +243,6 @@ def rotate(q, v, inverse):
     out[1] = v[1] + 2.0 * (z * tx - x * tz)
     out[2] = v[2] + 2.0 * (x * ty - y * tx)
     return out
-
-
-def quaternion_to_matrix(q) -> np.ndarray:
-    """Body -> world rotation matrix of ``[w, x, y, z]``."""
-    w, x, y, z = (float(v) for v in q)
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def matrix_to_quaternion(R: np.ndarray) -> np.ndarray:
-    """Rotation matrix -> ``[w, x, y, z]`` with w >= 0 (Shepperd's method)."""
-    t = R[0, 0] + R[1, 1] + R[2, 2]
-    if t > 0.0:
-        r = math.sqrt(1.0 + t)
-        q = [
-            0.5 * r,
-            (R[2, 1] - R[1, 2]) / (2 * r),
-            (R[0, 2] - R[2, 0]) / (2 * r),
-            (R[1, 0] - R[0, 1]) / (2 * r),
-        ]
-    else:
-        i = int(np.argmax(np.diag(R)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        r = math.sqrt(max(1.0 + R[i, i] - R[j, j] - R[k, k], 1e-300))
-        q = [0.0, 0.0, 0.0, 0.0]
-        q[0] = (R[k, j] - R[j, k]) / (2 * r)
-        q[1 + i] = 0.5 * r
-        q[1 + j] = (R[j, i] + R[i, j]) / (2 * r)
-        q[1 + k] = (R[k, i] + R[i, k]) / (2 * r)
-    q = np.array(q)
-    q /= np.linalg.norm(q)
-    return q if q[0] >= 0 else -q
-
-
-def yaw_of(q) -> float:
-    """ENU yaw (0 = east, counter-clockwise) of the body x axis."""
-    w, x, y, z = (float(v) for v in q)
-    return math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
 
 
 def _wrap(a: float) -> float:
@@ -371,7 +348,7 @@ def estimation_error(truth: _HasPose, estimate: _HasPose) -> EstimationError:
         vertical_m=float(abs(dp[2])),
         velocity_mps=float(np.linalg.norm(dv)),
         attitude_rad=2.0 * math.acos(min(1.0, dot)),
-        yaw_rad=_wrap(yaw_of(qe) - yaw_of(qt)),
+        yaw_rad=_wrap(yaw_from_quaternion(qe) - yaw_from_quaternion(qt)),
     )
 
 
@@ -426,6 +403,10 @@ class Estimator:
             self._h_gps[i, _EP + i] = 1.0
             self._h_gps[i, _EV + i] = 1.0  # scaled by -lag at fusion
             self._h_gps[3 + i, _EV + i] = 1.0
+        self._q_dt = np.zeros((_NX, _NX))
+        self._rows_y = np.zeros(8)
+        self._rows_h = np.zeros((8, _NX))
+        self._rows_r = np.zeros(8)
         self._h_baro = np.zeros(_NX)
         self._h_baro[_EP + 2] = 1.0
         self._h_baro[_EBB] = 1.0
@@ -528,6 +509,26 @@ class Estimator:
             return
         self._heading_sum += _wrap(self._mag_ref_heading - math.atan2(w[1], w[0]))
         self._heading_n += 1
+
+    # ----- the strapdown run elsewhere (a compiled loop) ---------------------------------
+    def strapdown_arrays(self) -> tuple[np.ndarray, np.ndarray, float, float]:
+        """(nominal state, ring buffer, gravity m/s^2, filter cycle s) for :func:`propagate_imu`.
+
+        Only valid once :attr:`initialized` (start-up needs the samples one by one,
+        through :meth:`update_imu`). The arrays are live: :func:`propagate_imu`
+        advances them in place.
+        """
+        if not self._initialized:
+            raise RuntimeError("Estimator.strapdown_arrays(): not initialized yet (feed update_imu)")
+        return self._s, self._ring, self._g, self._cycle_s
+
+    def imu_integrated(self, cycle_due: bool) -> None:
+        """:func:`propagate_imu` advanced the strapdown (up to the time in its state); run the
+        filter cycle when it said one is due."""
+        self._t_last_imu = float(self._s[_T])
+        self._cached = None
+        if cycle_due:
+            self._cycle()
 
     # ----- outputs ---------------------------------------------------------------------
     @property
@@ -635,8 +636,9 @@ class Estimator:
         W = np.column_stack([north_w, np.cross(up_w, north_w), up_w])
         q = matrix_to_quaternion(W @ B.T)
         if p.initial_yaw_rad is not None and not np.allclose(north_b, [1.0, 0.0, 0.0]):
-            # the horizontal axis we used was not body x: correct so yaw_of(q) is the given yaw
-            q = matrix_to_quaternion(_rot_z(_wrap(p.initial_yaw_rad - yaw_of(q))) @ quaternion_to_matrix(q))
+            # the horizontal axis we used was not body x: correct so yaw_from_quaternion(q) is the given yaw
+            turn = _rot_z(_wrap(p.initial_yaw_rad - yaw_from_quaternion(q)))
+            q = matrix_to_quaternion(turn @ quaternion_to_matrix(q))
         s = self._s
         s[:] = 0.0
         s[_P : _P + 3] = gps.position_m + gps.velocity_mps * max(0.0, self._t_last_imu - gps.t_s)
@@ -667,34 +669,39 @@ class Estimator:
         """Covariance prediction over the accumulated IMU interval, then one stacked update."""
         kf = self._kf
         dt = _fill_transition(self._s, self._F)
-        kf.predict(F=self._F, Q=self._qc * dt)
-        rows_y: list = []
-        rows_h: list = []
-        r_diag: list = []
+        np.multiply(self._qc, dt, out=self._q_dt)
+        kf.predict(F=self._F, Q=self._q_dt)
+        # The stacked measurement in preallocated rows (GPS 6, baro 1, heading 1): this runs
+        # at 25 Hz, and building it from lists cost more than filterpy's own update.
+        y, H, r = self._rows_y, self._rows_h, self._rows_r
+        m = 0
         if self._gps_rows is not None:
-            y, t_fix, compensate = self._gps_rows
+            yg, t_fix, compensate = self._gps_rows
             # d p(fix time) = d p(now) - d v * lag: the error is fused where it was measured
             lag = max(self._t_last_imu - t_fix, 0.0) if compensate else 0.0
-            H = self._h_gps.copy()
-            H[0:3, _EV : _EV + 3] *= -lag
-            rows_y.extend(y)
-            rows_h.extend(H)
-            r_diag.extend(self._r_gps)
+            H[0:6] = self._h_gps
+            for i in range(3):
+                H[i, _EV + i] = -lag
+            y[0:6] = yg
+            r[0:6] = self._r_gps
+            m = 6
             self._gps_rows = None
             self._t_last_gps_fused = t_fix
             self.gps_fused += 1
         if self._baro_n:
-            rows_y.append(self._baro_sum / self._baro_n)
-            rows_h.append(self._h_baro)
-            r_diag.append(self.params.baro_noise_m**2 / self._baro_n)
+            y[m] = self._baro_sum / self._baro_n
+            H[m] = self._h_baro
+            r[m] = self.params.baro_noise_m**2 / self._baro_n
+            m += 1
             self._baro_sum, self._baro_n = 0.0, 0
         if self._heading_n:
-            rows_y.append(self._heading_sum / self._heading_n)
-            rows_h.append(self._h_heading)
-            r_diag.append(self.params.mag_heading_noise_rad**2 / self._heading_n)
+            y[m] = self._heading_sum / self._heading_n
+            H[m] = self._h_heading
+            r[m] = self.params.mag_heading_noise_rad**2 / self._heading_n
+            m += 1
             self._heading_sum, self._heading_n = 0.0, 0
-        if rows_y:
-            kf.update(np.array(rows_y), R=np.diag(r_diag), H=np.array(rows_h))
+        if m:
+            kf.update(y[:m], R=np.diag(r[:m]), H=H[:m])
             _inject(self._s, kf.x)
             kf.x[:] = 0.0
         self._std = np.sqrt(np.abs(kf.P.diagonal()))

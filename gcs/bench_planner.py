@@ -4,7 +4,7 @@ Runs the study's five legs (truck -> G1, G1 -> G2, ..., G4 -> G5, measured
 from the truck position like the study) ``--runs`` times with the funnel and
 with uniform sampling, each run seeded, and prints per leg the median
 planning time, tree nodes and iterations, path length against the straight
-line and against the best path known (``../shared/city/README.md``), next to
+line and against the best path known (:data:`BEST_KNOWN_M`, from the study data), next to
 the study's own per-run results (``gcs/planning/study_results.csv``).
 
 The legs use the scenario's safety margin (reported in the output). The truck

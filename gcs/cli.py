@@ -142,9 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
         from protocol.link import SIGNING_KEY_SPEC
 
         sp.add_argument("--signing-key", metavar=SIGNING_KEY_SPEC,
-                        help=f"MAVLink 2 signing{what}: a 32-byte key or passphrase file, or a passphrase "
-                        f"in ${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); the same key as the vehicle's "
-                        "(sitl --signing-key); default: no signing")
+                        help=f"MAVLink 2 signing{what}: a passphrase file (hashed as MAVProxy's "
+                        f"signing setup does), or a passphrase in ${SIGNING_KEY_ENV} (env) or $VAR "
+                        "(env:VAR); the same key as the vehicle's (sitl --signing-key); default: no signing")
 
     def wind_args(sp, what: str):
         sp.add_argument("--wind-speed", type=nonneg_float, metavar="MPS",
@@ -251,7 +251,7 @@ def _no_bench(args) -> int:
 
 def load_city_scenario(path: str, city_csv: str | None = None, city_mesh: str | None = None,
                        scale: float = 1.0, targets: int | None = None):
-    from protocol.scenario import MeshObstacle, ScenarioError, load_scenario
+    from protocol.scenario import ScenarioError, check_points, load_scenario
 
     try:
         scenario = load_scenario(path)
@@ -268,24 +268,12 @@ def load_city_scenario(path: str, city_csv: str | None = None, city_mesh: str | 
         src = Path(city_csv or city_mesh)
         if not src.is_file():
             raise CliError(f"{src}: no such file")
-        try:
-            from gcs.planning.world_source import load_world_source  # B's loader when present
-        except ImportError:
-            load_world_source = None
-        if load_world_source is not None:
-            obstacles = tuple(load_world_source(src, scale))
-        elif city_csv:
-            from protocol.city_csv import load_boxes_csv
-            from protocol.scenario import extend_to_ground
+        from gcs.planning.world_source import load_world_source
 
-            obstacles = tuple(extend_to_ground(b) for b in load_boxes_csv(src, scale=scale))
-        else:
-            obstacles = (MeshObstacle(src.resolve(), scale),)
+        obstacles = tuple(load_world_source(src, scale))
         scenario = dataclasses.replace(scenario, obstacles=obstacles)
         try:
-            from protocol import scenario as scen_mod
-
-            scen_mod._check_points(scenario)  # truck/targets clear of the new city
+            check_points(scenario)  # truck/targets clear of the new city
         except ScenarioError as e:
             raise CliError(f"{src}: {e}") from None
     if targets is not None:
@@ -323,13 +311,14 @@ def _looks_like_box_csv(path: Path) -> bool:
 
 def signing_config(args):
     """The ``--signing-key`` of a command as a SigningConfig (None: no signing); bad key -> CliError."""
-    from protocol.link import SigningConfig, signing_key_from_spec
+    from protocol.link import GCS_UNSIGNED_OK, SigningConfig, signing_key_from_spec
 
     spec = getattr(args, "signing_key", None)
     if spec is None:
         return None
     try:
-        return SigningConfig(signing_key_from_spec(spec, SIGNING_KEY_ENV))
+        return SigningConfig(signing_key_from_spec(spec, SIGNING_KEY_ENV),
+                             allow_unsigned_msgids=GCS_UNSIGNED_OK)
     except ValueError as e:
         raise CliError(f"--signing-key {spec}: {e}") from None
 
@@ -361,7 +350,7 @@ def _vehicle_line(args, v, connect: str) -> None:
 
 
 def plan_mission(scenario, seed: int, candidates: int = 1, log=None, time_limit_s: float | None = 30.0):
-    """Plan every leg (B's planner) and build the mission; (route, mission, predictions, seed).
+    """Plan every leg (funnel RRT*) and build the mission; (route, mission, predictions, seed).
 
     The planner minimises path length, but a shorter path that climbs over a
     building can cost more time and energy (the vehicle climbs at 2.5 m/s and

@@ -39,6 +39,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from protocol.airframe import GRAVITY_MPS2
 from protocol.flight_model import FlightModel
 from protocol.geodesy import GeoOrigin
+from protocol.geometry import polyline_length_m
 from protocol.mission_items import MissionItem
 from protocol.scenario import FlightLimits, Scenario
 
@@ -155,13 +156,6 @@ class Mission:
             out.append(LegPrediction(leg.name, leg.length_m, t, e, on_board))
             on_board = max(0.0, on_board - leg.parcel_kg)
         return out
-
-
-def polyline_length_m(p: np.ndarray) -> float:
-    p = np.asarray(p, float)
-    if len(p) < 2:
-        return 0.0
-    return float(np.sum(np.linalg.norm(np.diff(p, axis=0), axis=1)))
 
 
 def usable_energy_wh(scenario: Scenario) -> float:

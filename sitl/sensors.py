@@ -30,13 +30,16 @@ Fault injection (tests, failsafes): ``gps_outage(start_s, end_s)`` and
 position and velocity (check ``fix_type >= 3`` before using a position);
 ``set_noise_scale(k)`` multiplies every white noise.
 
-Cost: ~4.5 us of CPU per 2 ms step on average (the IMU in a numba kernel), see
-``tests/estimation/bench_estimation.py``. The Earth field follows the World
-Magnetic Model's component convention (X north, Y east, Z down) and is
-rotated into the body with scipy's ``Rotation``: written independently of the
-autopilot's estimator, so a frame error in either shows up as an estimation
-error instead of cancelling out. This is the simulated world, so it may read
-the truth; ``autopilot`` never imports this module.
+The IMU is sampled by :func:`sample_imu`, a numba function a compiled loop
+(``sitl.fast_loop``) calls at every step; :meth:`SensorSuite.sample_slow`
+gives the other sensors' samples at the loop's slow events, and
+:meth:`SensorSuite.sample` all of them for a loop stepped one step at a time.
+The Earth field follows the World Magnetic Model's component convention (X
+north, Y east, Z down) and is rotated into the body with the transposed
+direction-cosine matrix (:func:`_world_to_body`): written independently of
+the autopilot's estimator, so a frame error in either shows up as an
+estimation error instead of cancelling out. This is the simulated world, so
+it may read the truth; ``autopilot`` never imports this module.
 """
 
 from __future__ import annotations
@@ -47,7 +50,6 @@ from dataclasses import dataclass, fields
 
 import numpy as np
 from numba import njit
-from scipy.spatial.transform import Rotation
 
 from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
 
@@ -145,16 +147,50 @@ class _Schedule:
 
 
 @njit(cache=True)
-def _imu_kernel(sf, w, noise, i, sigma, bias):
-    """Accel/gyro of one IMU sample from noise row ``i``; advances the bias random walks in place."""
-    accel = np.empty(3)
-    gyro = np.empty(3)
+def _world_to_body(q, v, out):
+    """``R(q)^T v`` for the true attitude ``q = [w, x, y, z]`` (body -> world), as the rows of R.
+
+    The simulator's own rotation, written as the transposed direction-cosine
+    matrix (the dynamics' form), apart from the estimator's: a frame error in
+    either shows up as an estimation error instead of cancelling out. Compiled
+    because the magnetometer samples at 50 Hz and ``Rotation`` costs ~20 us a call.
+    """
+    w, x, y, z = q[0], q[1], q[2], q[3]
+    out[0] = (1 - 2 * (y * y + z * z)) * v[0] + 2 * (x * y + w * z) * v[1] + 2 * (x * z - w * y) * v[2]
+    out[1] = 2 * (x * y - w * z) * v[0] + (1 - 2 * (x * x + z * z)) * v[1] + 2 * (y * z + w * x) * v[2]
+    out[2] = 2 * (x * z + w * y) * v[0] + 2 * (y * z - w * x) * v[1] + (1 - 2 * (x * x + y * y)) * v[2]
+
+
+# IMU clock and noise cursor (float64[IMU_CLOCK_SIZE]): the schedule of :class:`_Schedule`
+# kept in an array so a compiled loop can sample the IMU itself.
+IMU_T0, IMU_PERIOD, IMU_NEXT, IMU_ROW = 0, 1, 2, 3
+IMU_CLOCK_SIZE = 4
+
+
+@njit(cache=True)
+def sample_imu(sf, w, t_s, clock, noise, sigma, bias, out):
+    """The IMU sample due at ``t_s``, if one is, from the true specific force and body rates.
+
+    Writes accel into ``out[0:3]`` and gyro into ``out[3:6]``, advances the bias
+    random walks, the noise cursor and the clock; returns 1 when it sampled,
+    0 when no sample is due, -1 when the noise block is used up (refill it with
+    :meth:`SensorSuite.refill_imu_noise`, then call again).
+    """
+    if t_s < clock[IMU_NEXT]:
+        return 0
+    i = int(clock[IMU_ROW])
+    if i >= noise.shape[0]:
+        return -1
     for j in range(3):
         bias[j] += noise[i, 6 + j] * sigma[6 + j]
         bias[3 + j] += noise[i, 9 + j] * sigma[9 + j]
-        accel[j] = sf[j] + bias[j] + noise[i, j] * sigma[j]
-        gyro[j] = w[j] + bias[3 + j] + noise[i, 3 + j] * sigma[3 + j]
-    return accel, gyro
+        out[j] = sf[j] + bias[j] + noise[i, j] * sigma[j]
+        out[3 + j] = w[j] + bias[3 + j] + noise[i, 3 + j] * sigma[3 + j]
+    clock[IMU_ROW] = i + 1
+    # the next instant t0 + k * period (instants already passed are skipped), as _Schedule does
+    k = math.floor((t_s + _TIME_EPS_S - clock[IMU_T0]) / clock[IMU_PERIOD]) + 1
+    clock[IMU_NEXT] = clock[IMU_T0] + k * clock[IMU_PERIOD] - _TIME_EPS_S
+    return 1
 
 
 class _Normals:
@@ -187,7 +223,8 @@ class SensorSuite:
         # IMU noise rows: accel, gyro, accel bias walk, gyro bias walk (used by the numba kernel)
         self._imu_rng = imu_rng
         self._imu_block = imu_rng.standard_normal((_NOISE_BLOCK, 12))
-        self._imu_i = 0
+        self._imu_clock = np.array([math.nan, 1.0 / p.imu_rate_hz, math.inf, 0.0])
+        self._imu_out = np.zeros(6)
         self._gps_noise = _Normals(gps_rng, 9)  # position, velocity, wander
         self._baro_noise = _Normals(baro_rng, 2)
         self._mag_noise = _Normals(mag_rng, 3)
@@ -202,7 +239,7 @@ class SensorSuite:
         self._gps_enabled = True
         self._gps_outages: list[tuple[float, float, int]] = []
         self._gps_pending: deque[tuple[float, GpsSample]] = deque()
-        self._imu_sched: _Schedule | None = None
+        self._started = False
         self._baro_sched = self._mag_sched = self._gps_sched = None
         self._imu_dt_s = 1.0 / p.imu_rate_hz
         self._imu_sigma = np.concatenate(
@@ -234,7 +271,7 @@ class SensorSuite:
         if not (math.isfinite(scale) and scale >= 0.0):
             raise ValueError(f"set_noise_scale: scale = {scale!r} must be a finite number >= 0")
         self._noise_scale = float(scale)
-        self._imu_scale = self._imu_sigma.copy()
+        self._imu_scale[:] = self._imu_sigma
         self._imu_scale[:6] *= scale
 
     @property
@@ -257,16 +294,25 @@ class SensorSuite:
 
         The first call starts every sensor's clock; call it every physics step.
         """
-        if self._imu_sched is None:
-            p = self.params
-            self._imu_sched = _Schedule(p.imu_rate_hz, t_s)
-            self._baro_sched = _Schedule(p.baro_rate_hz, t_s)
-            self._mag_sched = _Schedule(p.mag_rate_hz, t_s)
-            self._gps_sched = _Schedule(p.gps_rate_hz, t_s)
+        self._start(t_s)
         out: list = []
-        if t_s >= self._imu_sched.next_s:
-            self._imu_sched.advance(t_s)
-            out.append(self._imu(state, t_s))
+        clock = self._imu_clock
+        r = sample_imu(state.specific_force_body_mps2, state.angular_velocity_radps, t_s, clock,
+                       self._imu_block, self._imu_scale, self._bias6, self._imu_out)
+        if r < 0:
+            self.refill_imu_noise()
+            r = sample_imu(state.specific_force_body_mps2, state.angular_velocity_radps, t_s, clock,
+                           self._imu_block, self._imu_scale, self._bias6, self._imu_out)
+        if r > 0:
+            o = self._imu_out
+            out.append(ImuSample(t_s=t_s, accel_mps2=o[0:3].copy(), gyro_radps=o[3:6].copy()))
+        out += self.sample_slow(state, t_s)
+        return out
+
+    def sample_slow(self, state, t_s: float) -> list:
+        """The samples due at ``t_s`` except the IMU's (baro, mag, GPS), for a loop that samples
+        the IMU itself with :func:`sample_imu`; the first :meth:`sample` must have started the clocks."""
+        out: list = []
         if t_s >= self._baro_sched.next_s:
             self._baro_sched.advance(t_s)
             out.append(self._baro(state, t_s))
@@ -281,20 +327,33 @@ class SensorSuite:
             out.append(pending.popleft()[1])
         return out
 
-    def _imu(self, state, t_s: float) -> ImuSample:
-        if self._imu_i == _NOISE_BLOCK:
-            self._imu_block = self._imu_rng.standard_normal((_NOISE_BLOCK, 12))
-            self._imu_i = 0
-        accel, gyro = _imu_kernel(
-            state.specific_force_body_mps2,
-            state.angular_velocity_radps,
-            self._imu_block,
-            self._imu_i,
-            self._imu_scale,
-            self._bias6,
-        )
-        self._imu_i += 1
-        return ImuSample(t_s=t_s, accel_mps2=accel, gyro_radps=gyro)
+    def next_slow_s(self) -> float:
+        """When :meth:`sample_slow` has something next (a baro, mag or GPS measurement, or a fix
+        delivered after its latency); the instant minus a rounding allowance."""
+        t = min(self._baro_sched.next_s, self._mag_sched.next_s, self._gps_sched.next_s)
+        if self._gps_pending:
+            t = min(t, self._gps_pending[0][0] - _TIME_EPS_S)
+        return t
+
+    def imu_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(clock, noise block, noise sigmas, biases) for :func:`sample_imu`; live, changed in place."""
+        return self._imu_clock, self._imu_block, self._imu_scale, self._bias6
+
+    def refill_imu_noise(self) -> None:
+        """The next block of IMU noise, in place (the same draws as one generator call each)."""
+        self._imu_rng.standard_normal(out=self._imu_block)
+        self._imu_clock[IMU_ROW] = 0.0
+
+    def _start(self, t_s: float) -> None:
+        if self._started:
+            return
+        p = self.params
+        self._started = True
+        self._imu_clock[IMU_T0] = t_s
+        self._imu_clock[IMU_NEXT] = t_s - _TIME_EPS_S
+        self._baro_sched = _Schedule(p.baro_rate_hz, t_s)
+        self._mag_sched = _Schedule(p.mag_rate_hz, t_s)
+        self._gps_sched = _Schedule(p.gps_rate_hz, t_s)
 
     def _baro(self, state, t_s: float) -> BaroSample:
         p = self.params
@@ -308,8 +367,8 @@ class SensorSuite:
 
     def _mag(self, state, t_s: float) -> MagSample:
         n = self._mag_noise.row()
-        w, x, y, z = state.quaternion
-        body = Rotation.from_quat([x, y, z, w]).apply(self.earth_field_gauss, inverse=True)
+        body = np.empty(3)
+        _world_to_body(state.quaternion, self.earth_field_gauss, body)
         return MagSample(t_s=t_s, field_gauss=body + n * (self.params.mag_noise_gauss * self._noise_scale))
 
     def _gps_fix_type(self, t_s: float) -> int:

@@ -14,12 +14,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from autopilot.estimator import Estimator, EstimatorParams, estimation_error, matrix_to_quaternion
+from autopilot.estimator import Estimator, EstimatorParams, estimation_error
+from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
 from protocol.airframe import GRAVITY_MPS2
+from protocol.geometry import matrix_to_quaternion
 from sitl.sensors import SensorParams, SensorSuite
 from sitl.state import VehicleState
 
-G_MPS2 = GRAVITY_MPS2
 TRUCK_PAD_M = np.array([277.5, -550.0, 52.5])
 DT_S = 0.002
 
@@ -35,7 +36,7 @@ def _smoothstep(u: float) -> tuple[float, float, float]:
 
 def _attitude(acc_w: np.ndarray, yaw_rad: float) -> np.ndarray:
     """Body->world rotation with body z along the thrust (acc + g) and body x toward yaw."""
-    z = acc_w + np.array([0.0, 0.0, G_MPS2])
+    z = acc_w + np.array([0.0, 0.0, GRAVITY_MPS2])
     z = z / np.linalg.norm(z)
     xc = np.array([math.cos(yaw_rad), math.sin(yaw_rad), 0.0])
     y = np.cross(z, xc)
@@ -60,7 +61,7 @@ class FlatTrajectory:
         dR = (self._rot(t + h)[3] - self._rot(t - h)[3]) / (2 * h)
         W = R.T @ dR  # skew(body rates)
         w = np.array([W[2, 1] - W[1, 2], W[0, 2] - W[2, 0], W[1, 0] - W[0, 1]]) * 0.5
-        f_b = R.T @ (a + np.array([0.0, 0.0, G_MPS2]))
+        f_b = R.T @ (a + np.array([0.0, 0.0, GRAVITY_MPS2]))
         return VehicleState(
             t_s=t,
             position_m=p,
@@ -161,17 +162,17 @@ def run(
     est = Estimator(estimator_params)
     rec = Run()
     handlers = {
-        "ImuSample": est.update_imu,
-        "GpsSample": est.update_gps,
-        "BaroSample": est.update_baro,
-        "MagSample": est.update_mag,
+        ImuSample: est.update_imu,
+        GpsSample: est.update_gps,
+        BaroSample: est.update_baro,
+        MagSample: est.update_mag,
     }
     n = int(round(duration_s / DT_S))
     for k in range(n + 1):
         t = k * DT_S
         truth = trajectory.state(t)
         for smp in suite.sample(truth, t):
-            handlers[type(smp).__name__](smp)
+            handlers[type(smp)](smp)
         if k % record_every == 0:
             e = est.estimate()
             err = estimation_error(truth, e)
