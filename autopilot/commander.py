@@ -232,6 +232,14 @@ class Commander:
         """The latest return's plan (trail, shortcut path, queries), None before the first return."""
         return self._executor.last_return
 
+    def mission_releases(self) -> list[tuple[int, np.ndarray | None, float]]:
+        """The stored mission's parcel releases: (seq, balcony before it, declared kg)."""
+        return self._executor.releases()
+
+    def declared_payload_kg(self) -> float:
+        """What the stored mission says the vehicle carries at takeoff (DO_GRIPPER param3)."""
+        return self._executor.declared_payload_kg()
+
     def release_parcel(self) -> Verdict:
         """MAV_CMD_DO_GRIPPER release outside the mission: only armed and flying."""
         if not self.armed or self.landed:

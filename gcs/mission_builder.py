@@ -16,27 +16,34 @@ The same item list is parsed back into legs by :func:`mission_from_items`, so
 a mission read from a file, downloaded from the vehicle or found in a tlog is
 understood exactly as the one just built.
 
-Prediction: :class:`protocol.flight_model.FlightModel` (the vehicle predicts
-its returns with the same model) per leg; each balcony adds its hold time and
-``stop_overhead_s`` (braking to a standstill, the slow final approach,
-accelerating again).
+Payload convention: each ``DO_GRIPPER`` release carries its parcel's mass in
+kg in param3 (empty in MAVLink's definition; ArduPilot ignores it), so the
+vehicle knows what it carries and a mission read back from the vehicle or a
+tlog predicts the same energy as the one built.
+
+Prediction: :class:`protocol.flight_model.FlightModel` per leg (the vehicle
+predicts its returns with the same model), for the parcels still on board on
+that leg, in the forecast wind; each balcony adds its hold time and
+``stop_overhead_s``.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Protocol
 
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from protocol.airframe import GRAVITY_MPS2
 from protocol.flight_model import FlightModel
 from protocol.geodesy import GeoOrigin
 from protocol.geometry import polyline_length_m
 from protocol.mission_items import MissionItem
 from protocol.scenario import FlightLimits, Scenario
 
+G_MPS2 = GRAVITY_MPS2
 FRAME = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
 
 
@@ -48,6 +55,10 @@ class EnergyBudgetError(MissionBuildError):
     """The predicted energy exceeds the battery capacity minus the reserve."""
 
 
+class PayloadError(MissionBuildError):
+    """The parcels of one flight weigh more than the vehicle can lift with its pack."""
+
+
 @dataclass(frozen=True)
 class MissionConfig:
     """How the builder turns legs into items."""
@@ -56,7 +67,8 @@ class MissionConfig:
     """Hover at each balcony before the release."""
     balcony_acceptance_m: float = 0.5
     gripper_id: int = 1
-    energy: FlightModel = field(default_factory=FlightModel)
+    energy: FlightModel | None = None
+    """None: the scenario's pack and forecast wind (:meth:`FlightModel.for_scenario`)."""
 
 
 class LegLike(Protocol):
@@ -89,6 +101,8 @@ class MissionLeg:
     balcony_seq: int | None
     gripper_seq: int | None
     hold_s: float
+    parcel_kg: float = 0.0
+    """The parcel released at the end of a delivery leg (its DO_GRIPPER param3)."""
 
     @property
     def is_delivery(self) -> bool:
@@ -105,6 +119,8 @@ class LegPrediction:
     length_m: float
     time_s: float
     energy_wh: float
+    payload_kg: float = 0.0
+    """Parcels on board during the leg."""
 
 
 @dataclass(frozen=True)
@@ -124,29 +140,48 @@ class Mission:
         pts = [self.legs[0].polyline_m[:1]] + [leg.polyline_m[1:] for leg in self.legs]
         return np.vstack(pts)
 
+    @property
+    def payload_kg(self) -> float:
+        """Parcels on board at takeoff: every release's declared mass."""
+        return sum(leg.parcel_kg for leg in self.legs)
+
     def predict(self, limits: FlightLimits, energy: FlightModel | None = None) -> list[LegPrediction]:
+        """Per leg: the parcels still on board fly it (each release lightens the legs after it)."""
         energy = energy or FlightModel()
         out = []
+        on_board = self.payload_kg
         for leg in self.legs:
             hold = leg.hold_s + (energy.stop_overhead_s if leg.is_delivery else 0.0)
-            t, e = energy.predict(leg.polyline_m, leg.kinds, limits.cruise_speed_mps, hold)
-            out.append(LegPrediction(leg.name, leg.length_m, t, e))
+            t, e = energy.predict(leg.polyline_m, leg.kinds, limits.cruise_speed_mps, hold, on_board)
+            out.append(LegPrediction(leg.name, leg.length_m, t, e, on_board))
+            on_board = max(0.0, on_board - leg.parcel_kg)
         return out
 
 
-def usable_energy_wh(limits: FlightLimits) -> float:
-    return limits.battery_capacity_wh * (1.0 - limits.battery_reserve_pct / 100.0)
+def usable_energy_wh(scenario: Scenario) -> float:
+    """The pack's nominal energy above the reserve (nominal voltage: conservative by a few %)."""
+    return scenario.battery.capacity_wh * (1.0 - scenario.limits.battery_reserve_pct / 100.0)
 
 
-def check_energy(predictions: Sequence[LegPrediction], limits: FlightLimits) -> None:
+def check_energy(predictions: Sequence[LegPrediction], scenario: Scenario) -> None:
     """Refuse a mission whose predicted energy exceeds the battery minus the reserve."""
     total = sum(p.energy_wh for p in predictions)
-    usable = usable_energy_wh(limits)
+    usable = usable_energy_wh(scenario)
     if total > usable:
         raise EnergyBudgetError(
             f"predicted energy {total:.1f} Wh exceeds the usable battery {usable:.1f} Wh "
-            f"({limits.battery_capacity_wh:g} Wh minus {limits.battery_reserve_pct:g} % reserve) "
-            f"by {total - usable:.1f} Wh")
+            f"({scenario.battery.capacity_wh:.1f} Wh {scenario.battery.name} minus "
+            f"{scenario.limits.battery_reserve_pct:g} % reserve) by {total - usable:.1f} Wh")
+
+
+def check_payload(mission: Mission, scenario: Scenario) -> None:
+    """Refuse a flight whose parcels are over the payload limit with the scenario's pack."""
+    limit = scenario.payload_limit_kg
+    if mission.payload_kg > limit + 1e-9:
+        raise PayloadError(
+            f"parcels {' '.join(leg.name.split('->')[-1] for leg in mission.delivery_legs)} weigh "
+            f"{mission.payload_kg:.3f} kg together, over the payload limit {limit:.3f} kg of the "
+            f"{scenario.empty_mass_kg:.3f} kg vehicle with {scenario.battery.name}")
 
 
 # --------------------------------------------------------------------------
@@ -217,9 +252,11 @@ def build_items(scenario: Scenario, route: RouteLike, config: MissionConfig | No
             items.append(_nav(len(items), mavlink.MAV_CMD_NAV_WAYPOINT, origin, p))
         items.append(_nav(len(items), mavlink.MAV_CMD_NAV_WAYPOINT, origin, goal,
                           p1=config.hold_s, p2=config.balcony_acceptance_m))
+        parcel = next(t.parcel_kg for t in scenario.targets
+                      if np.linalg.norm(goal - np.asarray(t.position_m, float)) < 1e-3)
         items.append(MissionItem(seq=len(items), command=mavlink.MAV_CMD_DO_GRIPPER, frame=FRAME,
                                  param1=float(config.gripper_id),
-                                 param2=float(mavlink.GRIPPER_ACTION_RELEASE)))
+                                 param2=float(mavlink.GRIPPER_ACTION_RELEASE), param3=_f32(parcel)))
         delivered += 1
     if items[-1].command != mavlink.MAV_CMD_NAV_LAND:
         raise MissionBuildError("route has no leg back to the truck")
@@ -234,9 +271,10 @@ def build_mission(scenario: Scenario, route: RouteLike, config: MissionConfig | 
     # Leg names come from the items (as for a downloaded or logged mission), so a live
     # report and a replayed one name legs the same way.
     mission = mission_from_items(items, scenario.home, target_names=_target_names(scenario))
-    predictions = mission.predict(scenario.limits, config.energy)
+    predictions = mission.predict(scenario.limits, config.energy or FlightModel.for_scenario(scenario))
     if check_budget:
-        check_energy(predictions, scenario.limits)
+        check_payload(mission, scenario)
+        check_energy(predictions, scenario)
     return mission, predictions
 
 
@@ -285,7 +323,8 @@ def mission_from_items(items: Sequence[MissionItem], origin: GeoOrigin,
                 polyline_m=np.array(pts), kinds=tuple(kinds), target_m=target,
                 balcony_seq=last_nav_seq if is_gripper else None,
                 gripper_seq=it.seq if is_gripper else None,
-                hold_s=hold_s if is_gripper else 0.0))
+                hold_s=hold_s if is_gripper else 0.0,
+                parcel_kg=max(0.0, float(it.param3)) if is_gripper else 0.0))
             pts = [pts[-1]]
             kinds = []
             first = it.seq + 1
