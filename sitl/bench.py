@@ -27,6 +27,13 @@ Figures (truth from the simulation; the vehicle only sees its estimate):
 * estimator position error: |estimate - truth| over the flight (RMS, max);
 * parcels released and whether the flight ended disarmed on the truck pad.
 
+The reference route is the study's single pass, which the real Hummingbird
+cannot fly (five parcels are over its payload, the route over its stock
+pack). To keep the figures comparable as the planner changes, the bench
+flies it with :func:`bench_vehicle`: the stock pack's mass but 60 Wh, and
+massless parcels; a performance benchmark, not a delivery (``gcs demo`` flies
+the honest sorties).
+
 A run that crashed or did not end on the truck is marked INVALID; medians
 are over valid runs only. Prints each run and the medians, or with
 ``--json`` one JSON object. Exit status 1 when no run is valid.
@@ -50,6 +57,7 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from missions import MANHATTAN, MISSIONS_DIR
+from protocol.airframe import STOCK_PACK
 from protocol.command import send_command
 from protocol.geodesy import GeoOrigin
 from protocol.geometry import polyline_length_m
@@ -73,6 +81,20 @@ _LOCATED_NAV = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAN
 
 
 # -- the short route ----------------------------------------------------------
+
+BENCH_PACK_WH = 60.0
+
+
+def bench_vehicle(scenario: Scenario) -> Scenario:
+    """The scenario with the benchmark's vehicle: a 60 Wh pack at the stock pack's mass, no parcel mass."""
+    from dataclasses import replace
+
+    scale = BENCH_PACK_WH / STOCK_PACK.capacity_wh
+    pack = replace(STOCK_PACK, name="bench pack (60 Wh at the stock mass)",
+                   capacity_mah=STOCK_PACK.capacity_mah * scale)
+    targets = tuple(replace(t, parcel_kg=0.0) for t in scenario.targets)
+    return replace(scenario, battery=pack, targets=targets)
+
 
 def route(scenario: Scenario) -> list[np.ndarray]:
     """Short route: truck, over the truck at cruise height, the corner, the delivery point (ENU m)."""
@@ -116,11 +138,14 @@ def mission(scenario: Scenario) -> list[MissionItem]:
 
 # -- the mission's geometry (pure) ---------------------------------------------
 
-def _dist_to_segment(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
-    ab = b - a
-    den = float(ab @ ab)
-    s = 0.0 if den == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / den))
-    return float(np.linalg.norm(p - (a + s * ab)))
+def _dist_to_segment(p, a, b) -> float:
+    # Plain floats: the bench measures at 50 Hz inside the loop whose speed it reports.
+    px, py, pz = float(p[0]), float(p[1]), float(p[2])
+    ax, ay, az = float(a[0]), float(a[1]), float(a[2])
+    abx, aby, abz = float(b[0]) - ax, float(b[1]) - ay, float(b[2]) - az
+    den = abx * abx + aby * aby + abz * abz
+    s = 0.0 if den == 0.0 else min(1.0, max(0.0, ((px - ax) * abx + (py - ay) * aby + (pz - az) * abz) / den))
+    return math.sqrt((px - ax - s * abx) ** 2 + (py - ay - s * aby) ** 2 + (pz - az - s * abz) ** 2)
 
 
 @dataclass(frozen=True)
@@ -227,14 +252,17 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
             rec["armed_at"], rec["wall0"], rec["t0"] = v.k, time.perf_counter(), v.sim.t_s
             rec["cpu0"] = time.process_time()
         x = v.sim.x[POS]
-        e = ap.estimate
-        rec["est"].append(float(np.linalg.norm(np.asarray(e.position_m) - x)))
+        e = ap.estimate.position_m
+        rec["est"].append(math.sqrt((float(e[0]) - float(x[0])) ** 2 + (float(e[1]) - float(x[1])) ** 2
+                                    + (float(e[2]) - float(x[2])) ** 2))
         seq = ap.mission.seq
         if ap.mode != Mode.AUTO or not 0 < seq < len(items):
             return
         phase = ap.phase
         if phase == FlightPhase.HOLD and seq in lines.holds:
-            rec["hover"].append(float(np.linalg.norm(x - lines.holds[seq])))
+            h = lines.holds[seq]
+            rec["hover"].append(math.sqrt((float(x[0]) - h[0]) ** 2 + (float(x[1]) - h[1]) ** 2
+                                          + (float(x[2]) - h[2]) ** 2))
         elif phase == FlightPhase.CRUISE and items[seq].command == W and seq in lines.index:
             rec["xtrack"].append(lines.cross_track_m(x, seq))
 
@@ -360,7 +388,7 @@ def main(argv: list[str] | None = None) -> int:
     args = p.parse_args(argv)
     if args.runs < 1:
         p.error("--runs must be >= 1")
-    scenario = load_scenario(args.scenario)
+    scenario = bench_vehicle(load_scenario(args.scenario))
     items, name = load_items(args, scenario)
     try:
         lines = PlannedLines.from_items(items, scenario.home)
