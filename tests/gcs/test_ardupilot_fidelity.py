@@ -37,7 +37,7 @@ def _types_for(link: MavLink, seconds: float, until: str | None = None) -> set[s
     return seen
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(180)  # a cold sitl compiles its fast loop first (~60 s at load 15)
 def test_nothing_is_streamed_until_asked_and_extended_sys_state_only_by_interval(fidelity_port):
     with MavLink.connect("127.0.0.1", fidelity_port, heartbeat=GCS_HEARTBEAT) as link:
         seen = _types_for(link, 2.0)
@@ -51,7 +51,7 @@ def test_nothing_is_streamed_until_asked_and_extended_sys_state_only_by_interval
         assert "EXTENDED_SYS_STATE" in _types_for(link, 10.0, until="EXTENDED_SYS_STATE")
 
 
-@pytest.mark.timeout(60)
+@pytest.mark.timeout(180)
 def test_read_back_is_arducopter_s_and_the_gcs_accepts_it_naming_the_changes(five_plan, fidelity_port):
     items = read_wpl(five_plan / "mission.waypoints")
     with GroundStation(LinkConfig(f"udpout:127.0.0.1:{fidelity_port}")) as gs:
