@@ -1,10 +1,11 @@
 """MAVProxy, unmodified, on a running ``sitl``: ``guided`` after a takeoff (DO_REPOSITION and the
-current = 2 mission item), ``wp changealt`` and ``wp move`` on a flying mission
+current = 2 mission item), a chunked STATUSTEXT, ``wp changealt`` and ``wp move`` on a flying mission
 (MISSION_WRITE_PARTIAL_LIST), an invalid edit refused in flight."""
 
 from __future__ import annotations
 
 import math
+import re
 
 import numpy as np
 import pytest
@@ -77,6 +78,13 @@ def test_mavproxy_guided_flies_to_the_point_after_takeoff(city_file, tmp_path):
             assert _until(lambda: _acks(mp, "ACCEPTED") >= 1, 10), mp.lines[-10:]
             assert _until(lambda: np.linalg.norm(mon.enu() - goal) < 1.0, 40), (mon.enu(), s.lines[-10:])
             assert mon.hb.custom_mode == 4 and mon.hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
+            # A refusal longer than one STATUSTEXT: MAVProxy reassembles the MAVLink 2 chunks. (It
+            # fetched the parameters while the vehicle flew.)
+            fetched = re.compile(r"^Received \d+ parameters")
+            assert _until(lambda: any(fetched.match(x) for x in mp.lines), 20), mp.lines[-8:]
+            mp.type("param set FS_GCS_TIMEOUT -3")
+            refusal = "AP: PARAM_SET refused: FS_GCS_TIMEOUT = -3: outside [0.5, 120]"
+            assert _until(lambda: mp.saw(refusal), 10), mp.lines[-8:]
         finally:
             mp.stop()
             mon.close()
