@@ -85,10 +85,16 @@ class AutopilotConfig:
     """The period ``step`` is called at (the PID's time step)."""
     unix_time_at_t0_s: float | None = None
     """Unix time at simulated t = 0, the GPS clock SYSTEM_TIME reports (None: unknown, sent as 0)."""
+    battery_capacity_mah: float = 4054.0
+    """BATT_CAPACITY's default: the pack's rated charge (the Hummingbird's 3S 45 Wh pack at its
+    11.1 V nominal voltage; the sitl passes its own pack's)."""
 
     def __post_init__(self) -> None:
         if not self.step_s > 0:
             raise ValueError(f"AutopilotConfig.step_s = {self.step_s!r}: must be positive")
+        if not 0 < self.battery_capacity_mah <= 1e6:
+            raise ValueError(f"AutopilotConfig.battery_capacity_mah = {self.battery_capacity_mah!r}: "
+                             "must be in (0, 1e6]")
         if self.navigation_every_steps < 1:
             raise ValueError(f"AutopilotConfig.navigation_every_steps = {self.navigation_every_steps}: "
                              "must be at least 1")
@@ -101,6 +107,8 @@ def gain_param_specs(params: dict[str, float]) -> list[ParamSpec]:
 
 # Parameter -> (configuration field, type) of the object the parameter sets; the value
 # reaches the field in SI (ParamSpec.si_scale).
+_BATTERY_PARAMS = {"BATT_CAPACITY"}
+"""Read by the battery monitor itself (``Autopilot._monitored``)."""
 _COMMANDER_PARAMS = {
     "FS_GCS_ENABLE": ("gcs_failsafe_enabled", bool), "FS_GCS_TIMEOUT": ("gcs_timeout_s", float),
     "FS_GCS_HOLD": ("gcs_hold_s", float), "FS_BATT_RESERVE": ("battery_reserve_pct", float),
@@ -208,6 +216,7 @@ class Autopilot:
         c, ex = self._commander.cfg, self._commander.executor_cfg
         defaults = {n: float(getattr(c, f)) for n, (f, _) in _COMMANDER_PARAMS.items()}
         defaults |= {n: float(getattr(ex, f)) for n, (f, _) in _EXECUTOR_PARAMS.items()}
+        defaults["BATT_CAPACITY"] = self.cfg.battery_capacity_mah
         specs = [replace(s, default=round(defaults[s.name] / s.si_scale, 6)) if s.name in defaults else s
                  for s in VEHICLE_PARAMS]
         specs += gain_param_specs(self._controller.gains.params())
@@ -218,6 +227,9 @@ class Autopilot:
     def _param_changed(self, name: str, value: float) -> None:
         cm = self._commander
         value *= self.params.spec(name).si_scale
+        if name in _BATTERY_PARAMS:
+            self._battery = self._monitored(self._battery)
+            return
         if name in _COMMANDER_PARAMS:
             field, typ = _COMMANDER_PARAMS[name]
             cm.configure(replace(cm.cfg, **{field: typ(value)}))
@@ -250,10 +262,22 @@ class Autopilot:
         if inner.other:
             for s in inner.other:
                 if type(s) is BatterySample:
-                    self._battery = s
+                    self._battery = self._monitored(s)
                 elif type(s) is CrashReport and self._crash is None:
                     self._crash = s
             inner.other.clear()
+
+    def _monitored(self, s: BatterySample) -> BatterySample:
+        """The battery as the autopilot's monitor sees it: remaining = charge left of BATT_CAPACITY.
+
+        A flight controller's power module measures voltage and current and counts
+        the charge drawn; the remaining percentage is that count against the
+        configured capacity (ArduPilot's AP_BattMonitor), not the pack's true state
+        of charge. With BATT_CAPACITY equal to the pack's rated charge the two agree.
+        """
+        capacity_mah = self.params.get("BATT_CAPACITY")
+        left_pct = 100.0 * (1.0 - s.consumed_mah / capacity_mah)
+        return replace(s, remaining_pct=min(100.0, max(0.0, left_pct)))
 
     def navigate(self, t_s: float, wall_s: float) -> None:
         """The slow loop (50 Hz): commander, executor and guidance -> setpoint and motor state."""

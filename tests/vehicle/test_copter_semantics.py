@@ -19,7 +19,9 @@ from autopilot.messages import BatterySample, GpsSample
 from autopilot.mission import MissionState
 from autopilot.node import GPS_UERE_M, NodeConfig, Snapshot, VehicleNode
 from autopilot.params import VEHICLE_PARAMS, ParamStore
+from protocol.scenario import scenario_from_dict
 
+from .conftest import small_city
 from .kinematic import ORIGIN, SITE, Flight, LineFollower, delivery_mission
 
 M = mavlink
@@ -346,3 +348,16 @@ def test_gps_raw_int_eph_is_hdop_and_the_accuracies_travel_in_h_acc_v_acc():
     assert m.eph == round(100 * drms / GPS_UERE_M) and m.epv == round(100 * 0.36 / GPS_UERE_M)
     assert 50 <= m.eph <= 120  # the HDOP of a good sky, not metres x 100
     assert (m.h_acc, m.v_acc) == (round(drms * 1000), 360)
+
+
+def test_batt_capacity_is_what_the_remaining_percentage_counts_against():
+    from sitl.process import Vehicle as SitlVehicle
+
+    ap = SitlVehicle(scenario_from_dict(small_city())).autopilot
+    capacity = ap.params.get("BATT_CAPACITY")
+    assert capacity == pytest.approx(45.0 / 11.1 * 1000, rel=1e-6)  # the test city's 45 Wh 3S pack, mAh
+    ap.sense([BatterySample(1.0, 11.5, 10.0, 90.0, 0.25 * capacity, 0.0)])  # a quarter drawn
+    assert ap.snapshot(1.0).battery.remaining_pct == pytest.approx(75.0)
+    ap.set_param("BATT_CAPACITY", capacity / 2)  # a smaller pack declared: half of it is gone
+    assert ap.snapshot(1.0).battery.remaining_pct == pytest.approx(50.0)
+    assert ap.mission.cruise_speed_mps == 8.0  # nothing else moved
