@@ -33,8 +33,8 @@ from gcs.planning.city_zoo import FAMILIES, ZooCity, zoo
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import PlannerConfig, PlanningError, UnreachableError
 from gcs.planning.route import plan_route
-from gcs.planning.shortcut import path_length_m
 from gcs.planning.visibility_graph import graph_for_world
+from protocol.geometry import polyline_length_m
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -107,7 +107,7 @@ def bench_city(city: ZooCity, config: PlannerConfig, planner_seed: int) -> dict:
         ref = None
         if graph is not None:
             ref = graph.shortest_path(mid[0], mid[-1], exact=lambda a, b: world.segment_free(a, b))
-        length = path_length_m(mid)
+        length = polyline_length_m(mid)
         legs.append(
             {
                 "leg": leg.name,

@@ -73,7 +73,8 @@ from scipy.spatial import cKDTree
 
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.enclosure import Pocket, find_pocket
-from gcs.planning.shortcut import path_length_m, polish_path, simplify_path
+from gcs.planning.shortcut import polish_path, simplify_path
+from protocol.geometry import polyline_length_m
 from protocol.scenario import Box
 
 Point = tuple[float, float, float]
@@ -591,7 +592,7 @@ class FunnelRRTStar:
             best: list[Point] | None = None
             nodes = 0
             for c in range(cfg.candidates):
-                if best is not None and path_length_m(best) <= cfg.candidate_detour_ratio * straight:
+                if best is not None and polyline_length_m(best) <= cfg.candidate_detour_ratio * straight:
                     break  # close enough to the straight line: another tree cannot gain much
                 if best is not None and deadline is not None and time.perf_counter() > deadline:
                     timed_out = True
@@ -602,7 +603,7 @@ class FunnelRRTStar:
                 mirror = None  # the second tree: the other way round, if the first went round
                 if cfg.other_side and c == 1:
                     mirror = _side_normal(best, s, g, cfg.other_side_offset_frac * straight)
-                informed = path_length_m(best) if best is not None else None
+                informed = polyline_length_m(best) if best is not None else None
                 a, b = (g, s) if reverse else (s, g)
                 search = _Search(memo, cfg, a, b, r, rng, self._interior, mirror, deadline, informed)
                 rescue = c == 0 and cfg.complete
@@ -623,9 +624,9 @@ class FunnelRRTStar:
                 grown += 1
                 if reverse:
                     found = found[::-1]
-                raw_len = path_length_m(found)
+                raw_len = polyline_length_m(found)
                 found = self._taut(memo, found, r, rng)
-                if best is None or path_length_m(found) < path_length_m(best):
+                if best is None or polyline_length_m(found) < polyline_length_m(best):
                     best, tree_len, method = found, raw_len, found_method
                 if mirror is not None or found_method != "funnel":
                     break  # both ways round tried / the search already went to its last resort
@@ -641,7 +642,7 @@ class FunnelRRTStar:
             tree_nodes=nodes,
             planning_time_s=elapsed,
             planning_cpu_s=cpu,
-            path_length_m=path_length_m(path),
+            path_length_m=polyline_length_m(path),
             straight_length_m=straight,
             min_clearance_m=world.path_clearance_m(path),
             attempts=attempts,
