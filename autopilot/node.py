@@ -268,7 +268,6 @@ class VehicleNode:
         self.on_setup_signing(key, int(msg.initial_timestamp))
         return self.text(M.MAV_SEVERITY_INFO, "Signing key installed")
 
-
     def _set_mode_msg(self, msg) -> list:
         """SET_MODE, answered with a COMMAND_ACK whose command is SET_MODE's message id, as ArduPilot."""
         if msg.target_system not in (0, self.cfg.system_id):
