@@ -24,6 +24,7 @@ from dataclasses import dataclass
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from protocol.airframe import STOCK_PACK
 from protocol.statustext import StatusTextSender
 
 
@@ -184,8 +185,8 @@ VEHICLE_PARAMS: tuple[ParamSpec, ...] = (
               si_scale=CM),
     ParamSpec("LAND_ALT_LOW", 500.0, 50.0, 5000.0, doc="height above ground to slow the landing, cm",
               si_scale=CM),
-    ParamSpec("BATT_CAPACITY", 4054.0, 100.0, 1e6, doc="battery capacity, mAh: remaining % is the charge "
-              "drawn against it"),
+    ParamSpec("BATT_CAPACITY", STOCK_PACK.capacity_mah, 100.0, 1e6,
+              doc="battery capacity, mAh: remaining % is the charge drawn against it"),
     # The project's own (no ArduCopter equivalent)
     ParamSpec("FS_GCS_HOLD", 10.0, 0.0, 600.0, doc="s (wall) of BRAKE waiting for the link before returning"),
     ParamSpec("FS_BATT_RESERVE", 20.0, 0.0, 99.0, doc="% remaining that triggers return and land"),

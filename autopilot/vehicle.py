@@ -63,7 +63,7 @@ from autopilot.params import VEHICLE_PARAMS, ParamError, ParamSpec, ParamStore
 from autopilot.site import Site
 from autopilot.smart_rtl import ReturnPlan
 from autopilot.wind_estimator import WindEstimator
-from protocol.airframe import HUMMINGBIRD
+from protocol.airframe import HUMMINGBIRD, STOCK_PACK
 from protocol.geodesy import GeoOrigin
 from protocol.link import HeartbeatFields
 from protocol.mission_items import MissionItem
@@ -90,14 +90,14 @@ class AutopilotConfig:
     """The airframe with its configured pack (the controller adds the payload the mission declares)."""
     unix_time_at_t0_s: float | None = None
     """Unix time at simulated t = 0, the GPS clock SYSTEM_TIME reports (None: unknown, sent as 0)."""
-    battery_capacity_mah: float = 4054.0
-    """BATT_CAPACITY's default: the pack's rated charge (the Hummingbird's 3S 45 Wh pack at its
-    11.1 V nominal voltage; the sitl passes its own pack's)."""
+    battery_capacity_mah: float | None = None
+    """BATT_CAPACITY's default, the pack's rated charge (None: the scenario's pack in
+    ``for_scenario``, else the Hummingbird's stock pack)."""
 
     def __post_init__(self) -> None:
         if not self.step_s > 0:
             raise ValueError(f"AutopilotConfig.step_s = {self.step_s!r}: must be positive")
-        if not 0 < self.battery_capacity_mah <= 1e6:
+        if self.battery_capacity_mah is not None and not 0 < self.battery_capacity_mah <= 1e6:
             raise ValueError(f"AutopilotConfig.battery_capacity_mah = {self.battery_capacity_mah!r}: "
                              "must be in (0, 1e6]")
         if self.navigation_every_steps < 1:
@@ -218,7 +218,8 @@ class Autopilot:
         cfg = replace(cfg,
                       commander=cfg.commander or CommanderConfig(battery_reserve_pct=lim.battery_reserve_pct),
                       executor=cfg.executor or ExecutorConfig(cruise_speed_mps=lim.cruise_speed_mps),
-                      empty_mass_kg=scenario.empty_mass_kg)
+                      empty_mass_kg=scenario.empty_mass_kg,
+                      battery_capacity_mah=cfg.battery_capacity_mah or scenario.battery.capacity_mah)
         return cls(Site.from_scenario(scenario), cfg)
 
     @property
@@ -240,7 +241,7 @@ class Autopilot:
         c, ex = self._commander.cfg, self._commander.executor_cfg
         defaults = {n: float(getattr(c, f)) for n, (f, _) in _COMMANDER_PARAMS.items()}
         defaults |= {n: float(getattr(ex, f)) for n, (f, _) in _EXECUTOR_PARAMS.items()}
-        defaults["BATT_CAPACITY"] = self.cfg.battery_capacity_mah
+        defaults["BATT_CAPACITY"] = self.cfg.battery_capacity_mah or STOCK_PACK.capacity_mah
         specs = [replace(s, default=round(defaults[s.name] / s.si_scale, 6)) if s.name in defaults else s
                  for s in VEHICLE_PARAMS]
         specs += gain_param_specs(self._controller.gains.params())

@@ -74,11 +74,9 @@ class Vehicle:
         self.scenario = scenario
         self.sim = Simulation(scenario, seed=cfg.seed, wind=cfg.wind)
         # The simulated GPS clock (SYSTEM_TIME) starts now.
-        # BATT_CAPACITY: the simulated pack's rated charge (mAh), as its parameter file would say.
         ap_cfg = replace(cfg.autopilot or AutopilotConfig(), system_id=cfg.system_id,
                          telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s,
-                         unix_time_at_t0_s=time.time() - self.sim.t_s,
-                         battery_capacity_mah=self.sim.battery.params.capacity_c / 3.6)
+                         unix_time_at_t0_s=time.time() - self.sim.t_s)
         self.autopilot = Autopilot.for_scenario(scenario, ap_cfg)
         # The world's side of the autopilot's actions: the crew swaps packs and loads parcels,
         # the gripper drops them.

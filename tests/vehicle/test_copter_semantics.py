@@ -353,9 +353,10 @@ def test_gps_raw_int_eph_is_hdop_and_the_accuracies_travel_in_h_acc_v_acc():
 def test_batt_capacity_is_what_the_remaining_percentage_counts_against():
     from sitl.process import Vehicle as SitlVehicle
 
-    ap = SitlVehicle(scenario_from_dict(small_city())).autopilot
+    sitl = SitlVehicle(scenario_from_dict(small_city()))
+    ap = sitl.autopilot
     capacity = ap.params.get("BATT_CAPACITY")
-    assert capacity == pytest.approx(45.0 / 11.1 * 1000, rel=1e-6)  # the test city's 45 Wh 3S pack, mAh
+    assert capacity == pytest.approx(sitl.scenario.battery.capacity_mah)  # the pack it carries, mAh
     ap.sense([BatterySample(1.0, 11.5, 10.0, 90.0, 0.25 * capacity, 0.0)])  # a quarter drawn
     assert ap.snapshot(1.0).battery.remaining_pct == pytest.approx(75.0)
     ap.set_param("BATT_CAPACITY", capacity / 2)  # a smaller pack declared: half of it is gone
