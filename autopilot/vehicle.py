@@ -283,10 +283,13 @@ class Autopilot:
         """The slow loop (50 Hz): commander, executor and guidance -> setpoint and motor state."""
         self._t_s = t_s
         crash = self._crash
-        out = self._commander.update(t_s, wall_s, self._inner.estimate, self._battery.remaining_pct,
-                                     crash is not None, crash.reason if crash is not None else "")
         cm = self._commander
-        if cm.armed and not self._was_armed and cm.landed:
+        # Armed while in AUTO, the mission starts (and the commander leaves the ground) in the
+        # same update that first sees it armed: what counts is that it was on the ground before.
+        was_landed = cm.landed
+        out = cm.update(t_s, wall_s, self._inner.estimate, self._battery.remaining_pct,
+                        crash is not None, crash.reason if crash is not None else "")
+        if cm.armed and not self._was_armed and was_landed:
             # Armed on the pad: the parcels the mission declares are on board.
             self._controller.mass_kg = self.cfg.empty_mass_kg + cm.declared_payload_kg()
             if self.on_armed_on_ground is not None:

@@ -225,7 +225,7 @@ class FlightRecorder:
             self.prearm_ok = bool(m.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_PREARM_CHECK)
         elif t == "MISSION_ACK":
             self.mission_acks.append((self._t_s, m.type))
-            if (m.type == mavlink.MAV_MISSION_ACCEPTED and self.gcs_sysid is not None
+            if (m.type == mavlink.MAV_MISSION_ACCEPTED and src == self.vehicle_sysid
                     and getattr(m, "mission_type", 0) == mavlink.MAV_MISSION_TYPE_MISSION):
                 # The vehicle took a new mission: progress reported before it (the last
                 # sortie's items, the same seq numbers) is not this mission's.

@@ -10,8 +10,14 @@ Time: a straight path segment takes ``max(L / v_cruise, dz_up / v_climb,
 dz_down / v_descent)`` (the guidance caps the vertical speed on sloped
 segments), a takeoff climbs at ``climb_speed_mps``, a landing descends at
 ``land_speed_mps`` and its last ``land_slow_height_m`` at
-``land_final_speed_mps``. Corner slow-downs are left out (the ground station
-adds a measured overhead per stop).
+``land_final_speed_mps``. On top of that, :meth:`predict` adds what the
+guidance's speed profile costs: at each corner between path segments the
+fillet speed ``v_c = min(v, sqrt(a_lat r))`` (``r`` the fillet radius for the
+corner tolerance) is reached by braking and left by accelerating at
+``accel_mps2``, ``(v - v_c)^2 / (a v)`` more than flying straight through; a
+path flown from the hover after the takeoff accelerates (``v / (2 a)``), one
+ending above the truck before the landing stops (half a balcony stop); the
+ground station adds a measured ``stop_overhead_s`` per balcony.
 
 Energy: each piece is flown at its steady ground velocity ``v`` in the
 forecast wind ``w`` (air-relative ``v - w``) with the mass on board
@@ -76,6 +82,12 @@ class FlightModel:
     land_slow_height_m: float = 5.0
     stop_overhead_s: float = 8.0
     """Extra time of a stop at a balcony over flying through it (measured on the SITL)."""
+    accel_mps2: float = 2.5
+    """The guidance's along-path acceleration and braking."""
+    lateral_accel_mps2: float = 3.0
+    """The guidance's centripetal acceleration on corner fillets."""
+    corner_tolerance_m: float = 0.4
+    """The guidance's largest distance of a fillet from the planned lines."""
 
     def __post_init__(self) -> None:
         for name in ("empty_mass_kg", "drive_efficiency", "climb_speed_mps", "descent_speed_mps",
@@ -151,17 +163,50 @@ class FlightModel:
         """Power drawn hovering (in the forecast wind) at ``mass_kg`` (default: no parcel)."""
         return self.power_w(self.empty_mass_kg if mass_kg is None else mass_kg)
 
+    def corner_time_s(self, a_m, b_m, c_m, speed_mps: float) -> float:
+        """What slowing for the fillet at ``b_m`` (A -> B -> C) costs over flying straight through."""
+        a, b, c = (np.asarray(p, float) for p in (a_m, b_m, c_m))
+        u1, u2 = b - a, c - b
+        l1, l2 = float(np.linalg.norm(u1)), float(np.linalg.norm(u2))
+        if l1 < 1e-6 or l2 < 1e-6 or speed_mps <= 0:
+            return 0.0
+        turn = math.acos(max(-1.0, min(1.0, float(u1 @ u2) / (l1 * l2))))
+        if turn < 1e-3:
+            return 0.0
+        half = 0.5 * min(turn, math.pi - 1e-6)
+        r = min(self.corner_tolerance_m / (1.0 - math.cos(half)), 0.5 * min(l1, l2) / math.tan(half))
+        v_c = min(speed_mps, math.sqrt(self.lateral_accel_mps2 * r))
+        return (speed_mps - v_c) ** 2 / (self.accel_mps2 * speed_mps)
+
     def predict(self, polyline_m: np.ndarray, kinds: Sequence[str], cruise_speed_mps: float,
                 hold_s: float = 0.0, payload_kg: float = 0.0) -> tuple[float, float]:
         """(time_s, energy_wh) to fly a polyline (segment kinds as above) carrying ``payload_kg``
-        and hold at its end."""
+        and hold at its end (speed-profile costs as in the module docstring, at hover power)."""
         m = self.empty_mass_kg + payload_kg
+        hover_w = self.power_w(m)
         t = hold_s
-        e_j = self.power_w(m) * hold_s
-        for a, b, kind in zip(polyline_m[:-1], polyline_m[1:], kinds, strict=True):
+        e_j = hover_w * hold_s
+        pts = np.asarray(polyline_m, float)
+        kinds = list(kinds)
+        for i, (a, b, kind) in enumerate(zip(pts[:-1], pts[1:], kinds, strict=True)):
             for dt, v in self._pieces(a, b, kind, cruise_speed_mps):
                 t += dt
                 e_j += self.power_w(m, v) * dt
+            if kind != "path":
+                continue
+            speed = float(np.linalg.norm(b - a)) / max(self.path_segment_time_s(a, b, cruise_speed_mps), 1e-9)
+            extra = 0.0
+            if i > 0 and kinds[i - 1] == "takeoff":
+                extra += speed / (2.0 * self.accel_mps2)
+            if i + 1 < len(kinds) and kinds[i + 1] == "path":
+                c = pts[i + 2]
+                nxt = float(np.linalg.norm(c - b)) / max(self.path_segment_time_s(b, c, cruise_speed_mps),
+                                                          1e-9)
+                extra += self.corner_time_s(a, b, c, min(speed, nxt))
+            elif i + 1 < len(kinds) and kinds[i + 1] == "land":
+                extra += 0.5 * self.stop_overhead_s
+            t += extra
+            e_j += hover_w * extra
         return t, e_j / 3600.0
 
 

@@ -81,7 +81,15 @@ def test_prediction_follows_the_documented_model(manhattan):
     assert em.hover_power_w() == pytest.approx(72.8, abs=1.0)  # 23.3 Wh in ~19 min (nominal Wh)
     poly = np.array([[0, 0, 0], [0, 0, 30], [100, 0, 50], [100, 0, 10]], float)
     t, e = em.predict(poly, ("takeoff", "path", "land"), cruise_speed_mps=10.0, hold_s=5.0)
-    assert t == pytest.approx(30 / 2.5 + (100**2 + 20**2) ** 0.5 / 10.0 + 35 / 1.5 + 5 / 0.5 + 5.0)
+    # + accelerating from the hover after the takeoff (v / 2a) + the stop before the landing (4 s)
+    assert t == pytest.approx(30 / 2.5 + (100**2 + 20**2) ** 0.5 / 10.0 + 35 / 1.5 + 5 / 0.5 + 5.0
+                              + 10.0 / (2 * 2.5) + 4.0)
+    # a right-angle corner: fillet r = 0.4 / (1 - cos 45 deg) = 1.37 m, 2.0 m/s; braking to it and
+    # accelerating again at 2.5 m/s^2 costs (10 - 2.0)^2 / (2.5 * 10) s over flying straight
+    v_c = (3.0 * 0.4 / (1 - np.cos(np.pi / 4))) ** 0.5
+    assert em.corner_time_s([0, 0, 50], [100, 0, 50], [100, 100, 50], 10.0) == pytest.approx(
+        (10.0 - v_c) ** 2 / 25.0)
+    assert em.corner_time_s([0, 0, 50], [100, 0, 50], [200, 0, 50], 10.0) == 0.0
     # a steep segment is limited by the vertical speeds
     assert em.segment_time_s([0, 0, 0], [10, 0, 100], "path", 10.0) == pytest.approx(100 / 2.5)
     assert em.segment_time_s([0, 0, 100], [10, 0, 0], "path", 10.0) == pytest.approx(100 / 1.5)
