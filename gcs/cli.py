@@ -14,6 +14,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -90,6 +91,15 @@ def link_address(text: str) -> str:
     except ValueError as e:
         raise argparse.ArgumentTypeError(str(e).replace(repr(rest), repr(text))) from None
     return f"udpout:{host}:{port}"
+
+
+def scheduler_address(text: str) -> str:
+    """``tcp://HOST:PORT`` of a Dask scheduler (bare ``HOST:PORT`` means tcp)."""
+    rest = text.removeprefix("tcp://")
+    host, sep, port = rest.rpartition(":")
+    if "://" in rest or not sep or not host or not port.isdigit() or not 0 < int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected tcp://HOST:PORT of a Dask scheduler")
+    return f"tcp://{host}:{int(port)}"
 
 
 # --------------------------------------------------------------------------
@@ -171,6 +181,42 @@ def build_parser() -> argparse.ArgumentParser:
                     help="give up after this many wall seconds (default 1800)")
     signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
     sp.set_defaults(func=cmd_demo)
+
+    sp = sub.add_parser("campaign", help="many seeded flights with faults, in parallel on Dask, summed up",
+                        description="Monte-Carlo campaign: every flight is its own sitl process and a gcs "
+                        "fly against it, over the matrix scenario x wind x fault (flight i flies cell i mod "
+                        "cells with seed SEED+i). Faults: none, gps_outage, link_loss, lossy_link, "
+                        "low_battery, turbulence (gcs/campaign.py says what each does and demands).")
+    sp.add_argument("scenario", nargs="+", help="scenario TOML file(s)")
+    sp.add_argument("--flights", type=positive_int, metavar="N",
+                    help="number of flights (default: one per scenario x wind x fault cell)")
+    sp.add_argument("--seed", type=seed_int, default=1,
+                    help="first seed: flight i uses SEED+i for sensor noise and planning (default 1)")
+    sp.add_argument("--wind", default="0", metavar="MPS[,MPS...]",
+                    help="wind speeds in m/s, direction drawn per flight (default 0)")
+    sp.add_argument("--faults", default="none", metavar="KIND[,KIND...]",
+                    help="fault kinds: none, gps_outage, link_loss, lossy_link, low_battery, turbulence "
+                    "(default none)")
+    sp.add_argument("--targets", type=positive_int, metavar="N", help="deliver to the first N balconies only")
+    sp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
+                    help="route candidates each flight plans (default 4, as gcs fly)")
+    eng = sp.add_mutually_exclusive_group()
+    eng.add_argument("--workers", type=positive_int, metavar="N",
+                     help="LocalCluster worker processes (default: one per core)")
+    eng.add_argument("--scheduler", type=scheduler_address, metavar="tcp://HOST:PORT",
+                     help="run on this existing Dask cluster instead of a LocalCluster")
+    sp.add_argument("--connect-timeout", type=positive_float, default=30.0, metavar="S",
+                    help="wait this many seconds for the --scheduler and its first worker (default 30)")
+    sp.add_argument("--retries", type=seed_int, default=2, metavar="N",
+                    help="times a flight whose vehicle did not start or whose worker died is retried "
+                    "(default 2)")
+    sp.add_argument("--out", default="out/campaign",
+                    help="output folder: a folder per flight (tlog, report, map), campaign.json, "
+                    "summary.txt, histograms (default out/campaign)")
+    sp.add_argument("--json", action="store_true", help="print the campaign summary as JSON")
+    sp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
+                    help="wall seconds each gcs fly may monitor its flight (default 1800)")
+    sp.set_defaults(func=cmd_campaign)
 
     sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
     sp.add_argument("log", help=".tlog file written by gcs fly/demo/upload")
@@ -574,6 +620,81 @@ def cmd_demo(args) -> int:
     _info(args, f"demo finished in {time.monotonic() - t0:.1f} s wall")
     print(f"output folder: {out.resolve()}")
     return code
+
+
+def cmd_campaign(args) -> int:
+    from gcs.campaign import (
+        CampaignError,
+        MatrixConfig,
+        ScenarioFacts,
+        format_summary,
+        make_flights,
+        parse_faults,
+        parse_winds,
+        summarize,
+        unavailable_faults,
+    )
+    from gcs.campaign_dask import EngineError, run_flights
+    from gcs.campaign_flight import have_relay, sitl_flags
+    from gcs.campaign_plots import plot_histograms
+
+    try:
+        faults, winds = parse_faults(args.faults), parse_winds(args.wind)
+    except CampaignError as e:
+        raise CliError(str(e)) from None
+    facts = []
+    for path in args.scenario:
+        sc = load_city_scenario(path, targets=args.targets)
+        # one route's prediction sizes the low-battery fault (every flight plans its own)
+        _, _, preds, _ = plan_mission(sc, args.seed, 1)
+        lim = sc.limits
+        pct = 100.0 * sum(p.energy_wh for p in preds) / lim.battery_capacity_wh
+        facts.append(ScenarioFacts(str(Path(path).resolve()), len(sc.targets), lim.battery_reserve_pct, pct,
+                                   sum(p.time_s for p in preds)))
+    flights = make_flights(MatrixConfig(tuple(facts), args.flights, args.seed, winds, faults, args.targets,
+                                        args.candidates, args.flight_timeout))
+    missing = unavailable_faults(flights, have_relay(), sitl_flags())
+    if missing:
+        raise CliError("this installation cannot inject every fault asked for: " + "; ".join(missing))
+    out = make_out_dir(Path(args.out)).resolve()
+    where = args.scheduler or f"a LocalCluster of {args.workers or os.cpu_count()} worker(s)"
+    _info(args, f"campaign: {len(flights)} flights on {where}; per-flight output in {out}")
+    tty = sys.stderr.isatty()
+
+    def line(r: dict, i: int, n: int) -> None:
+        if tty:
+            return
+        got = (f"{r['parcels_delivered']}/{r['parcels_planned']} parcels"
+               if r.get("parcels_planned") is not None else "no report")
+        where = "on the truck" if r.get("landed_at_truck") else "NOT on the truck"
+        why = f": {r['reason']}" if r["verdict"] == "failed" else ""
+        _info(args, f"[{i}/{n}] flight-{r['flight']:03d} seed {r['seed']} {r['fault_text']}, wind "
+                    f"{r['wind_mps']:g} m/s: {r['verdict']}{why} ({got}, landed {where}, "
+                    f"{r.get('wall_s') or 0:.0f} s wall)")
+
+    t0 = time.monotonic()
+    try:
+        results, engine = run_flights(flights, str(out), workers=args.workers, scheduler=args.scheduler,
+                                      retries=args.retries, on_result=line,
+                                      connect_timeout_s=args.connect_timeout)
+    except EngineError as e:
+        raise CliError(str(e), EXIT_VEHICLE) from None
+    summary = summarize(results, time.monotonic() - t0)
+    summary["engine"] = engine
+    summary["arguments"] = {"scenarios": [f.path for f in facts], "seed": args.seed, "winds_mps": list(winds),
+                            "faults": list(faults), "targets": args.targets, "candidates": args.candidates}
+    names = ", ".join(Path(f.path).stem for f in facts)
+    summary["files"] = {k: str(v) for k, v in plot_histograms(out, results, f"campaign {names}").items()}
+    text = format_summary(summary)
+    (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
+    (out / "campaign.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    summary["files"] |= {"summary": str(out / "summary.txt"), "json": str(out / "campaign.json")}
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(text)
+        print(f"output folder: {out}")
+    return 0 if not summary["failed"] else EXIT_FAILED
 
 
 def cmd_replay(args) -> int:

@@ -27,11 +27,14 @@ class SitlProcess:
     """A ``sitl`` subprocess; ``port`` is where it listens once started."""
 
     def __init__(self, scenario: str | Path, log_path: str | Path, *, speedup: str = "max",
-                 seed: int = 1, start_timeout_s: float = 60.0, extra_args: tuple[str, ...] = ()):
+                 seed: int = 1, start_timeout_s: float = 60.0, extra_args: tuple[str, ...] = (),
+                 preexec_fn=None):
+        """``preexec_fn`` runs in the child before the sitl starts (e.g. to die with its parent)."""
         self.cmd = [sys.executable, "-m", "sitl.cli", str(scenario), "--listen", "udpin:127.0.0.1:0",
                     "--speedup", str(speedup), "--seed", str(seed), *extra_args]
         self.log_path = Path(log_path)
         self.start_timeout_s = start_timeout_s
+        self.preexec_fn = preexec_fn
         self.proc: subprocess.Popen | None = None
         self.port: int | None = None
         self._port_found = threading.Event()
@@ -41,7 +44,8 @@ class SitlProcess:
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = open(self.log_path, "w", encoding="utf-8")  # noqa: SIM115 - closed in stop()
         self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, text=True, bufsize=1)
+                                     stdin=subprocess.DEVNULL, text=True, bufsize=1,
+                                     preexec_fn=self.preexec_fn)
         self._reader = threading.Thread(target=self._read, daemon=True, name="sitl-stdout")
         self._reader.start()
         try:

@@ -79,14 +79,17 @@ class BatteryState:
 class Battery:
     """Integrates the electrical load; call :meth:`update` with rotor shaft energy."""
 
-    def __init__(self, params: BatteryParams | None = None):
+    def __init__(self, params: BatteryParams | None = None, start_soc: float = 1.0):
+        """``start_soc`` < 1: a pack that was not fully charged (the low-battery fault)."""
+        if not 0.0 < start_soc <= 1.0:
+            raise ValueError(f"Battery start_soc = {start_soc}: must be in (0, 1]")
         self.params = params or BatteryParams()
-        self._charge_used_c = 0.0
+        self._charge_used_c = (1.0 - start_soc) * self.params.capacity_c
         self._energy_used_j = 0.0
         self._load_energy_j = 0.0
         self._current_a = 0.0
         self._power_w = 0.0
-        self._voltage_v = self.params.cells * cell_ocv_v(1.0)
+        self._voltage_v = self.params.cells * cell_ocv_v(start_soc)
 
     @property
     def soc(self) -> float:

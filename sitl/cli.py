@@ -2,7 +2,8 @@
 
     sitl SCENARIO.toml [--listen udpin:127.0.0.1:14550] [--speedup N|max] [--seed S]
                        [--signing-key FILE|env|env:VAR] [--sysid 1] [--duration S]
-                       [--telemetry-wall-hz 25] [--quiet]
+                       [--telemetry-wall-hz 25] [--quiet] [--wait-gcs]
+                       [--gps-outage START_S:DURATION_S] [--battery-pct P]
     sitl bench [--json] ...                     (see sitl/bench.py)
 
 Stdout contract (parsed by ``gcs demo`` and the tests): once the socket is
@@ -12,6 +13,15 @@ STATUSTEXT the vehicle sends, ``[t=   12.34s] INFO: Reached command #1``, and
 simulation-side lines ``[t=...s] SIM: ...`` (crash details; the estimator's
 error against truth at exit). A passphrase is hashed with sha256 as MAVProxy's
 ``signing key`` does; signing is off by default (MAVSDK cannot sign).
+Fault injection (``gcs campaign`` uses it; each flag is deterministic, the
+campaign draws the values from its seeds): ``--gps-outage START:DURATION``
+makes the receiver report no fix for DURATION simulated seconds, START
+simulated seconds after the vehicle first arms; ``--battery-pct P`` boots
+with the pack at P % state of charge (a pack not fully charged: the battery
+failsafe triggers after less flight). ``--wait-gcs`` holds the simulation
+until the first packet from a ground station arrives (ArduPilot's SITL waits
+for a connection the same way), so at ``--speedup max`` a flight starts at
+the same simulated time however long the ground station takes to start.
 Exit status: 0 after SIGINT/SIGTERM or ``--duration``, 2 for bad arguments or
 a bad scenario (the message on stderr names what is wrong), 1 on a failure
 while running.
@@ -20,6 +30,7 @@ while running.
 from __future__ import annotations
 
 import argparse
+import math
 import signal
 import sys
 
@@ -72,6 +83,51 @@ def _sysid(text: str) -> int:
     return v
 
 
+def _outage(text: str) -> tuple[float, float]:
+    start, sep, dur = text.partition(":")
+    try:
+        v = (float(start), float(dur)) if sep else (-1.0, -1.0)
+    except ValueError:
+        v = (-1.0, -1.0)
+    if not (math.isfinite(v[0]) and math.isfinite(v[1]) and v[0] >= 0 and v[1] > 0):
+        raise argparse.ArgumentTypeError(f"{text!r}: expected START_S:DURATION_S (simulated seconds after "
+                                         "arming, START >= 0, DURATION > 0)")
+    return v
+
+
+def _battery_pct(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = -1.0
+    if not 0 < v <= 100:
+        raise argparse.ArgumentTypeError(f"{text!r}: the state of charge is a percentage in (0, 100]")
+    return v
+
+
+class GpsOutageAtArming:
+    """Schedules a GPS outage ``start_s`` simulated seconds after the vehicle first arms.
+
+    An outage in boot time would fall at a different point of each flight
+    (the ground station arms when it is ready); counted from arming it is the
+    same point of the flight every time.
+    """
+
+    def __init__(self, start_s: float, duration_s: float, log=None):
+        self.start_s, self.duration_s, self.log = start_s, duration_s, log
+        self.scheduled = False
+
+    def __call__(self, vehicle) -> None:
+        if self.scheduled or not vehicle.commander.armed:
+            return
+        self.scheduled = True
+        t0 = vehicle.sim.t_s + self.start_s
+        vehicle.sim.sensors.gps_outage(t0, t0 + self.duration_s)
+        if self.log is not None:
+            self.log(f"[t={vehicle.sim.t_s:9.2f}s] SIM: GPS outage (fault injection) from t={t0:.2f} s "
+                     f"for {self.duration_s:g} s")
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sitl", description="Simulated Hummingbird autopilot over MAVLink 2.")
     p.add_argument("scenario", help="scenario TOML file (e.g. missions/manhattan.toml), or 'bench'")
@@ -89,6 +145,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--telemetry-wall-hz", type=float, default=25.0,
                    help="most messages per stream per wall second")
     p.add_argument("--quiet", action="store_true", help="print only the listening line")
+    p.add_argument("--wait-gcs", action="store_true",
+                   help="hold the simulation (time 0) until a ground station's first packet arrives")
+    p.add_argument("--gps-outage", type=_outage, metavar="START_S:DURATION_S",
+                   help="fault: no GPS fix for DURATION_S simulated seconds, from START_S after first arming")
+    p.add_argument("--battery-pct", type=_battery_pct, default=100.0, metavar="P",
+                   help="fault: boot with the pack at P %% state of charge (default 100)")
     return p
 
 
@@ -124,11 +186,13 @@ def main(argv: list[str] | None = None) -> int:
 
     host, port = args.listen
     vehicle = Vehicle(scenario, VehicleConfig(seed=args.seed, system_id=args.sysid,
-                                              telemetry_wall_cap_hz=args.telemetry_wall_hz))
+                                              telemetry_wall_cap_hz=args.telemetry_wall_hz,
+                                              battery_start_pct=args.battery_pct))
+    log = None if args.quiet else print_log
     try:
         proc = SitlProcess(vehicle, ProcessConfig(host=host, port=port, speedup=args.speedup, signing=signing,
                                                   duration_s=args.duration,
-                                                  log=None if args.quiet else print_log))
+                                                  log=log))
     except OSError as e:
         print(f"sitl: cannot listen on udpin:{host}:{port}: {e}", file=sys.stderr)
         return 2
@@ -139,12 +203,28 @@ def main(argv: list[str] | None = None) -> int:
     signal.signal(signal.SIGINT, _stop)
     signal.signal(signal.SIGTERM, _stop)
     print(f"listening on udpin:{host}:{proc.port}", flush=True)
+    on_step = GpsOutageAtArming(*args.gps_outage, log=log) if args.gps_outage else None
     try:
-        proc.run()
+        if args.wait_gcs and not _wait_for_gcs(proc):
+            return 0  # stopped before anyone connected
+        proc.run(on_step=on_step)
     except Exception as e:  # a bug: say so, non-zero exit
         print(f"sitl: stopped by an error: {type(e).__name__}: {e}", file=sys.stderr)
         raise SystemExit(1) from e
     return 0
+
+
+def _wait_for_gcs(proc) -> bool:
+    """Block until a first packet arrives (handed to the vehicle); False if stopped first."""
+    import time
+
+    while not proc.stop_event.is_set():
+        msg = proc.link.recv(0.2)
+        if msg is not None:
+            proc.vehicle.handle(msg, time.monotonic())
+            return True
+    proc.link.close()
+    return False
 
 
 if __name__ == "__main__":

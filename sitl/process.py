@@ -55,6 +55,8 @@ class VehicleConfig:
     seed: int = 0
     system_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
+    battery_start_pct: float = 100.0
+    """State of charge of the pack at boot (below 100: a pack not fully charged)."""
     commander: CommanderConfig | None = None
     """None: from the scenario's limits (battery reserve) and defaults."""
 
@@ -66,7 +68,7 @@ class Vehicle:
         self.cfg = cfg = cfg or VehicleConfig()
         self.scenario = scenario
         lim = scenario.limits
-        self.sim = Simulation(scenario, seed=cfg.seed)
+        self.sim = Simulation(scenario, seed=cfg.seed, battery_start_soc=cfg.battery_start_pct / 100.0)
         self.estimator = Estimator(origin=scenario.home)
         self.controller = Controller()
         self.guidance = Guidance()

@@ -137,7 +137,8 @@ class Simulation:
                  battery: BatteryParams | None = None,
                  world: WorldParams | None = None,
                  sensors: object | None | bool = True,
-                 start_position_m=None, start_yaw_rad: float = 0.0, dt_s: float = DT_S):
+                 start_position_m=None, start_yaw_rad: float = 0.0, dt_s: float = DT_S,
+                 battery_start_soc: float = 1.0):
         """Start landed on the truck pad (or at ``start_position_m``, flying if above the surface).
 
         ``sensors``: True builds ``sitl.sensors.SensorSuite(seed=seed)``; False
@@ -152,7 +153,8 @@ class Simulation:
         self._p = self.params.as_array()
         self.dt_s = float(dt_s)
         self.world = World(scenario, world)
-        self.battery = Battery(battery or BatteryParams(capacity_wh=scenario.limits.battery_capacity_wh))
+        self.battery = Battery(battery or BatteryParams(capacity_wh=scenario.limits.battery_capacity_wh),
+                               start_soc=battery_start_soc)
         start = scenario.truck.position_m if start_position_m is None else tuple(map(float, start_position_m))
         if len(start) != 3 or not all(math.isfinite(v) for v in start):
             raise ValueError(f"Simulation start_position_m = {start_position_m!r}: need 3 finite numbers")
