@@ -232,6 +232,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("bench", help="benchmarks")
     bsub = sp.add_subparsers(dest="bench", metavar="BENCH")
+    cp = bsub.add_parser("campaign", help="campaign throughput against the number of Dask workers")
+    from gcs import campaign_bench
+
+    campaign_bench.add_arguments(cp)
+    cp.set_defaults(func=campaign_bench.run)
     bp = bsub.add_parser("planner", help="the study's Fig. 4 planner benchmark")
     try:
         from gcs import bench_planner
@@ -622,40 +627,53 @@ def cmd_demo(args) -> int:
     return code
 
 
+def scenario_facts(paths, targets: int | None, seed: int) -> list:
+    """What the campaign matrix needs of each scenario (bad files -> the loader's named errors)."""
+    from gcs.campaign import ScenarioFacts
+
+    facts = []
+    for path in paths:
+        sc = load_city_scenario(path, targets=targets)
+        # one route's prediction sizes the GPS-outage and low-battery faults (every flight plans its own)
+        _, _, preds, _ = plan_mission(sc, seed, 1)
+        lim = sc.limits
+        pct = 100.0 * sum(p.energy_wh for p in preds) / lim.battery_capacity_wh
+        facts.append(ScenarioFacts(str(Path(path).resolve()), len(sc.targets), lim.battery_reserve_pct, pct,
+                                   sum(p.time_s for p in preds)))
+    return facts
+
+
+def check_injectable(flights) -> None:
+    """Refuse, naming what is missing, a campaign whose faults this installation cannot inject."""
+    from gcs.campaign import unavailable_faults
+    from gcs.campaign_flight import have_relay, sitl_flags
+
+    missing = unavailable_faults(flights, have_relay(), sitl_flags())
+    if missing:
+        raise CliError("this installation cannot inject every fault asked for: " + "; ".join(missing))
+
+
 def cmd_campaign(args) -> int:
     from gcs.campaign import (
         CampaignError,
         MatrixConfig,
-        ScenarioFacts,
         format_summary,
         make_flights,
         parse_faults,
         parse_winds,
         summarize,
-        unavailable_faults,
     )
     from gcs.campaign_dask import EngineError, run_flights
-    from gcs.campaign_flight import have_relay, sitl_flags
     from gcs.campaign_plots import plot_histograms
 
     try:
         faults, winds = parse_faults(args.faults), parse_winds(args.wind)
     except CampaignError as e:
         raise CliError(str(e)) from None
-    facts = []
-    for path in args.scenario:
-        sc = load_city_scenario(path, targets=args.targets)
-        # one route's prediction sizes the low-battery fault (every flight plans its own)
-        _, _, preds, _ = plan_mission(sc, args.seed, 1)
-        lim = sc.limits
-        pct = 100.0 * sum(p.energy_wh for p in preds) / lim.battery_capacity_wh
-        facts.append(ScenarioFacts(str(Path(path).resolve()), len(sc.targets), lim.battery_reserve_pct, pct,
-                                   sum(p.time_s for p in preds)))
+    facts = scenario_facts(args.scenario, args.targets, args.seed)
     flights = make_flights(MatrixConfig(tuple(facts), args.flights, args.seed, winds, faults, args.targets,
                                         args.candidates, args.flight_timeout))
-    missing = unavailable_faults(flights, have_relay(), sitl_flags())
-    if missing:
-        raise CliError("this installation cannot inject every fault asked for: " + "; ".join(missing))
+    check_injectable(flights)
     out = make_out_dir(Path(args.out)).resolve()
     where = args.scheduler or f"a LocalCluster of {args.workers or os.cpu_count()} worker(s)"
     _info(args, f"campaign: {len(flights)} flights on {where}; per-flight output in {out}")
