@@ -118,7 +118,7 @@ class GpsOutageAtArming:
         self.scheduled = False
 
     def __call__(self, vehicle) -> None:
-        if self.scheduled or not vehicle.commander.armed:
+        if self.scheduled or not vehicle.autopilot.armed:
             return
         self.scheduled = True
         t0 = vehicle.sim.t_s + self.start_s
