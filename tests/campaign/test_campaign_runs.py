@@ -54,6 +54,7 @@ def test_local_cluster_campaign_delivers_and_reports(local_run):
     assert verdicts == ["delivered", "delivered", "returned", "delivered"]
     assert s["results"][2]["failsafes"] == ["battery"]  # the pack was too low for the route
     assert s["delivered"] == 3 and s["returned"] == 1
+    assert "SIM: GPS outage (fault injection)" in (out / "flight-001" / "sitl.log").read_text()
     for x in s["results"]:
         folder = out / f"flight-{x['flight']:03d}"
         for name in ("flight.tlog", "report.json", "map.png", "sitl.log", "result.json"):
