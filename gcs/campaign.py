@@ -32,7 +32,8 @@ lossy_link      the relay drops 5-20 %, duplicates 5 % and reorders 5 % of the d
 low_battery     the pack boots at the reserve plus 30-70 % of what the delivery is predicted
                 to use (``sitl --battery-pct``): the battery failsafe brings the vehicle
                 back to the truck part way through the route
-turbulence      turbulence on top of the cell's wind (``sitl --turbulence``): deliver
+turbulence      gusts of 0.5-1.5 m/s (1 sigma per axis) on top of the cell's wind
+                (``sitl --turbulence``, seeded by the flight's seed): deliver
 ==============  ==========================================================================
 
 The link faults need the lossy relay (``protocol.relay``), wind and turbulence
@@ -99,8 +100,8 @@ class Fault:
     drop: float | None = None
     duplicate: float | None = None
     reorder: float | None = None
-    turbulence: float | None = None
-    """turbulence: intensity as the sitl's ``--turbulence`` takes it."""
+    turbulence_mps: float | None = None
+    """turbulence: 1-sigma gust speed per axis (``sitl --turbulence``), seeded by the flight's seed."""
 
     def describe(self) -> str:
         k = self.kind
@@ -113,7 +114,7 @@ class Fault:
         if k == "low_battery":
             return f"low_battery {self.battery_pct:.1f} %"
         if k == "turbulence":
-            return f"turbulence {self.turbulence:.2f}"
+            return f"turbulence {self.turbulence_mps:.2f} m/s"
         return k
 
     def to_dict(self) -> dict:
@@ -129,8 +130,10 @@ class FlightSpec:
     """Scenario file path (absolute: workers on other machines need the same path)."""
     seed: int
     """sitl sensor-noise seed and gcs planner seed."""
-    wind_mps: float = 0.0
-    wind_from_deg: float = 0.0
+    wind_mps: float | None = None
+    """Steady wind replacing the scenario's (None: the scenario's own ``[wind]``)."""
+    wind_from_deg: float | None = None
+    """Where that wind blows from, degrees clockwise from north."""
     fault: Fault = field(default_factory=Fault)
     targets: int | None = None
     candidates: int = 4
@@ -170,7 +173,8 @@ class MatrixConfig:
     flights: int | None = None
     """None: one flight per cell."""
     seed: int = 1
-    winds_mps: tuple[float, ...] = (0.0,)
+    winds_mps: tuple[float | None, ...] = (None,)
+    """None: the scenario's own wind."""
     faults: tuple[str, ...] = ("none",)
     targets: int | None = None
     candidates: int = 4
@@ -186,7 +190,10 @@ def parse_faults(text: str) -> tuple[str, ...]:
     return kinds
 
 
-def parse_winds(text: str) -> tuple[float, ...]:
+def parse_winds(text: str | None) -> tuple[float | None, ...]:
+    """``--wind`` speeds (m/s); None: only the scenario's own wind."""
+    if text is None:
+        return (None,)
     try:
         winds = tuple(float(v) for v in text.split(",") if v.strip())
     except ValueError:
@@ -210,7 +217,7 @@ def draw_fault(kind: str, rng: np.random.Generator, facts: ScenarioFacts, target
         part = float(rng.uniform(0.3, 0.7)) * facts.mission_energy_pct
         return Fault(kind, battery_pct=round(min(100.0, facts.battery_reserve_pct + part), 2))
     if kind == "turbulence":
-        return Fault(kind, turbulence=round(float(rng.uniform(0.5, 1.0)), 3))
+        return Fault(kind, turbulence_mps=round(float(rng.uniform(0.5, 1.5)), 3))
     return Fault()
 
 
@@ -223,7 +230,7 @@ def make_flights(cfg: MatrixConfig) -> list[FlightSpec]:
         facts, wind, kind = cells[i % len(cells)]
         rng = np.random.default_rng([cfg.seed, i])
         targets = min(cfg.targets or facts.targets, facts.targets)
-        wind_from = round(float(rng.uniform(0.0, 360.0)), 1) if wind > 0 else 0.0
+        wind_from = round(float(rng.uniform(0.0, 360.0)), 1) if wind is not None else None
         fault = draw_fault(kind, rng, facts, targets)
         out.append(FlightSpec(index=i, scenario=facts.path, seed=cfg.seed + i, wind_mps=wind,
                               wind_from_deg=wind_from, fault=fault, targets=cfg.targets,
@@ -237,8 +244,8 @@ def unavailable_faults(flights: Iterable[FlightSpec], have_relay: bool, sitl_fla
     for f in flights:
         if f.fault.kind in LINK_FAULTS and not have_relay:
             missing.add(f"{f.fault.kind}: needs the lossy UDP relay (protocol.relay.UdpRelay)")
-        if f.wind_mps > 0 and "--wind" not in sitl_flags:
-            missing.add("wind: needs the sitl's --wind flag (wind model)")
+        if f.wind_mps is not None and "--wind-speed" not in sitl_flags:
+            missing.add("wind: needs the sitl's --wind-speed/--wind-from flags (wind model)")
         if f.fault.kind == "turbulence" and "--turbulence" not in sitl_flags:
             missing.add("turbulence: needs the sitl's --turbulence flag (wind model)")
         if f.fault.kind == "gps_outage" and "--gps-outage" not in sitl_flags:
@@ -326,6 +333,10 @@ def summarize(results: Sequence[dict], wall_time_s: float) -> dict:
     }
 
 
+def wind_text(wind_mps: float | None) -> str:
+    return "the scenario's" if wind_mps is None else f"{wind_mps:g} m/s"
+
+
 def _f(v, fmt: str) -> str:
     return "-" if v is None else format(v, fmt)
 
@@ -338,7 +349,8 @@ def format_summary(s: dict) -> str:
     lines = [head, "-" * len(head)]
     for r in s["results"]:
         lines.append(
-            f"flight-{r['flight']:03d} {r['seed']:>5} {r['fault_text'][:34]:<34} {r['wind_mps']:5.1f} "
+            f"flight-{r['flight']:03d} {r['seed']:>5} {r['fault_text'][:34]:<34} "
+            f"{_f(r['wind_mps'], '5.1f'):>5} "
             f"{r['verdict']:<9} {r.get('parcels_delivered') or 0:>3}/{r.get('parcels_planned') or 0:<3} "
             f"{r.get('collisions') or 0:>4} {_f(r.get('min_clearance_m'), '7.2f'):>7} "
             f"{_f(r.get('energy_predicted_wh'), '7.2f'):>7} {_f(r.get('energy_used_wh'), '7.2f'):>7} "
@@ -369,5 +381,5 @@ def format_summary(s: dict) -> str:
                  f"{_f(sim and sum(r.get('sim_s') or 0 for r in s['results']), '.0f')} s")
     for f in s["failed"]:
         lines.append(f"FAILED flight-{f['flight']:03d} seed {f['seed']} ({f['faults'].get('kind', 'none')}, "
-                     f"wind {f['wind_mps']:g} m/s): {f['reason']}")
+                     f"wind {wind_text(f['wind_mps'])}): {f['reason']}")
     return "\n".join(lines)

@@ -41,7 +41,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
     p.add_argument("--workers", type=_worker_counts, default=(1, 2), metavar="N[,N...]",
                    help="LocalCluster sizes to compare (default 1,2)")
     p.add_argument("--faults", default="none", metavar="KIND[,KIND...]", help="fault kinds (default none)")
-    p.add_argument("--wind", default="0", metavar="MPS[,MPS...]", help="wind speeds (default 0)")
+    p.add_argument("--wind", metavar="MPS[,MPS...]", help="wind speeds (default: the scenario's)")
     p.add_argument("--seed", type=int, default=1, help="first seed (default 1)")
     p.add_argument("--targets", type=int, metavar="N", help="deliver to the first N balconies only")
     p.add_argument("--candidates", type=int, default=4, metavar="N", help="route candidates per flight")

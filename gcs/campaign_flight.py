@@ -25,6 +25,7 @@ import contextlib
 import ctypes
 import json
 import os
+import re
 import resource
 import shutil
 import signal
@@ -58,10 +59,13 @@ def have_relay() -> bool:
 
 
 def sitl_flags() -> set[str]:
-    """The flags this installation's ``sitl`` accepts (which faults it can inject)."""
-    from sitl.cli import build_parser
+    """The flags this installation's ``sitl`` accepts (which faults it can inject), from its --help.
 
-    return {s for a in build_parser()._actions for s in a.option_strings}
+    Asked of the program, as of any vehicle: the ground station never imports the simulator.
+    """
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", "--help"], capture_output=True, text=True,
+                       timeout=60, stdin=subprocess.DEVNULL)
+    return set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", r.stdout))
 
 
 def sitl_fault_args(spec: FlightSpec) -> list[str]:
@@ -72,9 +76,9 @@ def sitl_fault_args(spec: FlightSpec) -> list[str]:
     elif f.kind == "low_battery":
         args += ["--battery-pct", f"{f.battery_pct:g}"]
     elif f.kind == "turbulence":
-        args += ["--turbulence", f"{f.turbulence:g}"]
-    if spec.wind_mps > 0:
-        args += ["--wind", f"{spec.wind_mps:g},{spec.wind_from_deg:g}"]
+        args += ["--turbulence", f"{f.turbulence_mps:g}", "--wind-seed", str(spec.seed)]
+    if spec.wind_mps is not None:
+        args += ["--wind-speed", f"{spec.wind_mps:g}", "--wind-from", f"{spec.wind_from_deg:g}"]
     return args
 
 

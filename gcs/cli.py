@@ -192,8 +192,9 @@ def build_parser() -> argparse.ArgumentParser:
                     help="number of flights (default: one per scenario x wind x fault cell)")
     sp.add_argument("--seed", type=seed_int, default=1,
                     help="first seed: flight i uses SEED+i for sensor noise and planning (default 1)")
-    sp.add_argument("--wind", default="0", metavar="MPS[,MPS...]",
-                    help="wind speeds in m/s, direction drawn per flight (default 0)")
+    sp.add_argument("--wind", metavar="MPS[,MPS...]",
+                    help="steady wind speeds in m/s replacing the scenario's, direction drawn per flight "
+                    "(default: the scenario's own wind)")
     sp.add_argument("--faults", default="none", metavar="KIND[,KIND...]",
                     help="fault kinds: none, gps_outage, link_loss, lossy_link, low_battery, turbulence "
                     "(default none)")
@@ -662,6 +663,7 @@ def cmd_campaign(args) -> int:
         parse_faults,
         parse_winds,
         summarize,
+        wind_text,
     )
     from gcs.campaign_dask import EngineError, run_flights
     from gcs.campaign_plots import plot_histograms
@@ -687,7 +689,7 @@ def cmd_campaign(args) -> int:
         where = "on the truck" if r.get("landed_at_truck") else "NOT on the truck"
         why = f": {r['reason']}" if r["verdict"] == "failed" else ""
         _info(args, f"[{i}/{n}] flight-{r['flight']:03d} seed {r['seed']} {r['fault_text']}, wind "
-                    f"{r['wind_mps']:g} m/s: {r['verdict']}{why} ({got}, landed {where}, "
+                    f"{wind_text(r['wind_mps'])}: {r['verdict']}{why} ({got}, landed {where}, "
                     f"{r.get('wall_s') or 0:.0f} s wall)")
 
     t0 = time.monotonic()

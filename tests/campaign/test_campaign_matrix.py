@@ -56,8 +56,10 @@ def test_fault_parameters_lie_in_their_documented_ranges():
         elif k.kind == "low_battery":
             assert 23.0 <= k.battery_pct <= 27.0  # reserve + 30..70 % of the 10 % the delivery needs
         elif k.kind == "turbulence":
-            assert 0.5 <= k.turbulence <= 1.0
-        assert (f.wind_from_deg == 0.0) if f.wind_mps == 0 else (0.0 <= f.wind_from_deg < 360.0)
+            assert 0.5 <= k.turbulence_mps <= 1.5
+        assert 0.0 <= f.wind_from_deg < 360.0
+    for f in make_flights(matrix(flights=12, winds_mps=(None,))):
+        assert f.wind_mps is None and f.wind_from_deg is None  # the scenario's own wind
 
 
 def test_sitl_offers_the_fault_flags_the_campaign_passes():
@@ -74,8 +76,8 @@ def test_missing_pieces_are_named():
     flights = make_flights(matrix(flights=12))
     missing = unavailable_faults(flights, have_relay=False, sitl_flags=set())
     assert any(m.startswith("link_loss: needs the lossy UDP relay") for m in missing)
-    assert any(m.startswith("wind: needs the sitl's --wind flag") for m in missing)
-    every = {"--wind", "--turbulence", "--gps-outage", "--battery-pct"}
+    assert any(m.startswith("wind: needs the sitl's --wind-speed") for m in missing)
+    every = {"--wind-speed", "--turbulence", "--gps-outage", "--battery-pct"}
     assert unavailable_faults(flights, True, every) == []
 
 
@@ -89,6 +91,7 @@ def test_unknown_faults_are_refused_by_name(text):
 def test_bad_winds_are_refused(text):
     with pytest.raises(CampaignError, match="--wind"):
         parse_winds(text)
+    assert parse_winds("0,2.5,5") == (0.0, 2.5, 5.0) and parse_winds(None) == (None,)
 
 
 def verdict(kind="none", planned=5, delivered=5, completed=True, collisions=0, at_truck=True, failsafes=()):
