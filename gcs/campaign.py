@@ -24,9 +24,9 @@ gps_outage      the receiver reports no fix for 5-20 s, after 10-60 % of the pre
                 flight time (simulated, from arming; ``sitl --gps-outage``); the
                 estimator dead-reckons on IMU and barometer: deliver every parcel
 link_loss       after parcel k (1..3) is released, the uplink (ground station -> vehicle)
-                drops every datagram for 16-20 wall seconds (the relay), longer than the
-                vehicle's GCS failsafe (5 s, then 10 s hold): the vehicle returns and
-                lands on the truck on its own (or finishes first)
+                drops every datagram for 18-24 wall seconds (the relay), longer than the
+                vehicle's GCS failsafe (no heartbeat for 5 s: BRAKE; 10 s more: RTL):
+                the vehicle returns and lands on the truck on its own (or finishes first)
 lossy_link      the relay drops 5-20 %, duplicates 5 % and reorders 5 % of the datagrams
                 both ways for the whole flight: deliver every parcel
 low_battery     the pack boots at the reserve plus 30-70 % of what the delivery is predicted
@@ -210,7 +210,7 @@ def draw_fault(kind: str, rng: np.random.Generator, facts: ScenarioFacts, target
                      duration_s=round(float(rng.uniform(5.0, 20.0)), 2))
     if kind == "link_loss":
         return Fault(kind, after_parcel=int(rng.integers(1, min(3, targets) + 1)),
-                     duration_s=round(float(rng.uniform(16.0, 20.0)), 2))
+                     duration_s=round(float(rng.uniform(18.0, 24.0)), 2))
     if kind == "lossy_link":
         return Fault(kind, drop=round(float(rng.uniform(0.05, 0.20)), 3), duplicate=0.05, reorder=0.05)
     if kind == "low_battery":

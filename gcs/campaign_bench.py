@@ -18,49 +18,22 @@ it is per-flight start-up (two Python processes, planning) and, on a shared
 
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import time
 from pathlib import Path
 
 
-def _worker_counts(text: str) -> tuple[int, ...]:
-    try:
-        counts = tuple(int(v) for v in text.split(","))
-    except ValueError:
-        counts = ()
-    if not counts or any(c < 1 for c in counts):
-        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated worker counts >= 1, e.g. 1,2")
-    return counts
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    p.add_argument("scenario", help="scenario TOML file")
-    p.add_argument("--flights", type=int, default=6, metavar="N", help="flights per run (default 6)")
-    p.add_argument("--workers", type=_worker_counts, default=(1, 2), metavar="N[,N...]",
-                   help="LocalCluster sizes to compare (default 1,2)")
-    p.add_argument("--faults", default="none", metavar="KIND[,KIND...]", help="fault kinds (default none)")
-    p.add_argument("--wind", metavar="MPS[,MPS...]", help="wind speeds (default: the scenario's)")
-    p.add_argument("--seed", type=int, default=1, help="first seed (default 1)")
-    p.add_argument("--targets", type=int, metavar="N", help="deliver to the first N balconies only")
-    p.add_argument("--candidates", type=int, default=4, metavar="N", help="route candidates per flight")
-    p.add_argument("--out", default="out/bench-campaign", help="output folder (default out/bench-campaign)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-
-
-def run(args) -> int:
+def run(flights, out: Path, worker_counts, *, log=None) -> list[dict]:
+    """Fly ``flights`` once per worker count; one row per run (``differences``: not repeated figures)."""
     from gcs.campaign import DETERMINISTIC_FIELDS, summarize
     from gcs.campaign_dask import run_flights
-    from gcs.cli import CliError, make_out_dir
 
-    flights = campaign_flights(args)
-    out = make_out_dir(Path(args.out)).resolve()
     runs, first = [], None
-    for w in args.workers:
+    for w in worker_counts:
         load0 = os.getloadavg()[0]
         t0 = time.monotonic()
-        results, engine = run_flights(flights, str(out / f"workers-{w}"), workers=w, progress=False)
+        results, _ = run_flights(flights, str(out / f"workers-{w}"), workers=w, progress=False)
         wall = time.monotonic() - t0
         s = summarize(results, wall)
         cpu = s["cpu_time_s"]
@@ -78,37 +51,21 @@ def run(args) -> int:
                                   for a, b in zip(first[1], det, strict=True) for k in a if a[k] != b[k]]
         runs.append(row)
         (out / f"workers-{w}.json").write_text(json.dumps(s, indent=2) + "\n", encoding="utf-8")
-    if args.json:
-        print(json.dumps({"scenario": args.scenario, "flights": len(flights), "runs": runs}, indent=2))
-    else:
-        head = (f"{'workers':>7} {'flights':>7} {'passed':>6} {'wall s':>7} {'flights/h':>9} "
-                f"{'CPU s/flt':>9} {'CPU/cores':>9} {'load':>11} {'speedup':>7}")
-        print(head)
-        print("-" * len(head))
-        for r in runs:
-            print(f"{r['workers']:>7} {r['flights']:>7} {r['passed']:>6} {r['wall_s']:>7.1f} "
-                  f"{r['flights_per_wall_hour']:>9.1f} {r['cpu_s_per_flight']:>9.2f} "
-                  f"{r['cpu_share_of_workers']:>9.2f} {r['load_start']:>5.1f}-{r['load_end']:<5.1f} "
-                  f"{r.get('speedup', 1.0):>7.2f}")
-        for r in runs:
-            for d in r.get("differences", []):
-                print(f"workers {r['workers']}: not repeated: {d}")
-    if any(r.get("differences") for r in runs):
-        raise CliError("the runs did not repeat each other's deterministic figures", 1)
-    return 0
+        if log is not None:
+            log(f"{w} worker(s): {row['wall_s']:.0f} s wall, {row['cpu_s_per_flight']:.1f} CPU s per flight")
+    return runs
 
 
-def campaign_flights(args):
-    """The flights ``gcs campaign`` would fly for the same arguments."""
-    from gcs.campaign import CampaignError, MatrixConfig, make_flights, parse_faults, parse_winds
-    from gcs.cli import CliError, check_injectable, scenario_facts
-
-    try:
-        faults, winds = parse_faults(args.faults), parse_winds(args.wind)
-    except CampaignError as e:
-        raise CliError(str(e)) from None
-    facts = scenario_facts([args.scenario], args.targets, args.seed)
-    flights = make_flights(MatrixConfig(tuple(facts), args.flights, args.seed, winds, faults, args.targets,
-                                        args.candidates))
-    check_injectable(flights)
-    return flights
+def format_runs(runs: list[dict]) -> str:
+    head = (f"{'workers':>7} {'flights':>7} {'passed':>6} {'wall s':>7} {'flights/h':>9} "
+            f"{'CPU s/flt':>9} {'CPU/cores':>9} {'load':>11} {'speedup':>7}")
+    lines = [head, "-" * len(head)]
+    for r in runs:
+        lines.append(f"{r['workers']:>7} {r['flights']:>7} {r['passed']:>6} {r['wall_s']:>7.1f} "
+                     f"{r['flights_per_wall_hour']:>9.1f} {r['cpu_s_per_flight']:>9.2f} "
+                     f"{r['cpu_share_of_workers']:>9.2f} {r['load_start']:>5.1f}-{r['load_end']:<5.1f} "
+                     f"{r.get('speedup', 1.0):>7.2f}")
+    for r in runs:
+        for d in r.get("differences", []):
+            lines.append(f"workers {r['workers']}: not repeated: {d}")
+    return "\n".join(lines)

@@ -93,6 +93,16 @@ def link_address(text: str) -> str:
     return f"udpout:{host}:{port}"
 
 
+def worker_counts(text: str) -> tuple[int, ...]:
+    try:
+        counts = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        counts = ()
+    if not counts or any(c < 1 for c in counts):
+        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated worker counts >= 1, e.g. 1,2")
+    return counts
+
+
 def scheduler_address(text: str) -> str:
     """``tcp://HOST:PORT`` of a Dask scheduler (bare ``HOST:PORT`` means tcp)."""
     rest = text.removeprefix("tcp://")
@@ -236,11 +246,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("bench", help="benchmarks")
     bsub = sp.add_subparsers(dest="bench", metavar="BENCH")
-    cp = bsub.add_parser("campaign", help="campaign throughput against the number of Dask workers")
-    from gcs import campaign_bench
-
-    campaign_bench.add_arguments(cp)
-    cp.set_defaults(func=campaign_bench.run)
+    cp = bsub.add_parser("campaign", help="campaign throughput against the number of Dask workers",
+                         description="The same flights once per LocalCluster size (gcs/campaign_bench.py).")
+    cp.add_argument("scenario", help="scenario TOML file")
+    cp.add_argument("--flights", type=positive_int, default=6, metavar="N",
+                    help="flights per run (default 6)")
+    cp.add_argument("--workers", type=worker_counts, default=(1, 2), metavar="N[,N...]",
+                    help="LocalCluster sizes to compare (default 1,2)")
+    cp.add_argument("--faults", default="none", metavar="KIND[,KIND...]", help="fault kinds (default none)")
+    cp.add_argument("--wind", metavar="MPS[,MPS...]", help="wind speeds (default: the scenario's)")
+    cp.add_argument("--seed", type=seed_int, default=1, help="first seed (default 1)")
+    cp.add_argument("--targets", type=positive_int, metavar="N", help="deliver to the first N balconies only")
+    cp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
+                    help="route candidates per flight (default 4)")
+    cp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
+                    help="wall seconds each gcs fly may monitor its flight (default 1800)")
+    cp.add_argument("--out", default="out/bench-campaign", help="output folder (default out/bench-campaign)")
+    cp.add_argument("--json", action="store_true", help="machine-readable output")
+    cp.set_defaults(func=cmd_bench_campaign)
     bp = bsub.add_parser("planner", help="the study's Fig. 4 planner benchmark")
     try:
         from gcs import bench_planner
@@ -665,28 +688,42 @@ def check_injectable(flights) -> None:
         raise CliError("this installation cannot inject every fault asked for: " + "; ".join(missing))
 
 
-def cmd_campaign(args) -> int:
-    from gcs.campaign import (
-        CampaignError,
-        MatrixConfig,
-        format_summary,
-        make_flights,
-        parse_faults,
-        parse_winds,
-        summarize,
-        wind_text,
-    )
-    from gcs.campaign_dask import EngineError, run_flights
-    from gcs.campaign_plots import plot_histograms
+def campaign_flights(args, scenarios: list[str]):
+    """The flights a campaign's arguments ask for, once it is sure every fault can be injected."""
+    from gcs.campaign import CampaignError, MatrixConfig, make_flights, parse_faults, parse_winds
 
     try:
         faults, winds = parse_faults(args.faults), parse_winds(args.wind)
     except CampaignError as e:
         raise CliError(str(e)) from None
-    facts = scenario_facts(args.scenario, args.targets, args.seed)
+    facts = scenario_facts(scenarios, args.targets, args.seed)
     flights = make_flights(MatrixConfig(tuple(facts), args.flights, args.seed, winds, faults, args.targets,
                                         args.candidates, args.flight_timeout))
     check_injectable(flights)
+    return flights, facts, faults, winds
+
+
+def cmd_bench_campaign(args) -> int:
+    from gcs.campaign_bench import format_runs, run
+
+    flights, _, _, _ = campaign_flights(args, [args.scenario])
+    out = make_out_dir(Path(args.out)).resolve()
+    runs = run(flights, out, args.workers, log=lambda t: _info(args, t))
+    if args.json:
+        print(json.dumps({"scenario": args.scenario, "flights": len(flights), "runs": runs}, indent=2))
+    else:
+        print(format_runs(runs))
+    if any(r.get("differences") for r in runs):
+        raise CliError("the runs did not repeat each other's deterministic figures", EXIT_FAILED)
+    return 0
+
+
+def cmd_campaign(args) -> int:
+    from gcs.campaign import format_summary, summarize, wind_text
+    from gcs.campaign_dask import EngineError, run_flights
+    from gcs.campaign_plots import plot_histograms
+
+    flights, facts, faults, winds = campaign_flights(args, args.scenario)
     out = make_out_dir(Path(args.out)).resolve()
     where = args.scheduler or f"a LocalCluster of {args.workers or os.cpu_count()} worker(s)"
     _info(args, f"campaign: {len(flights)} flights on {where}; per-flight output in {out}")

@@ -50,7 +50,7 @@ def test_fault_parameters_lie_in_their_documented_ranges():
         if k.kind == "gps_outage":
             assert 20.0 <= k.start_s <= 120.0 and 5.0 <= k.duration_s <= 20.0
         elif k.kind == "link_loss":
-            assert 1 <= k.after_parcel <= 3 and 16.0 <= k.duration_s <= 20.0
+            assert 1 <= k.after_parcel <= 3 and 18.0 <= k.duration_s <= 24.0
         elif k.kind == "lossy_link":
             assert 0.05 <= k.drop <= 0.2 and k.duplicate == k.reorder == 0.05
         elif k.kind == "low_battery":
