@@ -179,7 +179,8 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
     from gcs.demo import SitlProcess
 
     notes: dict = {}
-    sitl = SitlProcess(spec.scenario, out / "sitl.log", speedup="max", seed=spec.seed,
+    # a generous start: on a fresh install every worker's first sitl compiles its numba kernels at once
+    sitl = SitlProcess(spec.scenario, out / "sitl.log", speedup="max", seed=spec.seed, start_timeout_s=300.0,
                        extra_args=("--wait-gcs", "--telemetry-wall-hz", "100", *sitl_fault_args(spec)),
                        preexec_fn=die_with_parent)
     port = sitl.start()  # SitlError: let Dask retry the flight
