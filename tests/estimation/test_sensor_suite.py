@@ -6,9 +6,10 @@ import math
 
 import numpy as np
 import pytest
-from estimation_trajectories import DT_S, G_MPS2, TRUCK_PAD_M, hover, line
+from estimation_trajectories import DT_S, TRUCK_PAD_M, hover, line
 
 from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
+from protocol.airframe import GRAVITY_MPS2
 from sitl.sensors import SensorParams, SensorSuite, pressure_hpa
 
 QUIET = SensorParams(gps_wander_m=0.0)
@@ -64,7 +65,7 @@ def test_imu_noise_and_bias_statistics_match_the_parameters():
     acc = np.array([s.accel_mps2 for s in imu])
     gyr = np.array([s.gyro_radps for s in imu])
     # at rest level: +g up in body z, plus the bias; the white noise has the configured sigma
-    np.testing.assert_allclose(acc.mean(axis=0), [0.0, 0.0, G_MPS2] + suite.accel_bias_mps2, atol=0.01)
+    np.testing.assert_allclose(acc.mean(axis=0), [0.0, 0.0, GRAVITY_MPS2] + suite.accel_bias_mps2, atol=0.01)
     np.testing.assert_allclose(acc.std(axis=0), params.accel_noise_mps2, rtol=0.1)
     np.testing.assert_allclose(gyr.std(axis=0), params.gyro_noise_radps, rtol=0.1)
     # the gyro bias is non-zero and drifts only slowly (random walk 2e-4 rad/s/sqrt(s))
@@ -169,7 +170,7 @@ def test_noise_scale_multiplies_the_white_noise_only():
     silent = SensorSuite(params, seed=11)
     silent.set_noise_scale(0.0)
     _, first = of_type(collect(silent, hover(yaw_rad=0.0), 0.0), ImuSample)[0]
-    np.testing.assert_allclose(first.accel_mps2, [0.0, 0.0, G_MPS2] + silent.accel_bias_mps2, atol=1e-6)
+    np.testing.assert_allclose(first.accel_mps2, [0.0, 0.0, GRAVITY_MPS2] + silent.accel_bias_mps2, atol=1e-6)
     with pytest.raises(ValueError, match="scale"):
         silent.set_noise_scale(-1.0)
 
