@@ -23,6 +23,7 @@ from __future__ import annotations
 
 import contextlib
 import ctypes
+import functools
 import json
 import os
 import re
@@ -136,6 +137,21 @@ class _LinkLoss:
             self.ended = True
 
 
+@functools.cache
+def warm_sitl(scenario: str) -> float:
+    """Once per worker process: a 1 s sitl run, so the flights' sitl find their numba kernels compiled.
+
+    A cold cache (fresh install, new code) costs a sitl ~15 CPU-seconds of compiling
+    on its first steps, during which it cannot answer the ground station's upload.
+    Returns the wall seconds it took.
+    """
+    t0 = time.monotonic()
+    subprocess.run([sys.executable, "-m", "sitl.cli", scenario, "--listen", "udpin:127.0.0.1:0", "--duration",
+                    "1", "--speedup", "max", "--quiet"], capture_output=True, timeout=900,
+                   stdin=subprocess.DEVNULL, preexec_fn=die_with_parent)
+    return time.monotonic() - t0
+
+
 def _children_cpu_s() -> float:
     r = resource.getrusage(resource.RUSAGE_CHILDREN)
     return r.ru_utime + r.ru_stime
@@ -147,6 +163,7 @@ def run_flight(spec_dict: dict, out_root: str) -> dict:
     out = Path(out_root) / spec.name
     shutil.rmtree(out, ignore_errors=True)  # a retried flight starts clean
     out.mkdir(parents=True, exist_ok=True)
+    warm_sitl(spec.scenario)  # not counted in the flight's time
     t0, cpu0, thread0 = time.monotonic(), _children_cpu_s(), time.thread_time()
     worker = {"host": socket.gethostname(), "pid": os.getpid()}
     # who flies it, written first: a person (or a test) can see which worker to look at
