@@ -27,6 +27,8 @@ class ParcelReleased:
     seq: int
     count: int
     position_m: tuple[float, float, float]
+    mass_kg: float = 0.0
+    """The mass the mission declared for it (DO_GRIPPER param3; 0: not declared)."""
 
 
 @dataclass(frozen=True)

@@ -3,7 +3,8 @@
 The ground station predicts each leg before upload (``gcs.mission_builder``)
 and the vehicle's commander predicts its way home when a return starts
 (``autopilot.commander``); both fly the same guidance limits, so they share
-this model instead of two copies that could drift apart.
+this model instead of two copies that could drift apart. The physics and its
+constants are ``protocol.airframe``'s (docs/PHYSICS.md).
 
 Time: a straight path segment takes ``max(L / v_cruise, dz_up / v_climb,
 dz_down / v_descent)`` (the guidance caps the vertical speed on sloped
@@ -12,11 +13,15 @@ segments), a takeoff climbs at ``climb_speed_mps``, a landing descends at
 ``land_final_speed_mps``. Corner slow-downs are left out (the ground station
 adds a measured overhead per stop).
 
-Energy: hover power of the rotor model for the whole time, plus the potential
-energy of every climb divided by the drive efficiency. Hover power per rotor:
-thrust ``T = m g / 4``, rotor speed ``w^2 = T / k_F``, shaft power
-``k_M w^2 * w``; electrical power = 4 * shaft / efficiency + avionics. Drag is
-left out (at 10 m/s the body drag is small against hover).
+Energy: each piece is flown at its steady ground velocity ``v`` in the
+forecast wind ``w`` (air-relative ``v - w``) with the mass on board
+(airframe + pack + parcels): thrust ``T = m g e_z + c (v - w)`` (weight and
+linear drag), rotor shaft power ``4 kM w_r^3 (2 pi / 60)`` at ``w_r^2 = |T| /
+(4 kF)`` plus the thrust's work on the air ``T . (v - w)`` (climb and
+parasite power, as the simulator integrates it), electrical load = shaft /
+drive efficiency + avionics, and the cells also give the ``I^2 R`` heat of
+the pack's internal resistance at its nominal voltage. Accelerations are left
+out.
 """
 
 from __future__ import annotations
@@ -27,7 +32,18 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from protocol.airframe import GRAVITY_MPS2, HUMMINGBIRD
+from protocol.airframe import (
+    AVIONICS_POWER_W,
+    DRAG_N_PER_MPS,
+    DRIVE_EFFICIENCY,
+    GRAVITY_MPS2,
+    HUMMINGBIRD,
+    STOCK_PACK,
+    BatteryPack,
+    pack_current_a,
+    rotor_shaft_power_w,
+    vehicle_mass_kg,
+)
 
 SEGMENT_KINDS = ("takeoff", "land", "path")
 """How a segment is flown: vertical climb, vertical landing, or followed at cruise speed."""
@@ -35,16 +51,21 @@ SEGMENT_KINDS = ("takeoff", "land", "path")
 
 @dataclass(frozen=True)
 class FlightModel:
-    """Flight-time and hover-energy model of the Hummingbird; speeds are the guidance's limits."""
+    """Flight time and energy of the Hummingbird with its pack in the forecast wind.
 
-    mass_kg: float = HUMMINGBIRD.mass_kg
-    thrust_coeff_n_per_rpm2: float = HUMMINGBIRD.k_force_n_per_rpm2
-    """k_F: rotor thrust = k_F * w^2, w in rpm."""
-    moment_coeff_nm_per_rpm2: float = HUMMINGBIRD.k_moment_nm_per_rpm2
-    """k_M: rotor drag torque = k_M * w^2."""
-    drive_efficiency: float = 0.70
-    """Shaft power / electrical power (motor and ESC); matches the simulator's battery model."""
-    avionics_power_w: float = 5.0
+    Speeds are the guidance's limits; :meth:`for_scenario` takes the pack and
+    the wind from a scenario.
+    """
+
+    empty_mass_kg: float = vehicle_mass_kg(STOCK_PACK)
+    """Airframe + pack, no parcel."""
+    pack: BatteryPack = STOCK_PACK
+    wind_mps: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    """Forecast steady wind, ENU (turbulence averages out of the mean power)."""
+    drag_n_per_mps: float = DRAG_N_PER_MPS
+    drive_efficiency: float = DRIVE_EFFICIENCY
+    """Shaft power / electrical power (motor and ESC)."""
+    avionics_power_w: float = AVIONICS_POWER_W
     climb_speed_mps: float = 2.5
     """Vertical speed limit climbing: NAV_TAKEOFF and sloped path segments (WPNAV_SPEED_UP)."""
     descent_speed_mps: float = 1.5
@@ -57,11 +78,18 @@ class FlightModel:
     """Extra time of a stop at a balcony over flying through it (measured on the SITL)."""
 
     def __post_init__(self) -> None:
-        for name in ("mass_kg", "thrust_coeff_n_per_rpm2", "moment_coeff_nm_per_rpm2", "drive_efficiency",
-                     "climb_speed_mps", "descent_speed_mps", "land_speed_mps", "land_final_speed_mps"):
+        for name in ("empty_mass_kg", "drive_efficiency", "climb_speed_mps", "descent_speed_mps",
+                     "land_speed_mps", "land_final_speed_mps"):
             v = getattr(self, name)
             if not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
                 raise ValueError(f"FlightModel.{name} = {v!r}: must be a positive number")
+
+    @classmethod
+    def for_scenario(cls, scenario, wind=None) -> FlightModel:
+        """The scenario's pack and forecast wind (``wind``, a ``protocol.scenario.Wind``, overrides)."""
+        w = scenario.wind if wind is None else wind
+        return cls(empty_mass_kg=scenario.empty_mass_kg, pack=scenario.battery,
+                   wind_mps=tuple(float(v) for v in w.velocity_mps))
 
     # -- time -------------------------------------------------------------------
 
@@ -81,15 +109,25 @@ class FlightModel:
         slow = min(h, self.land_slow_height_m)
         return (h - slow) / self.land_speed_mps + slow / self.land_final_speed_mps
 
+    def _pieces(self, a_m, b_m, kind: str, cruise_speed_mps: float) -> list[tuple[float, np.ndarray]]:
+        """(duration s, ground velocity) of the steady pieces one segment is flown in."""
+        d = np.asarray(b_m, float) - np.asarray(a_m, float)
+        if kind == "takeoff":
+            return [(self.takeoff_time_s(float(d[2])),
+                     np.array([0.0, 0.0, math.copysign(self.climb_speed_mps, float(d[2]))]))]
+        if kind == "land":
+            h = abs(float(d[2]))
+            slow = min(h, self.land_slow_height_m)
+            return [((h - slow) / self.land_speed_mps, np.array([0.0, 0.0, -self.land_speed_mps])),
+                    (slow / self.land_final_speed_mps, np.array([0.0, 0.0, -self.land_final_speed_mps]))]
+        if kind == "path":
+            t = self.path_segment_time_s(a_m, b_m, cruise_speed_mps)
+            return [(t, d / t if t > 0 else np.zeros(3))]
+        raise ValueError(f"segment kind {kind!r}: expected one of {', '.join(SEGMENT_KINDS)}")
+
     def segment_time_s(self, a_m, b_m, kind: str, cruise_speed_mps: float) -> float:
         """Time of one straight segment; ``kind`` is one of :data:`SEGMENT_KINDS`."""
-        if kind == "takeoff":
-            return self.takeoff_time_s(float(b_m[2]) - float(a_m[2]))
-        if kind == "land":
-            return self.landing_time_s(float(b_m[2]) - float(a_m[2]))
-        if kind == "path":
-            return self.path_segment_time_s(a_m, b_m, cruise_speed_mps)
-        raise ValueError(f"segment kind {kind!r}: expected one of {', '.join(SEGMENT_KINDS)}")
+        return sum(t for t, _ in self._pieces(a_m, b_m, kind, cruise_speed_mps))
 
     def path_time_s(self, points_m: Sequence[Sequence[float]], cruise_speed_mps: float) -> float:
         """A polyline followed at cruise speed (every segment a "path" segment)."""
@@ -99,22 +137,32 @@ class FlightModel:
 
     # -- energy -----------------------------------------------------------------
 
-    def hover_power_w(self) -> float:
-        thrust_n = self.mass_kg * GRAVITY_MPS2 / 4.0
-        w2_rpm2 = thrust_n / self.thrust_coeff_n_per_rpm2
-        omega_radps = math.sqrt(w2_rpm2) * 2.0 * math.pi / 60.0
-        shaft_w = self.moment_coeff_nm_per_rpm2 * w2_rpm2 * omega_radps
-        return 4.0 * shaft_w / self.drive_efficiency + self.avionics_power_w
+    def power_w(self, mass_kg: float, velocity_mps=(0.0, 0.0, 0.0)) -> float:
+        """Power drawn from the cells in steady flight at ground velocity ``velocity_mps``."""
+        air = np.asarray(velocity_mps, float) - np.asarray(self.wind_mps, float)
+        thrust = np.array([0.0, 0.0, mass_kg * GRAVITY_MPS2]) + self.drag_n_per_mps * air
+        shaft = max(0.0, rotor_shaft_power_w(float(np.linalg.norm(thrust)), HUMMINGBIRD)
+                    + float(thrust @ air))
+        load = shaft / self.drive_efficiency + self.avionics_power_w
+        i = pack_current_a(load, self.pack.nominal_voltage_v, self.pack.internal_resistance_ohm)
+        return load + i * i * self.pack.internal_resistance_ohm
+
+    def hover_power_w(self, mass_kg: float | None = None) -> float:
+        """Power drawn hovering (in the forecast wind) at ``mass_kg`` (default: no parcel)."""
+        return self.power_w(self.empty_mass_kg if mass_kg is None else mass_kg)
 
     def predict(self, polyline_m: np.ndarray, kinds: Sequence[str], cruise_speed_mps: float,
-                hold_s: float = 0.0) -> tuple[float, float]:
-        """(time_s, energy_wh) to fly a polyline (segment kinds as above) and hold at its end."""
+                hold_s: float = 0.0, payload_kg: float = 0.0) -> tuple[float, float]:
+        """(time_s, energy_wh) to fly a polyline (segment kinds as above) carrying ``payload_kg``
+        and hold at its end."""
+        m = self.empty_mass_kg + payload_kg
         t = hold_s
-        climb_j = 0.0
+        e_j = self.power_w(m) * hold_s
         for a, b, kind in zip(polyline_m[:-1], polyline_m[1:], kinds, strict=True):
-            t += self.segment_time_s(a, b, kind, cruise_speed_mps)
-            climb_j += self.mass_kg * GRAVITY_MPS2 * max(0.0, float(b[2] - a[2])) / self.drive_efficiency
-        return t, (self.hover_power_w() * t + climb_j) / 3600.0
+            for dt, v in self._pieces(a, b, kind, cruise_speed_mps):
+                t += dt
+                e_j += self.power_w(m, v) * dt
+        return t, e_j / 3600.0
 
 
 __all__ = ["FlightModel", "SEGMENT_KINDS"]
