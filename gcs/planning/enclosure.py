@@ -2,10 +2,9 @@
 
 A planner that fails has not shown the goal is unreachable; this module can.
 The free space for a sphere of radius ``r`` is cut into voxels of at most ``r / 4``.
-A voxel is *blocked* only when every point of it is surely within ``r`` of a
-box: it lies wholly inside a grown copy of the box that lies inside the box's
-sphere-swept shape (grown by r along one axis, by r / sqrt 2 along two, by
-r / sqrt 3 along all three), or outside the flyable volume. Every other voxel is *possibly free*. A free path
+A voxel is *blocked* only when every point of it is within ``r`` of one box
+(it lies wholly inside the box's sphere-swept shape: exact, see
+:func:`_blocked`), or outside the flyable volume. Every other voxel is *possibly free*. A free path
 passes only through possibly-free voxels, from face to face (free space is
 open, so a path through a voxel edge or corner can be moved off it), so when
 the 6-connected component of possibly-free voxels around a point is closed
@@ -126,26 +125,29 @@ def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> 
 
 
 def _blocked(boxes, wlo: np.ndarray, v: np.ndarray, shape: np.ndarray, r: float) -> np.ndarray:
-    """Voxels wholly inside a grown copy of a box that lies within ``r`` of it.
+    """Voxels wholly within ``r`` of one box (every point of them is closer than r to it).
 
-    The copies: grown by r along one axis (the faces), by r / sqrt 2 along two
-    (the edges: a door's lintel) and by r / sqrt 3 along all three (the
-    corners); every point of each is within r of the box. Two boxes whose
-    grown copies overlap by at least a voxel edge leave no open voxel between
-    them: a gap narrower than 2 r - v is sealed.
+    A box grown by a ball is convex, so a voxel lies inside it exactly when its
+    eight corners do; and the squared distance to an axis-aligned box is a sum
+    of one term per axis, each largest at one end of the voxel's span, so the
+    test is a sum of three per-axis maxima. Two boxes whose grown shapes overlap
+    by at least a voxel leave no open voxel between them.
     """
-    grow = [np.eye(3)[a] * r for a in range(3)]
-    grow += [(np.ones(3) - np.eye(3)[a]) * (r / np.sqrt(2.0)) for a in range(3)]
-    grow.append(np.ones(3) * (r / np.sqrt(3.0)))
     blocked = np.zeros(shape, dtype=bool)
+    r2 = r * r
     for _, o in boxes:
         bmin, bmax = np.array(o.min_m, float), np.array(o.max_m, float)
-        for d in grow:
-            g_lo, g_hi = bmin - d, bmax + d
-            i0 = np.clip(np.ceil((g_lo - wlo) / v - 1e-9).astype(int), 0, shape)
-            i1 = np.clip(np.floor((g_hi - wlo) / v + 1e-9).astype(int), 0, shape)
-            if (i1 > i0).all():
-                blocked[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] = True
+        i0 = np.clip(np.floor((bmin - r - wlo) / v).astype(int), 0, shape)
+        i1 = np.clip(np.ceil((bmax + r - wlo) / v).astype(int), 0, shape)
+        if not (i1 > i0).all():
+            continue
+        worst = []
+        for a in range(3):
+            x = wlo[a] + np.arange(i0[a], i1[a] + 1) * v[a]  # voxel corner planes
+            d2 = np.maximum(np.maximum(bmin[a] - x, x - bmax[a]), 0.0) ** 2
+            worst.append(np.maximum(d2[:-1], d2[1:]))
+        inside = worst[0][:, None, None] + worst[1][None, :, None] + worst[2][None, None, :] <= r2
+        blocked[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] |= inside
     return blocked
 
 
