@@ -57,6 +57,7 @@ DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: 1.0,
     M.MAVLINK_MSG_ID_VFR_HUD: 4.0,
     M.MAVLINK_MSG_ID_MISSION_CURRENT: 1.0,
+    M.MAVLINK_MSG_ID_WIND: 1.0,
     M.MAVLINK_MSG_ID_SYSTEM_TIME: 1.0,
 }
 
@@ -68,7 +69,7 @@ DATA_STREAMS: dict[int, tuple[int, ...]] = {
     M.MAV_DATA_STREAM_EXTRA1: (M.MAVLINK_MSG_ID_ATTITUDE,),
     M.MAV_DATA_STREAM_EXTRA2: (M.MAVLINK_MSG_ID_VFR_HUD,),
     M.MAV_DATA_STREAM_EXTRA3: (M.MAVLINK_MSG_ID_BATTERY_STATUS, M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE,
-                               M.MAVLINK_MSG_ID_SYSTEM_TIME),
+                               M.MAVLINK_MSG_ID_SYSTEM_TIME, M.MAVLINK_MSG_ID_WIND),
 }
 _POSITION_STREAMS = (M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT, M.MAVLINK_MSG_ID_LOCAL_POSITION_NED)
 DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(i for v in DATA_STREAMS.values() for i in v)
@@ -129,6 +130,8 @@ class Snapshot:
     gps: GpsSample | None
     battery: BatterySample
     throttle_pct: float = 0.0
+    wind: tuple[float, float] | None = None
+    """The vehicle's wind estimate: (speed m/s, direction it blows from, degrees); None: none yet."""
 
 
 @dataclass(frozen=True)
@@ -187,11 +190,15 @@ class VehicleNode:
             M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE: self.extended_sys_state,
             M.MAVLINK_MSG_ID_VFR_HUD: self.vfr_hud,
             M.MAVLINK_MSG_ID_SYSTEM_TIME: self.system_time,
+            M.MAVLINK_MSG_ID_WIND: self.wind,
         }
         self.statustext_log: list[tuple[int, str]] = []
         """Every STATUSTEXT sent (severity, text), for the process's console and tests."""
         self.on_setup_signing: Callable[[bytes | None, int], None] | None = None
         """Installs (key, initial timestamp in 10 us units) or removes (None) the link's signing key."""
+        self.on_battery_reset: Callable[[float], None] | None = None
+        """MAV_CMD_BATTERY_RESET accepted on the ground: the battery monitor now counts from
+        this percentage (the pack was swapped); the vehicle's battery owner resets it."""
 
     # -- identity -------------------------------------------------------------
 
@@ -514,6 +521,19 @@ class VehicleNode:
             if not v.ok:
                 return failed, self.text(M.MAV_SEVERITY_WARNING, v.reason)
             return accepted, self.text(M.MAV_SEVERITY_INFO, v.reason)
+        if cmd == M.MAV_CMD_BATTERY_RESET:
+            # param1: bitmask of battery instances (ours is instance 0), param2: percentage.
+            if not int(p[0]) & 1:
+                return failed, self.text(M.MAV_SEVERITY_WARNING, "Battery reset: no battery 0 in mask")
+            if not 0 <= p[1] <= 100:
+                return M.MAV_RESULT_DENIED, self.text(M.MAV_SEVERITY_WARNING,
+                                                      f"Battery reset: {p[1]:g}% outside 0..100")
+            if c.armed or not c.landed:
+                return failed, self.text(M.MAV_SEVERITY_WARNING, "Battery reset refused: armed")
+            if self.on_battery_reset is None:
+                return M.MAV_RESULT_UNSUPPORTED, []
+            self.on_battery_reset(float(p[1]))
+            return accepted, self.text(M.MAV_SEVERITY_INFO, f"Battery reset to {p[1]:.0f}%")
         if cmd == M.MAV_CMD_DO_CHANGE_SPEED:
             # ArduCopter: param1 > 2.9 descent, > 1.9 climb, else horizontal; param2 m/s, positive.
             kind = (M.SPEED_TYPE_DESCENT_SPEED if p[0] > 2.9 else M.SPEED_TYPE_CLIMB_SPEED if p[0] > 1.9
@@ -725,6 +745,11 @@ class VehicleNode:
             int(round(b.current_a * 100)), int(round(b.consumed_mah)), int(round(b.energy_used_j / 100.0)),
             int(max(0, min(100, round(b.remaining_pct)))),
         )
+
+    def wind(self, s: Snapshot) -> M.MAVLink_wind_message:
+        """ardupilotmega WIND: direction the wind comes from (deg), speed, vertical speed (0)."""
+        speed, from_deg = s.wind if s.wind is not None else (0.0, 0.0)
+        return M.MAVLink_wind_message(from_deg, speed, 0.0)
 
     def extended_sys_state(self, s: Snapshot) -> M.MAVLink_extended_sys_state_message:
         return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, self.commander.landed_state)

@@ -35,7 +35,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 
 from autopilot.commander import Commander, CommanderConfig, FlightPhase, MissionStatus, Mode, Motors
-from autopilot.control import Controller
+from autopilot.control import I_THRUST_N, AirframeParams, Controller
 from autopilot.estimator import Estimator
 from autopilot.guidance import Guidance
 from autopilot.inner_loop import (
@@ -58,9 +58,12 @@ from autopilot.messages import (
 )
 from autopilot.mission import ExecutorConfig
 from autopilot.node import NodeConfig, Snapshot, VehicleNode
+from autopilot.notices import ParcelReleased
 from autopilot.params import VEHICLE_PARAMS, ParamError, ParamSpec, ParamStore
 from autopilot.site import Site
 from autopilot.smart_rtl import ReturnPlan
+from autopilot.wind_estimator import WindEstimator
+from protocol.airframe import HUMMINGBIRD
 from protocol.geodesy import GeoOrigin
 from protocol.link import HeartbeatFields
 from protocol.mission_items import MissionItem
@@ -83,6 +86,8 @@ class AutopilotConfig:
     navigation_every_steps: int = NAVIGATION_EVERY_STEPS
     step_s: float = 0.002
     """The period ``step`` is called at (the PID's time step)."""
+    empty_mass_kg: float = HUMMINGBIRD.mass_kg
+    """The airframe with its configured pack (the controller adds the payload the mission declares)."""
     unix_time_at_t0_s: float | None = None
     """Unix time at simulated t = 0, the GPS clock SYSTEM_TIME reports (None: unknown, sent as 0)."""
 
@@ -165,7 +170,7 @@ class Autopilot:
     def __init__(self, site: Site, cfg: AutopilotConfig | None = None):
         self.cfg = cfg = cfg or AutopilotConfig()
         self.site = site
-        self._inner = InnerLoop(site.origin)
+        self._inner = InnerLoop(site.origin, Controller(airframe=AirframeParams(mass_kg=cfg.empty_mass_kg)))
         self._controller = self._inner.controller
         self._guidance = Guidance()
         self._commander = Commander(cfg.commander or CommanderConfig(), site, self._guidance,
@@ -189,6 +194,12 @@ class Autopilot:
         self._battery = BatterySample(0.0, 0.0, 0.0, 100.0, 0.0, 0.0)
         self._crash: CrashReport | None = None
         self._outbox: list = []
+        self._was_armed = False
+        self.wind_estimator = WindEstimator()
+        self.on_parcel_released: Callable[[ParcelReleased], None] | None = None
+        """The gripper's output: called with each release (the simulator drops the parcel)."""
+        self.on_armed_on_ground: Callable[[], None] | None = None
+        """Called when the vehicle arms on the pad (the simulator's crew has loaded the parcels)."""
         self._arrays: InnerLoopArrays | None = None
 
     @classmethod
@@ -198,8 +209,21 @@ class Autopilot:
         lim = scenario.limits
         cfg = replace(cfg,
                       commander=cfg.commander or CommanderConfig(battery_reserve_pct=lim.battery_reserve_pct),
-                      executor=cfg.executor or ExecutorConfig(cruise_speed_mps=lim.cruise_speed_mps))
+                      executor=cfg.executor or ExecutorConfig(cruise_speed_mps=lim.cruise_speed_mps),
+                      empty_mass_kg=scenario.empty_mass_kg)
         return cls(Site.from_scenario(scenario), cfg)
+
+    @property
+    def on_battery_reset(self):
+        """MAV_CMD_BATTERY_RESET accepted on the ground: called with the percentage (a pack swap)."""
+        return self._node.on_battery_reset
+
+    @on_battery_reset.setter
+    def on_battery_reset(self, fn) -> None:
+        self._node.on_battery_reset = fn
+
+    def mission_releases(self) -> list[tuple[int, np.ndarray | None, float]]:
+        return self._commander.mission_releases()
 
     # -- parameters -----------------------------------------------------------
 
@@ -261,6 +285,22 @@ class Autopilot:
         crash = self._crash
         out = self._commander.update(t_s, wall_s, self._inner.estimate, self._battery.remaining_pct,
                                      crash is not None, crash.reason if crash is not None else "")
+        cm = self._commander
+        if cm.armed and not self._was_armed and cm.landed:
+            # Armed on the pad: the parcels the mission declares are on board.
+            self._controller.mass_kg = self.cfg.empty_mass_kg + cm.declared_payload_kg()
+            if self.on_armed_on_ground is not None:
+                self.on_armed_on_ground()
+        self._was_armed = cm.armed
+        for n in out.notices:
+            if type(n) is ParcelReleased:
+                self._controller.mass_kg = max(self.cfg.empty_mass_kg, self._controller.mass_kg - n.mass_kg)
+                if self.on_parcel_released is not None:
+                    self.on_parcel_released(n)
+        if self._motors == Motors.FLY and not cm.landed:
+            est = self._inner.estimate
+            self.wind_estimator.update(self._nav_every * self._dt_s, est.velocity_mps, est.quaternion,
+                                       float(self._controller.info[I_THRUST_N]))
         if out.motors == Motors.FLY and self._motors != Motors.FLY:
             self._controller.reset()
             self._guidance.reset()
@@ -326,7 +366,8 @@ class Autopilot:
     def snapshot(self, t_s: float) -> Snapshot:
         """What the vehicle knows at ``t_s``; the throttle is the rotor command's share of full speed."""
         throttle_pct = 25.0 * float(self._cmd.sum()) / self._controller.airframe.rotor_max_rpm
-        return Snapshot(t_s, self._inner.estimate, self._inner.last_gps, self._battery, throttle_pct)
+        return Snapshot(t_s, self._inner.estimate, self._inner.last_gps, self._battery, throttle_pct,
+                        self.wind_estimator.speed_and_from_deg())
 
     # -- what a caller may read ------------------------------------------------------
 

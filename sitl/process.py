@@ -30,12 +30,14 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass, replace
 
+import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import BatterySample, CrashReport
 from autopilot.vehicle import NAVIGATION_EVERY_STEPS, Autopilot, AutopilotConfig, ParamError
+from protocol.airframe import DEFAULT_PARCEL_KG
 from protocol.link import MavLink, SigningConfig
-from protocol.scenario import Scenario
+from protocol.scenario import Scenario, Wind
 from sitl.clock import PacedClock
 from sitl.dynamics import POS
 from sitl.fast_loop import FastLoop
@@ -56,6 +58,12 @@ class VehicleConfig:
     telemetry_wall_cap_hz: float = 25.0
     autopilot: AutopilotConfig | None = None
     """None: defaults (with ``system_id`` and ``telemetry_wall_cap_hz`` above) and the scenario's limits."""
+    wind: Wind | None = None
+    """The air flown in (None: the scenario's ``[wind]``)."""
+
+
+PARCEL_MATCH_M = 2.0
+"""A release within this of a scenario balcony drops that balcony's parcel."""
 
 
 class Vehicle:
@@ -64,12 +72,17 @@ class Vehicle:
     def __init__(self, scenario: Scenario, cfg: VehicleConfig | None = None):
         self.cfg = cfg = cfg or VehicleConfig()
         self.scenario = scenario
-        self.sim = Simulation(scenario, seed=cfg.seed)
+        self.sim = Simulation(scenario, seed=cfg.seed, wind=cfg.wind)
         # The simulated GPS clock (SYSTEM_TIME) starts now.
         ap_cfg = replace(cfg.autopilot or AutopilotConfig(), system_id=cfg.system_id,
                          telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s,
                          unix_time_at_t0_s=time.time() - self.sim.t_s)
         self.autopilot = Autopilot.for_scenario(scenario, ap_cfg)
+        # The world's side of the autopilot's actions: the crew swaps packs and loads parcels,
+        # the gripper drops them.
+        self.autopilot.on_battery_reset = self.sim.swap_battery
+        self.autopilot.on_armed_on_ground = self._load_parcels
+        self.autopilot.on_parcel_released = lambda n: self.sim.release_parcel()
         self._crash_reported = False
         # The 500 Hz part runs in one compiled kernel (sitl.fast_loop) between the slow events.
         self._fast = FastLoop(self.sim, self.autopilot.compiled_inner_loop())
@@ -140,6 +153,22 @@ class Vehicle:
                 d = est.position_m - sim.x[POS]
                 self.est_err_sq_sum += float(d @ d)
                 self.est_err_n += 1
+
+    def _load_parcels(self) -> None:
+        """Armed on the pad: the crew has loaded the parcels of the stored mission.
+
+        What they weigh is the world's truth (the scenario's parcel for the balcony
+        each release is at); the controller assumes what the mission declares.
+        """
+        truth = []
+        for _, pos, declared in self.autopilot.mission_releases():
+            mass = declared or DEFAULT_PARCEL_KG
+            if pos is not None and self.scenario.targets:
+                near = min(self.scenario.targets, key=lambda t: float(np.linalg.norm(pos - t.position_m)))
+                if float(np.linalg.norm(pos - near.position_m)) <= PARCEL_MATCH_M:
+                    mass = near.parcel_kg
+            truth.append(mass)
+        self.sim.load_parcels(truth)
 
     @property
     def k(self) -> int:
