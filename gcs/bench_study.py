@@ -28,10 +28,11 @@ is flown in the simulator, a ``sitl`` process started here at
 mission takes off from the truck, flies the planned legs S->G1..G4->G5 with a
 hover and release at each balcony and returns (the return leg is planned by
 the product planner, the same for every run, and not compared). Flight time
-per leg is the report's (takeoff included on S->G1). The flown scenario is
-the reference city with a larger battery (``FLIGHT_BATTERY_WH``): a study
-route, unshortened, is longer than the real battery's range, and the
-battery's size changes nothing else in the model the flight time depends on.
+per leg is the report's (takeoff included on S->G1). The scenario's own
+battery flies: an unshortened study route is longer than its range, so the
+legs are packed into as few sorties as the predicted energy allows, each
+starting with a product-planned leg from the truck to the sortie's first
+balcony (not compared).
 """
 
 from __future__ import annotations
@@ -40,11 +41,9 @@ import dataclasses
 import statistics
 import sys
 import time
-import tomllib
 from pathlib import Path
 
 import numpy as np
-import tomli_w
 
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError
@@ -64,8 +63,6 @@ STUDY_CONFIG = PlannerConfig(
     time_limit_s=120.0,
 )
 """The study's planner as it describes it (the sampler is set per run)."""
-FLIGHT_BATTERY_WH = 200.0
-"""Battery of the flown copy of the reference city (see the module docstring)."""
 SAMPLERS = ("funnel", "uniform")
 
 
@@ -78,6 +75,7 @@ class _Run:
     paths: list = dataclasses.field(default_factory=list)
     flight_times_s: list | None = None
     flight_note: str | None = None
+    sorties: int = 0
 
 
 def plan_study_runs(scenario, runs: int, seed: int, samplers=SAMPLERS, progress=None) -> list[_Run]:
@@ -109,21 +107,6 @@ def plan_study_runs(scenario, runs: int, seed: int, samplers=SAMPLERS, progress=
     return out
 
 
-def _flight_scenario(scenario_path: Path, out_dir: Path) -> Path:
-    data = tomllib.loads(scenario_path.read_text(encoding="utf-8"))
-    data.setdefault("limits", {})["battery_capacity_wh"] = FLIGHT_BATTERY_WH
-    city = data.get("city", {})
-    for m in city.get("meshes", []):  # files named relative to the scenario stay valid in the copy
-        if isinstance(m.get("file"), str):
-            m["file"] = str((scenario_path.parent / m["file"]).resolve())
-    if isinstance(city.get("boxes_csv"), str):
-        city["boxes_csv"] = str((scenario_path.parent / city["boxes_csv"]).resolve())
-    out_dir.mkdir(parents=True, exist_ok=True)
-    path = out_dir / "study_city.toml"
-    path.write_bytes(tomli_w.dumps(data).encode())
-    return path
-
-
 @dataclasses.dataclass(frozen=True)
 class _Leg:
     name: str
@@ -137,25 +120,63 @@ class _Route:
     legs: tuple
 
 
+def _sorties(scenario, legs: list[_Leg], to_target: dict, back: dict, usable_wh: float) -> list[tuple]:
+    """The study legs packed into sorties the battery can fly: [(first, last, mission legs)].
+
+    A sortie flies study legs first..last; one that does not start at the truck
+    first flies there from the takeoff point (a product-planned positioning
+    leg), and each ends with a product-planned return. Legs are added while the
+    mission's predicted energy stays within the usable battery.
+    """
+    from gcs.mission_builder import build_mission
+
+    def mission_legs(i: int, j: int) -> list[_Leg]:
+        out = [] if i == 0 else [to_target[i]]
+        return out + legs[i : j + 1] + [back[j + 1]]
+
+    def energy(i: int, j: int) -> float:
+        mission, preds = build_mission(scenario, _Route(tuple(mission_legs(i, j))), check_budget=False)
+        return sum(p.energy_wh for p in preds)
+
+    out, i = [], 0
+    while i < len(legs):
+        j = i
+        while j + 1 < len(legs) and energy(i, j + 1) <= usable_wh:
+            j += 1
+        out.append((i, j, mission_legs(i, j)))
+        i = j + 1
+    return out
+
+
 def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int, progress=None) -> None:
-    """Fly every fully planned run in a fresh ``sitl`` (lockstep, max speed-up); fills flight_times_s."""
+    """Fly every fully planned run in fresh ``sitl`` processes (lockstep, max speed-up).
+
+    The reference city's own battery: a run's legs are packed into as few
+    sorties as its predicted energy allows (:func:`_sorties`); flight time per
+    study leg comes from the sortie that flew it. Fills ``flight_times_s``.
+    """
     from gcs.demo import SitlProcess
     from gcs.fly import GroundStation, LinkConfig, VehicleError, fly_mission
-    from gcs.mission_builder import build_mission
+    from gcs.mission_builder import build_mission, usable_energy_wh
     from gcs.report import FlightRecorder, build_report
     from protocol.obstacles import ObstacleSet
     from protocol.scenario import load_scenario
 
-    flight_path = _flight_scenario(scenario_path, out_dir)
-    scenario = load_scenario(flight_path)
+    out_dir.mkdir(parents=True, exist_ok=True)
+    scenario = load_scenario(scenario_path)
     world = CollisionWorld.from_scenario(scenario)
     lim = scenario.limits
     truck = tuple(float(v) for v in scenario.truck.position_m)
     takeoff = (truck[0], truck[1], truck[2] + lim.takeoff_altitude_m)
-    g5 = tuple(float(v) for v in scenario.targets[4].position_m)
-    back = FunnelRRTStar(world).plan(g5, takeoff, seed=seed)  # the same return for every run
-    obstacles = ObstacleSet(scenario.obstacles)
+    targets = [tuple(float(v) for v in t.position_m) for t in scenario.targets[:5]]
     names = ["S", *(t.name for t in scenario.targets[:5])]
+    product = FunnelRRTStar(world)  # positioning and return legs: the same for every run
+    to_target = {i: _Leg(f"S->{names[i]}", takeoff, targets[i - 1],
+                         product.plan(takeoff, targets[i - 1], seed=seed).waypoints) for i in range(1, 5)}
+    back = {i: _Leg(f"{names[i]}->S", targets[i - 1], takeoff,
+                    product.plan(targets[i - 1], takeoff, seed=seed).waypoints) for i in range(1, 6)}
+    obstacles = ObstacleSet(scenario.obstacles)
+    usable = usable_energy_wh(scenario)
     for run in runs:
         if any(p is None for p in run.paths):
             run.flight_note = "not flown: a leg failed to plan"
@@ -168,35 +189,44 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
                 wp[0] = takeoff
                 start = takeoff
             legs.append(_Leg(f"{names[j]}->{names[j + 1]}", start, tuple(wp[-1]), wp))
-        legs.append(_Leg("G5->S", g5, takeoff, back.waypoints))
-        mission, _ = build_mission(scenario, _Route(tuple(legs)), check_budget=False)
-        log = out_dir / f"sitl_{run.sampler}_{run.run}.log"
-        sitl = SitlProcess(flight_path, log, speedup="max", seed=seed + run.run)
-        port = sitl.start()
-        try:
-            rec = FlightRecorder(origin=scenario.home)
-            with GroundStation(LinkConfig(f"udpout:127.0.0.1:{port}", heartbeat_timeout_s=30.0)) as gs:
-                gs.wait_vehicle()
-                ready = time.monotonic() + 180.0  # a cold sitl compiles its kernels before it streams
-                while rec.position_m is None and time.monotonic() < ready:
-                    gs.pump(rec, 0.2)
-                try:
-                    outcome = fly_mission(gs, mission, rec, flight_timeout_s=1800.0)
-                    run.flight_note = outcome.message
-                except VehicleError as e:
-                    run.flight_note = f"flight failed: {e}"
-                finally:
-                    gs.finish(rec)
-            report = build_report(rec, mission, obstacles, lim)
-            times = [leg.flown_time_s for leg in report.legs[: len(LEGS)]]
-            run.flight_times_s = times if all(t is not None for t in times) else None
-            if report.collisions:
-                run.flight_note = f"{report.collisions} collisions: {'; '.join(report.collision_notes)}"
-                run.flight_times_s = None
-        finally:
-            sitl.stop()
+        times: list[float | None] = [None] * len(legs)
+        notes = []
+        sorties = _sorties(scenario, legs, to_target, back, usable)
+        for k, (first, last, mission_legs) in enumerate(sorties):
+            mission, _ = build_mission(scenario, _Route(tuple(mission_legs)), check_budget=False)
+            log = out_dir / f"sitl_{run.sampler}_{run.run}_{k}.log"
+            sitl = SitlProcess(scenario_path, log, speedup="max", seed=seed + run.run)
+            port = sitl.start()
+            try:
+                rec = FlightRecorder(origin=scenario.home)
+                with GroundStation(LinkConfig(f"udpout:127.0.0.1:{port}", heartbeat_timeout_s=30.0)) as gs:
+                    gs.wait_vehicle()
+                    ready = time.monotonic() + 180.0  # a cold sitl compiles its kernels before it streams
+                    while rec.position_m is None and time.monotonic() < ready:
+                        gs.pump(rec, 0.2)
+                    try:
+                        outcome = fly_mission(gs, mission, rec, flight_timeout_s=1800.0)
+                        if outcome.message:
+                            notes.append(outcome.message)
+                    except VehicleError as e:
+                        notes.append(f"flight failed: {e}")
+                    finally:
+                        gs.finish(rec)
+                report = build_report(rec, mission, obstacles, lim)
+                offset = 0 if first == 0 else 1
+                for j in range(first, last + 1):
+                    times[j] = report.legs[offset + j - first].flown_time_s
+                if report.collisions:
+                    notes.append(f"{report.collisions} collisions: {'; '.join(report.collision_notes)}")
+                    times[first : last + 1] = [None] * (last + 1 - first)
+            finally:
+                sitl.stop()
+        run.flight_times_s = times if all(t is not None for t in times) else None
+        run.flight_note = "; ".join(notes) or None
+        run.sorties = len(sorties)
         if progress is not None:
-            progress(f"flew {run.sampler} run {run.run + 1}: {run.flight_note or 'ok'}")
+            note = run.flight_note or "ok"
+            progress(f"flew {run.sampler} run {run.run + 1} in {len(sorties)} sorties: {note}")
 
 
 def _med(xs) -> float | None:
@@ -234,7 +264,8 @@ def summarise(runs: list[_Run], samplers=SAMPLERS) -> dict:
                 },
             }
         runs_out = [
-            {"run": r.run, "legs": r.legs, "flight_times_s": r.flight_times_s, "flight_note": r.flight_note}
+            {"run": r.run, "legs": r.legs, "flight_times_s": r.flight_times_s, "flight_note": r.flight_note,
+             "sorties": r.sorties}
             for r in rs
         ]
         out["samplers"][sampler] = {"legs": legs, "runs": runs_out}
@@ -358,8 +389,7 @@ def run_study(scenario_path: str, runs: int, seed: int, samplers, fly_runs: int,
         fly_planned(Path(scenario_path), [r for r in planned if r.run < fly_runs], out_dir, seed, progress)
     res = summarise(planned, samplers)
     res.update(scenario=str(scenario_path), runs=runs, seed=seed, flight_skipped=fly_runs == 0,
-               fly_runs=min(fly_runs, runs),
-               flight_battery_wh=FLIGHT_BATTERY_WH, wall_time_s=time.perf_counter() - t0)
+               fly_runs=min(fly_runs, runs), wall_time_s=time.perf_counter() - t0)
     return res
 
 

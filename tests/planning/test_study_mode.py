@@ -12,7 +12,10 @@ from gcs.bench_study import STUDY_CONFIG
 
 
 def _study_city(path):
-    """A small city with five balconies in the open (the study's legs end at the balcony itself)."""
+    """A small city with five balconies in the open (the study's legs end at the balcony itself).
+
+    A 4 Wh pack: a route the battery cannot fly at once is flown in sorties.
+    """
     data = {
         "name": "study-test",
         "home": {"lat_deg": 40.758, "lon_deg": -73.9855, "alt_amsl_m": 0.0},
@@ -30,7 +33,7 @@ def _study_city(path):
                 {"min_m": [-10.0, 15.0, 0.0], "size_m": [20.0, 10.0, 30.0]},
             ],
         },
-        "limits": {"safety_margin_m": 2.0, "takeoff_altitude_m": 5.0},
+        "limits": {"safety_margin_m": 2.0, "takeoff_altitude_m": 5.0, "battery_capacity_wh": 4.0},
     }
     path.write_bytes(tomli_w.dumps(data).encode())
     return path
@@ -59,6 +62,9 @@ def test_study_mode_plans_flies_and_says_where_the_funnel_wins(tmp_path, capsys)
             assert leg["flight_time_s_median"] > 0 and leg["study"]["runs"] in (10, 20)
             # No straight-segment shortcut: even a free straight leg grows a tree.
             assert leg["iterations_median"] >= 1
+    # The 4 Wh pack cannot fly the uniform sampler's longer route at once: it goes in sorties.
+    sorties = [r["sorties"] for sm in out["samplers"].values() for r in sm["runs"]]
+    assert min(sorties) >= 1 and max(sorties) >= 2
     assert len(out["verdict"]) == 5 and any("flight time" in v for v in out["verdict"])
     assert "not measured" not in out["verdict"][-1]
     assert png.stat().st_size > 10_000
