@@ -142,12 +142,13 @@ class Simulation:
                  world: WorldParams | None = None,
                  sensors: object | None | bool = True,
                  start_position_m=None, start_yaw_rad: float = 0.0, dt_s: float = DT_S,
-                 wind: Wind | None = None):
+                 wind: Wind | None = None, battery_start_pct: float = 100.0):
         """Start landed on the truck pad (or at ``start_position_m``, flying if above the surface).
 
         The vehicle weighs the airframe plus the scenario's pack (``params`` given:
         its ``mass_kg`` as is) and carries no parcel until :meth:`load_parcels`.
-        The air is ``wind`` (default the scenario's ``[wind]``).
+        The air is ``wind`` (default the scenario's ``[wind]``); the pack boots at
+        ``battery_start_pct`` state of charge.
         ``sensors``: True builds ``sitl.sensors.SensorSuite(seed=seed)``; False
         disables sensing (truth-only tests); an object with ``sample(state, t_s)``
         is used as given.
@@ -161,7 +162,7 @@ class Simulation:
         self.dt_s = float(dt_s)
         self.world = World(scenario, world)
         self._battery_params = battery or BatteryParams.from_pack(scenario.battery)
-        self.battery = Battery(self._battery_params)
+        self.battery = Battery(self._battery_params, battery_start_pct)
         self._parcels_kg: list[float] = []
         self._wind_k = 0
         self.wind = WindField(scenario.wind if wind is None else wind)
@@ -339,6 +340,11 @@ class Simulation:
         if self._k != self._battery_k:
             self._drain_battery()
         return self.battery.state()
+
+    @property
+    def mode(self) -> int:
+        """MODE_FLYING, MODE_LANDED or MODE_CRASHED (what :func:`physics_step` takes)."""
+        return self._mode
 
     @property
     def live_state(self):
