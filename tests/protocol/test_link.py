@@ -179,8 +179,9 @@ def test_packet_hook_sees_every_packet_sent_and_received():
         for i in range(20):
             gcs.send(command(i))
             vehicle.send(mavlink.MAVLink_command_ack_message(400, 0, 0, 0, 255, 190))
-        assert wait_for(gcs, "COMMAND_ACK") is not None
-        time.sleep(0.3)
+        # Every command and every ACK arrived (each wait bounded): nothing above is still in flight.
+        assert sum(wait_for(vehicle, "COMMAND_LONG") is not None for _ in range(20)) == 20
+        assert sum(wait_for(gcs, "COMMAND_ACK") is not None for _ in range(20)) == 20
     finally:
         gcs.close()
         vehicle.close()
