@@ -10,6 +10,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import signal
 import subprocess
 import sys
 import threading
@@ -97,7 +99,7 @@ class MavProxy:
         self.proc = subprocess.Popen(
             [str(MAVPROXY), "--master", f"udpout:127.0.0.1:{port}", "--state-basedir", str(state_dir)],
             cwd=state_dir, stdin=subprocess.PIPE, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
-            text=True, bufsize=1)
+            text=True, bufsize=1, start_new_session=True)
         self.lines: list[str] = []
         threading.Thread(target=self._read, daemon=True).start()
 
@@ -120,6 +122,12 @@ class MavProxy:
         except (OSError, subprocess.TimeoutExpired):
             pass
         terminate(self.proc)
+        # MAVProxy forks helpers that outlive it (they were left running after the suite):
+        # it runs in a session of its own, so the whole group goes with it.
+        try:
+            os.killpg(self.proc.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
 
 
 @pytest.mark.timeout(120)
