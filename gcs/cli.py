@@ -14,6 +14,7 @@ import argparse
 import dataclasses
 import json
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -114,6 +115,25 @@ def link_address(text: str) -> str:
     return f"udpout:{host}:{port}"
 
 
+def worker_counts(text: str) -> tuple[int, ...]:
+    try:
+        counts = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        counts = ()
+    if not counts or any(c < 1 for c in counts):
+        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated worker counts >= 1, e.g. 1,2")
+    return counts
+
+
+def scheduler_address(text: str) -> str:
+    """``tcp://HOST:PORT`` of a Dask scheduler (bare ``HOST:PORT`` means tcp)."""
+    rest = text.removeprefix("tcp://")
+    host, sep, port = rest.rpartition(":")
+    if "://" in rest or not sep or not host or not port.isdigit() or not 0 < int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected tcp://HOST:PORT of a Dask scheduler")
+    return f"tcp://{host}:{int(port)}"
+
+
 # --------------------------------------------------------------------------
 # Parser
 
@@ -211,6 +231,43 @@ def build_parser() -> argparse.ArgumentParser:
     wind_args(sp, "the forecast planned with and the air the sitl flies in")
     sp.set_defaults(func=cmd_demo)
 
+    sp = sub.add_parser("campaign", help="many seeded flights with faults, in parallel on Dask, summed up",
+                        description="Monte-Carlo campaign: every flight is its own sitl process and a gcs "
+                        "fly against it, over the matrix scenario x wind x fault (flight i flies cell i mod "
+                        "cells with seed SEED+i). Faults: none, gps_outage, link_loss, lossy_link, "
+                        "low_battery, turbulence (gcs/campaign.py says what each does and demands).")
+    sp.add_argument("scenario", nargs="+", help="scenario TOML file(s)")
+    sp.add_argument("--flights", type=positive_int, metavar="N",
+                    help="number of flights (default: one per scenario x wind x fault cell)")
+    sp.add_argument("--seed", type=seed_int, default=1,
+                    help="first seed: flight i uses SEED+i for sensor noise and planning (default 1)")
+    sp.add_argument("--wind", metavar="MPS[,MPS...]",
+                    help="steady wind speeds in m/s replacing the scenario's, direction drawn per flight "
+                    "(default: the scenario's own wind)")
+    sp.add_argument("--faults", default="none", metavar="KIND[,KIND...]",
+                    help="fault kinds: none, gps_outage, link_loss, lossy_link, low_battery, turbulence "
+                    "(default none)")
+    sp.add_argument("--targets", type=positive_int, metavar="N", help="deliver to the first N balconies only")
+    sp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
+                    help="route candidates each flight plans (default 4, as gcs fly)")
+    eng = sp.add_mutually_exclusive_group()
+    eng.add_argument("--workers", type=positive_int, metavar="N",
+                     help="LocalCluster worker processes (default: one per core)")
+    eng.add_argument("--scheduler", type=scheduler_address, metavar="tcp://HOST:PORT",
+                     help="run on this existing Dask cluster instead of a LocalCluster")
+    sp.add_argument("--connect-timeout", type=positive_float, default=30.0, metavar="S",
+                    help="wait this many seconds for the --scheduler and its first worker (default 30)")
+    sp.add_argument("--retries", type=seed_int, default=2, metavar="N",
+                    help="times a flight whose vehicle did not start or whose worker died is retried "
+                    "(default 2)")
+    sp.add_argument("--out", default="out/campaign",
+                    help="output folder: a folder per flight (tlog, report, map), campaign.json, "
+                    "summary.txt, histograms (default out/campaign)")
+    sp.add_argument("--json", action="store_true", help="print the campaign summary as JSON")
+    sp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
+                    help="wall seconds each gcs fly may monitor its flight (default 1800)")
+    sp.set_defaults(func=cmd_campaign)
+
     sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
     sp.add_argument("log", help=".tlog file written by gcs fly/demo/upload")
     sp.add_argument("--scenario", metavar="FILE", help="scenario file (default: the one named in the log)")
@@ -225,6 +282,24 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("bench", help="benchmarks")
     bsub = sp.add_subparsers(dest="bench", metavar="BENCH")
+    cp = bsub.add_parser("campaign", help="campaign throughput against the number of Dask workers",
+                         description="The same flights once per LocalCluster size (gcs/campaign_bench.py).")
+    cp.add_argument("scenario", help="scenario TOML file")
+    cp.add_argument("--flights", type=positive_int, default=6, metavar="N",
+                    help="flights per run (default 6)")
+    cp.add_argument("--workers", type=worker_counts, default=(1, 2), metavar="N[,N...]",
+                    help="LocalCluster sizes to compare (default 1,2)")
+    cp.add_argument("--faults", default="none", metavar="KIND[,KIND...]", help="fault kinds (default none)")
+    cp.add_argument("--wind", metavar="MPS[,MPS...]", help="wind speeds (default: the scenario's)")
+    cp.add_argument("--seed", type=seed_int, default=1, help="first seed (default 1)")
+    cp.add_argument("--targets", type=positive_int, metavar="N", help="deliver to the first N balconies only")
+    cp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
+                    help="route candidates per flight (default 4)")
+    cp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
+                    help="wall seconds each gcs fly may monitor its flight (default 1800)")
+    cp.add_argument("--out", default="out/bench-campaign", help="output folder (default out/bench-campaign)")
+    cp.add_argument("--json", action="store_true", help="machine-readable output")
+    cp.set_defaults(func=cmd_bench_campaign)
     bp = bsub.add_parser("planner", help="the study's Fig. 4 planner benchmark")
     try:
         from gcs import bench_planner
@@ -789,6 +864,110 @@ def cmd_relay(args) -> int:
         print(f"{d}: {st.received} in, {st.dropped} dropped, {st.duplicated} duplicated, "
               f"{st.reordered} reordered, {st.delivered} delivered", flush=True)
     return 0
+
+
+def scenario_facts(paths, targets: int | None, seed: int) -> list:
+    """What the campaign matrix needs of each scenario (bad files -> the loader's named errors)."""
+    from gcs.campaign import ScenarioFacts
+    from gcs.sorties import plan_sorties
+
+    facts = []
+    for path in paths:
+        sc = load_city_scenario(path, targets=targets)
+        # The first sortie's prediction sizes the GPS-outage and low-battery faults (both strike
+        # the first sortie: the outage is timed from the first arming, the swap refills the pack).
+        first = plan_sorties(sc, lambda sub: plan_mission(sub, seed, 1))[0]
+        pct = 100.0 * first.energy_wh / sc.battery.capacity_wh
+        facts.append(ScenarioFacts(str(Path(path).resolve()), len(sc.targets), sc.limits.battery_reserve_pct,
+                                   pct, first.time_s))
+    return facts
+
+
+def check_injectable(flights) -> None:
+    """Refuse, naming what is missing, a campaign whose faults this installation cannot inject."""
+    from gcs.campaign import unavailable_faults
+    from gcs.campaign_flight import have_relay, sitl_flags
+
+    missing = unavailable_faults(flights, have_relay(), sitl_flags())
+    if missing:
+        raise CliError("this installation cannot inject every fault asked for: " + "; ".join(missing))
+
+
+def campaign_flights(args, scenarios: list[str]):
+    """The flights a campaign's arguments ask for, once it is sure every fault can be injected."""
+    from gcs.campaign import CampaignError, MatrixConfig, make_flights, parse_faults, parse_winds
+
+    try:
+        faults, winds = parse_faults(args.faults), parse_winds(args.wind)
+    except CampaignError as e:
+        raise CliError(str(e)) from None
+    facts = scenario_facts(scenarios, args.targets, args.seed)
+    flights = make_flights(MatrixConfig(tuple(facts), args.flights, args.seed, winds, faults, args.targets,
+                                        args.candidates, args.flight_timeout))
+    check_injectable(flights)
+    return flights, facts, faults, winds
+
+
+def cmd_bench_campaign(args) -> int:
+    from gcs.campaign_bench import format_runs, run
+
+    flights, _, _, _ = campaign_flights(args, [args.scenario])
+    out = make_out_dir(Path(args.out)).resolve()
+    runs = run(flights, out, args.workers, log=lambda t: _info(args, t))
+    if args.json:
+        print(json.dumps({"scenario": args.scenario, "flights": len(flights), "runs": runs}, indent=2))
+    else:
+        print(format_runs(runs))
+    if any(r.get("differences") for r in runs):
+        raise CliError("the runs did not repeat each other's deterministic figures", EXIT_FAILED)
+    return 0
+
+
+def cmd_campaign(args) -> int:
+    from gcs.campaign import format_summary, summarize, wind_text
+    from gcs.campaign_dask import EngineError, run_flights
+    from gcs.campaign_plots import plot_histograms
+
+    flights, facts, faults, winds = campaign_flights(args, args.scenario)
+    out = make_out_dir(Path(args.out)).resolve()
+    where = args.scheduler or f"a LocalCluster of {args.workers or os.cpu_count()} worker(s)"
+    _info(args, f"campaign: {len(flights)} flights on {where}; per-flight output in {out}")
+    tty = sys.stderr.isatty()
+
+    def line(r: dict, i: int, n: int) -> None:
+        if tty:
+            return
+        got = (f"{r['parcels_delivered']}/{r['parcels_planned']} parcels"
+               if r.get("parcels_planned") is not None else "no report")
+        where = "on the truck" if r.get("landed_at_truck") else "NOT on the truck"
+        why = f": {r['reason']}" if r["verdict"] == "failed" else ""
+        _info(args, f"[{i}/{n}] flight-{r['flight']:03d} seed {r['seed']} {r['fault_text']}, wind "
+                    f"{wind_text(r['wind_mps'])}: {r['verdict']}{why} ({got}, landed {where}, "
+                    f"{r.get('wall_s') or 0:.0f} s wall)")
+
+    t0 = time.monotonic()
+    try:
+        results, engine = run_flights(flights, str(out), workers=args.workers, scheduler=args.scheduler,
+                                      retries=args.retries, on_result=line,
+                                      connect_timeout_s=args.connect_timeout)
+    except EngineError as e:
+        raise CliError(str(e), EXIT_VEHICLE) from None
+    summary = summarize(results, time.monotonic() - t0)
+    summary["engine"] = engine
+    summary["arguments"] = {"scenarios": [f.path for f in facts], "seed": args.seed, "winds_mps": list(winds),
+                            "faults": list(faults), "targets": args.targets, "candidates": args.candidates}
+    names = ", ".join(Path(f.path).stem for f in facts)
+    summary["files"] = {k: str(v) for k, v in plot_histograms(out, results, f"campaign {names}").items()}
+    text = format_summary(summary)
+    (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
+    (out / "campaign.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+    summary["files"] |= {"summary": str(out / "summary.txt"), "json": str(out / "campaign.json")}
+    if args.json:
+        print(json.dumps(summary, indent=2))
+    else:
+        print(text)
+        print(f"output folder: {out}")
+    return 0 if not summary["failed"] else EXIT_FAILED
 
 
 def cmd_replay(args) -> int:

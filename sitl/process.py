@@ -58,6 +58,8 @@ class VehicleConfig:
     telemetry_wall_cap_hz: float = 25.0
     ardupilot_fidelity: bool = False
     """Streams and mission storage as an ArduCopter's (autopilot.node.NodeConfig.ardupilot_fidelity)."""
+    battery_start_pct: float = 100.0
+    """State of charge of the pack at boot (below 100: a pack not fully charged)."""
     autopilot: AutopilotConfig | None = None
     """None: defaults (with ``system_id`` and ``telemetry_wall_cap_hz`` above) and the scenario's limits."""
     wind: Wind | None = None
@@ -74,7 +76,8 @@ class Vehicle:
     def __init__(self, scenario: Scenario, cfg: VehicleConfig | None = None):
         self.cfg = cfg = cfg or VehicleConfig()
         self.scenario = scenario
-        self.sim = Simulation(scenario, seed=cfg.seed, wind=cfg.wind)
+        self.sim = Simulation(scenario, seed=cfg.seed, wind=cfg.wind,
+                              battery_start_pct=cfg.battery_start_pct)
         # The simulated GPS clock (SYSTEM_TIME) starts now.
         ap_cfg = replace(cfg.autopilot or AutopilotConfig(), system_id=cfg.system_id,
                          telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s,
