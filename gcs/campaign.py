@@ -23,9 +23,10 @@ none            nothing: deliver every parcel, land on the truck
 gps_outage      the receiver reports no fix for 5-20 s, after 10-60 % of the predicted
                 flight time (simulated, from arming; ``sitl --gps-outage``); the
                 estimator dead-reckons on IMU and barometer: deliver every parcel
-link_loss       after parcel k (1..3) is released, the uplink (ground station -> vehicle)
-                drops every datagram for 18-24 wall seconds (the relay), longer than the
-                vehicle's GCS failsafe (no heartbeat for 5 s: BRAKE; 10 s more: RTL):
+link_loss       after parcel k (1..3) is released, the vehicle hears nothing from the
+                ground station for 18-24 wall seconds (the relay drops the uplink; without
+                the relay the ``gcs fly`` process is frozen, SIGSTOP/SIGCONT), longer than
+                the vehicle's GCS failsafe (no heartbeat for 5 s: BRAKE; 10 s more: RTL):
                 the vehicle returns and lands on the truck on its own (or finishes first)
 lossy_link      the relay drops 5-20 %, duplicates 5 % and reorders 5 % of the datagrams
                 both ways for the whole flight: deliver every parcel
@@ -242,7 +243,7 @@ def unavailable_faults(flights: Iterable[FlightSpec], have_relay: bool, sitl_fla
     """What the flights need that this installation lacks, one line per missing piece."""
     missing = set()
     for f in flights:
-        if f.fault.kind in LINK_FAULTS and not have_relay:
+        if f.fault.kind == "lossy_link" and not have_relay:
             missing.add(f"{f.fault.kind}: needs the lossy UDP relay (protocol.relay.UdpRelay)")
         if f.wind_mps is not None and "--wind-speed" not in sitl_flags:
             missing.add("wind: needs the sitl's --wind-speed/--wind-from flags (wind model)")

@@ -115,25 +115,45 @@ class _LogWatch:
 
 
 class _LinkLoss:
-    """The uplink blackout of a link_loss fault: starts when its parcel is released, ends in wall time."""
+    """A link_loss fault: the link goes when its parcel is released and comes back in wall time.
 
-    def __init__(self, relay, spec: FlightSpec, sitl_log: Path):
-        self.relay = relay
+    Through the relay the uplink (ground station -> vehicle) drops every
+    datagram; without a relay the ground station process is frozen (SIGSTOP,
+    then SIGCONT): it neither sends its heartbeat nor reads, as a ground
+    station laptop that hangs. Either way the vehicle hears no GCS heartbeat.
+    """
+
+    def __init__(self, spec: FlightSpec, sitl_log: Path, relay=None, gcs_pid: int | None = None):
+        self.relay, self.gcs_pid = relay, gcs_pid
+        self.how = "relay uplink dropped" if relay is not None else "ground station frozen (SIGSTOP)"
         self.trigger = f"Parcel {spec.fault.after_parcel} released"
         self.duration_s = float(spec.fault.duration_s)
         self.watch = _LogWatch(sitl_log)
         self.started_wall: float | None = None
         self.ended = False
 
-    def poll(self, now: float) -> None:
-        from protocol.relay import LinkFaults
+    def _set(self, lost: bool) -> None:
+        if self.relay is not None:
+            from protocol.relay import LinkFaults
 
+            self.relay.set_faults(LinkFaults(drop=1.0) if lost else LinkFaults(), direction="up")
+        else:
+            with contextlib.suppress(ProcessLookupError):
+                os.kill(self.gcs_pid, signal.SIGSTOP if lost else signal.SIGCONT)
+
+    def poll(self, now: float) -> None:
         if self.started_wall is None:
             if any(self.trigger in line for line in self.watch.new_lines()):
-                self.relay.set_faults(LinkFaults(drop=1.0), direction="up")
+                self._set(True)
                 self.started_wall = now
         elif not self.ended and now - self.started_wall >= self.duration_s:
-            self.relay.set_faults(LinkFaults(), direction="up")
+            self._set(False)
+            self.ended = True
+
+    def end(self) -> None:
+        """Give the link back (a flight that ends during the blackout must not leave a frozen process)."""
+        if self.started_wall is not None and not self.ended:
+            self._set(False)
             self.ended = True
 
 
@@ -203,15 +223,13 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
     port = sitl.start()  # SitlError: let Dask retry the flight
     relay = loss = None
     try:
-        if spec.fault.kind in ("link_loss", "lossy_link"):
+        f = spec.fault
+        if f.kind == "lossy_link" or (f.kind == "link_loss" and have_relay()):
             from protocol.relay import LinkFaults, UdpRelay
 
-            f = spec.fault
             faults = (LinkFaults(drop=f.drop, duplicate=f.duplicate, reorder=f.reorder)
                       if f.kind == "lossy_link" else LinkFaults())
             relay = UdpRelay(("127.0.0.1", port), faults, seed=spec.seed)
-            if f.kind == "link_loss":
-                loss = _LinkLoss(relay, spec, out / "sitl.log")
         connect = relay.port if relay is not None else port
         # gcs fly plans before it connects; planning time is bounded by the planner, not by us
         limit_s = spec.flight_timeout_s + 600.0
@@ -219,6 +237,8 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
                 open(out / "gcs.log", "w", encoding="utf-8") as se:
             gcs = subprocess.Popen(gcs_fly_command(spec, connect, out), stdout=so, stderr=se,
                                    stdin=subprocess.DEVNULL, preexec_fn=die_with_parent)
+            if f.kind == "link_loss":
+                loss = _LinkLoss(spec, out / "sitl.log", relay=relay, gcs_pid=gcs.pid)
             end = time.monotonic() + limit_s
             code = None
             while time.monotonic() < end:
@@ -229,6 +249,8 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
                     pass
                 if loss is not None:
                     loss.poll(time.monotonic())
+            if loss is not None:
+                loss.end()
             if code is None:
                 gcs.terminate()
                 try:
@@ -238,6 +260,7 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
                     gcs.wait()
         if loss is not None:
             notes["link_loss_started"] = loss.started_wall is not None
+            notes["link_loss_how"] = loss.how
         if relay is not None:
             notes["relay"] = {k: v.as_dict() for k, v in relay.stats().items()}
         return code, notes
@@ -268,8 +291,12 @@ def _touchdown(out: Path, scenario) -> tuple[np.ndarray | None, float | None]:
     rec = FlightRecorder(origin=scenario.home)
     for m in log.messages:
         rec.add(m)
-    if rec.touchdown_t_s is None or not rec.track:
+    if not rec.track:
         return None, rec.t_s
+    if rec.touchdown_t_s is None:
+        # the landed-state message can be lost (a frozen ground station's full socket): a
+        # vehicle the report calls landed sits where its last position says
+        return rec.track[-1].position_m, rec.t_s
     after = [s for s in rec.track if s.t_s >= rec.touchdown_t_s - 1e-9]
     return (after[0] if after else rec.track[-1]).position_m, rec.t_s
 
@@ -288,11 +315,16 @@ def _judge_flight(spec: FlightSpec, scenario, out: Path, code: int | None, notes
     truck = np.asarray(scenario.truck.position_m, dtype=float)
     half = np.asarray(scenario.truck.pad_size_m, dtype=float) / 2.0
     offset = landed_at_truck = None
-    if pos is not None:
+    if pos is not None and rep["landed"]:
         offset = float(np.hypot(*(pos[:2] - truck[:2])))
         landed_at_truck = bool(rep["landed"] and np.all(np.abs(pos[:2] - truck[:2]) <= half)
                                and abs(pos[2] - truck[2]) < 1.0)
-    failsafes = failsafes_in(rep.get("vehicle_warnings") or [])
+    # the vehicle's own output as well: a ground station that lost the link also lost those texts
+    try:
+        sitl_lines = (out / "sitl.log").read_text(encoding="utf-8", errors="replace").splitlines()
+    except OSError:
+        sitl_lines = []
+    failsafes = failsafes_in([*(rep.get("vehicle_warnings") or []), *sitl_lines])
     completed = bool(rep.get("mission_completed"))
     verdict, reason = judge(spec.fault.kind, parcels_planned=rep["parcels_planned"],
                             parcels_delivered=rep["parcels_delivered"],

@@ -801,7 +801,7 @@ def cmd_demo(args) -> int:
     return code
 
 
-def scenario_facts(paths, targets: int | None, seed: int) -> list:
+def scenario_facts(paths, targets: int | None, seed: int, candidates: int = 1) -> list:
     """What the campaign matrix needs of each scenario (bad files -> the loader's named errors)."""
     from gcs.campaign import ScenarioFacts
     from gcs.sorties import plan_sorties
@@ -811,7 +811,7 @@ def scenario_facts(paths, targets: int | None, seed: int) -> list:
         sc = load_city_scenario(path, targets=targets)
         # The first sortie's prediction sizes the GPS-outage and low-battery faults (both strike
         # the first sortie: the outage is timed from the first arming, the swap refills the pack).
-        first = plan_sorties(sc, lambda sub: plan_mission(sub, seed, 1))[0]
+        first = plan_sorties(sc, lambda sub: plan_mission(sub, seed, candidates))[0]
         pct = 100.0 * first.energy_wh / sc.battery.capacity_wh
         facts.append(ScenarioFacts(str(Path(path).resolve()), len(sc.targets), sc.limits.battery_reserve_pct,
                                    pct, first.time_s))
@@ -836,7 +836,7 @@ def campaign_flights(args, scenarios: list[str]):
         faults, winds = parse_faults(args.faults), parse_winds(args.wind)
     except CampaignError as e:
         raise CliError(str(e)) from None
-    facts = scenario_facts(scenarios, args.targets, args.seed)
+    facts = scenario_facts(scenarios, args.targets, args.seed, args.candidates)
     flights = make_flights(MatrixConfig(tuple(facts), args.flights, args.seed, winds, faults, args.targets,
                                         args.candidates, args.flight_timeout))
     check_injectable(flights)
