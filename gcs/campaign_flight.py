@@ -279,13 +279,13 @@ def _gcs_error(out: Path) -> str:
     return (errs[-1] if errs else (lines[-1] if lines else "no output")).strip()
 
 
-def _touchdown(out: Path, scenario) -> tuple[np.ndarray | None, float | None]:
-    """Where and when (simulated s) the vehicle touched down, from the flight's tlog."""
+def _touchdown(tlog: Path, scenario) -> tuple[np.ndarray | None, float | None]:
+    """Where the vehicle touched down and the last simulated time, from a flight's tlog."""
     from gcs.report import FlightRecorder
     from gcs.tlog import read_tlog
 
     try:
-        log = read_tlog(out / "flight.tlog")
+        log = read_tlog(tlog)
     except OSError:
         return None, None
     rec = FlightRecorder(origin=scenario.home)
@@ -308,10 +308,19 @@ def _judge_flight(spec: FlightSpec, scenario, out: Path, code: int | None, notes
         rep = json.loads((out / "report.json").read_text(encoding="utf-8"))
     except (OSError, ValueError):
         return _failed(f"gcs fly exit {code} without a report: {_gcs_error(out)}") | notes
-    legs = rep.get("legs") or []
+    # a delivery flown in sorties reports each sortie under "reports"; the last one lands last
+    sorties = rep.get("reports") or [rep]
+    legs = [leg for r in sorties for leg in r.get("legs") or []]
     predicted = sum(leg["predicted_energy_wh"] for leg in legs)
-    used = rep.get("energy_used_wh")
-    pos, end_t = _touchdown(out, scenario)
+    used_each = [r.get("energy_used_wh") for r in sorties]
+    used = sum(used_each) if all(u is not None for u in used_each) else None
+    clearances = [r["min_clearance_m"] for r in sorties if r.get("min_clearance_m") is not None]
+    times = [r.get("flight_time_s") for r in sorties]
+    tlog = out / "flight.tlog" if "reports" not in rep else out / f"sortie{len(sorties)}_flight.tlog"
+    pos, end_t = _touchdown(tlog, scenario)
+    parcels_planned = len(scenario.targets[:spec.targets] if spec.targets else scenario.targets)
+    completed = bool(rep.get("mission_completed")) and rep.get("sorties_flown", 1) == rep.get(
+        "sorties_planned", 1)
     truck = np.asarray(scenario.truck.position_m, dtype=float)
     half = np.asarray(scenario.truck.pad_size_m, dtype=float) / 2.0
     offset = landed_at_truck = None
@@ -324,11 +333,10 @@ def _judge_flight(spec: FlightSpec, scenario, out: Path, code: int | None, notes
         sitl_lines = (out / "sitl.log").read_text(encoding="utf-8", errors="replace").splitlines()
     except OSError:
         sitl_lines = []
-    failsafes = failsafes_in([*(rep.get("vehicle_warnings") or []), *sitl_lines])
-    completed = bool(rep.get("mission_completed"))
-    verdict, reason = judge(spec.fault.kind, parcels_planned=rep["parcels_planned"],
-                            parcels_delivered=rep["parcels_delivered"],
-                            mission_completed=bool(rep.get("mission_completed")),
+    warnings = [w for r in sorties for w in r.get("vehicle_warnings") or []]
+    failsafes = failsafes_in([*warnings, *sitl_lines])
+    verdict, reason = judge(spec.fault.kind, parcels_planned=parcels_planned,
+                            parcels_delivered=rep["parcels_delivered"], mission_completed=completed,
                             collisions=rep["collisions"], landed_at_truck=bool(landed_at_truck),
                             failsafes=failsafes)
     if code not in (0, 1) and verdict == "failed":
@@ -337,15 +345,17 @@ def _judge_flight(spec: FlightSpec, scenario, out: Path, code: int | None, notes
         notes["link_loss_note"] = "the blackout never started (its parcel was not released)"
     return {
         "verdict": verdict, "reason": reason, "gcs_exit": code,
-        "parcels_planned": rep["parcels_planned"], "parcels_delivered": rep["parcels_delivered"],
-        "mission_completed": bool(rep.get("mission_completed")), "collisions": rep["collisions"],
-        "min_clearance_m": rep.get("min_clearance_m"),
+        "parcels_planned": parcels_planned, "parcels_delivered": rep["parcels_delivered"],
+        "sorties_planned": rep.get("sorties_planned", 1), "sorties_flown": rep.get("sorties_flown", 1),
+        "mission_completed": completed, "collisions": rep["collisions"],
+        "min_clearance_m": min(clearances) if clearances else None,
         "energy_predicted_wh": round(predicted, 3), "energy_used_wh": used,
         "energy_error_pct": (round(100.0 * (used - predicted) / predicted, 2)
                              if used is not None and predicted > 0 and completed else None),
         "planned_length_m": round(sum(leg["planned_length_m"] for leg in legs), 1),
         "landed": bool(rep["landed"]), "landed_at_truck": bool(landed_at_truck),
         "landing_offset_m": round(offset, 3) if offset is not None else None,
-        "failsafes": failsafes, "sim_s": rep.get("flight_time_s") or end_t,
+        "failsafes": failsafes,
+        "sim_s": round(sum(times), 2) if all(t is not None for t in times) else end_t,
         "battery_remaining_pct": rep.get("battery_remaining_pct"),
     } | notes
