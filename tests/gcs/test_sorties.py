@@ -24,7 +24,8 @@ def heavy_demo(tmp_path_factory):
     scen = out / "heavy.toml"
     scen.write_text(FIVE_BALCONIES.read_text().replace("default_kg = 0.04", "default_kg = 0.1"))
     r = subprocess.run([PY, "-m", "gcs.cli", "demo", "--scenario", str(scen), "--out", str(out / "o"),
-                        "--candidates", "1", "--targets", "3", "--json"], capture_output=True, text=True, timeout=240)
+                        "--candidates", "1", "--targets", "3", "--json"],
+                       capture_output=True, text=True, timeout=240)
     return out / "o", r
 
 
