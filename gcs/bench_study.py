@@ -155,7 +155,7 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
     sorties as its predicted energy allows (:func:`_sorties`); flight time per
     study leg comes from the sortie that flew it. Fills ``flight_times_s``.
     """
-    from gcs.demo import SitlProcess
+    from gcs.demo import SitlError, SitlProcess
     from gcs.fly import GroundStation, LinkConfig, VehicleError, fly_mission
     from gcs.mission_builder import build_mission, usable_energy_wh
     from gcs.report import FlightRecorder, build_report
@@ -195,8 +195,13 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
         for k, (first, last, mission_legs) in enumerate(sorties):
             mission, _ = build_mission(scenario, _Route(tuple(mission_legs)), check_budget=False)
             log = out_dir / f"sitl_{run.sampler}_{run.run}_{k}.log"
-            sitl = SitlProcess(scenario_path, log, speedup="max", seed=seed + run.run)
-            port = sitl.start()
+            sitl = SitlProcess(scenario_path, log, speedup="max", seed=seed + run.run, start_timeout_s=300.0)
+            try:
+                port = sitl.start()
+            except SitlError as e:  # a busy machine: note it, keep the other runs
+                notes.append(f"sortie {k + 1}: {e}")
+                times[first : last + 1] = [None] * (last + 1 - first)
+                continue
             try:
                 rec = FlightRecorder(origin=scenario.home)
                 with GroundStation(LinkConfig(f"udpout:127.0.0.1:{port}", heartbeat_timeout_s=30.0)) as gs:
