@@ -193,7 +193,11 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
         notes = []
         sorties = _sorties(scenario, legs, to_target, back, usable)
         for k, (first, last, mission_legs) in enumerate(sorties):
-            mission, _ = build_mission(scenario, _Route(tuple(mission_legs)), check_budget=False)
+            mission, preds = build_mission(scenario, _Route(tuple(mission_legs)), check_budget=False)
+            need = sum(p.energy_wh for p in preds)
+            if need > usable:  # one study leg alone is beyond the pack: the failsafe cuts it short
+                notes.append(f"sortie {k + 1} ({legs[first].name}..{legs[last].name}) predicts {need:.1f} Wh, "
+                             f"over the usable {usable:.1f} Wh: flown until the battery failsafe")
             log = out_dir / f"sitl_{run.sampler}_{run.run}_{k}.log"
             sitl = SitlProcess(scenario_path, log, speedup="max", seed=seed + run.run, start_timeout_s=300.0)
             try:
