@@ -196,8 +196,9 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
             mission, preds = build_mission(scenario, _Route(tuple(mission_legs)), check_budget=False)
             need = sum(p.energy_wh for p in preds)
             if need > usable:  # one study leg alone is beyond the pack: the failsafe cuts it short
-                notes.append(f"sortie {k + 1} ({legs[first].name}..{legs[last].name}) predicts {need:.1f} Wh, "
-                             f"over the usable {usable:.1f} Wh: flown until the battery failsafe")
+                span = f"{legs[first].name}..{legs[last].name}"
+                notes.append(f"sortie {k + 1} ({span}) predicts {need:.1f} Wh, over the usable "
+                             f"{usable:.1f} Wh: flown until the battery failsafe")
             log = out_dir / f"sitl_{run.sampler}_{run.run}_{k}.log"
             sitl = SitlProcess(scenario_path, log, speedup="max", seed=seed + run.run, start_timeout_s=300.0)
             try:
