@@ -37,7 +37,10 @@ from protocol.mission_items import MissionItem
 from protocol.retransmit import RetransmitTimer
 from protocol.timesync import TimeSync
 
-MODE_AUTO, MODE_RTL = 3, 6  # ArduCopter custom modes
+MODE_AUTO, MODE_LOITER, MODE_RTL = 3, 5, 6  # ArduCopter custom modes
+ARMABLE_MODES = frozenset({0, 2, 4, 5, 16})
+"""STABILIZE, ALT_HOLD, GUIDED, LOITER, POSHOLD: ArduCopter refuses to arm in RTL, LAND or
+BRAKE, where a failsafe that ended the previous sortie leaves the vehicle."""
 
 # What the GCS asks for (an ArduCopter streams nothing until asked; MAVProxy and QGC ask too),
 # at the rates this project's vehicle sends by default, so reports read the same either way.
@@ -465,8 +468,7 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
         log(f"  read-back: {note}")
     _settle(gs, rec)
     _wait_armable(gs, rec, armable_timeout_s, log)
-    gs.arm()
-    log("armed")
+    arm_from_any_mode(gs, rec.mode, log)
     interrupted = False
     deadline = time.monotonic() + flight_timeout_s
     try:  # from here on, Ctrl-C brings the vehicle home
@@ -482,6 +484,16 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
         msg = _monitor(gs, mission, rec, status, time.monotonic() + landed_timeout_s)
     timed_out = msg is not None and msg.startswith("timeout")
     return FlightOutcome(rec, interrupted, timed_out, msg)
+
+
+def arm_from_any_mode(gs: GroundStation, mode: int | None, log: Callable[[str], None]) -> None:
+    """Arm; from a mode ArduCopter will not arm in (RTL or LAND after a failsafe ended the
+    previous sortie) switch to LOITER first, as a pilot would."""
+    if mode is not None and mode not in ARMABLE_MODES:
+        log(f"the vehicle is in {COPTER_MODE_NAMES.get(mode, mode)}, where it cannot arm: LOITER first")
+        gs.set_mode(MODE_LOITER)
+    gs.arm()
+    log("armed")
 
 
 def _settle(gs: GroundStation, rec: FlightRecorder, wait_s: float = 0.3) -> None:

@@ -9,7 +9,8 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.fly import MODE_AUTO, GroundStation, LinkConfig, VehicleError
+from gcs.fly import MODE_AUTO, MODE_RTL, GroundStation, LinkConfig, VehicleError, arm_from_any_mode
+from gcs.report import FlightRecorder
 from gcs.tlog import read_tlog
 from protocol.mission_client import download_mission
 from protocol.wpl import read_wpl
@@ -64,6 +65,24 @@ def test_refused_arming_names_the_result_and_the_vehicle_text(tmp_path):
             gs.set_mode(MODE_AUTO)
             with pytest.raises(VehicleError, match=r"refused arming: MAV_RESULT_FAILED \(PreArm: "):
                 gs.arm()
+
+
+@pytest.mark.timeout(60)
+def test_a_vehicle_left_in_rtl_is_armed_from_loiter(tmp_path):
+    # what a failsafe that ended the previous sortie leaves: disarmed on the pad in RTL
+    with running_sitl(tmp_path / "sitl.log") as sitl:
+        with GroundStation(LinkConfig(f"udpout:127.0.0.1:{sitl.port}")) as gs:
+            gs.wait_vehicle()
+            gs.set_mode(MODE_RTL)
+            with pytest.raises(VehicleError, match="cannot arm in RTL"):
+                gs.arm()
+            rec = FlightRecorder()
+            deadline = time.monotonic() + 30
+            while (rec.mode != MODE_RTL or rec.prearm_ok is not True) and time.monotonic() < deadline:
+                gs.pump(rec, 0.1)
+            said: list[str] = []
+            arm_from_any_mode(gs, rec.mode, said.append)
+            assert said == ["the vehicle is in RTL, where it cannot arm: LOITER first", "armed"]
 
 
 @pytest.mark.timeout(30)
