@@ -80,9 +80,9 @@ def test_a_balcony_deep_in_a_dead_end_street_is_reached_not_called_unreachable()
 def test_a_tiny_time_limit_ends_the_search_with_an_error_that_says_so():
     city = make_city("dead_end", 0)
     with pytest.raises(
-        PlanningError, match=r"leg S->G1: .*the 0\.05 s time limit stopped the search.*may exist"
+        PlanningError, match=r"leg S->G1: .*the 0\.0001 s time limit stopped the search.*may exist"
     ):
-        plan_route(city.scenario, PlannerConfig(time_limit_s=0.05), seed=1)
+        plan_route(city.scenario, PlannerConfig(time_limit_s=1e-4), seed=1)
 
 
 @pytest.mark.timeout(30)
