@@ -56,8 +56,12 @@ def run_flights(flights: Sequence[FlightSpec], out_dir: str, *, workers: int | N
                 on_result: Callable[[dict, int, int], None] | None = None,
                 connect_timeout_s: float = 30.0) -> tuple[list[dict], dict]:
     """Fly every flight; (results in flight order, engine facts: scheduler address, workers)."""
-    from dask.distributed import as_completed
-    from dask.distributed import progress as dask_progress
+    try:
+        from dask.distributed import as_completed
+        from dask.distributed import progress as dask_progress
+    except ImportError as e:
+        raise EngineError(f"Dask is not installed in this Python ({e}): `make` or "
+                          "`pip install -e .` installs dask and distributed") from None
 
     from gcs.campaign_flight import run_flight
 
