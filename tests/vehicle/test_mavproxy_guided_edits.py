@@ -26,21 +26,8 @@ class FlightLog(Monitor):
         self.at_reached: dict[int, object] = {}
         super().__init__(port)
 
-    def _run(self):
-        while not self._stop.is_set():
-            m = self.link.recv(0.2)
-            if m is None:
-                continue
-            t = m.get_type()
-            if t == "GLOBAL_POSITION_INT":
-                self.pos = m
-            elif t == "HEARTBEAT" and m.type == M.MAV_TYPE_QUADROTOR:
-                self.hb = m
-            elif t == "MISSION_ITEM_REACHED":
-                self.reached.add(m.seq)
-                self.at_reached.setdefault(m.seq, self.pos)
-            elif t == "SYS_STATUS":
-                self.armable = bool(m.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK)
+    def on_reached(self, seq: int) -> None:
+        self.at_reached.setdefault(seq, self.pos)
 
     def enu(self) -> np.ndarray:
         return HOME.from_int(self.pos.lat, self.pos.lon, self.pos.relative_alt / 1000.0)

@@ -80,8 +80,12 @@ class Monitor:
                 self.hb = m
             elif t == "MISSION_ITEM_REACHED":
                 self.reached.add(m.seq)
+                self.on_reached(m.seq)
             elif t == "SYS_STATUS":
                 self.armable = bool(m.onboard_control_sensors_health & M.MAV_SYS_STATUS_PREARM_CHECK)
+
+    def on_reached(self, seq: int) -> None:
+        """Called for each MISSION_ITEM_REACHED (subclasses record more)."""
 
     def landed_on_truck(self) -> bool:
         return (self.hb is not None and not self.hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
