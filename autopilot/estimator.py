@@ -498,7 +498,7 @@ class Estimator:
 
     def update_mag(self, sample: MagSample) -> None:
         m = sample.field_gauss
-        if not np.all(np.isfinite(m)):
+        if not (math.isfinite(m[0]) and math.isfinite(m[1]) and math.isfinite(m[2])):
             return
         if not self._initialized:
             self._last_mag = sample

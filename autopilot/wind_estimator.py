@@ -27,16 +27,18 @@ class WindEstimator:
 
     def update(self, dt_s: float, velocity_mps, quaternion, thrust_n: float) -> None:
         """One flying step: estimated velocity and attitude, the commanded total thrust."""
-        w, x, y, z = (float(q) for q in quaternion)
+        w, x, y, z = float(quaternion[0]), float(quaternion[1]), float(quaternion[2]), float(quaternion[3])
         bx = 2.0 * (x * z + w * y)
         by = 2.0 * (y * z - w * x)
-        sample = np.array([float(velocity_mps[0]) - thrust_n * bx / self.drag_n_per_mps,
-                           float(velocity_mps[1]) - thrust_n * by / self.drag_n_per_mps])
+        se = float(velocity_mps[0]) - thrust_n * bx / self.drag_n_per_mps
+        sn = float(velocity_mps[1]) - thrust_n * by / self.drag_n_per_mps
         if self.wind_mps is None:
-            self.wind_mps = sample
+            self.wind_mps = np.array([se, sn])
         else:
+            # floats, then one array: this runs at the 50 Hz navigation rate
             a = 1.0 - math.exp(-dt_s / self.tau_s)
-            self.wind_mps = self.wind_mps + a * (sample - self.wind_mps)
+            we, wn = float(self.wind_mps[0]), float(self.wind_mps[1])
+            self.wind_mps = np.array([we + a * (se - we), wn + a * (sn - wn)])
 
     def speed_and_from_deg(self) -> tuple[float, float] | None:
         """(speed m/s, direction it blows from, degrees clockwise from north) as WIND carries it."""

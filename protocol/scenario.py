@@ -114,7 +114,9 @@ class Bounds:
     max_m: tuple[float, float, float]
 
     def contains(self, p) -> bool:
-        return all(lo <= v <= hi for lo, v, hi in zip(self.min_m, p, self.max_m, strict=True))
+        # Checked at 50 Hz by the commander's geofence: plain comparisons, no generator.
+        lo, hi = self.min_m, self.max_m
+        return (lo[0] <= p[0] <= hi[0]) and (lo[1] <= p[1] <= hi[1]) and (lo[2] <= p[2] <= hi[2])
 
 
 @dataclass(frozen=True)

@@ -44,6 +44,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import multiprocessing
 import os
 import statistics
 import sys
@@ -206,6 +207,93 @@ class PlannedLines:
         return polyline_length_m(self.points)
 
 
+def judge(samples: list[tuple], lines: PlannedLines, items: Sequence[MissionItem], rec: dict) -> None:
+    """Estimator error at every sample; hover error during the delivery holds and cross-track
+    while AUTO follows a waypoint leg (appended to ``rec``'s lists)."""
+    from autopilot.vehicle import FlightPhase
+
+    W = M.MAV_CMD_NAV_WAYPOINT
+    for x0, x1, x2, e0, e1, e2, seq, phase in samples:
+        rec["est"].append(math.sqrt((e0 - x0) ** 2 + (e1 - x1) ** 2 + (e2 - x2) ** 2))
+        if not 0 < seq < len(items):
+            continue
+        if phase == FlightPhase.HOLD and seq in lines.holds:
+            h = lines.holds[seq]
+            rec["hover"].append(math.sqrt((x0 - h[0]) ** 2 + (x1 - h[1]) ** 2 + (x2 - h[2]) ** 2))
+        elif phase == FlightPhase.CRUISE and items[seq].command == W and seq in lines.index:
+            rec["xtrack"].append(lines.cross_track_m(np.array((x0, x1, x2)), seq))
+
+
+# -- the ground station -------------------------------------------------------
+
+def _ground_station(port: int, items: list[MissionItem], conn, cpus: set[int] | None) -> None:
+    """In its own process: upload, arm, AUTO, then keep the link (heartbeats) until told to stop.
+
+    Reports ``"flying"`` or ``"error: ..."`` on ``conn``; a later message ends it.
+    """
+    if cpus and hasattr(os, "sched_setaffinity"):
+        os.sched_setaffinity(0, cpus)
+    try:
+        with MavLink.connect("127.0.0.1", port, heartbeat=GCS_HEARTBEAT) as link:
+            upload_mission(link, items)
+            deadline = time.monotonic() + 30
+            while send_command(link, 1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) != M.MAV_RESULT_ACCEPTED:
+                if time.monotonic() > deadline:
+                    raise RuntimeError("vehicle never armable")
+                time.sleep(0.2)
+            if send_command(link, 1, 1, M.MAV_CMD_DO_SET_MODE, 129, 3) != M.MAV_RESULT_ACCEPTED:
+                raise RuntimeError("AUTO refused")
+            conn.send("flying")
+            conn.recv()
+    except (EOFError, KeyboardInterrupt):
+        pass
+    except Exception as e:  # reported by the bench's process
+        conn.send(f"error: {type(e).__name__}: {e}")
+
+
+class GroundStation:
+    """The bench's ground station as its own process, as ``gcs`` is beside a real ``sitl``.
+
+    On a thread of the bench's process it would parse every telemetry message on
+    the CPU whose real-time factor the bench reports. ``cpus``: where it may run
+    (the bench pins itself to one CPU; the station gets the others when there are).
+    A failure calls ``on_error`` (which stops the loop) and is returned by :meth:`close`.
+    """
+
+    def __init__(self, port: int, items: list[MissionItem], on_error, cpus: set[int] | None):
+        ctx = multiprocessing.get_context("spawn")
+        self._conn, child = ctx.Pipe()
+        self._proc = ctx.Process(target=_ground_station, args=(port, items, child, cpus), daemon=True)
+        self._proc.start()
+        child.close()
+        self._errors: list[str] = []
+        self._watch = threading.Thread(target=self._watch_reports, args=(on_error,), daemon=True)
+        self._watch.start()
+
+    def _watch_reports(self, on_error) -> None:
+        try:
+            report = self._conn.recv()
+        except (EOFError, OSError):
+            report = "error: the ground station process ended"
+        if report != "flying":
+            self._errors.append(report.removeprefix("error: "))
+            on_error()
+
+    def close(self) -> list[str]:
+        """Stop the station; the errors it reported (a normal end reports none)."""
+        try:
+            self._conn.send("stop")
+        except (BrokenPipeError, OSError):
+            pass
+        self._proc.join(10)
+        if self._proc.is_alive():
+            self._proc.kill()
+            self._proc.join(5)
+        self._watch.join(5)
+        self._conn.close()
+        return self._errors
+
+
 # -- one run ------------------------------------------------------------------
 
 def on_pad(scenario: Scenario, p: np.ndarray, tol_m: float = 0.5) -> bool:
@@ -215,8 +303,9 @@ def on_pad(scenario: Scenario, p: np.ndarray, tol_m: float = 0.5) -> bool:
     return bool(abs(p[0] - t[0]) <= hx and abs(p[1] - t[1]) <= hy and abs(p[2] - t[2]) <= tol_m)
 
 
-def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
-    from autopilot.vehicle import FlightPhase, Mode
+def run_once(scenario: Scenario, items: list[MissionItem], seed: int,
+             ground_cpus: set[int] | None = None) -> dict:
+    from autopilot.vehicle import Mode
     from sitl.process import ProcessConfig, SitlProcess, Vehicle, VehicleConfig
 
     lines = PlannedLines.from_items(items, scenario.home)
@@ -225,25 +314,12 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
     rec = {"armed_at": None, "wall0": None, "cpu0": None, "t0": None, "hover": [], "xtrack": [], "est": []}
     gcs_error: list[str] = []
 
-    def gcs() -> None:
-        try:
-            with MavLink.connect("127.0.0.1", proc.port, heartbeat=GCS_HEARTBEAT) as link:
-                upload_mission(link, items)
-                deadline = time.monotonic() + 30
-                while send_command(link, 1, 1, M.MAV_CMD_COMPONENT_ARM_DISARM, 1) != M.MAV_RESULT_ACCEPTED:
-                    if time.monotonic() > deadline:
-                        raise RuntimeError("vehicle never armable")
-                    time.sleep(0.2)
-                if send_command(link, 1, 1, M.MAV_CMD_DO_SET_MODE, 129, 3) != M.MAV_RESULT_ACCEPTED:
-                    raise RuntimeError("AUTO refused")
-                while not proc.stop_event.is_set():
-                    time.sleep(0.2)
-        except Exception as e:  # reported by the main thread
-            gcs_error.append(f"{type(e).__name__}: {e}")
-            proc.stop()
-
     ap = vehicle.autopilot
-    W = M.MAV_CMD_NAV_WAYPOINT
+
+    samples: list[tuple] = []
+    """Per navigation step while armed: truth, estimate, AUTO's item and phase (judged after the
+    flight, so the loop whose speed the bench reports does only the copying)."""
+    auto = Mode.AUTO
 
     def on_step(v) -> None:
         if not ap.armed:
@@ -251,20 +327,11 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
         if rec["armed_at"] is None:
             rec["armed_at"], rec["wall0"], rec["t0"] = v.k, time.perf_counter(), v.sim.t_s
             rec["cpu0"] = time.process_time()
-        x = v.sim.x[POS]
+        x = v.sim.x
         e = ap.estimate.position_m
-        rec["est"].append(math.sqrt((float(e[0]) - float(x[0])) ** 2 + (float(e[1]) - float(x[1])) ** 2
-                                    + (float(e[2]) - float(x[2])) ** 2))
-        seq = ap.mission.seq
-        if ap.mode != Mode.AUTO or not 0 < seq < len(items):
-            return
-        phase = ap.phase
-        if phase == FlightPhase.HOLD and seq in lines.holds:
-            h = lines.holds[seq]
-            rec["hover"].append(math.sqrt((float(x[0]) - h[0]) ** 2 + (float(x[1]) - h[1]) ** 2
-                                          + (float(x[2]) - h[2]) ** 2))
-        elif phase == FlightPhase.CRUISE and items[seq].command == W and seq in lines.index:
-            rec["xtrack"].append(lines.cross_track_m(x, seq))
+        seq = ap.mission.seq if ap.mode == auto else -1
+        samples.append((float(x[0]), float(x[1]), float(x[2]), float(e[0]), float(e[1]), float(e[2]),
+                        seq, ap.phase))
 
     done = {"landed": False}
 
@@ -274,13 +341,12 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
             return True
         return v.sim.t_s > MAX_FLIGHT_S or v.sim.crashed
 
-    th = threading.Thread(target=gcs, daemon=True)
-    th.start()
+    station = GroundStation(proc.port, items, proc.stop, ground_cpus)
     try:
         proc.run(on_step=on_step, stop_when=stop_when)
     finally:
         proc.stop()
-    th.join(5)
+        gcs_error += station.close()
     if gcs_error:
         raise SystemExit(f"sitl bench: ground station failed: {gcs_error[0]}")
     if rec["wall0"] is None:
@@ -291,6 +357,7 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int) -> dict:
     end = vehicle.sim.x[POS]
     crash = vehicle.sim.crash
     landed_on_truck = bool(done["landed"] and crash is None and on_pad(scenario, end))
+    judge(samples, lines, items, rec)
     hover, xt, est = (np.array(rec[k]) for k in ("hover", "xtrack", "est"))
 
     def stat(a: np.ndarray, f) -> float | None:
@@ -400,8 +467,11 @@ def main(argv: list[str] | None = None) -> int:
         if cpu not in cpus:
             p.error(f"--cpu {cpu}: not one of the allowed CPUs {cpus}")
         os.sched_setaffinity(0, {cpu})
+        ground_cpus = (set(cpus) - {cpu}) or {cpu}
+    else:
+        ground_cpus = None
     load0 = _loadavg()
-    runs = [run_once(scenario, items, seed) for seed in range(1, args.runs + 1)]
+    runs = [run_once(scenario, items, seed, ground_cpus) for seed in range(1, args.runs + 1)]
     load = f"{load0} at start, {_loadavg()} at end (1/5/15 min)"
     med = medians(runs)
     n_valid = sum(r["valid"] for r in runs)
