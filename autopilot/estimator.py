@@ -74,7 +74,10 @@ _DV, _DT = 23, 26  # world-frame delta velocity (specific force part) and time s
 _W = 27  # last bias-corrected body rates
 _T = 30  # time of the last IMU sample
 _RING_I, _RING_N = 31, 32
-_NS = 33
+# Baro and heading residuals summed for the next cycle (a compiled loop adds to them too).
+_BARO_SUM, _BARO_N, _HEAD_SUM, _HEAD_N = 33, 34, 35, 36
+_MAG_REF = 37  # heading of the Earth field's horizontal part (ENU), rad
+_NS = 38
 STATE_POS, STATE_VEL, STATE_QUAT, STATE_RATE = _P, _V, _Q, _W
 """Offsets of position, velocity, attitude and bias-corrected body rates in the nominal state."""
 
@@ -245,8 +248,31 @@ def rotate(q, v, inverse):
     return out
 
 
-def _wrap(a: float) -> float:
+@njit(cache=True)
+def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+@njit(cache=True)
+def accumulate_baro(s, altitude_m, z_then_m):
+    """One barometer altitude against the estimated height then (``z_then_m``) plus the baro
+    bias, summed for the next filter cycle (which fuses the mean)."""
+    if not math.isfinite(altitude_m):
+        return
+    s[_BARO_SUM] += altitude_m - (z_then_m + s[_BB])
+    s[_BARO_N] += 1.0
+
+
+@njit(cache=True)
+def accumulate_mag(s, field):
+    """One magnetometer field (body axes): its heading residual, summed for the next cycle."""
+    if not (math.isfinite(field[0]) and math.isfinite(field[1]) and math.isfinite(field[2])):
+        return
+    w = rotate(s[_Q:_Q + 4], field, False)
+    if w[0] * w[0] + w[1] * w[1] < 1e-12:
+        return
+    s[_HEAD_SUM] += _wrap(s[_MAG_REF] - math.atan2(w[1], w[0]))
+    s[_HEAD_N] += 1.0
 
 
 def earth_field_enu_gauss(declination_deg: float, inclination_deg: float, field_gauss: float) -> np.ndarray:
@@ -424,11 +450,7 @@ class Estimator:
         self._last_gps: GpsSample | None = None
         self._last_baro: BaroSample | None = None
         self._last_mag: MagSample | None = None
-        # pending measurements for the next cycle
-        self._baro_sum = 0.0
-        self._baro_n = 0
-        self._heading_sum = 0.0
-        self._heading_n = 0
+        self._s[_MAG_REF] = self._mag_ref_heading
         self._gps_rows: tuple[np.ndarray, float, bool] | None = None
         self._t_last_imu = -math.inf
         self._t_last_gps_fused = -math.inf
@@ -492,9 +514,7 @@ class Estimator:
             self._last_baro = sample
             return
         pv = self._state_at(float(sample.t_s))
-        z_then = pv[0][2] if pv is not None else self._s[_P + 2]
-        self._baro_sum += sample.altitude_m - (z_then + self._s[_BB])
-        self._baro_n += 1
+        accumulate_baro(self._s, float(sample.altitude_m), pv[0][2] if pv is not None else self._s[_P + 2])
 
     def update_mag(self, sample: MagSample) -> None:
         m = sample.field_gauss
@@ -504,11 +524,7 @@ class Estimator:
             self._last_mag = sample
             self._try_initialize()
             return
-        w = rotate(self._s[_Q : _Q + 4], m, False)
-        if w[0] * w[0] + w[1] * w[1] < 1e-12:
-            return
-        self._heading_sum += _wrap(self._mag_ref_heading - math.atan2(w[1], w[0]))
-        self._heading_n += 1
+        accumulate_mag(self._s, m)
 
     # ----- the strapdown run elsewhere (a compiled loop) ---------------------------------
     def strapdown_arrays(self) -> tuple[np.ndarray, np.ndarray, float, float]:
@@ -641,6 +657,7 @@ class Estimator:
             q = matrix_to_quaternion(turn @ quaternion_to_matrix(q))
         s = self._s
         s[:] = 0.0
+        s[_MAG_REF] = self._mag_ref_heading
         s[_P : _P + 3] = gps.position_m + gps.velocity_mps * max(0.0, self._t_last_imu - gps.t_s)
         s[_V : _V + 3] = gps.velocity_mps
         s[_Q : _Q + 4] = q
@@ -688,18 +705,21 @@ class Estimator:
             self._gps_rows = None
             self._t_last_gps_fused = t_fix
             self.gps_fused += 1
-        if self._baro_n:
-            y[m] = self._baro_sum / self._baro_n
+        s = self._s
+        n = s[_BARO_N]
+        if n:
+            y[m] = s[_BARO_SUM] / n
             H[m] = self._h_baro
-            r[m] = self.params.baro_noise_m**2 / self._baro_n
+            r[m] = self.params.baro_noise_m**2 / n
             m += 1
-            self._baro_sum, self._baro_n = 0.0, 0
-        if self._heading_n:
-            y[m] = self._heading_sum / self._heading_n
+            s[_BARO_SUM] = s[_BARO_N] = 0.0
+        n = s[_HEAD_N]
+        if n:
+            y[m] = s[_HEAD_SUM] / n
             H[m] = self._h_heading
-            r[m] = self.params.mag_heading_noise_rad**2 / self._heading_n
+            r[m] = self.params.mag_heading_noise_rad**2 / n
             m += 1
-            self._heading_sum, self._heading_n = 0.0, 0
+            s[_HEAD_SUM] = s[_HEAD_N] = 0.0
         if m:
             kf.update(y[:m], R=np.diag(r[:m]), H=H[:m])
             _inject(self._s, kf.x)

@@ -36,7 +36,8 @@ import numpy as np
 
 from autopilot.commander import Commander, CommanderConfig, FlightPhase, MissionStatus, Mode, Motors
 from autopilot.control import I_THRUST_N, AirframeParams, Controller
-from autopilot.estimator import Estimator
+from autopilot.estimator import STATE_POS as EST_POS
+from autopilot.estimator import Estimator, accumulate_baro, accumulate_mag
 from autopilot.guidance import Guidance
 from autopilot.inner_loop import (
     MOTORS_FLY,
@@ -452,5 +453,5 @@ class Autopilot:
 __all__ = [
     "Autopilot", "AutopilotConfig", "BatterySample", "CommanderConfig", "CrashReport", "FlightPhase",
     "InnerLoop", "InnerLoopArrays", "MissionStatus", "Mode", "Motors", "NAVIGATION_EVERY_STEPS", "ParamError",
-    "gain_param_specs", "motor_command", "propagate_imu",
+    "EST_POS", "accumulate_baro", "accumulate_mag", "gain_param_specs", "motor_command", "propagate_imu",
 ]

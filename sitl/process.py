@@ -44,7 +44,9 @@ from sitl.fast_loop import FastLoop
 from sitl.simulation import Simulation
 
 CONTROL_EVERY_STEPS = NAVIGATION_EVERY_STEPS
-"""The autopilot navigates (and the battery monitor reports) at 50 Hz; the PID runs every 2 ms step."""
+"""The autopilot navigates at 50 Hz; the PID runs every 2 ms step."""
+BATTERY_MONITOR_EVERY_STEPS = 50
+"""The power module is read at 10 Hz, as ArduCopter's scheduler reads its battery monitors."""
 TELEMETRY_EVERY_STEPS = 20
 """The node looks for due streams at 25 Hz of simulated time (streams up to 25 Hz)."""
 ESTIMATION_ERROR_EVERY_STEPS = 50
@@ -141,7 +143,7 @@ class Vehicle:
         t = sim.t_s
         samples = sim.sensors.sample_slow(sim.live_state, t)
         nav = k % NAVIGATION_EVERY_STEPS == 0
-        if nav:
+        if k % BATTERY_MONITOR_EVERY_STEPS == 0:
             samples.append(self._battery_sample())
             if sim.crash is not None and not self._crash_reported:
                 self._crash_reported = True

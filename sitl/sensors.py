@@ -30,10 +30,13 @@ Fault injection (tests, failsafes): ``gps_outage(start_s, end_s)`` and
 position and velocity (check ``fix_type >= 3`` before using a position);
 ``set_noise_scale(k)`` multiplies every white noise.
 
-The IMU is sampled by :func:`sample_imu`, a numba function a compiled loop
-(``sitl.fast_loop``) calls at every step; :meth:`SensorSuite.sample_slow`
-gives the other sensors' samples at the loop's slow events, and
-:meth:`SensorSuite.sample` all of them for a loop stepped one step at a time.
+The IMU, barometer and magnetometer are sampled by numba functions
+(:func:`sample_imu`, :func:`sample_baro`, :func:`sample_mag`) that a compiled
+loop (``sitl.fast_loop``) calls at every step; :meth:`SensorSuite.sample_slow`
+gives the samples of the Python-side slow events (GPS, and baro and mag unless
+the compiled loop takes them), and :meth:`SensorSuite.sample` all of them for a
+loop stepped one step at a time. Both paths run the same functions on the same
+noise, so they give the same samples.
 The Earth field follows the World Magnetic Model's component convention (X
 north, Y east, Z down) and is rotated into the body with the transposed
 direction-cosine matrix (:func:`_world_to_body`): written independently of
@@ -166,6 +169,62 @@ def _world_to_body(q, v, out):
 IMU_T0, IMU_PERIOD, IMU_NEXT, IMU_ROW = 0, 1, 2, 3
 IMU_CLOCK_SIZE = 4
 
+# Barometer and magnetometer state (float64[BM_SIZE]): their clocks (as the IMU's), noise
+# cursors, the baro's drifting offset and the noise they scale by.
+BM_BARO = 0  # BM_BARO + IMU_T0 .. IMU_ROW: the barometer's clock
+BM_MAG = 4  # the magnetometer's clock, the same layout
+BM_BARO_OFFSET = 8  # turn-on offset + drift so far, m
+BM_BARO_NOISE = 9  # white noise, 1 sigma, m (noise scale applied)
+BM_BARO_DRIFT = 10  # drift per sample, 1 sigma, m
+BM_MAG_NOISE = 11  # white noise, 1 sigma, gauss (noise scale applied)
+BM_SIZE = 12
+
+
+@njit(cache=True)
+def _due(clock, base, t_s):
+    """-1 when no sample of the clock at ``clock[base:]`` is due at ``t_s``, else its noise row."""
+    if t_s < clock[base + IMU_NEXT]:
+        return -1
+    return int(clock[base + IMU_ROW])
+
+
+@njit(cache=True)
+def _advance(clock, base, t_s):
+    """Sampled at ``t_s``: the next noise row and the next instant t0 + k * period."""
+    clock[base + IMU_ROW] += 1.0
+    k = math.floor((t_s + _TIME_EPS_S - clock[base + IMU_T0]) / clock[base + IMU_PERIOD]) + 1
+    clock[base + IMU_NEXT] = clock[base + IMU_T0] + k * clock[base + IMU_PERIOD] - _TIME_EPS_S
+
+
+@njit(cache=True)
+def sample_baro(z_m, t_s, bm, noise):
+    """The barometer's altitude above home due at ``t_s`` (true height ``z_m``): NaN when none is
+    due, +inf when its noise block is used up (refill with :meth:`SensorSuite.refill_baro_noise`)."""
+    i = _due(bm, BM_BARO, t_s)
+    if i < 0:
+        return math.nan
+    if i >= noise.shape[0]:
+        return math.inf
+    bm[BM_BARO_OFFSET] += noise[i, 1] * bm[BM_BARO_DRIFT]
+    _advance(bm, BM_BARO, t_s)
+    return z_m + bm[BM_BARO_OFFSET] + noise[i, 0] * bm[BM_BARO_NOISE]
+
+
+@njit(cache=True)
+def sample_mag(q, t_s, bm, noise, field, out):
+    """The magnetometer's body-frame field due at ``t_s`` into ``out`` (true attitude ``q``):
+    1 sampled, 0 none due, -1 noise block used up (:meth:`SensorSuite.refill_mag_noise`)."""
+    i = _due(bm, BM_MAG, t_s)
+    if i < 0:
+        return 0
+    if i >= noise.shape[0]:
+        return -1
+    _world_to_body(q, field, out)
+    for j in range(3):
+        out[j] += noise[i, j] * bm[BM_MAG_NOISE]
+    _advance(bm, BM_MAG, t_s)
+    return 1
+
 
 @njit(cache=True)
 def sample_imu(sf, w, t_s, clock, noise, sigma, bias, out):
@@ -226,11 +285,20 @@ class SensorSuite:
         self._imu_clock = np.array([math.nan, 1.0 / p.imu_rate_hz, math.inf, 0.0])
         self._imu_out = np.zeros(6)
         self._gps_noise = _Normals(gps_rng, 9)  # position, velocity, wander
-        self._baro_noise = _Normals(baro_rng, 2)
-        self._mag_noise = _Normals(mag_rng, 3)
+        self._baro_rng, self._mag_rng = baro_rng, mag_rng
+        self._baro_block = baro_rng.standard_normal((_NOISE_BLOCK, 2))  # white noise, drift
+        self._mag_block = mag_rng.standard_normal((_NOISE_BLOCK, 3))
         accel_bias = bias_rng.standard_normal(3) * p.accel_bias_mps2
         gyro_bias = bias_rng.standard_normal(3) * p.gyro_bias_radps
-        self.baro_offset_m = float(bias_rng.standard_normal() * p.baro_offset_m)
+        bm = np.zeros(BM_SIZE)
+        for base, rate in ((BM_BARO, p.baro_rate_hz), (BM_MAG, p.mag_rate_hz)):
+            bm[base + IMU_T0], bm[base + IMU_PERIOD], bm[base + IMU_NEXT] = math.nan, 1.0 / rate, math.inf
+        bm[BM_BARO_OFFSET] = float(bias_rng.standard_normal() * p.baro_offset_m)
+        bm[BM_BARO_NOISE] = p.baro_noise_m
+        bm[BM_BARO_DRIFT] = p.baro_drift_m_per_sqrt_s * math.sqrt(1.0 / p.baro_rate_hz)
+        bm[BM_MAG_NOISE] = p.mag_noise_gauss
+        self._bm = bm
+        self._mag_out = np.zeros(3)
         self.gps_wander_m = np.zeros(3)
         self.earth_field_gauss = earth_field_enu_gauss(
             p.mag_declination_deg, p.mag_inclination_deg, p.mag_field_gauss
@@ -240,7 +308,7 @@ class SensorSuite:
         self._gps_outages: list[tuple[float, float, int]] = []
         self._gps_pending: deque[tuple[float, GpsSample]] = deque()
         self._started = False
-        self._baro_sched = self._mag_sched = self._gps_sched = None
+        self._gps_sched = None
         self._imu_dt_s = 1.0 / p.imu_rate_hz
         self._imu_sigma = np.concatenate(
             [
@@ -273,6 +341,13 @@ class SensorSuite:
         self._noise_scale = float(scale)
         self._imu_scale[:] = self._imu_sigma
         self._imu_scale[:6] *= scale
+        self._bm[BM_BARO_NOISE] = self.params.baro_noise_m * scale
+        self._bm[BM_MAG_NOISE] = self.params.mag_noise_gauss * scale
+
+    @property
+    def baro_offset_m(self) -> float:
+        """The barometer's current offset (turn-on + drift so far), m."""
+        return float(self._bm[BM_BARO_OFFSET])
 
     @property
     def noise_scale(self) -> float:
@@ -309,16 +384,13 @@ class SensorSuite:
         out += self.sample_slow(state, t_s)
         return out
 
-    def sample_slow(self, state, t_s: float) -> list:
+    def sample_slow(self, state, t_s: float, baro_mag: bool = True) -> list:
         """The samples due at ``t_s`` except the IMU's (baro, mag, GPS), for a loop that samples
-        the IMU itself with :func:`sample_imu`; the first :meth:`sample` must have started the clocks."""
+        the IMU itself with :func:`sample_imu`; the first :meth:`sample` must have started the clocks.
+        ``baro_mag=False``: not the barometer's and magnetometer's (the loop samples them too)."""
         out: list = []
-        if t_s >= self._baro_sched.next_s:
-            self._baro_sched.advance(t_s)
-            out.append(self._baro(state, t_s))
-        if t_s >= self._mag_sched.next_s:
-            self._mag_sched.advance(t_s)
-            out.append(self._mag(state, t_s))
+        if baro_mag:
+            out += self._baro_mag(state, t_s)
         if t_s >= self._gps_sched.next_s:
             self._gps_sched.advance(t_s)
             self._measure_gps(state, t_s)
@@ -327,10 +399,13 @@ class SensorSuite:
             out.append(pending.popleft()[1])
         return out
 
-    def next_slow_s(self) -> float:
+    def next_slow_s(self, baro_mag: bool = True) -> float:
         """When :meth:`sample_slow` has something next (a baro, mag or GPS measurement, or a fix
-        delivered after its latency); the instant minus a rounding allowance."""
-        t = min(self._baro_sched.next_s, self._mag_sched.next_s, self._gps_sched.next_s)
+        delivered after its latency); the instant minus a rounding allowance. ``baro_mag=False``:
+        as :meth:`sample_slow` with it."""
+        t = self._gps_sched.next_s
+        if baro_mag:
+            t = min(t, self._bm[BM_BARO + IMU_NEXT], self._bm[BM_MAG + IMU_NEXT])
         if self._gps_pending:
             t = min(t, self._gps_pending[0][0] - _TIME_EPS_S)
         return t
@@ -338,6 +413,21 @@ class SensorSuite:
     def imu_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         """(clock, noise block, noise sigmas, biases) for :func:`sample_imu`; live, changed in place."""
         return self._imu_clock, self._imu_block, self._imu_scale, self._bias6
+
+    def baro_mag_arrays(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """(state, baro noise, mag noise, Earth field) for :func:`sample_baro` and :func:`sample_mag`;
+        live (a refill writes the noise blocks in place)."""
+        return self._bm, self._baro_block, self._mag_block, self.earth_field_gauss
+
+    def refill_baro_noise(self) -> None:
+        """The barometer's next noise block, in place."""
+        self._baro_block[:] = self._baro_rng.standard_normal(self._baro_block.shape)
+        self._bm[BM_BARO + IMU_ROW] = 0.0
+
+    def refill_mag_noise(self) -> None:
+        """The magnetometer's next noise block, in place."""
+        self._mag_block[:] = self._mag_rng.standard_normal(self._mag_block.shape)
+        self._bm[BM_MAG + IMU_ROW] = 0.0
 
     def refill_imu_noise(self) -> None:
         """The next block of IMU noise, in place (the same draws as one generator call each)."""
@@ -351,25 +441,30 @@ class SensorSuite:
         self._started = True
         self._imu_clock[IMU_T0] = t_s
         self._imu_clock[IMU_NEXT] = t_s - _TIME_EPS_S
-        self._baro_sched = _Schedule(p.baro_rate_hz, t_s)
-        self._mag_sched = _Schedule(p.mag_rate_hz, t_s)
+        for base in (BM_BARO, BM_MAG):
+            self._bm[base + IMU_T0] = t_s
+            self._bm[base + IMU_NEXT] = t_s - _TIME_EPS_S
         self._gps_sched = _Schedule(p.gps_rate_hz, t_s)
 
-    def _baro(self, state, t_s: float) -> BaroSample:
-        p = self.params
-        n = self._baro_noise.row()
-        self.baro_offset_m += n[1] * p.baro_drift_m_per_sqrt_s * math.sqrt(1.0 / p.baro_rate_hz)
-        alt = float(state.position_m[2]) + self.baro_offset_m + n[0] * p.baro_noise_m * self._noise_scale
-        amsl = self.home_alt_amsl_m + alt
-        return BaroSample(
-            t_s=t_s, altitude_m=alt, pressure_hpa=pressure_hpa(amsl), temperature_c=15.0 - 0.0065 * amsl
-        )
-
-    def _mag(self, state, t_s: float) -> MagSample:
-        n = self._mag_noise.row()
-        body = np.empty(3)
-        _world_to_body(state.quaternion, self.earth_field_gauss, body)
-        return MagSample(t_s=t_s, field_gauss=body + n * (self.params.mag_noise_gauss * self._noise_scale))
+    def _baro_mag(self, state, t_s: float) -> list:
+        """The baro and mag samples due at ``t_s`` (refilling their noise as the compiled loop does)."""
+        out: list = []
+        alt = sample_baro(float(state.position_m[2]), t_s, self._bm, self._baro_block)
+        if alt == math.inf:
+            self.refill_baro_noise()
+            alt = sample_baro(float(state.position_m[2]), t_s, self._bm, self._baro_block)
+        if alt == alt:  # not NaN: sampled
+            amsl = self.home_alt_amsl_m + alt
+            out.append(BaroSample(t_s=t_s, altitude_m=alt, pressure_hpa=pressure_hpa(amsl),
+                                  temperature_c=15.0 - 0.0065 * amsl))
+        m = self._mag_out
+        r = sample_mag(state.quaternion, t_s, self._bm, self._mag_block, self.earth_field_gauss, m)
+        if r < 0:
+            self.refill_mag_noise()
+            r = sample_mag(state.quaternion, t_s, self._bm, self._mag_block, self.earth_field_gauss, m)
+        if r > 0:
+            out.append(MagSample(t_s=t_s, field_gauss=m.copy()))
+        return out
 
     def _gps_fix_type(self, t_s: float) -> int:
         if not self._gps_enabled:

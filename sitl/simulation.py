@@ -70,8 +70,9 @@ from sitl.world import (
 )
 
 DT_S = 0.002
-BATTERY_EVERY_STEPS = 10
-"""The battery integrates every 20 ms; rotor energy is exact per step regardless."""
+BATTERY_EVERY_STEPS = 50
+"""The battery integrates every 100 ms (the rate the autopilot's monitor reads it); the rotors'
+energy is integrated exactly at every step, so only the split into losses sees the 100 ms mean."""
 WIND_EVERY_STEPS = 10
 """The gusts move every 20 ms (their correlation time is tens of seconds)."""
 
