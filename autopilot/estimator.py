@@ -83,6 +83,9 @@ _EP, _EV, _ETH, _EBA, _EBG, _EBB = 0, 3, 6, 9, 12, 15
 _NX = 16
 
 _RING = 512  # IMU samples kept: ~1 s at 500 Hz, enough for any GPS latency we accept
+# Ring row layout: IMU time, then position and velocity without the corrections injected so far.
+_RING_TIME, _RING_POS, _RING_VEL = 0, 1, 4
+_RING_COLS = 7
 
 
 @njit(cache=True)
@@ -119,45 +122,45 @@ def _to_world(qw, qx, qy, qz, fx, fy, fz):
 @njit(cache=True)
 def _propagate(s, ring, accel, gyro, t, dt, g):
     """One strapdown step with the bias-corrected IMU sample; returns the time accumulated this cycle."""
-    wx = gyro[0] - s[13]
-    wy = gyro[1] - s[14]
-    wz = gyro[2] - s[15]
-    fx = accel[0] - s[10]
-    fy = accel[1] - s[11]
-    fz = accel[2] - s[12]
-    qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+    wx = gyro[0] - s[_BG]
+    wy = gyro[1] - s[_BG + 1]
+    wz = gyro[2] - s[_BG + 2]
+    fx = accel[0] - s[_BA]
+    fy = accel[1] - s[_BA + 1]
+    fz = accel[2] - s[_BA + 2]
+    qw, qx, qy, qz = s[_Q], s[_Q + 1], s[_Q + 2], s[_Q + 3]
     # world specific force with the attitude before the step
     ax0, ay0, az0 = _to_world(qw, qx, qy, qz, fx, fy, fz)
     # q <- q (x) Exp(w dt): body rates act on the right
     dw, dx, dy, dz = _exp_half(0.5 * wx * dt, 0.5 * wy * dt, 0.5 * wz * dt)
     qw, qx, qy, qz = _qmul_unit(qw, qx, qy, qz, dw, dx, dy, dz)
-    s[6], s[7], s[8], s[9] = qw, qx, qy, qz
+    s[_Q], s[_Q + 1], s[_Q + 2], s[_Q + 3] = qw, qx, qy, qz
     ax1, ay1, az1 = _to_world(qw, qx, qy, qz, fx, fy, fz)
     fwx = 0.5 * (ax0 + ax1)
     fwy = 0.5 * (ay0 + ay1)
     fwz = 0.5 * (az0 + az1)
     ax, ay, az = fwx, fwy, fwz - g
-    s[0] += s[3] * dt + 0.5 * ax * dt * dt
-    s[1] += s[4] * dt + 0.5 * ay * dt * dt
-    s[2] += s[5] * dt + 0.5 * az * dt * dt
-    s[3] += ax * dt
-    s[4] += ay * dt
-    s[5] += az * dt
-    s[23] += fwx * dt
-    s[24] += fwy * dt
-    s[25] += fwz * dt
-    s[26] += dt
-    s[27], s[28], s[29] = wx, wy, wz
-    s[30] = t
-    i = int(s[31])
-    ring[i, 0] = t
+    s[_P] += s[_V] * dt + 0.5 * ax * dt * dt
+    s[_P + 1] += s[_V + 1] * dt + 0.5 * ay * dt * dt
+    s[_P + 2] += s[_V + 2] * dt + 0.5 * az * dt * dt
+    s[_V] += ax * dt
+    s[_V + 1] += ay * dt
+    s[_V + 2] += az * dt
+    s[_DV] += fwx * dt
+    s[_DV + 1] += fwy * dt
+    s[_DV + 2] += fwz * dt
+    s[_DT] += dt
+    s[_W], s[_W + 1], s[_W + 2] = wx, wy, wz
+    s[_T] = t
+    i = int(s[_RING_I])
+    ring[i, _RING_TIME] = t
     for j in range(3):
-        ring[i, 1 + j] = s[j] - s[17 + j]
-        ring[i, 4 + j] = s[3 + j] - s[20 + j]
-    s[31] = (i + 1) % ring.shape[0]
-    if s[32] < ring.shape[0]:
-        s[32] += 1
-    return s[26]
+        ring[i, _RING_POS + j] = s[_P + j] - s[_CP + j]
+        ring[i, _RING_VEL + j] = s[_V + j] - s[_CV + j]
+    s[_RING_I] = (i + 1) % ring.shape[0]
+    if s[_RING_N] < ring.shape[0]:
+        s[_RING_N] += 1
+    return s[_DT]
 
 
 @njit(cache=True)
@@ -180,8 +183,8 @@ def propagate_imu(s, ring, accel, gyro, t_s, gravity_mps2, cycle_s):
 @njit(cache=True)
 def _fill_transition(s, F):
     """Error-state transition over the accumulated cycle (global attitude error); resets the accumulators."""
-    dt = s[26]
-    qw, qx, qy, qz = s[6], s[7], s[8], s[9]
+    dt = s[_DT]
+    qw, qx, qy, qz = s[_Q], s[_Q + 1], s[_Q + 2], s[_Q + 3]
     R = np.empty((3, 3))
     R[0, 0] = 1 - 2 * (qy * qy + qz * qz)
     R[0, 1] = 2 * (qx * qy - qw * qz)
@@ -192,24 +195,24 @@ def _fill_transition(s, F):
     R[2, 0] = 2 * (qx * qz - qw * qy)
     R[2, 1] = 2 * (qy * qz + qw * qx)
     R[2, 2] = 1 - 2 * (qx * qx + qy * qy)
-    dvx, dvy, dvz = s[23], s[24], s[25]
+    dvx, dvy, dvz = s[_DV], s[_DV + 1], s[_DV + 2]
     F[:, :] = 0.0
-    for i in range(16):
+    for i in range(_NX):
         F[i, i] = 1.0
     # -[dv]x : d velocity / d attitude error
     S = np.array([[0.0, dvz, -dvy], [-dvz, 0.0, dvx], [dvy, -dvx, 0.0]])
     for i in range(3):
-        F[i, 3 + i] = dt
+        F[_EP + i, _EV + i] = dt
         for j in range(3):
-            F[3 + i, 6 + j] = S[i, j]
-            F[i, 6 + j] = 0.5 * dt * S[i, j]
-            F[3 + i, 9 + j] = -R[i, j] * dt
-            F[i, 9 + j] = -0.5 * R[i, j] * dt * dt
-            F[6 + i, 12 + j] = -R[i, j] * dt
-    s[23] = 0.0
-    s[24] = 0.0
-    s[25] = 0.0
-    s[26] = 0.0
+            F[_EV + i, _ETH + j] = S[i, j]
+            F[_EP + i, _ETH + j] = 0.5 * dt * S[i, j]
+            F[_EV + i, _EBA + j] = -R[i, j] * dt
+            F[_EP + i, _EBA + j] = -0.5 * R[i, j] * dt * dt
+            F[_ETH + i, _EBG + j] = -R[i, j] * dt
+    s[_DV] = 0.0
+    s[_DV + 1] = 0.0
+    s[_DV + 2] = 0.0
+    s[_DT] = 0.0
     return dt
 
 
@@ -217,15 +220,16 @@ def _fill_transition(s, F):
 def _inject(s, dx):
     """Fold the error estimate into the nominal state: q <- Exp(d theta) (x) q (world-frame error)."""
     for j in range(3):
-        s[j] += dx[j]
-        s[17 + j] += dx[j]
-        s[3 + j] += dx[3 + j]
-        s[20 + j] += dx[3 + j]
-        s[10 + j] += dx[9 + j]
-        s[13 + j] += dx[12 + j]
-    s[16] += dx[15]
-    ew, ex, ey, ez = _exp_half(0.5 * dx[6], 0.5 * dx[7], 0.5 * dx[8])
-    s[6], s[7], s[8], s[9] = _qmul_unit(ew, ex, ey, ez, s[6], s[7], s[8], s[9])
+        s[_P + j] += dx[_EP + j]
+        s[_CP + j] += dx[_EP + j]
+        s[_V + j] += dx[_EV + j]
+        s[_CV + j] += dx[_EV + j]
+        s[_BA + j] += dx[_EBA + j]
+        s[_BG + j] += dx[_EBG + j]
+    s[_BB] += dx[_EBB]
+    ew, ex, ey, ez = _exp_half(0.5 * dx[_ETH], 0.5 * dx[_ETH + 1], 0.5 * dx[_ETH + 2])
+    qw, qx, qy, qz = s[_Q], s[_Q + 1], s[_Q + 2], s[_Q + 3]
+    s[_Q], s[_Q + 1], s[_Q + 2], s[_Q + 3] = _qmul_unit(ew, ex, ey, ez, qw, qx, qy, qz)
 
 
 @njit(cache=True)
@@ -367,7 +371,7 @@ class Estimator:
         self._g = float(p.gravity_mps2)
         self._s = np.zeros(_NS)
         self._s[_Q] = 1.0
-        self._ring = np.zeros((_RING, 7))
+        self._ring = np.zeros((_RING, _RING_COLS))
         self._kf = KalmanFilter(dim_x=_NX, dim_z=1)
         self._kf.x = np.zeros(_NX)
         self._F = np.eye(_NX)
@@ -601,12 +605,13 @@ class Estimator:
         n = int(s[_RING_N])
         if n == 0:
             return None
-        times = self._ring[:n, 0]
+        times = self._ring[:n, _RING_TIME]
         i = int(np.argmin(np.abs(times - t_s)))
         if abs(times[i] - t_s) > 0.01:
             return None
         row = self._ring[i]
-        return row[1:4] + s[_CP : _CP + 3], row[4:7] + s[_CV : _CV + 3]
+        return (row[_RING_POS : _RING_POS + 3] + s[_CP : _CP + 3],
+                row[_RING_VEL : _RING_VEL + 3] + s[_CV : _CV + 3])
 
     def _try_initialize(self) -> None:
         p = self.params

@@ -82,6 +82,8 @@ QUAT = slice(IX_QUAT, IX_QUAT + 4)
 RATE = slice(IX_RATE, IX_RATE + 3)
 ROTOR = slice(IX_ROTOR, IX_ROTOR + 4)
 STATE_SIZE = 18
+RK4_WORK_ROWS = 6
+"""Rows of :func:`rk4_step`'s scratch array (four stages, the trial state, the clamped command)."""
 
 # Flat parameter layout (float64[PARAM_SIZE]), see HummingbirdParams.as_array.
 P_MASS, P_ARM, P_KF, P_KM, P_IXX, P_IYY, P_IZZ = 0, 1, 2, 3, 4, 5, 6
@@ -150,10 +152,10 @@ def derivative(x, w_cmd, P, dx):
     km = P[P_KM]
     L = P[P_ARM]
     m = P[P_MASS]
-    w1 = x[13]
-    w2 = x[14]
-    w3 = x[15]
-    w4 = x[16]
+    w1 = x[IX_ROTOR]
+    w2 = x[IX_ROTOR + 1]
+    w3 = x[IX_ROTOR + 2]
+    w4 = x[IX_ROTOR + 3]
     s1 = w1 * w1
     s2 = w2 * w2
     s3 = w3 * w3
@@ -162,50 +164,52 @@ def derivative(x, w_cmd, P, dx):
     mx = L * kf * (s2 - s4)
     my = L * kf * (s3 - s1)
     mz = km * (s1 - s2 + s3 - s4)
-    qw = x[6]
-    qx = x[7]
-    qy = x[8]
-    qz = x[9]
+    qw = x[IX_QUAT]
+    qx = x[IX_QUAT + 1]
+    qy = x[IX_QUAT + 2]
+    qz = x[IX_QUAT + 3]
     # Body z axis in the world: third column of R(q).
     bzx = 2.0 * (qx * qz + qw * qy)
     bzy = 2.0 * (qy * qz - qw * qx)
     bzz = 1.0 - 2.0 * (qx * qx + qy * qy)
     drag = P[P_DRAG]
-    ax = x[3] - P[P_WIND]
-    ay = x[4] - P[P_WIND + 1]
-    az = x[5] - P[P_WIND + 2]
-    dx[0] = x[3]
-    dx[1] = x[4]
-    dx[2] = x[5]
-    dx[3] = (thrust * bzx - drag * ax) / m
-    dx[4] = (thrust * bzy - drag * ay) / m
-    dx[5] = (thrust * bzz - drag * az) / m - P[P_G]
-    p = x[10]
-    q = x[11]
-    r = x[12]
+    ax = x[IX_VEL] - P[P_WIND]
+    ay = x[IX_VEL + 1] - P[P_WIND + 1]
+    az = x[IX_VEL + 2] - P[P_WIND + 2]
+    dx[IX_POS] = x[IX_VEL]
+    dx[IX_POS + 1] = x[IX_VEL + 1]
+    dx[IX_POS + 2] = x[IX_VEL + 2]
+    dx[IX_VEL] = (thrust * bzx - drag * ax) / m
+    dx[IX_VEL + 1] = (thrust * bzy - drag * ay) / m
+    dx[IX_VEL + 2] = (thrust * bzz - drag * az) / m - P[P_G]
+    p = x[IX_RATE]
+    q = x[IX_RATE + 1]
+    r = x[IX_RATE + 2]
     # q_dot = 0.5 * q (x) [0, omega]
-    dx[6] = 0.5 * (-qx * p - qy * q - qz * r)
-    dx[7] = 0.5 * (qw * p + qy * r - qz * q)
-    dx[8] = 0.5 * (qw * q + qz * p - qx * r)
-    dx[9] = 0.5 * (qw * r + qx * q - qy * p)
+    dx[IX_QUAT] = 0.5 * (-qx * p - qy * q - qz * r)
+    dx[IX_QUAT + 1] = 0.5 * (qw * p + qy * r - qz * q)
+    dx[IX_QUAT + 2] = 0.5 * (qw * q + qz * p - qx * r)
+    dx[IX_QUAT + 3] = 0.5 * (qw * r + qx * q - qy * p)
     ixx = P[P_IXX]
     iyy = P[P_IYY]
     izz = P[P_IZZ]
-    dx[10] = (mx - (q * izz * r - r * iyy * q)) / ixx
-    dx[11] = (my - (r * ixx * p - p * izz * r)) / iyy
-    dx[12] = (mz - (p * iyy * q - q * ixx * p)) / izz
+    dx[IX_RATE] = (mx - (q * izz * r - r * iyy * q)) / ixx
+    dx[IX_RATE + 1] = (my - (r * ixx * p - p * izz * r)) / iyy
+    dx[IX_RATE + 2] = (mz - (p * iyy * q - q * ixx * p)) / izz
     inv_tau = 1.0 / P[P_TAU]
     for i in range(4):
-        dx[13 + i] = (w_cmd[i] - x[13 + i]) * inv_tau
+        dx[IX_ROTOR + i] = (w_cmd[i] - x[IX_ROTOR + i]) * inv_tau
     # Shaft power M_i * Omega_i = kM w^2 * w * 2pi/60 (rotor speeds are >= 0), plus the
     # thrust's work on the air-relative motion (climb and parasite power).
     static = km * (s1 * abs(w1) + s2 * abs(w2) + s3 * abs(w3) + s4 * abs(w4)) * (2.0 * np.pi / 60.0)
-    dx[17] = max(0.0, static + thrust * (bzx * ax + bzy * ay + bzz * az))
+    dx[IX_MECH_ENERGY] = max(0.0, static + thrust * (bzx * ax + bzy * ay + bzz * az))
 
 
 @njit(cache=True)
 def rk4_step(x, w_cmd, P, dt, work):
-    """Advance ``x`` in place by one RK4 step of ``dt`` s; ``work`` is float64[6, STATE_SIZE].
+    """Advance ``x`` in place by one RK4 step of ``dt`` s.
+
+    ``work`` is float64[RK4_WORK_ROWS or more, STATE_SIZE] (rows past those are the caller's).
 
     The motor command is clamped to the rotor limits first and held over the
     step (zero-order hold, as a motor controller sees it).
@@ -230,10 +234,14 @@ def rk4_step(x, w_cmd, P, dt, work):
     derivative(xt, wc, P, k4)
     for i in range(n):
         x[i] += dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-    qn = math.sqrt(x[6] * x[6] + x[7] * x[7] + x[8] * x[8] + x[9] * x[9])
-    for i in range(6, 10):
+    qw = x[IX_QUAT]
+    qx = x[IX_QUAT + 1]
+    qy = x[IX_QUAT + 2]
+    qz = x[IX_QUAT + 3]
+    qn = math.sqrt(qw * qw + qx * qx + qy * qy + qz * qz)
+    for i in range(IX_QUAT, IX_QUAT + 4):
         x[i] /= qn
-    for i in range(13, 17):
+    for i in range(IX_ROTOR, IX_ROTOR + 4):
         if x[i] < 0.0:
             x[i] = 0.0
 
@@ -242,17 +250,21 @@ def rk4_step(x, w_cmd, P, dt, work):
 def specific_force_body(x, P, out):
     """What an ideal accelerometer reads in flight: (thrust + drag) / m in body axes."""
     kf = P[P_KF]
-    thrust = kf * (x[13] * x[13] + x[14] * x[14] + x[15] * x[15] + x[16] * x[16])
+    w1 = x[IX_ROTOR]
+    w2 = x[IX_ROTOR + 1]
+    w3 = x[IX_ROTOR + 2]
+    w4 = x[IX_ROTOR + 3]
+    thrust = kf * (w1 * w1 + w2 * w2 + w3 * w3 + w4 * w4)
     m = P[P_MASS]
     d = P[P_DRAG]
-    qw = x[6]
-    qx = x[7]
-    qy = x[8]
-    qz = x[9]
+    qw = x[IX_QUAT]
+    qx = x[IX_QUAT + 1]
+    qy = x[IX_QUAT + 2]
+    qz = x[IX_QUAT + 3]
     # Drag on the air-relative velocity in the world frame, rotated into the body by R^T.
-    fx = -d * (x[3] - P[P_WIND])
-    fy = -d * (x[4] - P[P_WIND + 1])
-    fz = -d * (x[5] - P[P_WIND + 2])
+    fx = -d * (x[IX_VEL] - P[P_WIND])
+    fy = -d * (x[IX_VEL + 1] - P[P_WIND + 1])
+    fz = -d * (x[IX_VEL + 2] - P[P_WIND + 2])
     out[0] = ((1 - 2 * (qy * qy + qz * qz)) * fx + 2 * (qx * qy + qw * qz) * fy
               + 2 * (qx * qz - qw * qy) * fz) / m
     out[1] = (2 * (qx * qy - qw * qz) * fx + (1 - 2 * (qx * qx + qz * qz)) * fy
@@ -264,10 +276,10 @@ def specific_force_body(x, P, out):
 @njit(cache=True)
 def gravity_reaction_body(x, g, out):
     """Accelerometer reading at rest on a surface: R^T [0, 0, g]."""
-    qw = x[6]
-    qx = x[7]
-    qy = x[8]
-    qz = x[9]
+    qw = x[IX_QUAT]
+    qx = x[IX_QUAT + 1]
+    qy = x[IX_QUAT + 2]
+    qz = x[IX_QUAT + 3]
     out[0] = 2 * (qx * qz - qw * qy) * g
     out[1] = 2 * (qy * qz + qw * qx) * g
     out[2] = (1 - 2 * (qx * qx + qy * qy)) * g
@@ -296,7 +308,7 @@ class Dynamics:
         self.x = initial_state() if state is None else np.array(state, dtype=float)
         if self.x.shape != (STATE_SIZE,):
             raise ValueError(f"Dynamics state shape {self.x.shape}: expected ({STATE_SIZE},)")
-        self.work = np.zeros((6, STATE_SIZE))
+        self.work = np.zeros((RK4_WORK_ROWS, STATE_SIZE))
 
     def step(self, rotor_cmd_rpm: np.ndarray) -> None:
         rk4_step(self.x, rotor_cmd_rpm, self.p, self.dt_s, self.work)
@@ -323,8 +335,8 @@ class Dynamics:
         """Kinetic (translation + rotation) plus potential energy; rotors excluded."""
         x, pr = self.x, self.params
         m = self.mass_kg
-        v2 = float(x[3] ** 2 + x[4] ** 2 + x[5] ** 2)
+        v2 = float(x[IX_VEL] ** 2 + x[IX_VEL + 1] ** 2 + x[IX_VEL + 2] ** 2)
         w = x[IX_RATE:IX_RATE + 3]
         rot = 0.5 * (pr.inertia_xx_kgm2 * w[0] ** 2 + pr.inertia_yy_kgm2 * w[1] ** 2
                      + pr.inertia_zz_kgm2 * w[2] ** 2)
-        return 0.5 * m * v2 + rot + m * pr.gravity_mps2 * float(x[2])
+        return 0.5 * m * v2 + rot + m * pr.gravity_mps2 * float(x[IX_POS + 2])

@@ -35,7 +35,7 @@ from numba.core import caching
 from autopilot.messages import ImuSample
 from autopilot.vehicle import InnerLoopArrays, motor_command, propagate_imu
 from sitl.dynamics import IX_RATE, P_MASS, P_WIND
-from sitl.sensors import SensorSuite, sample_imu
+from sitl.sensors import IMU_ACCEL, IMU_GYRO, SensorSuite, sample_imu
 from sitl.simulation import EV_NONE, Simulation, physics_step
 
 
@@ -106,7 +106,9 @@ def _imu(k, dt, x, sf, imu_clock, imu_noise, imu_sigma, imu_bias, imu_out, est, 
         return DONE
     if not strapdown_on:
         return RAW_IMU
-    if propagate_imu(est, ring, imu_out[0:3], imu_out[3:6], t, g, cycle_s) == 1:
+    accel = imu_out[IMU_ACCEL:IMU_ACCEL + 3]
+    gyro = imu_out[IMU_GYRO:IMU_GYRO + 3]
+    if propagate_imu(est, ring, accel, gyro, t, g, cycle_s) == 1:
         return CYCLE
     return DONE
 

@@ -165,13 +165,19 @@ def _world_to_body(q, v, out):
 # kept in an array so a compiled loop can sample the IMU itself.
 IMU_T0, IMU_PERIOD, IMU_NEXT, IMU_ROW = 0, 1, 2, 3
 IMU_CLOCK_SIZE = 4
+# An IMU sample and the IMU biases (float64[IMU_SAMPLE_SIZE]): accelerometer, then gyro. A noise
+# row and the sigmas (float64[IMU_NOISE_WIDTH]) add the two bias random walks.
+IMU_ACCEL, IMU_GYRO = 0, 3
+IMU_SAMPLE_SIZE = 6
+IMU_ACCEL_WALK, IMU_GYRO_WALK = 6, 9
+IMU_NOISE_WIDTH = 12
 
 
 @njit(cache=True)
 def sample_imu(sf, w, t_s, clock, noise, sigma, bias, out):
     """The IMU sample due at ``t_s``, if one is, from the true specific force and body rates.
 
-    Writes accel into ``out[0:3]`` and gyro into ``out[3:6]``, advances the bias
+    Writes accel and gyro into ``out`` (at ``IMU_ACCEL`` and ``IMU_GYRO``), advances the bias
     random walks, the noise cursor and the clock; returns 1 when it sampled,
     0 when no sample is due, -1 when the noise block is used up (refill it with
     :meth:`SensorSuite.refill_imu_noise`, then call again).
@@ -182,10 +188,10 @@ def sample_imu(sf, w, t_s, clock, noise, sigma, bias, out):
     if i >= noise.shape[0]:
         return -1
     for j in range(3):
-        bias[j] += noise[i, 6 + j] * sigma[6 + j]
-        bias[3 + j] += noise[i, 9 + j] * sigma[9 + j]
-        out[j] = sf[j] + bias[j] + noise[i, j] * sigma[j]
-        out[3 + j] = w[j] + bias[3 + j] + noise[i, 3 + j] * sigma[3 + j]
+        bias[IMU_ACCEL + j] += noise[i, IMU_ACCEL_WALK + j] * sigma[IMU_ACCEL_WALK + j]
+        bias[IMU_GYRO + j] += noise[i, IMU_GYRO_WALK + j] * sigma[IMU_GYRO_WALK + j]
+        out[IMU_ACCEL + j] = sf[j] + bias[IMU_ACCEL + j] + noise[i, IMU_ACCEL + j] * sigma[IMU_ACCEL + j]
+        out[IMU_GYRO + j] = w[j] + bias[IMU_GYRO + j] + noise[i, IMU_GYRO + j] * sigma[IMU_GYRO + j]
     clock[IMU_ROW] = i + 1
     # the next instant t0 + k * period (instants already passed are skipped), as _Schedule does
     k = math.floor((t_s + _TIME_EPS_S - clock[IMU_T0]) / clock[IMU_PERIOD]) + 1
@@ -222,9 +228,9 @@ class SensorSuite:
         )
         # IMU noise rows: accel, gyro, accel bias walk, gyro bias walk (used by the numba kernel)
         self._imu_rng = imu_rng
-        self._imu_block = imu_rng.standard_normal((_NOISE_BLOCK, 12))
+        self._imu_block = imu_rng.standard_normal((_NOISE_BLOCK, IMU_NOISE_WIDTH))
         self._imu_clock = np.array([math.nan, 1.0 / p.imu_rate_hz, math.inf, 0.0])
-        self._imu_out = np.zeros(6)
+        self._imu_out = np.zeros(IMU_SAMPLE_SIZE)
         self._gps_noise = _Normals(gps_rng, 9)  # position, velocity, wander
         self._baro_noise = _Normals(baro_rng, 2)
         self._mag_noise = _Normals(mag_rng, 3)
@@ -281,12 +287,12 @@ class SensorSuite:
     @property
     def accel_bias_mps2(self) -> np.ndarray:
         """The accelerometer's current bias (turn-on + drift so far), for tests and reports."""
-        return self._bias6[0:3].copy()
+        return self._bias6[IMU_ACCEL : IMU_ACCEL + 3].copy()
 
     @property
     def gyro_bias_radps(self) -> np.ndarray:
         """The gyroscope's current bias (turn-on + drift so far)."""
-        return self._bias6[3:6].copy()
+        return self._bias6[IMU_GYRO : IMU_GYRO + 3].copy()
 
     # ----- sampling --------------------------------------------------------------------
     def sample(self, state, t_s: float) -> list:
@@ -305,7 +311,8 @@ class SensorSuite:
                            self._imu_block, self._imu_scale, self._bias6, self._imu_out)
         if r > 0:
             o = self._imu_out
-            out.append(ImuSample(t_s=t_s, accel_mps2=o[0:3].copy(), gyro_radps=o[3:6].copy()))
+            out.append(ImuSample(t_s=t_s, accel_mps2=o[IMU_ACCEL : IMU_ACCEL + 3].copy(),
+                                  gyro_radps=o[IMU_GYRO : IMU_GYRO + 3].copy()))
         out += self.sample_slow(state, t_s)
         return out
 

@@ -38,12 +38,15 @@ from sitl.battery import Battery, BatteryParams, BatteryState
 from sitl.dynamics import (
     IX_MECH_ENERGY,
     IX_POS,
+    IX_ROTOR,
+    IX_VEL,
     P_G,
     P_MASS,
     P_WIND,
     POS,
     QUAT,
     RATE,
+    RK4_WORK_ROWS,
     ROTOR,
     STATE_SIZE,
     VEL,
@@ -77,6 +80,13 @@ WIND_EVERY_STEPS = 10
 
 MODE_FLYING, MODE_LANDED, MODE_CRASHED = 0, 1, 2
 EV_NONE, EV_TOUCHDOWN, EV_LIFTOFF, EV_CRASH, EV_CANDIDATE = 0, 1, 2, 3, 4
+# The physics' scratch array: rk4_step's rows, then one of its own.
+WORK_SAVED = RK4_WORK_ROWS
+"""Row: the rigid body (position to body rates) before a step on the ground."""
+WORK_SKIP = STATE_SIZE - 1
+"""Slot of that row the rigid body leaves free: steps left in which no building can be reached
+(broad-phase skip)."""
+WORK_ROWS = RK4_WORK_ROWS + 1
 
 
 @dataclass(frozen=True)
@@ -100,26 +110,28 @@ def physics_step(x, cmd, P, dt, work, mode, pad, aabbs, radius, hard_speed, sf):
     if mode == MODE_CRASHED:
         return EV_NONE, -1, 0.0
     if mode == MODE_LANDED:
-        saved = work[6]
-        for i in range(13):
+        saved = work[WORK_SAVED]
+        for i in range(IX_ROTOR):
             saved[i] = x[i]
         rk4_step(x, cmd, P, dt, work)
-        if x[2] > saved[2] and x[5] > 0.0:
+        if x[IX_POS + 2] > saved[IX_POS + 2] and x[IX_VEL + 2] > 0.0:
             specific_force_body(x, P, sf)
             return EV_LIFTOFF, -1, 0.0
-        for i in range(13):
+        for i in range(IX_ROTOR):
             x[i] = saved[i]
         gravity_reaction_body(x, P[P_G], sf)
         return EV_NONE, -1, 0.0
     rk4_step(x, cmd, P, dt, work)
-    speed = math.sqrt(x[3] * x[3] + x[4] * x[4] + x[5] * x[5])
-    # work[6, 17]: steps left in which no building can be reached (broad-phase skip).
-    if work[6, 17] > 0.0:
-        work[6, 17] -= 1.0
+    vx = x[IX_VEL]
+    vy = x[IX_VEL + 1]
+    vz = x[IX_VEL + 2]
+    speed = math.sqrt(vx * vx + vy * vy + vz * vz)
+    if work[WORK_SAVED, WORK_SKIP] > 0.0:
+        work[WORK_SAVED, WORK_SKIP] -= 1.0
         code, idx, d = flight_contact(x, pad, aabbs[:0], radius, hard_speed)
     else:
         code, idx, d = flight_contact(x, pad, aabbs, radius, hard_speed)
-        work[6, 17] = steps_clear(d, radius, speed, dt)
+        work[WORK_SAVED, WORK_SKIP] = steps_clear(d, radius, speed, dt)
     if code == CONTACT_TOUCHDOWN:
         gravity_reaction_body(x, P[P_G], sf)
         return EV_TOUCHDOWN, -1, speed
@@ -180,7 +192,7 @@ class Simulation:
         collided = self.world.colliding_obstacle(start)
         if collided is not None:
             raise ValueError(f"Simulation start_position_m = {start}: inside obstacle #{collided}")
-        self._work = np.zeros((7, STATE_SIZE))
+        self._work = np.zeros((WORK_ROWS, STATE_SIZE))
         self._sf = np.zeros(3)
         gravity_reaction_body(self.x, self.params.gravity_mps2, self._sf)
         if self._mode == MODE_FLYING:
@@ -254,7 +266,7 @@ class Simulation:
         pos = tuple(float(v) for v in self.x[POS])
         if ev == EV_TOUCHDOWN:
             self._mode = MODE_LANDED
-            self._work[6, 17] = 0.0
+            self._work[WORK_SAVED, WORK_SKIP] = 0.0
             self._events.append(Touchdown(t, pos))
         elif ev == EV_LIFTOFF:
             self._mode = MODE_FLYING
@@ -268,7 +280,7 @@ class Simulation:
 
     def _crash(self, event: CrashEvent) -> None:
         self._mode = MODE_CRASHED
-        self._work[6, 17] = 0.0
+        self._work[WORK_SAVED, WORK_SKIP] = 0.0
         self.crash = event
         self.x[VEL] = 0.0
         self.x[RATE] = 0.0

@@ -34,6 +34,7 @@ from numba import njit
 from protocol.geometry import rpy_deg_to_matrix
 from protocol.obstacles import load_mesh_triangles, to_fcl
 from protocol.scenario import Box, MeshObstacle, Obstacle, OrientedBox, Scenario
+from sitl.dynamics import IX_POS, IX_QUAT, IX_RATE, IX_VEL
 
 # Contact kernel return codes.
 CONTACT_NONE = 0
@@ -137,31 +138,33 @@ def flight_contact(x, pad, aabbs, radius, hard_speed):
     On touchdown the state is put on the surface, levelled (yaw kept) and
     stopped here; a crash is left to the caller to freeze.
     """
-    px = x[0]
-    py = x[1]
-    pz = x[2]
+    px = x[IX_POS]
+    py = x[IX_POS + 1]
+    pz = x[IX_POS + 2]
     # Pad sides: the pad's box touched below its top.
     if box_distance(pad, px, py, pz) <= radius and pz < pad[5] - PAD_TOP_TOLERANCE_M:
         if not (pad[0] <= px <= pad[3] and pad[1] <= py <= pad[4]):
             return 3, -1, 0.0
     h = surface_height(pad, px, py)
     if pz <= h:
-        if -x[5] > hard_speed:
-            x[2] = h
+        if -x[IX_VEL + 2] > hard_speed:
+            x[IX_POS + 2] = h
             return 2, -1, 0.0
-        x[2] = h
-        for i in range(3, 6):
+        x[IX_POS + 2] = h
+        for i in range(IX_VEL, IX_VEL + 3):
             x[i] = 0.0
-        for i in range(10, 13):
+        for i in range(IX_RATE, IX_RATE + 3):
             x[i] = 0.0
         # Level the attitude, keep the heading.
-        qw = x[6]
-        qz = x[9]
-        yaw = math.atan2(2.0 * (qw * qz + x[7] * x[8]), 1.0 - 2.0 * (x[8] * x[8] + qz * qz))
-        x[6] = math.cos(0.5 * yaw)
-        x[7] = 0.0
-        x[8] = 0.0
-        x[9] = math.sin(0.5 * yaw)
+        qw = x[IX_QUAT]
+        qx = x[IX_QUAT + 1]
+        qy = x[IX_QUAT + 2]
+        qz = x[IX_QUAT + 3]
+        yaw = math.atan2(2.0 * (qw * qz + qx * qy), 1.0 - 2.0 * (qy * qy + qz * qz))
+        x[IX_QUAT] = math.cos(0.5 * yaw)
+        x[IX_QUAT + 1] = 0.0
+        x[IX_QUAT + 2] = 0.0
+        x[IX_QUAT + 3] = math.sin(0.5 * yaw)
         return 1, -1, 0.0
     if aabbs.shape[0] == 0:
         return 0, -1, np.inf
