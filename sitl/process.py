@@ -130,8 +130,8 @@ class Vehicle:
         return sim.steps - k0
 
     def _next_sensor_step(self, k: int) -> int:
-        """The first step after ``k`` at which a sensor other than the IMU has a sample."""
-        return max(k + 1, math.floor(self.sim.sensors.next_slow_s() / self.sim.dt_s + 1e-6))
+        """The first step after ``k`` at which a sensor the fast loop does not sample has a sample."""
+        return self._fast.next_slow_step()
 
     def _slow_events(self, k: int, wall_s: float) -> None:
         """What runs at step ``k`` in Python, once: slow sensors, navigation, telemetry."""
@@ -141,7 +141,7 @@ class Vehicle:
         sim = self.sim
         ap = self.autopilot
         t = sim.t_s
-        samples = sim.sensors.sample_slow(sim.live_state, t)
+        samples = self._fast.sample_slow()
         nav = k % NAVIGATION_EVERY_STEPS == 0
         if k % BATTERY_MONITOR_EVERY_STEPS == 0:
             samples.append(self._battery_sample())

@@ -57,13 +57,12 @@ def _compiled_flight(scenario, seed: int, setpoint_fn, duration_s: float, chunk_
     track = []
     while sim.steps < n:
         k = sim.steps
-        _feed(est, sim.sensors.sample_slow(sim.live_state, sim.t_s))
+        _feed(est, loop.sample_slow())
         if k % 10 == 0:
             sp = setpoint_fn(sim.t_s, est.estimate())
             inner.set_command(MOTORS_OFF if sp is None else MOTORS_FLY, sp)
             track.append(sim.x[0:3].copy())
-        nxt = min(n, k + chunk_steps, (k // 10 + 1) * 10,
-                  max(k + 1, int(np.floor(sim.sensors.next_slow_s() / sim.dt_s + 1e-6))))
+        nxt = min(n, k + chunk_steps, (k // 10 + 1) * 10, loop.next_slow_step())
         loop.run(nxt - k)
     return np.array(track), sim
 
