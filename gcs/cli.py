@@ -566,8 +566,9 @@ def plan_delivery(args, scenario):
     """The sorties that deliver the scenario's parcels (:mod:`gcs.sorties`)."""
     from gcs.sorties import plan_sorties
 
-    def plan(sub):
-        return plan_mission(sub, args.seed, args.candidates,
+    def plan(sub, round_index):
+        # round r plans seeds seed + r * candidates ..: fresh ones in every round
+        return plan_mission(sub, args.seed + round_index * args.candidates, args.candidates,
                             time_limit_s=getattr(args, "time_limit", 30.0))
 
     return plan_sorties(scenario, plan, log=lambda t: _info(args, t))
@@ -876,7 +877,7 @@ def scenario_facts(paths, targets: int | None, seed: int, candidates: int = 1) -
         sc = load_city_scenario(path, targets=targets)
         # The first sortie's prediction sizes the GPS-outage and low-battery faults (both strike
         # the first sortie: the outage is timed from the first arming, the swap refills the pack).
-        first = plan_sorties(sc, lambda sub: plan_mission(sub, seed, candidates))[0]
+        first = plan_sorties(sc, lambda sub, r: plan_mission(sub, seed + r * candidates, candidates))[0]
         pct = 100.0 * first.energy_wh / sc.battery.capacity_wh
         facts.append(ScenarioFacts(str(Path(path).resolve()), len(sc.targets), sc.limits.battery_reserve_pct,
                                    pct, first.time_s))

@@ -10,8 +10,13 @@ and the mass on board per leg) stays within the usable pack. Between sorties
 the vehicle lands on the truck, the crew swaps the pack and loads the next
 parcels. When everything fits, the one sortie is the study's single pass.
 
-A balcony that no sortie can serve (even alone it needs more than the usable
-pack) is a :class:`SortieError` naming it and the energy it needs.
+The planner minimises length, and routes of nearly the same length differ
+by up to ~30 % in predicted energy (one climbs over a block, another goes
+round it), so a seed's best route alone can miss the pack where another
+seed's fits. Before a balcony is refused, its lone sortie is planned again
+with fresh seeds (``REPLAN_ROUNDS`` more rounds of candidates), as the study's
+planner widens its search on a failure. A balcony that no sortie can serve
+even then is a :class:`SortieError` naming it and the energy it needs.
 """
 
 from __future__ import annotations
@@ -60,8 +65,11 @@ class Sortie:
         return sum(t.parcel_kg for t in self.targets)
 
 
-PlanFn = Callable[[Scenario], tuple[object, Mission, list[LegPrediction], int]]
-"""Plans and builds one route for a scenario's targets: (route, mission, predictions, seed)."""
+PlanFn = Callable[[Scenario, int], tuple[object, Mission, list[LegPrediction], int]]
+"""Plans and builds one route for a scenario's targets in round ``r`` (0 first; each round
+plans with seeds no earlier round used): (route, mission, predictions, seed)."""
+REPLAN_ROUNDS = 4
+"""More rounds of fresh seeds for a balcony whose lone sortie does not fit the pack."""
 
 
 def plan_sorties(scenario: Scenario, plan: PlanFn, log: Callable[[str], None] | None = None
@@ -74,11 +82,21 @@ def plan_sorties(scenario: Scenario, plan: PlanFn, log: Callable[[str], None] | 
     i = 0
     while i < len(targets):
         best = _plan(scenario, targets[i:i + 1], plan)
+        r = 0
+        while best[0] > usable and r < REPLAN_ROUNDS:
+            r += 1
+            trial = _plan(scenario, targets[i:i + 1], plan, r)
+            if trial[0] < best[0]:
+                best = trial
+        if r and log is not None:
+            log(f"{targets[i].name} alone: {r} more planning round(s), best {best[0]:.1f} Wh of "
+                f"{usable:.1f} Wh usable")
         if best[0] > usable:
             t = targets[i]
             raise SortieError(
                 f"target {t.name}: no sortie can reach it with the reserve: truck -> {t.name} -> truck "
-                f"alone needs {best[0]:.1f} Wh, the usable pack is {usable:.1f} Wh "
+                f"alone needs {best[0]:.1f} Wh (best of {REPLAN_ROUNDS + 1} planning rounds), "
+                f"the usable pack is {usable:.1f} Wh "
                 f"({scenario.battery.capacity_wh:.1f} Wh {scenario.battery.name} minus "
                 f"{scenario.limits.battery_reserve_pct:g} % reserve)")
         k = i + 1
@@ -102,7 +120,7 @@ def plan_sorties(scenario: Scenario, plan: PlanFn, log: Callable[[str], None] | 
     return sorties
 
 
-def _plan(scenario: Scenario, group: list[Target], plan: PlanFn):
+def _plan(scenario: Scenario, group: list[Target], plan: PlanFn, round_index: int = 0):
     sub = dataclasses.replace(scenario, targets=tuple(group))
-    route, mission, preds, seed = plan(sub)
+    route, mission, preds, seed = plan(sub, round_index)
     return sum(p.energy_wh for p in preds), route, mission, preds, seed

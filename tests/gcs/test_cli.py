@@ -309,3 +309,19 @@ def test_network_error_mid_flight_is_a_vehicle_error(capsys, tmp_path, monkeypat
     assert "armed" in err
     assert code == EXIT_VEHICLE, err[-1500:]
     assert f"link udpout:127.0.0.1:{sitl.port} failed: Network is unreachable" in err
+
+
+@pytest.mark.timeout(60)
+def test_a_balcony_whose_first_routes_miss_the_pack_is_planned_again_with_fresh_seeds(capsys, tmp_path):
+    """Seed 30's route to G5 alone needs 19.5 Wh of the 18.6 Wh usable; the planner's later
+    rounds (seeds 31..34) find one that fits, so the delivery is planned, not refused."""
+    text = MANHATTAN.read_text()
+    only_g5 = tmp_path / "g5.toml"
+    only_g5.write_text(text[:text.index("[[targets]]")] + "[[targets]]\n" + text[text.index('name = "G5"'):])
+    code, out, err = run_main(capsys, "plan", str(only_g5), "--seed", "30", "--candidates", "1",
+                              "--out", str(tmp_path / "o"), "--json")
+    assert code == 0, err
+    data = json.loads(out)
+    assert "G5 alone: 4 more planning round(s)" in err
+    assert data["sorties"][0]["seed"] == 34
+    assert data["sorties"][0]["total_energy_wh"] <= data["usable_energy_wh"]
