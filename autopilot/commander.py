@@ -1,7 +1,10 @@
 """Commander: arming, flight modes (ArduCopter numbers) and failsafes. Pure logic.
 
 It owns the mission executor and the SmartRTL breadcrumb trail (nothing else
-reaches them: the node asks the commander), decides what flies (a flight task
+reaches them). The MAVLink node talks to it only through typed requests
+(:mod:`autopilot.requests`, one entry point, :meth:`Commander.request`, which
+answers each with a :class:`Verdict`) and reads back one frozen
+:class:`CommanderStatus`. It decides what flies (a flight task
 per mode, or the executor in AUTO) and returns a setpoint, the motor state
 and notices for the ground station. The caller
 passes both clocks: ``t_s`` (simulated flight time) and ``wall_s`` (wall time,
@@ -29,17 +32,35 @@ the flight's own average is a fair and simple predictor).
 
 from __future__ import annotations
 
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from enum import IntEnum
 
 import numpy as np
-from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import Estimate, GuidedTarget, Setpoint
 from autopilot.mission import ExecutorConfig, MissionExecutor, MissionState
 from autopilot.notices import LandedAndDisarm, Notice, StatusText
+from autopilot.requests import (
+    ArmRequest,
+    ChangeSpeed,
+    CommanderStatus,
+    EditMission,
+    GcsHeartbeat,
+    GuidedRequest,
+    LoadMission,
+    MissionStart,
+    MissionStatus,
+    Mode,
+    PauseContinue,
+    ReleaseParcel,
+    Request,
+    SetCurrent,
+    SetHome,
+    SetModeRequest,
+    TakeoffRequest,
+    Verdict,
+)
 from autopilot.site import Site
 from autopilot.smart_rtl import BreadcrumbTrail, ReturnPlan
 from autopilot.tasks import (
@@ -54,16 +75,7 @@ from autopilot.tasks import (
     takeoff_target_z,
 )
 from protocol.flight_model import FlightModel
-from protocol.geodesy import GeoOrigin
 from protocol.geometry import yaw_from_quaternion
-from protocol.mission_items import MissionItem
-
-_ACM_NUMBER = {name: number for number, name in mavutil.mode_mapping_acm.items()}
-
-Mode = IntEnum("Mode", {name: _ACM_NUMBER[name] for name in
-                        ("STABILIZE", "AUTO", "GUIDED", "LOITER", "RTL", "LAND", "BRAKE")})
-"""The ArduCopter modes this vehicle flies, numbered as pymavlink's ``mode_mapping_acm``
-(the identity both MAVProxy and MAVSDK can drive)."""
 
 
 class Motors(IntEnum):
@@ -97,33 +109,6 @@ class CommanderOutput:
     setpoint: Setpoint | None
     motors: Motors
     notices: list[Notice] = field(default_factory=list)
-
-
-@dataclass(frozen=True)
-class Verdict:
-    """Answer to a request: ``ok`` and why it was refused, or what was done (sent as STATUSTEXT)."""
-
-    ok: bool
-    reason: str = ""
-
-
-@dataclass(frozen=True)
-class MissionStatus:
-    """The stored mission's progress, as MISSION_CURRENT and the mission protocol report it."""
-
-    seq: int
-    total: int
-    """Items without home (MISSION_CURRENT.total)."""
-    state: int
-    """MISSION_STATE_*."""
-    valid: bool
-    """A flyable mission is stored (home and at least one item)."""
-    in_progress: bool
-    parcels_delivered: int
-    cruise_speed_mps: float
-    climb_speed_mps: float
-    """Vertical limits now (DO_CHANGE_SPEED climb / descent, else the configured ones)."""
-    descent_speed_mps: float
 
 
 @dataclass(frozen=True)
@@ -187,6 +172,14 @@ class Commander:
         self._drain_from: tuple[float, float] | None = None
         """(t_s, battery %) when this flight took off: the drain rate's start."""
         self._battery_pct = 100.0
+        self._handlers = {
+            ArmRequest: self._arm_disarm, SetModeRequest: self._set_mode, GuidedRequest: self._guided,
+            TakeoffRequest: self._takeoff, MissionStart: self._start_mission,
+            PauseContinue: self._pause_continue, LoadMission: self._load_mission,
+            EditMission: self._edit_mission, SetCurrent: self._set_current, SetHome: self._set_home,
+            GcsHeartbeat: self._gcs_heartbeat, ReleaseParcel: self._release_parcel,
+            ChangeSpeed: self._change_speed,
+        }
 
     # -- configuration ---------------------------------------------------------
 
@@ -200,26 +193,58 @@ class Commander:
     def configure_executor(self, cfg: ExecutorConfig) -> None:
         self._executor.configure(cfg)
 
+    # -- requests ----------------------------------------------------------------
+
+    def request(self, req: Request) -> Verdict:
+        """The one way in for the node: a typed request (:mod:`autopilot.requests`) -> its verdict.
+
+        A refusal changes nothing but the notices (a STATUSTEXT saying why, where
+        ArduCopter sends one). Raises TypeError for anything that is not a request."""
+        handler = self._handlers.get(type(req))
+        if handler is None:
+            known = ", ".join(sorted(t.__name__ for t in self._handlers))
+            raise TypeError(f"Commander.request: {type(req).__name__} is not a commander request "
+                            f"(one of {known})")
+        return handler(req)
+
+    @property
+    def status(self) -> CommanderStatus:
+        """What the ground station is told now: arming, mode, failsafe, landed state, mission progress."""
+        return CommanderStatus(self.armed, self.mode, self.landed, self.crashed, self.failsafe,
+                               self.cfg.fence_enabled, self.system_status, self.landed_state,
+                               self.mission_status)
+
     # -- the stored mission ------------------------------------------------------
 
-    def load_mission(self, items: Sequence[MissionItem]) -> None:
+    def _load_mission(self, req: LoadMission) -> Verdict:
         """A new mission (validated by the upload): stored; if AUTO was flying the old one, hold."""
-        self._executor.load(items)
+        self._executor.load(req.items)
         if self.mode == Mode.AUTO and self.armed and not self.landed:
             self._enter(Mode.BRAKE)
             self._say(mavlink.MAV_SEVERITY_WARNING, "Mission replaced in flight: holding")
+        return Verdict(True)
 
-    def edit_mission(self, items: Sequence[MissionItem], first: int, last: int) -> None:
+    def _edit_mission(self, req: EditMission) -> Verdict:
         """A partial write (items ``first..last`` replaced): a flying mission goes on, edited."""
-        self._executor.edit(items, first, last)
+        self._executor.edit(req.items, req.first, req.last)
+        return Verdict(True)
 
-    def set_current(self, seq: int) -> bool:
-        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (False when out of range; 0 restarts at 1)."""
-        return self._executor.set_current(seq)
+    def _set_current(self, req: SetCurrent) -> Verdict:
+        """MISSION_SET_CURRENT / DO_SET_MISSION_CURRENT (refused when out of range; 0 restarts at 1)."""
+        if not self._executor.set_current(req.seq):
+            return Verdict(False, f"Set current: no mission item {req.seq}")
+        return Verdict(True)
 
-    def set_home(self, origin: GeoOrigin) -> None:
-        """DO_SET_HOME: relative altitudes (the stored mission's too) are measured from the new home."""
-        self._executor.set_origin(origin)
+    def _set_home(self, req: SetHome) -> Verdict:
+        """DO_SET_HOME: relative altitudes (the stored mission's too) are measured from the new home.
+
+        A home outside the fence's footprint (east/north bounds) is refused."""
+        home = req.origin.home_enu_m
+        b = self.bounds
+        if not (b.min_m[0] <= home[0] <= b.max_m[0] and b.min_m[1] <= home[1] <= b.max_m[1]):
+            return Verdict(False, "Set home: outside the fence")
+        self._executor.set_origin(req.origin)
+        return Verdict(True)
 
     @property
     def mission_status(self) -> MissionStatus:
@@ -240,33 +265,34 @@ class Commander:
         """What the stored mission says the vehicle carries at takeoff (DO_GRIPPER param3)."""
         return self._executor.declared_payload_kg()
 
-    def release_parcel(self) -> Verdict:
+    def _release_parcel(self, req: ReleaseParcel) -> Verdict:
         """MAV_CMD_DO_GRIPPER release outside the mission: only armed and flying."""
         if not self.armed or self.landed:
             return Verdict(False, "Gripper: release refused on the ground")
         return Verdict(True, f"Parcel {self._executor.release_parcel()} released (command)")
 
-    def change_speed(self, speed_mps: float, speed_type: int = mavlink.SPEED_TYPE_GROUNDSPEED) -> Verdict:
+    def _change_speed(self, req: ChangeSpeed) -> Verdict:
         """MAV_CMD_DO_CHANGE_SPEED: a new cruise (air/ground), climb or descent speed, 0 < speed <= 30 m/s."""
-        if not 0 < speed_mps <= 30:
-            return Verdict(False, f"Speed {speed_mps:g} m/s out of range")
-        if not self._executor.change_speed(speed_mps, speed_type):
-            return Verdict(False, f"Speed type {speed_type} not supported")
+        if not 0 < req.speed_mps <= 30:
+            return Verdict(False, f"Speed {req.speed_mps:g} m/s out of range")
+        if not self._executor.change_speed(req.speed_mps, req.speed_type):
+            return Verdict(False, f"Speed type {req.speed_type} not supported")
         return Verdict(True)
 
-    # -- requests from the ground station ------------------------------------
+    # -- arming, modes, GUIDED -------------------------------------------------------
 
-    def gcs_heartbeat(self, wall_s: float) -> None:
-        self._gcs_last_wall = wall_s
+    def _gcs_heartbeat(self, req: GcsHeartbeat) -> Verdict:
+        self._gcs_last_wall = req.wall_s
         if self._gcs_lost:
             self._gcs_lost = False
             self._say(mavlink.MAV_SEVERITY_WARNING, "GCS link regained")
             if self.failsafe == "gcs":
                 self.failsafe = None
                 self._fs_rtl_at_wall = None
+        return Verdict(True)
 
     def arm_checks(self, estimate: Estimate | None, battery_pct: float) -> Verdict:
-        """Pre-arm checks (also what SYS_STATUS reports as PREARM_CHECK)."""
+        """Pre-arm checks (also what SYS_STATUS reports as PREARM_CHECK); changes nothing."""
         if self.crashed:
             return Verdict(False, "PreArm: vehicle crashed")
         if estimate is None or not estimate.converged:
@@ -281,7 +307,10 @@ class Commander:
             return Verdict(False, f"PreArm: cannot arm in {self.mode.name}")
         return Verdict(True)
 
-    def arm(self, estimate: Estimate | None, battery_pct: float) -> Verdict:
+    def _arm_disarm(self, req: ArmRequest) -> Verdict:
+        return self._arm(req.estimate, req.battery_pct) if req.arm else self._disarm_request(req.force)
+
+    def _arm(self, estimate: Estimate | None, battery_pct: float) -> Verdict:
         if self.armed:
             return Verdict(True)
         v = self.arm_checks(estimate, battery_pct)
@@ -298,7 +327,7 @@ class Commander:
             self._notices += self._executor.start_or_resume()
         return Verdict(True)
 
-    def disarm(self, force: bool = False) -> Verdict:
+    def _disarm_request(self, force: bool) -> Verdict:
         if not self.armed:
             return Verdict(True)
         if not self.landed and not force:
@@ -308,11 +337,11 @@ class Commander:
         self._disarm("Disarming motors")
         return Verdict(True)
 
-    def set_mode(self, mode: int) -> Verdict:
+    def _set_mode(self, req: SetModeRequest) -> Verdict:
         try:
-            m = Mode(mode)
+            m = Mode(req.custom_mode)
         except ValueError:
-            return Verdict(False, f"Mode {mode} not supported")
+            return Verdict(False, f"Mode {req.custom_mode} not supported")
         if m == Mode.AUTO and self.armed and not self._executor.valid:
             v = Verdict(False, "Mode change to AUTO failed: no mission")
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
@@ -321,10 +350,10 @@ class Commander:
         self._enter(m)
         return Verdict(True)
 
-    def start_mission(self, first_seq: float = 0, last_seq: float = 0) -> Verdict:
+    def _start_mission(self, req: MissionStart) -> Verdict:
         """MAV_CMD_MISSION_START as ArduCopter: first/last items are not supported (refused);
         AUTO, and start or resume unless already running, from the current item."""
-        if first_seq != 0 or last_seq != 0:
+        if req.first_seq != 0 or req.last_seq != 0:
             return Verdict(False, "Mission start: first/last item not supported")
         if not self._executor.valid:
             return Verdict(False, "Mission start failed: no mission")
@@ -334,7 +363,10 @@ class Commander:
             self._notices += self._executor.start_or_resume()
         return Verdict(True)
 
-    def pause(self) -> Verdict:
+    def _pause_continue(self, req: PauseContinue) -> Verdict:
+        return self._resume() if req.resume else self._pause()
+
+    def _pause(self) -> Verdict:
         """MAV_CMD_DO_PAUSE_CONTINUE 0: stop where we are and stay in the mode (AUTO or GUIDED)."""
         if not self.armed or self.landed:
             return self._refuse("Failed to pause: not flying")
@@ -350,7 +382,7 @@ class Commander:
         self._say(mavlink.MAV_SEVERITY_INFO, "Paused")
         return Verdict(True)
 
-    def resume(self) -> Verdict:
+    def _resume(self) -> Verdict:
         """MAV_CMD_DO_PAUSE_CONTINUE 1: continue a paused AUTO mission or GUIDED target.
 
         Only in the mode that was paused, and only armed (ArduCopter resumes a
@@ -374,13 +406,14 @@ class Commander:
         return (self.mode == Mode.AUTO and self._executor.state == MissionState.PAUSED) or (
             self.mode == Mode.GUIDED and self._guided_paused)
 
-    def guided(self, target: GuidedTarget, switch_mode: bool = False) -> Verdict:
+    def _guided(self, req: GuidedRequest) -> Verdict:
         """A GUIDED position and/or velocity target (ArduCopter ``ModeGuided::set_destination``).
 
         Outside GUIDED it is ignored, unless ``switch_mode`` (DO_REPOSITION with
         CHANGE_MODE): then the target is checked first and the mode changes only
         if it is acceptable."""
-        if self.mode != Mode.GUIDED and not switch_mode:
+        target = req.target
+        if self.mode != Mode.GUIDED and not req.switch_mode:
             return Verdict(False, "Guided target ignored: not in GUIDED")
         if not self.armed or self.landed or self._estimate is None:
             return self._refuse("Guided target refused: take off first")
@@ -418,7 +451,7 @@ class Commander:
         self._say(mavlink.MAV_SEVERITY_WARNING, reason)
         return Verdict(False, reason)
 
-    def takeoff(self, altitude_m: float) -> Verdict:
+    def _takeoff(self, req: TakeoffRequest) -> Verdict:
         """MAV_CMD_NAV_TAKEOFF outside a mission: GUIDED, armed, on the ground."""
         if not self.armed:
             return Verdict(False, "Takeoff refused: disarmed")
@@ -429,7 +462,7 @@ class Commander:
         est = self._estimate
         here = np.array(est.position_m, dtype=float)
         # The altitude is above home, as ArduCopter's NAV_TAKEOFF param7.
-        target = takeoff_target_z(self._executor.origin.home_enu_m[2] + altitude_m, float(here[2]))
+        target = takeoff_target_z(self._executor.origin.home_enu_m[2] + req.altitude_m, float(here[2]))
         cfg = self._executor.cfg
         climb_mps = self._executor.climb_speed_mps
         yaw = yaw_from_quaternion(est.quaternion)
@@ -650,5 +683,5 @@ class Commander:
         return notices
 
 
-__all__ = ["Commander", "CommanderConfig", "CommanderOutput", "FlightPhase", "MissionStatus", "Mode",
-           "Motors", "ReturnEstimate", "Verdict", "flight_model", "return_estimate"]
+__all__ = ["Commander", "CommanderConfig", "CommanderOutput", "CommanderStatus", "FlightPhase",
+           "MissionStatus", "Mode", "Motors", "ReturnEstimate", "Verdict", "flight_model", "return_estimate"]

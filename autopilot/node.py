@@ -24,11 +24,27 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.ardupilot_storage import home_item, stored_as_arducopter
-from autopilot.commander import Commander, Mode
+from autopilot.commander import Commander
 from autopilot.messages import BatterySample, Estimate, GpsSample, GuidedTarget
 from autopilot.mission import validate_item
 from autopilot.notices import CurrentChanged, ItemReached, Notice, StatusText
 from autopilot.params import ParamServer, ParamStore
+from autopilot.requests import (
+    ArmRequest,
+    ChangeSpeed,
+    EditMission,
+    GcsHeartbeat,
+    GuidedRequest,
+    LoadMission,
+    MissionStart,
+    Mode,
+    PauseContinue,
+    ReleaseParcel,
+    SetCurrent,
+    SetHome,
+    SetModeRequest,
+    TakeoffRequest,
+)
 from protocol.command import command_ack
 from protocol.geodesy import (
     GeoOrigin,
@@ -230,10 +246,10 @@ class VehicleNode:
     # -- identity -------------------------------------------------------------
 
     def heartbeat(self) -> HeartbeatFields:
-        c = self.commander
-        base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (M.MAV_MODE_FLAG_SAFETY_ARMED if c.armed else 0)
+        st = self.commander.status
+        base = M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (M.MAV_MODE_FLAG_SAFETY_ARMED if st.armed else 0)
         return HeartbeatFields(type=M.MAV_TYPE_QUADROTOR, autopilot=M.MAV_AUTOPILOT_ARDUPILOTMEGA,
-                               base_mode=base, custom_mode=int(c.mode), system_status=c.system_status)
+                               base_mode=base, custom_mode=int(st.mode), system_status=st.system_status)
 
     # -- input ------------------------------------------------------------------
 
@@ -242,7 +258,7 @@ class VehicleNode:
         t = msg.get_type()
         if t == "HEARTBEAT":
             if msg.type == M.MAV_TYPE_GCS:
-                self.commander.gcs_heartbeat(wall_s)
+                self.commander.request(GcsHeartbeat(wall_s))
             return []
         if t in ("COMMAND_LONG", "COMMAND_INT"):
             return self._command(msg)
@@ -258,7 +274,8 @@ class VehicleNode:
             if msg.target_system in (0, self.cfg.system_id):
                 target = self._position_target(msg)
                 if target is not None:
-                    self.commander.guided(target)  # no answer in MAVLink; refusals are STATUSTEXT
+                    # No answer in MAVLink; the commander says why it refused in a STATUSTEXT.
+                    self.commander.request(GuidedRequest(target))
             return []
 
         if t == "REQUEST_DATA_STREAM":
@@ -291,7 +308,7 @@ class VehicleNode:
         """
         if not self._for_us(msg):
             return []
-        if self.commander.armed:
+        if self.commander.status.armed:
             return self.text(M.MAV_SEVERITY_WARNING, "Refusing signing setup while armed")
         if self.on_setup_signing is None:
             return self.text(M.MAV_SEVERITY_WARNING, "Signing setup not available on this link")
@@ -309,7 +326,7 @@ class VehicleNode:
         if not msg.base_mode & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
             result = M.MAV_RESULT_UNSUPPORTED
         else:
-            ok = self.commander.set_mode(msg.custom_mode).ok
+            ok = self.commander.request(SetModeRequest(msg.custom_mode)).ok
             result = M.MAV_RESULT_ACCEPTED if ok else M.MAV_RESULT_FAILED
         return [M.MAVLink_command_ack_message(M.MAVLINK_MSG_ID_SET_MODE, result, 0, 0,
                                               msg.get_srcSystem(), msg.get_srcComponent())]
@@ -327,7 +344,7 @@ class VehicleNode:
 
     def _mission_set_current(self, seq: int) -> list:
         """MISSION_SET_CURRENT -> MISSION_CURRENT of the item that is current now (0 restarts at 1)."""
-        if not self.commander.set_current(seq):
+        if not self.commander.request(SetCurrent(seq)).ok:
             return []
         self._sync_server()
         return [self.mission_current()]
@@ -413,7 +430,7 @@ class VehicleNode:
         ok = False
         if item.command == M.MAV_CMD_NAV_WAYPOINT and item.mission_type == M.MAV_MISSION_TYPE_MISSION:
             pos = self._global_enu(item.frame, item.x, item.y, item.z)
-            ok = pos is not None and self.commander.guided(GuidedTarget(position_m=pos)).ok
+            ok = pos is not None and self.commander.request(GuidedRequest(GuidedTarget(position_m=pos))).ok
         result = M.MAV_MISSION_ACCEPTED if ok else M.MAV_MISSION_ERROR
         return [M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(), result,
                                               M.MAV_MISSION_TYPE_MISSION)]
@@ -429,27 +446,28 @@ class VehicleNode:
     # -- mission storage --------------------------------------------------------
 
     def _mission_changed(self, items) -> None:
-        self.commander.load_mission(items)
+        self.commander.request(LoadMission(tuple(items)))
 
     def _mission_edited(self, items, first: int, last: int) -> None:
         """A partial write landed: the mission is edited in place, a flying mission goes on."""
-        self.commander.edit_mission(items, first, last)
+        self.commander.request(EditMission(tuple(items), first, last))
 
     def _set_current(self, seq: int) -> None:
-        self.commander.set_current(seq)
-        self.mission_server.mission_state = self.commander.mission_status.state
+        self.commander.request(SetCurrent(seq))
+        self.mission_server.mission_state = self.commander.status.mission.state
 
     def _sync_server(self) -> None:
         s = self.mission_server
-        ms = self.commander.mission_status
+        ms = self.commander.status.mission
         s.current_seq = max(ms.seq, 1 if ms.valid else 0)
         s.mission_state = ms.state
 
     def mission_current(self) -> M.MAVLink_mission_current_message:
-        ex = self.commander.mission_status
+        st = self.commander.status
+        ex = st.mission
         seq = max(ex.seq, 1 if ex.valid else 0)
         total = ex.total if ex.valid else 0xFFFF
-        mode = 1 if self.commander.mode == Mode.AUTO else (2 if ex.in_progress else 0)
+        mode = 1 if st.mode == Mode.AUTO else (2 if ex.in_progress else 0)
         return M.MAVLink_mission_current_message(seq, total, ex.state, mode)
 
     # -- commands ---------------------------------------------------------------
@@ -482,33 +500,34 @@ class VehicleNode:
         accepted, failed = M.MAV_RESULT_ACCEPTED, M.MAV_RESULT_FAILED
         if cmd == M.MAV_CMD_COMPONENT_ARM_DISARM:
             if p[0] == 1:
-                v = c.arm(snap.estimate if snap else None, snap.battery.remaining_pct if snap else 0.0)
+                v = c.request(ArmRequest(True, estimate=snap.estimate if snap else None,
+                                         battery_pct=snap.battery.remaining_pct if snap else 0.0))
             elif p[0] == 0:
-                v = c.disarm(force=int(p[1]) == FORCE_DISARM_MAGIC)
+                v = c.request(ArmRequest(False, force=int(p[1]) == FORCE_DISARM_MAGIC))
             else:
                 return M.MAV_RESULT_DENIED, self.text(M.MAV_SEVERITY_WARNING, f"ARM_DISARM param1={p[0]:g}")
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_DO_SET_MODE:
             if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
                 return M.MAV_RESULT_DENIED, self.text(M.MAV_SEVERITY_WARNING, "DO_SET_MODE needs custom mode")
-            v = c.set_mode(int(p[1]))
+            v = c.request(SetModeRequest(int(p[1])))
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_MISSION_START:
             if p[0] != 0 or p[1] != 0:
                 return M.MAV_RESULT_DENIED, []  # first/last item: ArduCopter does not support them
-            v = c.start_mission()
+            v = c.request(MissionStart())
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_NAV_TAKEOFF:
-            v = c.takeoff(float(p[6]))
+            v = c.request(TakeoffRequest(float(p[6])))
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_NAV_RETURN_TO_LAUNCH:
-            return (accepted if c.set_mode(Mode.RTL).ok else failed), []
+            return (accepted if c.request(SetModeRequest(Mode.RTL)).ok else failed), []
         if cmd == M.MAV_CMD_NAV_LAND:
-            return (accepted if c.set_mode(Mode.LAND).ok else failed), []
+            return (accepted if c.request(SetModeRequest(Mode.LAND)).ok else failed), []
         if cmd == M.MAV_CMD_DO_PAUSE_CONTINUE:
             if int(p[0]) not in (0, 1):
                 return M.MAV_RESULT_DENIED, []
-            v = c.pause() if int(p[0]) == 0 else c.resume()
+            v = c.request(PauseContinue(resume=int(p[0]) == 1))
             return (accepted if v.ok else failed), []
         if cmd == M.MAV_CMD_DO_REPOSITION:
             return self._reposition(p, loc), []
@@ -544,7 +563,7 @@ class VehicleNode:
         if cmd == M.MAV_CMD_DO_GRIPPER:
             if int(p[1]) != M.GRIPPER_ACTION_RELEASE:
                 return accepted, []
-            v = c.release_parcel()
+            v = c.request(ReleaseParcel())
             if not v.ok:
                 return failed, self.text(M.MAV_SEVERITY_WARNING, v.reason)
             return accepted, self.text(M.MAV_SEVERITY_INFO, v.reason)
@@ -555,7 +574,8 @@ class VehicleNode:
             if not 0 <= p[1] <= 100:
                 return M.MAV_RESULT_DENIED, self.text(M.MAV_SEVERITY_WARNING,
                                                       f"Battery reset: {p[1]:g}% outside 0..100")
-            if c.armed or not c.landed:
+            st = c.status
+            if st.armed or not st.landed:
                 return failed, self.text(M.MAV_SEVERITY_WARNING, "Battery reset refused: armed")
             if self.on_battery_reset is None:
                 return M.MAV_RESULT_UNSUPPORTED, []
@@ -565,7 +585,7 @@ class VehicleNode:
             # ArduCopter: param1 > 2.9 descent, > 1.9 climb, else horizontal; param2 m/s, positive.
             kind = (M.SPEED_TYPE_DESCENT_SPEED if p[0] > 2.9 else M.SPEED_TYPE_CLIMB_SPEED if p[0] > 1.9
                     else M.SPEED_TYPE_GROUNDSPEED)
-            return (accepted if c.change_speed(float(p[1]), kind).ok else M.MAV_RESULT_DENIED), []
+            return (accepted if c.request(ChangeSpeed(float(p[1]), kind)).ok else M.MAV_RESULT_DENIED), []
         return M.MAV_RESULT_UNSUPPORTED, []
 
     def _reposition(self, p: list[float], loc: _Location) -> int:
@@ -575,7 +595,7 @@ class VehicleNode:
         is DENIED; param1 > 0 is the ground speed (m/s)."""
         c = self.commander
         change = int(p[1]) & M.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE if math.isfinite(p[1]) else 0
-        if c.mode != Mode.GUIDED and not change:
+        if c.status.mode != Mode.GUIDED and not change:
             return M.MAV_RESULT_DENIED
         if loc.lat_e7 == 0 and loc.lon_e7 == 0:
             return M.MAV_RESULT_DENIED
@@ -583,7 +603,7 @@ class VehicleNode:
         if pos is None:
             return M.MAV_RESULT_DENIED
         speed = float(p[0]) if math.isfinite(p[0]) and p[0] > 0 else None
-        v = c.guided(GuidedTarget(position_m=pos, speed_mps=speed), switch_mode=True)
+        v = c.request(GuidedRequest(GuidedTarget(position_m=pos, speed_mps=speed), switch_mode=True))
         return M.MAV_RESULT_ACCEPTED if v.ok else M.MAV_RESULT_FAILED
 
     def _set_home(self, p: list[float], loc: _Location) -> tuple[int, list]:
@@ -596,11 +616,11 @@ class VehicleNode:
         new = self._here() if use_here else self._global_enu(loc.frame, loc.lat_e7, loc.lon_e7, loc.alt_m)
         if new is None:
             return M.MAV_RESULT_FAILED, self.text(M.MAV_SEVERITY_WARNING, "Set home: no position")
-        b = self.commander.bounds
-        if not (b.min_m[0] <= new[0] <= b.max_m[0] and b.min_m[1] <= new[1] <= b.max_m[1]):
-            return M.MAV_RESULT_FAILED, self.text(M.MAV_SEVERITY_WARNING, "Set home: outside the fence")
-        self.origin = replace(self.origin, home_enu_m=(float(new[0]), float(new[1]), float(new[2])))
-        self.commander.set_home(self.origin)
+        origin = replace(self.origin, home_enu_m=(float(new[0]), float(new[1]), float(new[2])))
+        v = self.commander.request(SetHome(origin))
+        if not v.ok:
+            return M.MAV_RESULT_FAILED, self.text(M.MAV_SEVERITY_WARNING, v.reason)
+        self.origin = origin
         return M.MAV_RESULT_ACCEPTED, [self.home_position()]
 
     # -- output -----------------------------------------------------------------
@@ -629,8 +649,9 @@ class VehicleNode:
         if self._boot_t_s is None:
             self._boot_t_s = snap.t_s
         out = self.notices(self.commander.take_notices())
-        ms = self.commander.mission_status
-        key = (ms.seq, ms.state, int(self.commander.mode == Mode.AUTO))
+        st = self.commander.status
+        ms = st.mission
+        key = (ms.seq, ms.state, int(st.mode == Mode.AUTO))
         if key != self._last_mission_key:
             self._last_mission_key = key
             out.append(self.mission_current())
@@ -685,9 +706,10 @@ class VehicleNode:
 
     def sys_status(self, s: Snapshot) -> M.MAVLink_sys_status_message:
         c = self.commander
+        st = c.status
         est = s.estimate
         present = _SENSORS | M.MAV_SYS_STATUS_PREARM_CHECK
-        if c.cfg.fence_enabled:
+        if st.fence_enabled:
             present |= M.MAV_SYS_STATUS_GEOFENCE
         enabled = present
         healthy = present & ~(M.MAV_SYS_STATUS_PREARM_CHECK | M.MAV_SYS_STATUS_GEOFENCE
@@ -696,11 +718,11 @@ class VehicleNode:
             healthy |= M.MAV_SYS_STATUS_SENSOR_GPS
         if est.converged and est.healthy:
             healthy |= M.MAV_SYS_STATUS_AHRS
-        if c.cfg.fence_enabled and c.failsafe != "fence":
+        if st.fence_enabled and st.failsafe != "fence":
             healthy |= M.MAV_SYS_STATUS_GEOFENCE
-        if c.arm_checks(est, s.battery.remaining_pct).ok or c.armed:
+        if st.armed or c.arm_checks(est, s.battery.remaining_pct).ok:
             healthy |= M.MAV_SYS_STATUS_PREARM_CHECK
-        if c.crashed:
+        if st.crashed:
             healthy &= ~(M.MAV_SYS_STATUS_SENSOR_MOTOR_OUTPUTS
                          | M.MAV_SYS_STATUS_SENSOR_ATTITUDE_STABILIZATION)
         b = s.battery
@@ -779,7 +801,8 @@ class VehicleNode:
         return M.MAVLink_wind_message(from_deg, speed, 0.0)
 
     def extended_sys_state(self, s: Snapshot) -> M.MAVLink_extended_sys_state_message:
-        return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, self.commander.landed_state)
+        landed_state = self.commander.status.landed_state
+        return M.MAVLink_extended_sys_state_message(M.MAV_VTOL_STATE_UNDEFINED, landed_state)
 
     def vfr_hud(self, s: Snapshot) -> M.MAVLink_vfr_hud_message:
         est = s.estimate

@@ -60,6 +60,7 @@ from autopilot.mission import ExecutorConfig
 from autopilot.node import NodeConfig, Snapshot, VehicleNode
 from autopilot.notices import ParcelReleased
 from autopilot.params import VEHICLE_PARAMS, ParamError, ParamSpec, ParamStore
+from autopilot.requests import LoadMission
 from autopilot.site import Site
 from autopilot.smart_rtl import ReturnPlan
 from autopilot.wind_estimator import WindEstimator
@@ -446,7 +447,7 @@ class Autopilot:
 
     def load_mission(self, items: Sequence[MissionItem]) -> None:
         """Store a mission as a completed upload would (items already valid)."""
-        self._commander.load_mission(items)
+        self._commander.request(LoadMission(tuple(items)))
 
 
 __all__ = [

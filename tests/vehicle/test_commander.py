@@ -9,6 +9,14 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from autopilot.commander import CommanderConfig, FlightPhase, Mode, Motors
 from autopilot.mission import MissionState, validate_item, validate_mission
 from autopilot.notices import CurrentChanged, ItemReached, ParcelReleased
+from autopilot.requests import (
+    ArmRequest,
+    GcsHeartbeat,
+    LoadMission,
+    MissionStart,
+    SetModeRequest,
+    TakeoffRequest,
+)
 from autopilot.smart_rtl import BreadcrumbTrail, prune_loops, simplify_polyline
 from protocol.mission_items import MissionItem
 
@@ -24,9 +32,9 @@ def _landed_on_truck(f: Flight) -> bool:
 
 def test_delivery_mission_runs_every_item_in_order_and_lands_on_the_truck():
     f = Flight()
-    f.c.load_mission(delivery_mission())
-    assert f.c.arm(f.v.estimate(), 100.0).ok
-    assert f.c.set_mode(Mode.AUTO).ok
+    f.c.request(LoadMission(delivery_mission()))
+    assert f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0)).ok
+    assert f.c.request(SetModeRequest(Mode.AUTO)).ok
     assert f.run(300, until=lambda f: f.c.mission_status.state == MissionState.COMPLETE and not f.c.armed)
     reached = [n.seq for n in f.notices if isinstance(n, ItemReached)]
     assert reached == [1, 2, 3, 4, 5, 6]
@@ -46,9 +54,9 @@ def test_delivery_mission_runs_every_item_in_order_and_lands_on_the_truck():
 
 def test_delivery_waypoint_waits_for_0p3_m_and_0p1_mps_before_the_hold():
     f = Flight()
-    f.c.load_mission(delivery_mission())
-    f.c.arm(f.v.estimate(), 100.0)
-    f.c.set_mode(Mode.AUTO)
+    f.c.request(LoadMission(delivery_mission()))
+    f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0))
+    f.c.request(SetModeRequest(Mode.AUTO))
     seen = []
 
     it = delivery_mission()[3]
@@ -67,11 +75,11 @@ def test_delivery_waypoint_waits_for_0p3_m_and_0p1_mps_before_the_hold():
 
 def test_arming_in_auto_starts_the_mission_at_seq_1():
     f = Flight()
-    f.c.load_mission(delivery_mission())
-    assert f.c.set_mode(Mode.AUTO).ok  # disarmed: allowed, nothing flies
+    f.c.request(LoadMission(delivery_mission()))
+    assert f.c.request(SetModeRequest(Mode.AUTO)).ok  # disarmed: allowed, nothing flies
     f.run(1)
     assert f.c.mission_status.state == MissionState.NOT_STARTED
-    assert f.c.arm(f.v.estimate(), 100.0).ok
+    assert f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0)).ok
     f.run(1)
     assert f.c.mission_status.state == MissionState.ACTIVE and f.c.mission_status.seq == 1
     assert f.v.p[2] > TRUCK[2]
@@ -79,11 +87,11 @@ def test_arming_in_auto_starts_the_mission_at_seq_1():
 
 def test_mission_start_while_running_does_not_restart():
     f = Flight()
-    f.c.load_mission(delivery_mission())
-    f.c.arm(f.v.estimate(), 100.0)
-    f.c.set_mode(Mode.AUTO)
+    f.c.request(LoadMission(delivery_mission()))
+    f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0))
+    f.c.request(SetModeRequest(Mode.AUTO))
     f.run(30, until=lambda f: f.c.mission_status.seq >= 2)
-    assert f.c.start_mission(0).ok
+    assert f.c.request(MissionStart(0)).ok
     assert f.c.mission_status.seq == 2
 
 
@@ -92,15 +100,15 @@ def test_mission_start_while_running_does_not_restart():
     [
         (lambda f: setattr(f, "converged", False), "estimator not converged"),
         (lambda f: setattr(f, "battery", 15.0), "reserve"),
-        (lambda f: f.c.set_mode(Mode.AUTO), "AUTO needs a mission"),
-        (lambda f: f.c.set_mode(Mode.RTL), "cannot arm in RTL"),
+        (lambda f: f.c.request(SetModeRequest(Mode.AUTO)), "AUTO needs a mission"),
+        (lambda f: f.c.request(SetModeRequest(Mode.RTL)), "cannot arm in RTL"),
     ],
 )
 def test_arming_checks_refuse_with_a_reason(setup, reason):
     f = Flight()
     f.converged = True
     setup(f)
-    v = f.c.arm(f.v.estimate(converged=f.converged), f.battery)
+    v = f.c.request(ArmRequest(True, estimate=f.v.estimate(converged=f.converged), battery_pct=f.battery))
     assert not v.ok and reason in v.reason
     assert any(reason in t for t in f.texts() + [n.text for n in f.c.take_notices()])
     assert not f.c.armed
@@ -109,36 +117,36 @@ def test_arming_checks_refuse_with_a_reason(setup, reason):
 def test_boot_mode_is_armable_and_brake_is_accepted_while_disarmed():
     f = Flight()
     assert f.c.mode == Mode.LOITER
-    assert f.c.set_mode(Mode.BRAKE).ok and f.c.mode == Mode.BRAKE
-    assert f.c.arm(f.v.estimate(), 100.0).ok
+    assert f.c.request(SetModeRequest(Mode.BRAKE)).ok and f.c.mode == Mode.BRAKE
+    assert f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0)).ok
     out = f.c.update(0.0, 0.0, f.v.estimate(), 100.0)
     assert out.motors == Motors.IDLE and out.setpoint is None
 
 
 def test_disarm_in_flight_needs_force():
     f = Flight()
-    f.c.arm(f.v.estimate(), 100.0)
-    f.c.set_mode(Mode.GUIDED)
+    f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0))
+    f.c.request(SetModeRequest(Mode.GUIDED))
     f.run(0.1)
-    assert f.c.takeoff(10.0).ok
+    assert f.c.request(TakeoffRequest(10.0)).ok
     f.run(5)
-    assert not f.c.disarm().ok and f.c.armed
-    assert f.c.disarm(force=True).ok and not f.c.armed
+    assert not f.c.request(ArmRequest(False)).ok and f.c.armed
+    assert f.c.request(ArmRequest(False, force=True)).ok and not f.c.armed
 
 
 def _fly_out(f: Flight):
-    f.c.load_mission(delivery_mission())
-    f.c.arm(f.v.estimate(), 100.0)
-    f.c.set_mode(Mode.AUTO)
+    f.c.request(LoadMission(delivery_mission()))
+    f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0))
+    f.c.request(SetModeRequest(Mode.AUTO))
     assert f.run(100, until=lambda f: f.c.mission_status.seq == 3 and f.v.p[1] > 0)
 
 
 def test_gcs_heartbeat_loss_brakes_then_returns_and_lands_in_wall_time():
     cfg = CommanderConfig(gcs_timeout_s=2.0, gcs_hold_s=1.0)
     f = Flight(cfg)
-    f.c.gcs_heartbeat(0.0)
+    f.c.request(GcsHeartbeat(0.0))
     _fly_out(f)
-    f.c.gcs_heartbeat(f.wall)
+    f.c.request(GcsHeartbeat(f.wall))
     # No heartbeat any more; wall time runs 10x slower than flight time.
     assert f.run(30, until=lambda f: f.c.mode == Mode.BRAKE, wall_per_step=0.002)
     assert f.c.failsafe == "gcs" and "GCS failsafe: link lost, holding" in f.texts()
@@ -167,15 +175,15 @@ def test_battery_reserve_returns_and_lands_on_the_truck():
 
 def test_geofence_breach_holds_then_returns_inside_and_lands():
     f = Flight(CommanderConfig(fence_hold_s=2.0))
-    f.c.load_mission([
+    f.c.request(LoadMission([
         item(0, W, (0, 0), 0.0),
         item(1, mavlink.MAV_CMD_NAV_TAKEOFF, None, 12.0),
         item(2, W, (30, -20), 12.0),
         item(3, W, (30, -20), 80.0),  # above the 60 m ceiling
         item(4, mavlink.MAV_CMD_NAV_LAND, (10, -20), 0.0),
-    ])
-    f.c.arm(f.v.estimate(), 100.0)
-    f.c.set_mode(Mode.AUTO)
+    ]))
+    f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0))
+    f.c.request(SetModeRequest(Mode.AUTO))
     assert f.run(100, until=lambda f: f.c.mode == Mode.BRAKE)
     assert f.c.failsafe == "fence" and any("Fence breach" in t for t in f.texts())
     t0 = f.v.t
@@ -198,7 +206,7 @@ def test_rtl_returns_along_the_flown_path_not_straight():
     _fly_out(f)
     assert f.run(30, until=lambda f: f.c.phase == FlightPhase.HOLD)
     out_track = np.array(f.track)
-    assert f.c.set_mode(Mode.RTL).ok
+    assert f.c.request(SetModeRequest(Mode.RTL)).ok
     f.run(0.02)
     path = f.c.last_return.path_m  # no map: the trail as recorded, simplified
     # Densely sampled, the return path never leaves the flown track by more than the simplification.
@@ -221,7 +229,7 @@ def test_crash_cuts_the_motors_disarms_and_is_reported_as_emergency():
     assert any(t.startswith("CRASH") for t in f.texts())
     out = f.c.update(f.v.t, 0, f.v.estimate(), 100.0, True)
     assert out.motors == Motors.OFF
-    assert not f.c.arm(f.v.estimate(), 100.0).ok
+    assert not f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0)).ok
 
 
 def test_validate_item_names_the_problem():
@@ -265,10 +273,10 @@ def test_takeoff_altitude_below_the_vehicle_is_a_height_above_the_launch_point()
     assert takeoff_target_z(2.5, 52.5) == 55.0  # MAVSDK's default 2.5 m from a 52.5 m truck
     assert takeoff_target_z(52.8, 52.5) == 53.5  # at least 1 m
     f = Flight()
-    f.c.arm(f.v.estimate(), 100.0)
-    f.c.set_mode(Mode.GUIDED)
+    f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0))
+    f.c.request(SetModeRequest(Mode.GUIDED))
     f.run(0.1)
-    assert f.c.takeoff(1.5).ok
+    assert f.c.request(TakeoffRequest(1.5)).ok
     f.run(20)
     assert f.v.p[2] == pytest.approx(TRUCK[2] + 1.5, abs=0.1)
 
@@ -276,17 +284,17 @@ def test_takeoff_altitude_below_the_vehicle_is_a_height_above_the_launch_point()
 def test_gcs_link_back_during_the_hold_cancels_the_return():
     cfg = CommanderConfig(gcs_timeout_s=2.0, gcs_hold_s=5.0)
     f = Flight(cfg)
-    f.c.gcs_heartbeat(0.0)
+    f.c.request(GcsHeartbeat(0.0))
     _fly_out(f)
-    f.c.gcs_heartbeat(f.wall)
+    f.c.request(GcsHeartbeat(f.wall))
     assert f.run(30, until=lambda f: f.c.mode == Mode.BRAKE, wall_per_step=0.01)
-    f.c.gcs_heartbeat(f.wall)  # the operator is back: the vehicle holds for them
+    f.c.request(GcsHeartbeat(f.wall))  # the operator is back: the vehicle holds for them
     assert "GCS link regained" in [n.text for n in f.c.take_notices()]
     for _ in range(60):  # 12 wall seconds with heartbeats: no RTL
         f.run(0.2, wall_per_step=0.01)
-        f.c.gcs_heartbeat(f.wall)
+        f.c.request(GcsHeartbeat(f.wall))
     assert f.c.mode == Mode.BRAKE and f.c.failsafe is None
-    assert f.c.set_mode(Mode.AUTO).ok  # and can resume the mission
+    assert f.c.request(SetModeRequest(Mode.AUTO)).ok  # and can resume the mission
     assert f.run(300, until=_landed_on_truck)
 
 
@@ -295,6 +303,7 @@ def test_arming_refused_while_the_estimate_is_degraded():
     from dataclasses import replace
 
     f = Flight()
-    v = f.c.arm(replace(f.v.estimate(converged=True), healthy=False), 100.0)
+    degraded = replace(f.v.estimate(converged=True), healthy=False)
+    v = f.c.request(ArmRequest(True, estimate=degraded, battery_pct=100.0))
     assert not v.ok and "degraded" in v.reason
     assert not f.c.armed

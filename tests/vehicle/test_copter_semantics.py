@@ -19,6 +19,7 @@ from autopilot.messages import BatterySample, GpsSample
 from autopilot.mission import MissionState
 from autopilot.node import GPS_UERE_M, NodeConfig, Snapshot, VehicleNode
 from autopilot.params import VEHICLE_PARAMS, ParamStore
+from autopilot.requests import LoadMission, SetModeRequest
 from protocol.scenario import scenario_from_dict
 
 from .conftest import small_city
@@ -84,7 +85,7 @@ class Vehicle:
         return False
 
     def fly_guided(self, height_m=10.0):
-        assert self.f.c.set_mode(Mode.GUIDED).ok
+        assert self.f.c.request(SetModeRequest(Mode.GUIDED)).ok
         assert self.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
         self.run(0.1)
         assert self.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, height_m) == M.MAV_RESULT_ACCEPTED
@@ -151,7 +152,7 @@ def test_guided_targets_are_ignored_outside_guided_and_refused_outside_the_fence
     v.send(_global_target(lat, lon, 10))
     v.run(1)
     assert np.linalg.norm(v.p - here) < 0.3 and "Guided: destination outside fence" in v.texts()
-    v.f.c.set_mode(Mode.LOITER)
+    v.f.c.request(SetModeRequest(Mode.LOITER))
     lat, lon, _ = ORIGIN.to_int((here[0] + 20, here[1], 0.0))
     v.send(_global_target(lat, lon, 10))
     v.run(2)
@@ -161,7 +162,7 @@ def test_guided_targets_are_ignored_outside_guided_and_refused_outside_the_fence
 def test_do_reposition_changes_mode_only_with_the_flag_and_denies_lat_lon_0():
     v = Vehicle()
     v.fly_guided()
-    v.f.c.set_mode(Mode.LOITER)
+    v.f.c.request(SetModeRequest(Mode.LOITER))
     goal = v.p + [30.0, 0.0, 0.0]
     lat, lon, alt = ORIGIN.to_int(goal)
     R = M.MAV_CMD_DO_REPOSITION
@@ -184,7 +185,7 @@ def test_do_reposition_changes_mode_only_with_the_flag_and_denies_lat_lon_0():
 def test_guided_mission_item_current_2_is_acked_and_never_stored():
     v = Vehicle()
     mission = delivery_mission()
-    v.f.c.load_mission(mission)
+    v.f.c.request(LoadMission(mission))
     v.fly_guided()
     goal = v.p + [-15.0, 12.0, 2.0]
     lat, lon, alt = ORIGIN.to_int(goal)
@@ -194,7 +195,7 @@ def test_guided_mission_item_current_2_is_acked_and_never_stored():
     assert [(m.get_type(), m.type) for m in out] == [("MISSION_ACK", M.MAV_MISSION_ACCEPTED)]
     assert v.run(30, until=lambda v: np.linalg.norm(v.p - goal) < 0.5)
     assert v.f.c.mission_status.state == MissionState.NOT_STARTED  # the stored mission is untouched
-    v.f.c.set_mode(Mode.LOITER)  # not GUIDED: the item is refused with ERROR
+    v.f.c.request(SetModeRequest(Mode.LOITER))  # not GUIDED: the item is refused with ERROR
     out = v.send(M.MAVLink_mission_item_message(1, 1, 0, M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
                                                 M.MAV_CMD_NAV_WAYPOINT, 2, 0, 0, 0, 0, 0, lat * 1e-7,
                                                 lon * 1e-7, alt))
@@ -205,7 +206,7 @@ def test_guided_mission_item_current_2_is_acked_and_never_stored():
 
 
 def _fly_auto(v: Vehicle, until_seq: int):
-    v.f.c.load_mission(delivery_mission())
+    v.f.c.request(LoadMission(delivery_mission()))
     assert v.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
     assert v.command(M.MAV_CMD_DO_SET_MODE, 1 | 128, Mode.AUTO) == M.MAV_RESULT_ACCEPTED
     assert v.run(60, until=lambda v: v.f.c.mission_status.seq >= until_seq)
@@ -229,11 +230,11 @@ def test_pause_stays_in_auto_holds_and_continue_resumes_the_same_item():
 
 def test_continue_fails_unless_paused_armed_in_auto():
     v = Vehicle()
-    v.f.c.load_mission(delivery_mission())
+    v.f.c.request(LoadMission(delivery_mission()))
     P = M.MAV_CMD_DO_PAUSE_CONTINUE
     assert v.command(P, 1) == M.MAV_RESULT_FAILED  # disarmed, LOITER: no switch to AUTO
     assert v.f.c.mode == Mode.LOITER
-    v.f.c.set_mode(Mode.AUTO)
+    v.f.c.request(SetModeRequest(Mode.AUTO))
     assert v.command(P, 1) == M.MAV_RESULT_FAILED  # disarmed in AUTO
     assert v.command(P, 0) == M.MAV_RESULT_FAILED  # nothing flying to pause
     assert not v.f.c.armed and v.f.c.mission_status.state == MissionState.NOT_STARTED
@@ -241,7 +242,7 @@ def test_continue_fails_unless_paused_armed_in_auto():
 
 def test_mission_start_with_first_or_last_item_is_denied():
     v = Vehicle()
-    v.f.c.load_mission(delivery_mission())
+    v.f.c.request(LoadMission(delivery_mission()))
     S = M.MAV_CMD_MISSION_START
     assert v.command(S, 2, 0) == M.MAV_RESULT_DENIED
     assert v.command(S, 0, 5) == M.MAV_RESULT_DENIED
@@ -251,14 +252,14 @@ def test_mission_start_with_first_or_last_item_is_denied():
 
 def test_mission_set_current_0_restarts_at_1_and_a_current_set_before_arming_is_kept():
     v = Vehicle()
-    v.f.c.load_mission(delivery_mission())
+    v.f.c.request(LoadMission(delivery_mission()))
     out = v.send(M.MAVLink_mission_set_current_message(1, 1, 0))
     assert [m.seq for m in out] == [1]
     v.tick()
     assert v.node.mission_current().seq == 1
     out = v.send(M.MAVLink_mission_set_current_message(1, 1, 3))
     assert [m.seq for m in out] == [3]
-    v.f.c.set_mode(Mode.AUTO)
+    v.f.c.request(SetModeRequest(Mode.AUTO))
     assert v.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
     v.run(0.5)
     assert v.f.c.mission_status.state == MissionState.ACTIVE and v.f.c.mission_status.seq == 3
@@ -280,7 +281,7 @@ def test_do_change_speed_honours_the_speed_type():
     assert (status().cruise_speed_mps, status().climb_speed_mps) == pytest.approx((6.0, 1.2))
     assert v.command(C, M.SPEED_TYPE_AIRSPEED, -3.0) == M.MAV_RESULT_DENIED
     # The climb limit is what a takeoff flies.
-    v.f.c.set_mode(Mode.GUIDED)
+    v.f.c.request(SetModeRequest(Mode.GUIDED))
     v.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1)
     v.run(0.1)
     assert v.command(M.MAV_CMD_NAV_TAKEOFF, 0, 0, 0, 0, 0, 0, 10) == M.MAV_RESULT_ACCEPTED

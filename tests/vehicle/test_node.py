@@ -12,6 +12,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from autopilot.messages import BatterySample, Estimate, GpsSample
 from autopilot.node import Snapshot, VehicleNode
 from autopilot.params import VEHICLE_PARAMS, ParamError, ParamServer, ParamSpec, ParamStore
+from autopilot.requests import ArmRequest
 from protocol.scenario import scenario_from_dict
 
 from .conftest import small_city
@@ -44,7 +45,7 @@ def test_heartbeat_identity_and_armed_bit():
     hb = node.heartbeat()
     assert (hb.type, hb.autopilot, hb.custom_mode) == (M.MAV_TYPE_QUADROTOR, M.MAV_AUTOPILOT_ARDUPILOTMEGA, 5)
     assert hb.base_mode == M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED
-    assert c.arm(_snap().estimate, 100.0).ok
+    assert c.request(ArmRequest(True, estimate=_snap().estimate, battery_pct=100.0)).ok
     assert node.heartbeat().base_mode == M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | M.MAV_MODE_FLAG_SAFETY_ARMED
 
 

@@ -11,6 +11,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.commander import CommanderConfig, Mode
 from autopilot.mission import MissionState
+from autopilot.requests import ArmRequest, LoadMission, SetModeRequest
 from autopilot.site import Site
 from autopilot.smart_rtl import BreadcrumbTrail, ReturnMap, plan_return, shortcut_return
 from protocol.geometry import polyline_length_m
@@ -189,8 +190,9 @@ def test_battery_rtl_late_in_a_long_flight_returns_by_a_much_shorter_path():
     f = Flight(CommanderConfig(battery_reserve_pct=5.0), site=_site(_map(BUILDING)))
     assert f.c.mission_status.cruise_speed_mps == 10.0
     mission = _long_multi_leg_mission()
-    f.c.load_mission(mission)
-    assert f.c.arm(f.v.estimate(), 100.0).ok and f.c.set_mode(Mode.AUTO).ok
+    f.c.request(LoadMission(mission))
+    assert f.c.request(ArmRequest(True, estimate=f.v.estimate(), battery_pct=100.0)).ok
+    assert f.c.request(SetModeRequest(Mode.AUTO)).ok
     last_leg = len(mission) - 3  # the waypoint at (100, -60)
 
     def drain(f):
