@@ -252,6 +252,11 @@ def rotate(q, v, inverse):
     return out
 
 
+def _finite3(v) -> bool:
+    # three scalar checks: cheaper than numpy's isfinite + all on a 3-vector, at the sensor rates
+    return math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])
+
+
 @njit(cache=True)
 def _wrap(a):
     return (a + math.pi) % (2.0 * math.pi) - math.pi
@@ -491,9 +496,7 @@ class Estimator:
             self._cycle()
 
     def update_gps(self, sample: GpsSample) -> None:
-        if sample.fix_type < 3 or not (
-            np.all(np.isfinite(sample.position_m)) and np.all(np.isfinite(sample.velocity_mps))
-        ):
+        if sample.fix_type < 3 or not (_finite3(sample.position_m) and _finite3(sample.velocity_mps)):
             return
         if not self._initialized:
             self._last_gps = sample
@@ -522,7 +525,7 @@ class Estimator:
 
     def update_mag(self, sample: MagSample) -> None:
         m = sample.field_gauss
-        if not (math.isfinite(m[0]) and math.isfinite(m[1]) and math.isfinite(m[2])):
+        if not _finite3(m):
             return
         if not self._initialized:
             self._last_mag = sample

@@ -809,8 +809,9 @@ def cmd_demo(args) -> int:
     out = make_out_dir(Path(args.out))
     args.timeout = 30.0
     t0 = time.monotonic()
-    sorties = _plan_for_flight(args, scenario, out)  # before starting a vehicle: fail fast
-    extra = ["--telemetry-wall-hz", f"{args.telemetry_hz:g}"]
+    # The vehicle starts (imports, loads its compiled loop) while the route is planned; it waits
+    # for the ground station's first packet, so no simulated time passes on the pad meanwhile.
+    extra = ["--telemetry-wall-hz", f"{args.telemetry_hz:g}", "--wait-gcs"]
     if args.ardupilot_fidelity:
         extra.append("--ardupilot-fidelity")
     if args.signing_key is not None:
@@ -820,8 +821,10 @@ def cmd_demo(args) -> int:
               "--turbulence", f"{w.turbulence_mps:g}"]
     sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
                        extra_args=tuple(extra))
-    port = sitl.start()
+    sitl.launch()
     try:
+        sorties = _plan_for_flight(args, scenario, out)
+        port = sitl.wait_port()
         _info(args, f"sitl vehicle listening on udpin:127.0.0.1:{port} (pid {sitl.proc.pid})")
         code = _fly(args, scenario, sorties, args.scenario, f"udpout:127.0.0.1:{port}", out,
                     args.flight_timeout)

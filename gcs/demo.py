@@ -41,6 +41,12 @@ class SitlProcess:
         self._reader: threading.Thread | None = None
 
     def start(self) -> int:
+        """Launch and wait for the port (stopped again if it never comes)."""
+        self.launch()
+        return self.wait_port()
+
+    def launch(self) -> None:
+        """Start the process without waiting for it to listen (it imports and compiles meanwhile)."""
         self.log_path.parent.mkdir(parents=True, exist_ok=True)
         self._log = open(self.log_path, "w", encoding="utf-8")  # noqa: SIM115 - closed in stop()
         self.proc = subprocess.Popen(self.cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT,
@@ -48,6 +54,9 @@ class SitlProcess:
                                      preexec_fn=self.preexec_fn)
         self._reader = threading.Thread(target=self._read, daemon=True, name="sitl-stdout")
         self._reader.start()
+
+    def wait_port(self) -> int:
+        """The port once the process reports it; stops it and raises SitlError if it never does."""
         try:
             return self._wait_port()
         except BaseException:
