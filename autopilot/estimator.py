@@ -252,6 +252,13 @@ def rotate(q, v, inverse):
     return out
 
 
+@njit(cache=True)
+def _inverse(a):
+    """numpy's inverse, compiled: the same LAPACK routine without numpy's per-call checks
+    (a third of the time for the 2x2..8x8 innovation matrices the 25 Hz cycle inverts)."""
+    return np.linalg.inv(a)
+
+
 def _finite3(v) -> bool:
     # three scalar checks: cheaper than numpy's isfinite + all on a 3-vector, at the sensor rates
     return math.isfinite(v[0]) and math.isfinite(v[1]) and math.isfinite(v[2])
@@ -405,6 +412,7 @@ class Estimator:
         self._ring = np.zeros((_RING, _RING_COLS))
         self._kf = KalmanFilter(dim_x=_NX, dim_z=1)
         self._kf.x = np.zeros(_NX)
+        self._kf.inv = _inverse  # filterpy's hook for the innovation inverse
         self._F = np.eye(_NX)
         self._qc = np.diag(
             np.concatenate(

@@ -162,12 +162,16 @@ class PathTask:
     def _advance(self, estimate: Estimate, p: np.ndarray) -> None:
         # Next segment when inside the radius of this segment's end, past it along-track, or
         # (guidance) round its corner: a sharp turn's fillet never comes near the vertex.
+        # Plain floats: this runs at the 50 Hz navigation rate.
+        px, py, pz = float(p[0]), float(p[1]), float(p[2])
         while self.i < len(self.points) - 2:
             a, b, c = self.points[self.i], self.points[self.i + 1], self.points[self.i + 2]
-            ab = b - a
-            L2 = float(ab @ ab)
-            past = L2 > 0 and float((p - a) @ ab) / L2 >= 1.0
-            if (past or float(np.linalg.norm(p - b)) <= self.radius
+            ax, ay, az = float(a[0]), float(a[1]), float(a[2])
+            bx, by, bz = float(b[0]), float(b[1]), float(b[2])
+            abx, aby, abz = bx - ax, by - ay, bz - az
+            L2 = abx * abx + aby * aby + abz * abz
+            past = L2 > 0 and ((px - ax) * abx + (py - ay) * aby + (pz - az) * abz) / L2 >= 1.0
+            if (past or math.dist((px, py, pz), (bx, by, bz)) <= self.radius
                     or (self._reached is not None and self._reached(estimate, a, b, c, self.speed))):
                 self.i += 1
             else:
@@ -185,9 +189,11 @@ class PathTask:
         if nxt is not None and self._reached is not None and self._reached(estimate, a, b, nxt, self.speed):
             # A corner the path rounds (a fillet may pass farther from the vertex than a small radius).
             return sp, True
+        v = estimate.velocity_mps
         done = (
-            float(np.linalg.norm(p - b)) <= self.final_radius
-            and float(np.linalg.norm(estimate.velocity_mps)) <= self.final_speed
+            math.dist((float(p[0]), float(p[1]), float(p[2])), (float(b[0]), float(b[1]), float(b[2])))
+            <= self.final_radius
+            and math.hypot(float(v[0]), float(v[1]), float(v[2])) <= self.final_speed
         )
         return sp, done
 

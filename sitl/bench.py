@@ -2,9 +2,10 @@
 
 The whole loop runs as in ``sitl``: physics, sensors, EKF, commander,
 executor, guidance, PID and the MAVLink node, with a real UDP link and a
-ground station (in this process, on a thread) that uploads the mission over
-MAVLink, arms and switches to AUTO; the loop runs in lockstep as fast as it
-can (``--speedup max``), pinned to one CPU.
+ground station (its own process, as ``gcs`` beside a real ``sitl``, on the
+other CPUs when there are) that uploads the mission over MAVLink, arms and
+switches to AUTO, then keeps the link up; the loop runs in lockstep as fast
+as it can (``--speedup max``), pinned to one CPU.
 
 The default route is the reference delivery: the full Manhattan mission as
 ``gcs plan missions/manhattan.toml`` writes it (truck -> G1 ... G5 -> truck,
