@@ -81,6 +81,10 @@ STATE_POS, STATE_VEL, STATE_QUAT, STATE_RATE = _P, _V, _Q, _W
 # Error state layout.
 _EP, _EV, _ETH, _EBA, _EBG, _EBB = 0, 3, 6, 9, 12, 15
 _NX = 16
+# Stacked measurement rows of one filter cycle: GPS position and velocity, then baro and heading.
+_ZP, _ZV = 0, 3
+_NZ_GPS = 6
+_NZ = _NZ_GPS + 2
 
 _RING = 512  # IMU samples kept: ~1 s at 500 Hz, enough for any GPS latency we accept
 # Ring row layout: IMU time, then position and velocity without the corrections injected so far.
@@ -402,15 +406,15 @@ class Estimator:
         # d(heading residual)/d(attitude error): levelling with a tilted estimate leaks dip into heading
         self._h_heading = np.zeros(_NX)
         self._h_heading[_ETH : _ETH + 3] = [-m[0] * m[2] / h2, -m[1] * m[2] / h2, 1.0]
-        self._h_gps = np.zeros((6, _NX))
+        self._h_gps = np.zeros((_NZ_GPS, _NX))
         for i in range(3):
-            self._h_gps[i, _EP + i] = 1.0
-            self._h_gps[i, _EV + i] = 1.0  # scaled by -lag at fusion
-            self._h_gps[3 + i, _EV + i] = 1.0
+            self._h_gps[_ZP + i, _EP + i] = 1.0
+            self._h_gps[_ZP + i, _EV + i] = 1.0  # scaled by -lag at fusion
+            self._h_gps[_ZV + i, _EV + i] = 1.0
         self._q_dt = np.zeros((_NX, _NX))
-        self._rows_y = np.zeros(8)
-        self._rows_h = np.zeros((8, _NX))
-        self._rows_r = np.zeros(8)
+        self._rows_y = np.zeros(_NZ)
+        self._rows_h = np.zeros((_NZ, _NX))
+        self._rows_r = np.zeros(_NZ)
         self._h_baro = np.zeros(_NX)
         self._h_baro[_EP + 2] = 1.0
         self._h_baro[_EBB] = 1.0
@@ -574,12 +578,12 @@ class Estimator:
         """1-sigma of the error states (for logs and tests)."""
         d = self._std
         return {
-            "position_m": d[0:3].copy(),
-            "velocity_mps": d[3:6].copy(),
-            "attitude_rad": d[6:9].copy(),
-            "accel_bias_mps2": d[9:12].copy(),
-            "gyro_bias_radps": d[12:15].copy(),
-            "baro_bias_m": d[15:16].copy(),
+            "position_m": d[_EP : _EP + 3].copy(),
+            "velocity_mps": d[_EV : _EV + 3].copy(),
+            "attitude_rad": d[_ETH : _ETH + 3].copy(),
+            "accel_bias_mps2": d[_EBA : _EBA + 3].copy(),
+            "gyro_bias_radps": d[_EBG : _EBG + 3].copy(),
+            "baro_bias_m": d[_EBB : _EBB + 1].copy(),
         }
 
     def biases(self) -> dict[str, np.ndarray]:
@@ -665,7 +669,7 @@ class Estimator:
         )
         self._kf.P = np.diag(var)
         self._std = np.sqrt(var)
-        self._position_std_m = math.hypot(float(self._std[0:3].max()), self._gps_floor_m)
+        self._position_std_m = math.hypot(float(self._std[_EP : _EP + 3].max()), self._gps_floor_m)
         self._initialized = True
         self._t_last_gps_fused = gps.t_s
         self._cached = None
@@ -684,12 +688,12 @@ class Estimator:
             yg, t_fix, compensate = self._gps_rows
             # d p(fix time) = d p(now) - d v * lag: the error is fused where it was measured
             lag = max(self._t_last_imu - t_fix, 0.0) if compensate else 0.0
-            H[0:6] = self._h_gps
+            H[:_NZ_GPS] = self._h_gps
             for i in range(3):
-                H[i, _EV + i] = -lag
-            y[0:6] = yg
-            r[0:6] = self._r_gps
-            m = 6
+                H[_ZP + i, _EV + i] = -lag
+            y[:_NZ_GPS] = yg
+            r[:_NZ_GPS] = self._r_gps
+            m = _NZ_GPS
             self._gps_rows = None
             self._t_last_gps_fused = t_fix
             self.gps_fused += 1
@@ -710,17 +714,17 @@ class Estimator:
             _inject(self._s, kf.x)
             kf.x[:] = 0.0
         self._std = np.sqrt(np.abs(kf.P.diagonal()))
-        self._position_std_m = math.hypot(float(self._std[0:3].max()), self._gps_floor_m)
+        self._position_std_m = math.hypot(float(self._std[_EP : _EP + 3].max()), self._gps_floor_m)
         self._update_converged()
 
     def _update_converged(self) -> None:
         d = self._std.tolist()
         t = self._converged_thresholds
         worst = max(
-            max(d[0], d[1], d[2]) / t[0],
-            max(d[3], d[4], d[5]) / t[1],
-            max(d[6], d[7]) / t[2],
-            d[8] / t[3],
+            max(d[_EP], d[_EP + 1], d[_EP + 2]) / t[0],
+            max(d[_EV], d[_EV + 1], d[_EV + 2]) / t[1],
+            max(d[_ETH], d[_ETH + 1]) / t[2],  # tilt
+            d[_ETH + 2] / t[3],  # yaw
         )
         # hysteresis: become converged below the thresholds, lose it only above twice them
         self._converged = worst < (2.0 if self._converged else 1.0)
