@@ -13,7 +13,7 @@ from protocol.airframe import (
     STOCK_PACK,
 )
 from sitl.battery import Battery, BatteryParams, cell_ocv_v, hover_endurance_s
-from sitl.dynamics import RPM_TO_RADPS
+from sitl.dynamics import ROTOR, RPM_TO_RADPS
 from sitl.simulation import Simulation
 
 
@@ -26,9 +26,9 @@ def test_battery_energy_matches_integrated_rotor_power(open_world):
     n = 5000
     for _ in range(n):
         cmd = np.full(4, p.hover_rpm + rng.uniform(-300, 300))  # collective only: no tumbling
-        w0 = sim.x[13:17].copy()
+        w0 = sim.x[ROTOR].copy()
         sim.step(cmd)
-        w1 = sim.x[13:17]
+        w1 = sim.x[ROTOR]
         # Independent check: trapezoid of sum kM w^2 * Omega over the step.
         pw = [float(np.sum(p.k_moment_nm_per_rpm2 * w**3 * RPM_TO_RADPS)) for w in (w0, w1)]
         shaft_j += 0.5 * (pw[0] + pw[1]) * sim.dt_s

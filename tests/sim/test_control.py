@@ -15,7 +15,7 @@ from autopilot.control import (
 from autopilot.estimator import Estimator
 from autopilot.messages import Setpoint
 from protocol.scenario import Box
-from sitl.dynamics import HummingbirdParams
+from sitl.dynamics import QUAT, HummingbirdParams
 from sitl.simulation import Simulation, fly
 
 from .conftest import WaypointScript, open_scenario
@@ -119,7 +119,7 @@ def test_yaw_follows_the_setpoint_heading(open_world):
     sim = Simulation(open_world, sensors=False, start_position_m=(0.0, 0.0, 20.0))
     sp = Setpoint(np.array([0.0, 0.0, 20.0]), yaw_rad=math.radians(170.0))
     fly(sim, lambda t, e: sp, 6.0, use_truth=True)
-    w, x, y, z = sim.x[6:10]
+    w, x, y, z = sim.x[QUAT]
     yaw = math.atan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
     assert yaw == pytest.approx(math.radians(170.0), abs=math.radians(1.0))
 

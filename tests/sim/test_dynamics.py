@@ -9,8 +9,12 @@ import pytest
 from autopilot.control import AirframeParams
 from protocol.airframe import GRAVITY_MPS2
 from sitl.dynamics import (
+    IX_POS,
     IX_RATE,
     IX_ROTOR,
+    IX_VEL,
+    POS,
+    QUAT,
     Dynamics,
     HummingbirdParams,
     initial_state,
@@ -22,7 +26,7 @@ from sitl.dynamics import (
 def angular_momentum_world(d: Dynamics) -> np.ndarray:
     p = d.params
     inertia = np.diag([p.inertia_xx_kgm2, p.inertia_yy_kgm2, p.inertia_zz_kgm2])
-    return rotation_matrix(d.x[6:10]) @ inertia @ d.x[IX_RATE:IX_RATE + 3]
+    return rotation_matrix(d.x[QUAT]) @ inertia @ d.x[IX_RATE:IX_RATE + 3]
 
 
 def test_rk4_conserves_energy_and_momentum_in_free_flight_without_drag():
@@ -38,8 +42,8 @@ def test_rk4_conserves_energy_and_momentum_in_free_flight_without_drag():
     assert abs(d.total_energy_j() - e0) / e0 < 1e-9
     assert np.allclose(angular_momentum_world(d), h0, rtol=0, atol=1e-9)
     # Ballistic translation is exact for RK4 (a quadratic in time).
-    assert d.x[2] == pytest.approx(100.0 + 15.0 * 10 - 0.5 * GRAVITY_MPS2 * 100, abs=1e-6)
-    assert abs(np.linalg.norm(d.x[6:10]) - 1.0) < 1e-12
+    assert d.x[IX_POS + 2] == pytest.approx(100.0 + 15.0 * 10 - 0.5 * GRAVITY_MPS2 * 100, abs=1e-6)
+    assert abs(np.linalg.norm(d.x[QUAT]) - 1.0) < 1e-12
 
 
 def test_hover_rpm_balances_weight_and_accelerometer_reads_g():
@@ -49,7 +53,7 @@ def test_hover_rpm_balances_weight_and_accelerometer_reads_g():
     cmd = np.full(4, p.hover_rpm)
     for _ in range(500):
         d.step(cmd)
-    assert np.allclose(d.x[0:3], (0, 0, 10), atol=1e-9)
+    assert np.allclose(d.x[POS], (0, 0, 10), atol=1e-9)
     sf = np.zeros(3)
     specific_force_body(d.x, d.p, sf)
     assert sf == pytest.approx([0.0, 0.0, GRAVITY_MPS2], abs=1e-9)
@@ -109,7 +113,7 @@ def test_linear_drag_gives_terminal_velocity_in_free_fall():
     d = Dynamics(p, state=initial_state((0, 0, 5000), 0.0))
     for _ in range(60000):  # 120 s, tau = m / c = 10 s
         d.step(np.zeros(4))
-    assert d.x[5] == pytest.approx(-p.mass_kg * p.gravity_mps2 / p.drag_n_per_mps, rel=1e-4)
+    assert d.x[IX_VEL + 2] == pytest.approx(-p.mass_kg * p.gravity_mps2 / p.drag_n_per_mps, rel=1e-4)
 
 
 def test_autopilot_airframe_knowledge_matches_the_simulated_airframe():
@@ -133,11 +137,11 @@ def test_drag_acts_on_the_air_relative_velocity():
     d.wind_mps = (5.0, 0.0, 0.0)
     d.step(np.full(4, p.hover_rpm))
     # Starting at rest: a = c w / m along the wind.
-    assert d.x[3] / 0.002 == pytest.approx(p.drag_n_per_mps * 5.0 / p.mass_kg, rel=1e-3)
+    assert d.x[IX_VEL] / 0.002 == pytest.approx(p.drag_n_per_mps * 5.0 / p.mass_kg, rel=1e-3)
     d = Dynamics(p, state=initial_state((0, 0, 100), 0.0, (5.0, 0.0, 0.0), rotor_rpm=p.hover_rpm))
     d.wind_mps = (5.0, 0.0, 0.0)
     d.step(np.full(4, p.hover_rpm))
-    assert d.x[3] == pytest.approx(5.0, abs=1e-12)
+    assert d.x[IX_VEL] == pytest.approx(5.0, abs=1e-12)
 
 
 def test_a_heavier_vehicle_sinks_at_the_old_hover_speed_and_the_mass_is_an_input():
@@ -146,7 +150,7 @@ def test_a_heavier_vehicle_sinks_at_the_old_hover_speed_and_the_mass_is_an_input
     d.mass_kg = 0.7
     for _ in range(50):
         d.step(np.full(4, p.hover_rpm))
-    assert d.x[5] / 0.1 == pytest.approx(-9.81 * 0.2 / 0.7, rel=0.02)
+    assert d.x[IX_VEL + 2] / 0.1 == pytest.approx(-9.81 * 0.2 / 0.7, rel=0.02)
     with pytest.raises(ValueError, match="mass_kg"):
         d.mass_kg = 0.0
 

@@ -9,6 +9,7 @@ from autopilot.control import Controller
 from autopilot.estimator import Estimator
 from autopilot.inner_loop import MOTORS_FLY, MOTORS_OFF, InnerLoopArrays
 from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample, Setpoint
+from sitl.dynamics import POS
 from sitl.fast_loop import FastLoop
 from sitl.simulation import Simulation, fly
 
@@ -61,7 +62,7 @@ def _compiled_flight(scenario, seed: int, setpoint_fn, duration_s: float, chunk_
         if k % 10 == 0:
             sp = setpoint_fn(sim.t_s, est.estimate())
             inner.set_command(MOTORS_OFF if sp is None else MOTORS_FLY, sp)
-            track.append(sim.x[0:3].copy())
+            track.append(sim.x[POS].copy())
         nxt = min(n, k + chunk_steps, (k // 10 + 1) * 10,
                   max(k + 1, int(np.floor(sim.sensors.next_slow_s() / sim.dt_s + 1e-6))))
         loop.run(nxt - k)

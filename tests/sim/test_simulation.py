@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample, MotorCommand, Setpoint
-from sitl.dynamics import IX_ROTOR
+from sitl.dynamics import IX_POS, IX_ROTOR
 from sitl.simulation import Simulation, Touchdown, bench, fly
 from sitl.world import CrashEvent
 
@@ -50,7 +50,7 @@ def test_lands_back_on_the_truck_pad_and_stays_put(manhattan):
     sim = Simulation(manhattan, seed=8)
     fly(sim, spf, 60.0, setpoint_every=10)
     assert not sim.crashed and sim.landed
-    assert sim.x[2] == pad[2]  # on the pad top, not a millimetre below
+    assert sim.x[IX_POS + 2] == pad[2]  # on the pad top, not a millimetre below
     touchdowns = [e for e in sim.pop_events() if isinstance(e, Touchdown)]
     assert touchdowns and np.hypot(*(np.array(touchdowns[-1].position_m[:2]) - pad[:2])) < 0.5
 

@@ -5,6 +5,7 @@ import pytest
 
 from protocol.airframe import GRAVITY_MPS2
 from protocol.scenario import Box, OrientedBox
+from sitl.dynamics import IX_POS, IX_VEL, QUAT, RATE, ROTOR, VEL
 from sitl.simulation import Liftoff, Simulation, Touchdown
 from sitl.world import CrashEvent, World
 
@@ -18,8 +19,8 @@ def test_rests_on_the_truck_pad_without_sinking(manhattan):
     for cmd in (None, idle, np.full(4, sim.params.hover_rpm * 0.95)):
         sim.run(cmd, 1000)
         assert sim.landed and not sim.crashed
-        assert sim.x[2] == top
-        assert np.all(sim.x[3:6] == 0.0)
+        assert sim.x[IX_POS + 2] == top
+        assert np.all(sim.x[VEL] == 0.0)
     s = sim.state
     assert s.landed and s.specific_force_body_mps2 == pytest.approx([0, 0, GRAVITY_MPS2])
 
@@ -27,16 +28,16 @@ def test_rests_on_the_truck_pad_without_sinking(manhattan):
 def test_rests_on_the_ground_at_z0(open_world):
     sim = Simulation(open_world, sensors=False, start_position_m=(50.0, 20.0, 0.0), start_yaw_rad=1.0)
     sim.run(np.full(4, 1200.0), 2000)
-    assert sim.landed and sim.x[2] == 0.0
-    assert sim.x[0:2] == pytest.approx([50.0, 20.0])
+    assert sim.landed and sim.x[IX_POS + 2] == 0.0
+    assert sim.x[IX_POS:IX_POS + 2] == pytest.approx([50.0, 20.0])
 
 
 def test_a_gentle_drop_lands_and_levels_keeping_heading(open_world):
     sim = Simulation(open_world, sensors=False, start_position_m=(50.0, 0.0, 0.25), start_yaw_rad=0.7)
-    sim.x[10:13] = (0.5, -0.3, 0.2)  # tumbling a little
+    sim.x[RATE] = (0.5, -0.3, 0.2)  # tumbling a little
     sim.run(None, 500)
-    assert sim.landed and not sim.crashed and sim.x[2] == 0.0
-    w, x, y, z = sim.x[6:10]
+    assert sim.landed and not sim.crashed and sim.x[IX_POS + 2] == 0.0
+    w, x, y, z = sim.x[QUAT]
     assert x == 0.0 and y == 0.0
     events = sim.pop_events()
     assert len(events) == 1 and isinstance(events[0], Touchdown)
@@ -57,7 +58,7 @@ def test_lifts_off_only_when_thrust_exceeds_weight(open_world):
     sim.run(np.full(4, hover * 0.999), 500)
     assert sim.landed
     sim.run(np.full(4, hover * 1.05), 500)
-    assert not sim.landed and sim.x[2] > 1.0
+    assert not sim.landed and sim.x[IX_POS + 2] > 1.0
     assert any(isinstance(e, Liftoff) for e in sim.pop_events())
 
 
@@ -67,8 +68,8 @@ def test_flying_into_a_building_is_a_crash_reported_with_position():
                      start_position_m=(0.0, 0.0, 30.0))
     # Tilt towards the wall by hand: rotor 3 (back) faster pitches the nose down (+x thrust).
     hover = sim.params.hover_rpm
-    sim.x[6:10] = (np.cos(0.15), 0.0, np.sin(0.15), 0.0)  # 17 degrees nose down
-    sim.x[3] = 8.0
+    sim.x[QUAT] = (np.cos(0.15), 0.0, np.sin(0.15), 0.0)  # 17 degrees nose down
+    sim.x[IX_VEL] = 8.0
     for _ in range(5000):
         sim.step(np.full(4, hover * 1.03))
         if sim.crashed:
@@ -81,7 +82,7 @@ def test_flying_into_a_building_is_a_crash_reported_with_position():
     # Frozen, motors off, whatever is commanded next.
     frozen = sim.x.copy()
     sim.run(np.full(4, 7800.0), 100)
-    assert np.array_equal(sim.x, frozen) and np.all(sim.x[13:17] == 0.0)
+    assert np.array_equal(sim.x, frozen) and np.all(sim.x[ROTOR] == 0.0)
     assert sim.state.crashed
     assert [type(e) for e in sim.pop_events()] == [CrashEvent]
 
@@ -89,7 +90,7 @@ def test_flying_into_a_building_is_a_crash_reported_with_position():
 def test_hitting_the_side_of_the_truck_is_a_crash():
     sc = open_scenario(truck_z_m=3.0)
     sim = Simulation(sc, sensors=False, start_position_m=(-6.0, 0.0, 1.5))
-    sim.x[3] = 4.0
+    sim.x[IX_VEL] = 4.0
     hover = sim.params.hover_rpm
     for _ in range(3000):
         sim.step(np.full(4, hover))
@@ -118,8 +119,8 @@ def test_broad_phase_skip_never_lets_a_fast_vehicle_through_a_wall():
     wall = Box((60.0, -50.0, 0.0), (2.0, 100.0, 80.0))  # a thin wall
     sim = Simulation(open_scenario(obstacles=(wall,)), sensors=False,
                      start_position_m=(0.0, 0.0, 40.0))
-    sim.x[3] = 25.0
-    sim.x[6:10] = (np.cos(np.pi / 8), 0.0, np.sin(np.pi / 8), 0.0)  # 45 degrees towards the wall
+    sim.x[IX_VEL] = 25.0
+    sim.x[QUAT] = (np.cos(np.pi / 8), 0.0, np.sin(np.pi / 8), 0.0)  # 45 degrees towards the wall
     for _ in range(2000):
         sim.step(np.full(4, 7800.0))  # flat out
         if sim.crashed:

@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from protocol.scenario import scenario_from_dict
+from sitl.dynamics import IX_POS
 from sitl.process import Vehicle, VehicleConfig
 
 from .conftest import arm_in_auto, short_delivery, small_city
@@ -27,7 +28,7 @@ def test_the_flight_is_the_same_stepped_one_step_or_a_navigation_period_at_a_tim
         a.step(a.sim.t_s)
     while b.k < end:
         assert b.advance(b.sim.t_s, end - b.k) <= 10
-    assert a.sim.x[2] > a.scenario.truck.position_m[2] + 5.0  # it flew
+    assert a.sim.x[IX_POS + 2] > a.scenario.truck.position_m[2] + 5.0  # it flew
     assert np.array_equal(a.sim.x, b.sim.x)
     assert [m.get_type() for m in a.take_outbox()] == [m.get_type() for m in b.take_outbox()]
 

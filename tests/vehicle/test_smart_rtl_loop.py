@@ -9,6 +9,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 from protocol.geometry import polyline_length_m
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import scenario_from_dict
+from sitl.dynamics import POS
 
 from .conftest import TRUCK, arm_in_auto, item, small_city
 
@@ -34,7 +35,7 @@ def test_battery_failsafe_after_a_loop_flies_the_shortcut_home_round_the_buildin
     while not (ap.mission.seq == 8 and np.linalg.norm(v.sim.x[:2] - (80, 20)) < 1.0) and v.sim.t_s < 300:
         v.step(0.0)
         if v.k % 25 == 0:
-            track.append(v.sim.x[0:3].copy())
+            track.append(v.sim.x[POS].copy())
     assert v.sim.crash is None and v.sim.t_s < 300
     trail_m = polyline_length_m(track)
     # The reserve is reached now (the battery the simulation drained, a reserve just above it).
@@ -44,7 +45,7 @@ def test_battery_failsafe_after_a_loop_flies_the_shortcut_home_round_the_buildin
     while v.autopilot.armed and v.sim.t_s < 500 and not v.sim.crashed:
         v.step(0.0)
         if v.k % 25 == 0:
-            track.append(v.sim.x[0:3].copy())
+            track.append(v.sim.x[POS].copy())
     texts = [t for _, t in v.autopilot.statustext_log]
     assert any(t.startswith("Battery failsafe") for t in texts)
     plan = v.autopilot.last_return

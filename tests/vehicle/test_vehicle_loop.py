@@ -8,6 +8,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.vehicle import Mode
 from protocol.scenario import scenario_from_dict
+from sitl.dynamics import POS
 
 from .conftest import TRUCK, arm_in_auto, command, item, small_city
 
@@ -25,7 +26,7 @@ def _fly(items, max_s=300.0):
     while v.autopilot.armed and v.sim.t_s < max_s and not v.sim.crashed:
         v.step(0.0)
         if v.k % 50 == 0:
-            track.append(v.sim.x[0:3].copy())
+            track.append(v.sim.x[POS].copy())
     return v, np.array(track)
 
 
