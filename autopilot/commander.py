@@ -153,11 +153,11 @@ class Commander:
         self._trail = BreadcrumbTrail()
         self._executor = MissionExecutor(site, follower, executor_cfg or ExecutorConfig(),
                                          self._trail.return_path)
-        self.mode = cfg.boot_mode
-        self.armed = False
-        self.landed = True
-        self.crashed = False
-        self.failsafe: str | None = None
+        self._mode = cfg.boot_mode
+        self._armed = False
+        self._landed = True
+        self._crashed = False
+        self._failsafe: str | None = None
         self._battery_fs_done = False
         self._gcs_last_wall: float | None = None
         self._gcs_lost = False
@@ -180,6 +180,30 @@ class Commander:
             GcsHeartbeat: self._gcs_heartbeat, ReleaseParcel: self._release_parcel,
             ChangeSpeed: self._change_speed,
         }
+
+    # -- what others may read (only the commander writes it) ------------------------
+
+    @property
+    def armed(self) -> bool:
+        return self._armed
+
+    @property
+    def mode(self) -> Mode:
+        return self._mode
+
+    @property
+    def landed(self) -> bool:
+        """On the ground: before takeoff and after touchdown."""
+        return self._landed
+
+    @property
+    def crashed(self) -> bool:
+        return self._crashed
+
+    @property
+    def failsafe(self) -> str | None:
+        """The failsafe in force ("battery", "gcs", "fence"), None when none is."""
+        return self._failsafe
 
     # -- configuration ---------------------------------------------------------
 
@@ -210,7 +234,7 @@ class Commander:
     @property
     def status(self) -> CommanderStatus:
         """What the ground station is told now: arming, mode, failsafe, landed state, mission progress."""
-        return CommanderStatus(self.armed, self.mode, self.landed, self.crashed, self.failsafe,
+        return CommanderStatus(self._armed, self._mode, self._landed, self._crashed, self._failsafe,
                                self.cfg.fence_enabled, self.system_status, self.landed_state,
                                self.mission_status)
 
@@ -219,7 +243,7 @@ class Commander:
     def _load_mission(self, req: LoadMission) -> Verdict:
         """A new mission (validated by the upload): stored; if AUTO was flying the old one, hold."""
         self._executor.load(req.items)
-        if self.mode == Mode.AUTO and self.armed and not self.landed:
+        if self._mode == Mode.AUTO and self._armed and not self._landed:
             self._enter(Mode.BRAKE)
             self._say(mavlink.MAV_SEVERITY_WARNING, "Mission replaced in flight: holding")
         return Verdict(True)
@@ -267,7 +291,7 @@ class Commander:
 
     def _release_parcel(self, req: ReleaseParcel) -> Verdict:
         """MAV_CMD_DO_GRIPPER release outside the mission: only armed and flying."""
-        if not self.armed or self.landed:
+        if not self._armed or self._landed:
             return Verdict(False, "Gripper: release refused on the ground")
         return Verdict(True, f"Parcel {self._executor.release_parcel()} released (command)")
 
@@ -286,14 +310,14 @@ class Commander:
         if self._gcs_lost:
             self._gcs_lost = False
             self._say(mavlink.MAV_SEVERITY_WARNING, "GCS link regained")
-            if self.failsafe == "gcs":
-                self.failsafe = None
+            if self._failsafe == "gcs":
+                self._failsafe = None
                 self._fs_rtl_at_wall = None
         return Verdict(True)
 
     def arm_checks(self, estimate: Estimate | None, battery_pct: float) -> Verdict:
         """Pre-arm checks (also what SYS_STATUS reports as PREARM_CHECK); changes nothing."""
-        if self.crashed:
+        if self._crashed:
             return Verdict(False, "PreArm: vehicle crashed")
         if estimate is None or not estimate.converged:
             return Verdict(False, "PreArm: estimator not converged")
@@ -301,36 +325,36 @@ class Commander:
             return Verdict(False, "PreArm: estimator degraded (no GPS fix)")
         if battery_pct <= self.cfg.battery_reserve_pct:
             return Verdict(False, f"PreArm: battery {battery_pct:.0f}% at or below reserve")
-        if self.mode == Mode.AUTO and not self._executor.valid:
+        if self._mode == Mode.AUTO and not self._executor.valid:
             return Verdict(False, "PreArm: AUTO needs a mission")
-        if self.mode not in _ARMABLE_MODES:
-            return Verdict(False, f"PreArm: cannot arm in {self.mode.name}")
+        if self._mode not in _ARMABLE_MODES:
+            return Verdict(False, f"PreArm: cannot arm in {self._mode.name}")
         return Verdict(True)
 
     def _arm_disarm(self, req: ArmRequest) -> Verdict:
         return self._arm(req.estimate, req.battery_pct) if req.arm else self._disarm_request(req.force)
 
     def _arm(self, estimate: Estimate | None, battery_pct: float) -> Verdict:
-        if self.armed:
+        if self._armed:
             return Verdict(True)
         v = self.arm_checks(estimate, battery_pct)
         if not v.ok:
             self._say(mavlink.MAV_SEVERITY_CRITICAL, v.reason)
             return v
-        self.armed = True
-        self.failsafe = None
+        self._armed = True
+        self._failsafe = None
         self._battery_fs_done = False
         self._trail.clear()
         self._task = None
         self._say(mavlink.MAV_SEVERITY_INFO, "Arming motors")
-        if self.mode == Mode.AUTO:
+        if self._mode == Mode.AUTO:
             self._notices += self._executor.start_or_resume()
         return Verdict(True)
 
     def _disarm_request(self, force: bool) -> Verdict:
-        if not self.armed:
+        if not self._armed:
             return Verdict(True)
-        if not self.landed and not force:
+        if not self._landed and not force:
             v = Verdict(False, "Disarm refused: flying (force with 21196)")
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
             return v
@@ -342,11 +366,11 @@ class Commander:
             m = Mode(req.custom_mode)
         except ValueError:
             return Verdict(False, f"Mode {req.custom_mode} not supported")
-        if m == Mode.AUTO and self.armed and not self._executor.valid:
+        if m == Mode.AUTO and self._armed and not self._executor.valid:
             v = Verdict(False, "Mode change to AUTO failed: no mission")
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
             return v
-        self.failsafe = None  # the operator took over
+        self._failsafe = None  # the operator took over
         self._enter(m)
         return Verdict(True)
 
@@ -357,9 +381,9 @@ class Commander:
             return Verdict(False, "Mission start: first/last item not supported")
         if not self._executor.valid:
             return Verdict(False, "Mission start failed: no mission")
-        if self.mode != Mode.AUTO:
+        if self._mode != Mode.AUTO:
             self._enter(Mode.AUTO)
-        if self.armed and self._executor.state != MissionState.ACTIVE:
+        if self._armed and self._executor.state != MissionState.ACTIVE:
             self._notices += self._executor.start_or_resume()
         return Verdict(True)
 
@@ -368,16 +392,16 @@ class Commander:
 
     def _pause(self) -> Verdict:
         """MAV_CMD_DO_PAUSE_CONTINUE 0: stop where we are and stay in the mode (AUTO or GUIDED)."""
-        if not self.armed or self.landed:
+        if not self._armed or self._landed:
             return self._refuse("Failed to pause: not flying")
-        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+        if self._mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
             if self._executor.phase == FlightPhase.LANDING:
                 return self._refuse("Failed to pause: landing")
             self._executor.pause()
-        elif self.mode == Mode.GUIDED and not self._guided_paused:
+        elif self._mode == Mode.GUIDED and not self._guided_paused:
             self._guided_paused = True
         else:
-            return self._refuse(f"Failed to pause in {self.mode.name}")
+            return self._refuse(f"Failed to pause in {self._mode.name}")
         self._task = None  # hold here (the AUTO and GUIDED branches of the step)
         self._say(mavlink.MAV_SEVERITY_INFO, "Paused")
         return Verdict(True)
@@ -387,24 +411,24 @@ class Commander:
 
         Only in the mode that was paused, and only armed (ArduCopter resumes a
         mode; it never switches to one)."""
-        if not self.armed:
+        if not self._armed:
             return self._refuse("Failed to resume: disarmed")
-        if self.mode == Mode.AUTO and self._executor.state == MissionState.PAUSED:
+        if self._mode == Mode.AUTO and self._executor.state == MissionState.PAUSED:
             self._notices += self._executor.resume()
-        elif self.mode == Mode.GUIDED and self._guided_paused:
+        elif self._mode == Mode.GUIDED and self._guided_paused:
             self._guided_paused = False
             self._task = None
             if self._guided_target is not None and self._estimate is not None:
                 self._task = self._guided_task(self._guided_target, self._estimate)
         else:
-            return self._refuse(f"Failed to resume in {self.mode.name}: not paused")
+            return self._refuse(f"Failed to resume in {self._mode.name}: not paused")
         self._say(mavlink.MAV_SEVERITY_INFO, "Resumed")
         return Verdict(True)
 
     @property
     def paused(self) -> bool:
-        return (self.mode == Mode.AUTO and self._executor.state == MissionState.PAUSED) or (
-            self.mode == Mode.GUIDED and self._guided_paused)
+        return (self._mode == Mode.AUTO and self._executor.state == MissionState.PAUSED) or (
+            self._mode == Mode.GUIDED and self._guided_paused)
 
     def _guided(self, req: GuidedRequest) -> Verdict:
         """A GUIDED position and/or velocity target (ArduCopter ``ModeGuided::set_destination``).
@@ -413,9 +437,9 @@ class Commander:
         CHANGE_MODE): then the target is checked first and the mode changes only
         if it is acceptable."""
         target = req.target
-        if self.mode != Mode.GUIDED and not req.switch_mode:
+        if self._mode != Mode.GUIDED and not req.switch_mode:
             return Verdict(False, "Guided target ignored: not in GUIDED")
-        if not self.armed or self.landed or self._estimate is None:
+        if not self._armed or self._landed or self._estimate is None:
             return self._refuse("Guided target refused: take off first")
         if target.position_m is not None:
             p = np.asarray(target.position_m, dtype=float)
@@ -425,8 +449,8 @@ class Commander:
                 return self._refuse("Guided: destination outside fence")
         elif target.velocity_mps is None or not np.all(np.isfinite(target.velocity_mps)):
             return self._refuse("Guided target refused: neither position nor velocity")
-        if self.mode != Mode.GUIDED:
-            self.failsafe = None  # the operator took over
+        if self._mode != Mode.GUIDED:
+            self._failsafe = None  # the operator took over
             self._enter(Mode.GUIDED)
         self._guided_target = target
         self._guided_paused = False
@@ -453,11 +477,11 @@ class Commander:
 
     def _takeoff(self, req: TakeoffRequest) -> Verdict:
         """MAV_CMD_NAV_TAKEOFF outside a mission: GUIDED, armed, on the ground."""
-        if not self.armed:
+        if not self._armed:
             return Verdict(False, "Takeoff refused: disarmed")
-        if self.mode != Mode.GUIDED:
+        if self._mode != Mode.GUIDED:
             return Verdict(False, "Takeoff refused: not in GUIDED")
-        if not self.landed or self._estimate is None:
+        if not self._landed or self._estimate is None:
             return Verdict(False, "Takeoff refused: already flying")
         est = self._estimate
         here = np.array(est.position_m, dtype=float)
@@ -472,7 +496,7 @@ class Commander:
                                    cfg.takeoff_tolerance_m, t0),
             lambda t, e: HoldTask(np.array([here[0], here[1], target]), yaw),
         ])
-        self.landed = False
+        self._landed = False
         return Verdict(True)
 
     # -- status ----------------------------------------------------------------
@@ -480,9 +504,9 @@ class Commander:
     @property
     def phase(self) -> FlightPhase:
         """What the vehicle is doing: on the ground, taking off, cruising, holding or landing."""
-        if self.landed:
+        if self._landed:
             return FlightPhase.ON_GROUND
-        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+        if self._mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
             return self._executor.phase
         return self._task.phase if self._task is not None else FlightPhase.HOLD
 
@@ -494,18 +518,18 @@ class Commander:
     @property
     def system_status(self) -> int:
         """MAV_STATE for HEARTBEAT."""
-        if self.crashed:
+        if self._crashed:
             return mavlink.MAV_STATE_EMERGENCY
-        if self.failsafe is not None:
+        if self._failsafe is not None:
             return mavlink.MAV_STATE_CRITICAL
-        return mavlink.MAV_STATE_ACTIVE if self.armed else mavlink.MAV_STATE_STANDBY
+        return mavlink.MAV_STATE_ACTIVE if self._armed else mavlink.MAV_STATE_STANDBY
 
     # -- the step -------------------------------------------------------------
 
     def update(self, t_s: float, wall_s: float, estimate: Estimate, battery_pct: float,
                crashed: bool = False, crash_reason: str = "") -> CommanderOutput:
         self._battery_pct = battery_pct
-        if self.landed or not self.armed:
+        if self._landed or not self._armed:
             self._drain_from = None
         elif self._drain_from is None:
             self._drain_from = (t_s, battery_pct)
@@ -540,31 +564,31 @@ class Commander:
     def _update(self, t_s: float, wall_s: float, estimate: Estimate, battery_pct: float,
                 crashed: bool, crash_reason: str) -> CommanderOutput:
         self._estimate = estimate
-        if crashed and not self.crashed:
-            self.crashed = True
+        if crashed and not self._crashed:
+            self._crashed = True
             self._say(mavlink.MAV_SEVERITY_EMERGENCY, f"CRASH: {crash_reason or 'collision'}; motors off")
-            if self.armed:
+            if self._armed:
                 self._disarm("Disarmed: crash")
             self._executor.pause()
-        if not self.armed or self.crashed:
+        if not self._armed or self._crashed:
             return self._out(None, Motors.OFF)
 
-        if not self.landed and not self._returning():
+        if not self._landed and not self._returning():
             self._trail.record(estimate.position_m)
         self._failsafes(t_s, wall_s, estimate, battery_pct)
 
-        if self.mode == Mode.AUTO:
+        if self._mode == Mode.AUTO:
             if self._executor.state == MissionState.ACTIVE:
-                self.landed = False
+                self._landed = False
                 sp, notices = self._executor.update(t_s, estimate)
                 self._notices += notices
                 if any(isinstance(n, LandedAndDisarm) for n in notices):
-                    self.landed = True
+                    self._landed = True
                     self._disarm("Landed: disarming")
-                if not self.armed:
+                if not self._armed:
                     return self._out(None, Motors.OFF)
                 return self._out(sp, Motors.FLY)
-            if self.landed:
+            if self._landed:
                 return self._out(None, Motors.IDLE)
             if self._task is None:
                 self._task = HoldTask(np.array(estimate.position_m, dtype=float),
@@ -572,10 +596,10 @@ class Commander:
         elif self._task is None:
             self._task = self._mode_task(t_s, estimate)
             if self._task is None:
-                return self._out(None, Motors.IDLE if self.armed else Motors.OFF)
+                return self._out(None, Motors.IDLE if self._armed else Motors.OFF)
         sp, done = self._task.update(t_s, estimate)
-        if done and self.mode in (Mode.RTL, Mode.LAND):
-            self.landed = True
+        if done and self._mode in (Mode.RTL, Mode.LAND):
+            self._landed = True
             self._task = None
             self._disarm("Landed: disarming")
             return self._out(None, Motors.OFF)
@@ -584,50 +608,50 @@ class Commander:
     # -- internals ---------------------------------------------------------------
 
     def _returning(self) -> bool:
-        if self.mode in (Mode.RTL, Mode.LAND):
+        if self._mode in (Mode.RTL, Mode.LAND):
             return True
-        if self.mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
+        if self._mode == Mode.AUTO and self._executor.state == MissionState.ACTIVE:
             it = self._executor.items[self._executor.seq]
             return it.command in (mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH, mavlink.MAV_CMD_NAV_LAND)
         return False
 
     def _mode_task(self, t_s: float, est: Estimate):
-        if self.landed:
-            if self.mode in (Mode.RTL, Mode.LAND):
+        if self._landed:
+            if self._mode in (Mode.RTL, Mode.LAND):
                 self._disarm("Landed: disarming")
             return None
         here = np.array(est.position_m, dtype=float)
         yaw = yaw_from_quaternion(est.quaternion)
-        if self.mode in _HOLD_MODES:
+        if self._mode in _HOLD_MODES:
             return HoldTask(here, yaw)
-        if self.mode == Mode.RTL:
+        if self._mode == Mode.RTL:
             return self._executor.rtl_task(t_s, est)
-        if self.mode == Mode.LAND:
+        if self._mode == Mode.LAND:
             return self._executor.land_task(here, None, yaw)
         return HoldTask(here, yaw)
 
     def _enter(self, m: Mode) -> None:
-        if m == self.mode and not (m == Mode.AUTO and self._executor.state != MissionState.ACTIVE):
+        if m == self._mode and not (m == Mode.AUTO and self._executor.state != MissionState.ACTIVE):
             return
-        if self.mode == Mode.AUTO and m != Mode.AUTO:
+        if self._mode == Mode.AUTO and m != Mode.AUTO:
             self._executor.pause()
-        self.mode = m
+        self._mode = m
         self._task = None
         self._guided_target = None
         self._guided_paused = False
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
-        if m == Mode.AUTO and self.armed:
+        if m == Mode.AUTO and self._armed:
             self._notices += self._executor.resume()
 
     def _failsafes(self, t_s: float, wall_s: float, est: Estimate, battery_pct: float) -> None:
-        if self.landed:
+        if self._landed:
             return
         cfg = self.cfg
-        settled = self.mode in (Mode.RTL, Mode.LAND)
+        settled = self._mode in (Mode.RTL, Mode.LAND)
         # Battery: return while there is energy to do it.
         if battery_pct < cfg.battery_reserve_pct and not self._battery_fs_done:
             self._battery_fs_done = True
-            self.failsafe = "battery"
+            self._failsafe = "battery"
             self._say(mavlink.MAV_SEVERITY_CRITICAL,
                       f"Battery failsafe: {battery_pct:.1f}% < {cfg.battery_reserve_pct:.1f}%: RTL")
             if not settled:
@@ -638,7 +662,7 @@ class Commander:
             if not self._gcs_lost and wall_s - self._gcs_last_wall > cfg.gcs_timeout_s:
                 self._gcs_lost = True
                 if not settled:
-                    self.failsafe = "gcs"
+                    self._failsafe = "gcs"
                     self._say(mavlink.MAV_SEVERITY_CRITICAL, "GCS failsafe: link lost, holding")
                     self._enter(Mode.BRAKE)
                     self._fs_rtl_at_wall = wall_s + cfg.gcs_hold_s
@@ -646,12 +670,12 @@ class Commander:
             self._fs_rtl_at_wall = None
             self._say(mavlink.MAV_SEVERITY_CRITICAL, "GCS failsafe: returning to the truck")
             self._enter(Mode.RTL)
-            self.failsafe = "gcs"
+            self._failsafe = "gcs"
             return
         # Geofence, on the estimate.
-        if cfg.fence_enabled and not settled and self.failsafe != "fence":
+        if cfg.fence_enabled and not settled and self._failsafe != "fence":
             if not self.bounds.contains(est.position_m):
-                self.failsafe = "fence"
+                self._failsafe = "fence"
                 p = est.position_m
                 self._say(mavlink.MAV_SEVERITY_CRITICAL,
                           f"Fence breach at ({p[0]:.0f}, {p[1]:.0f}, {p[2]:.0f}) m: holding")
@@ -661,12 +685,12 @@ class Commander:
             self._fs_rtl_at_t = None
             self._say(mavlink.MAV_SEVERITY_CRITICAL, "Fence failsafe: returning to the truck")
             self._enter(Mode.RTL)
-            self.failsafe = "fence"
+            self._failsafe = "fence"
 
     def _disarm(self, text: str) -> None:
-        self.armed = False
+        self._armed = False
         self._task = None
-        self.failsafe = None  # handled: it ended on the ground
+        self._failsafe = None  # handled: it ended on the ground
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
         self._say(mavlink.MAV_SEVERITY_INFO, text)
 

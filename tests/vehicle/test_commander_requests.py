@@ -74,6 +74,10 @@ def test_the_status_is_a_frozen_snapshot_of_what_the_ground_station_is_told():
         st.armed = True  # frozen: the node cannot write the commander's state through it
     assert _arm(f).ok
     assert not st.armed and f.c.status.armed  # a snapshot, not a live view
+    for name, value in (("armed", False), ("mode", Mode.AUTO), ("landed", False), ("failsafe", "gcs")):
+        with pytest.raises(AttributeError):
+            setattr(f.c, name, value)  # only requests change the commander's state
+    assert f.c.status.armed and f.c.status.mode == Mode.LOITER
 
 
 def test_arm_request_runs_the_pre_arm_checks_on_the_given_estimate_and_battery():
