@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import ast
+import inspect
 from dataclasses import replace
 
 import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+import autopilot.node
 from autopilot.messages import GuidedTarget
 from autopilot.mission import MissionState
 from autopilot.requests import (
@@ -277,3 +280,31 @@ def test_anything_else_is_a_clear_error():
     with pytest.raises(TypeError, match="str is not a commander request"):
         f.c.request("ARM")
     assert not f.c.status.armed
+
+
+NODE_MAY_USE = {"request", "status", "take_notices", "arm_checks"}
+"""The commander's surface for the node: requests in, the status snapshot, notices and the pre-arm query."""
+
+
+def _commander_uses(source: str) -> set[str]:
+    """Every attribute a module's code reads or calls on ``self.commander`` (or a local bound to it)."""
+
+    def is_commander(v) -> bool:
+        return (isinstance(v, ast.Attribute) and v.attr == "commander"
+                and isinstance(v.value, ast.Name) and v.value.id == "self")
+
+    used: set[str] = set()
+    for fn in ast.walk(ast.parse(source)):
+        if not isinstance(fn, ast.FunctionDef):
+            continue
+        aliases = {t.id for n in ast.walk(fn) if isinstance(n, ast.Assign) and is_commander(n.value)
+                   for t in n.targets if isinstance(t, ast.Name)}
+        used |= {n.attr for n in ast.walk(fn) if isinstance(n, ast.Attribute)
+                 and (is_commander(n.value) or (isinstance(n.value, ast.Name) and n.value.id in aliases))}
+    return used
+
+
+def test_the_node_uses_only_the_commanders_request_surface():
+    assert _commander_uses(inspect.getsource(autopilot.node)) <= NODE_MAY_USE
+    planted = "def f(self):\n    c = self.commander\n    c.set_mode(3)\n    return self.commander.mode\n"
+    assert _commander_uses(planted) == {"set_mode", "mode"}
