@@ -37,7 +37,14 @@ from numba import njit
 from numba.core import caching
 
 from autopilot.messages import ImuSample
-from autopilot.vehicle import EST_POS, InnerLoopArrays, accumulate_baro, accumulate_mag, motor_command, propagate_imu
+from autopilot.vehicle import (
+    EST_POS,
+    InnerLoopArrays,
+    accumulate_baro,
+    accumulate_mag,
+    motor_command,
+    propagate_imu,
+)
 from sitl.dynamics import IX_POS, IX_QUAT, IX_RATE, P_MASS, P_WIND
 from sitl.sensors import IMU_ACCEL, IMU_GYRO, SensorSuite, sample_baro, sample_imu, sample_mag
 from sitl.simulation import EV_NONE, Simulation, physics_step
