@@ -333,7 +333,9 @@ class Autopilot:
         if self._motors == Motors.FLY and not cm.landed:
             est = self._inner.estimate
             self.wind_estimator.update(self._nav_every * self._dt_s, est.velocity_mps, est.quaternion,
-                                       float(self._controller.info[I_THRUST_N]))
+                                       float(self._controller.info[I_THRUST_N]), self._controller.mass_kg)
+        else:
+            self.wind_estimator.landed()
         if out.motors == Motors.FLY and self._motors != Motors.FLY:
             self._controller.reset()
             self._guidance.reset()
