@@ -37,6 +37,10 @@ turbulence      gusts of 0.5-1.5 m/s (1 sigma per axis) on top of the cell's win
                 (``sitl --turbulence``, seeded by the flight's seed): deliver
 ==============  ==========================================================================
 
+A cell's steady wind is the operator's forecast too: ``gcs fly`` plans the
+sorties and predicts their energy for it (as a delivery is planned against
+the day's forecast), and the sitl flies in it; turbulence is never forecast.
+
 The link faults need the lossy relay (``protocol.relay``), wind and turbulence
 the sitl's wind model; :func:`unavailable_faults` says what this installation
 lacks so a campaign asks for it before it starts.

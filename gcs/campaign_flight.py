@@ -89,6 +89,8 @@ def gcs_fly_command(spec: FlightSpec, port: int, out: Path) -> list[str]:
            "--timeout", "60", "--flight-timeout", f"{spec.flight_timeout_s:g}"]
     if spec.targets is not None:
         cmd += ["--targets", str(spec.targets)]
+    if spec.wind_mps is not None:  # the forecast the sorties are planned for (module gcs.campaign)
+        cmd += ["--wind-speed", f"{spec.wind_mps:g}", "--wind-from", f"{spec.wind_from_deg:g}"]
     return cmd
 
 
