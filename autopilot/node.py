@@ -217,6 +217,8 @@ class VehicleNode:
         self.intervals_s: dict[int, float] = {
             k: math.inf if ap else 1.0 / v for k, v in DEFAULT_RATES_HZ.items()}
         self._last_sent: dict[int, tuple[float, float]] = {}
+        self._wall_gate = -math.inf
+        """No stream is due before this wall time (all wall-capped); -inf: look at every tick."""
         self._snap: Snapshot | None = None
         self._boot_t_s: float | None = None
         self._last_mission_key: tuple[int, int, int] | None = None
@@ -285,8 +287,10 @@ class VehicleNode:
             for i in ids:
                 if msg.start_stop == 0 or msg.req_message_rate <= 0:
                     self.intervals_s[i] = math.inf
+                    self._wall_gate = -math.inf
                 else:
                     self.intervals_s[i] = 1.0 / msg.req_message_rate
+                    self._wall_gate = -math.inf
             return []
         if t in ("MISSION_ITEM", "MISSION_ITEM_INT") and msg.current == 2:
             return self._guided_item(msg) if self._for_us(msg) else []
@@ -546,11 +550,14 @@ class VehicleNode:
                 return failed, []
             if us < 0:
                 self.intervals_s[mid] = math.inf
+                self._wall_gate = -math.inf
             elif us == 0:  # the default rate (ArduCopter's is 0: off)
                 default_hz = 0.0 if self.cfg.ardupilot_fidelity else DEFAULT_RATES_HZ[mid]
                 self.intervals_s[mid] = 1.0 / default_hz if default_hz else math.inf
+                self._wall_gate = -math.inf
             else:
                 self.intervals_s[mid] = us * 1e-6
+                self._wall_gate = -math.inf
             return accepted, []
         if cmd == M.MAV_CMD_GET_MESSAGE_INTERVAL:
             mid = int(p[0])
@@ -657,7 +664,12 @@ class VehicleNode:
             out.append(self.mission_current())
             self._last_sent[M.MAVLINK_MSG_ID_MISSION_CURRENT] = (snap.t_s, wall_s)
         min_wall = 1.0 / self.cfg.telemetry_wall_cap_hz
-        self._position_known = self._position_known or snap.estimate.converged
+        if not self._position_known and snap.estimate.converged:
+            self._position_known = True
+            self._wall_gate = -math.inf
+        if wall_s < self._wall_gate:
+            return out  # every stream waits for its wall cap (a fast lockstep run ticks thousands a second)
+        gate = math.inf
         for mid, iv in self.intervals_s.items():
             if math.isinf(iv):
                 continue
@@ -665,9 +677,12 @@ class VehicleNode:
                 continue
             last = self._last_sent.get(mid)
             if last is not None and (snap.t_s - last[0] < iv - 1e-9 or wall_s - last[1] < min_wall):
+                gate = min(gate, last[1] + min_wall)
                 continue
             self._last_sent[mid] = (snap.t_s, wall_s)
+            gate = min(gate, wall_s + min_wall)
             out += self._one_message(mid)
+        self._wall_gate = gate
         return out
 
     def _time_boot_ms(self) -> int:

@@ -143,12 +143,22 @@ class InnerLoop:
                  estimator: Estimator | None = None):
         self.estimator = estimator or Estimator(origin=origin)
         self.controller = controller or Controller()
-        self.estimate: Estimate = self.estimator.estimate()
         self.last_gps: GpsSample | None = None
         self.other: list = []
         """Samples that are not the estimator's, in arrival order (the caller empties it)."""
 
+    @property
+    def estimate(self) -> Estimate:
+        """The estimator's belief now (built when asked: the compiled loop moves it between calls)."""
+        return self.estimator.estimate()
+
     def sense(self, samples: Sequence[object]) -> Estimate:
+        """:meth:`feed`, then the estimate."""
+        self.feed(samples)
+        return self.estimator.estimate()
+
+    def feed(self, samples: Sequence[object]) -> None:
+        """Each sample to the estimator; the others to :attr:`other`."""
         est = self.estimator
         for s in samples:
             t = type(s)
@@ -163,8 +173,6 @@ class InnerLoop:
                 est.update_mag(s)
             else:
                 self.other.append(s)
-        self.estimate = e = est.estimate()
-        return e
 
     def control(self, setpoint: Setpoint, dt_s: float, out_rpm: np.ndarray,
                 setpoint_age_s: float) -> np.ndarray:
@@ -288,7 +296,7 @@ class Autopilot:
     def sense(self, samples: Sequence[object]) -> None:
         """Hand each sample to its consumer (estimator, battery monitor, crash detector)."""
         inner = self._inner
-        inner.sense(samples)
+        inner.feed(samples)
         if inner.other:
             for s in inner.other:
                 if type(s) is BatterySample:

@@ -291,7 +291,8 @@ class Subscription:
         """The next message, or None after ``timeout_s`` wall seconds (None blocks)."""
         try:
             if timeout_s is not None and timeout_s <= 0:
-                return self._queue.get_nowait()
+                # a loop polls this thousands of times a second: no exception when empty
+                return self._queue.get_nowait() if self._queue.qsize() else None
             return self._queue.get(timeout=timeout_s)
         except queue.Empty:
             return None

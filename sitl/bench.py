@@ -77,6 +77,8 @@ REFERENCE_ROUTE = MISSIONS_DIR / "manhattan_route.waypoints"
 """The reference delivery mission (``gcs plan missions/manhattan.toml``)."""
 CRUISE_Z_M = 150.0
 HOLD_S = 10.0
+SAMPLE_EVERY_S = 0.1
+"""The flight figures sample truth and estimate at 10 Hz (errors change over seconds)."""
 MAX_FLIGHT_S = 4000.0
 """A run still flying after this much simulated time is stopped (and invalid)."""
 _LOCATED_NAV = (M.MAV_CMD_NAV_WAYPOINT, M.MAV_CMD_NAV_TAKEOFF, M.MAV_CMD_NAV_LAND)
@@ -141,7 +143,7 @@ def mission(scenario: Scenario) -> list[MissionItem]:
 # -- the mission's geometry (pure) ---------------------------------------------
 
 def _dist_to_segment(p, a, b) -> float:
-    # Plain floats: the bench measures at 50 Hz inside the loop whose speed it reports.
+    # Plain floats: called for every cruise sample of a flight (tens of thousands).
     px, py, pz = float(p[0]), float(p[1]), float(p[2])
     ax, ay, az = float(a[0]), float(a[1]), float(a[2])
     abx, aby, abz = float(b[0]) - ax, float(b[1]) - ay, float(b[2]) - az
@@ -318,9 +320,10 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int,
     ap = vehicle.autopilot
 
     samples: list[tuple] = []
-    """Per navigation step while armed: truth, estimate, AUTO's item and phase (judged after the
-    flight, so the loop whose speed the bench reports does only the copying)."""
+    """At 10 Hz while armed: truth, estimate, AUTO's item and phase (judged after the flight, so
+    the loop whose speed the bench reports does only the copying)."""
     auto = Mode.AUTO
+    every = round(SAMPLE_EVERY_S / vehicle.sim.dt_s)
 
     def on_step(v) -> None:
         if not ap.armed:
@@ -328,6 +331,8 @@ def run_once(scenario: Scenario, items: list[MissionItem], seed: int,
         if rec["armed_at"] is None:
             rec["armed_at"], rec["wall0"], rec["t0"] = v.k, time.perf_counter(), v.sim.t_s
             rec["cpu0"] = time.process_time()
+        if v.k % every:
+            return
         x = v.sim.x
         e = ap.estimate.position_m
         seq = ap.mission.seq if ap.mode == auto else -1
