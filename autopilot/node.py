@@ -63,6 +63,9 @@ from protocol.statustext import StatusTextSender
 
 M = mavlink
 
+HEARTBEAT_INTERVAL_S = 1.0
+"""The vehicle's HEARTBEAT period, in its own (simulated) time."""
+
 # Streams sent unasked (MAVSDK never asks), in Hz of simulated time.
 DEFAULT_RATES_HZ: dict[int, float] = {
     M.MAVLINK_MSG_ID_SYS_STATUS: 1.0,
@@ -219,6 +222,8 @@ class VehicleNode:
         self._last_sent: dict[int, tuple[float, float]] = {}
         self._wall_gate = -math.inf
         """No stream is due before this wall time (all wall-capped); -inf: look at every tick."""
+        self._heartbeat_at: tuple[float, float] = (-math.inf, -math.inf)
+        """(simulated, wall) time of the last HEARTBEAT from :meth:`tick`."""
         self._snap: Snapshot | None = None
         self._boot_t_s: float | None = None
         self._last_mission_key: tuple[int, int, int] | None = None
@@ -664,6 +669,12 @@ class VehicleNode:
             out.append(self.mission_current())
             self._last_sent[M.MAVLINK_MSG_ID_MISSION_CURRENT] = (snap.t_s, wall_s)
         min_wall = 1.0 / self.cfg.telemetry_wall_cap_hz
+        # HEARTBEAT at 1 Hz of the vehicle's own clock, as ArduPilot's SITL sends it (faster in
+        # wall time when the simulation runs faster; wall-capped like the streams)
+        if (snap.t_s - self._heartbeat_at[0] >= HEARTBEAT_INTERVAL_S - 1e-9
+                and wall_s - self._heartbeat_at[1] >= min_wall):
+            self._heartbeat_at = (snap.t_s, wall_s)
+            out.append(self.heartbeat().to_msg())
         if not self._position_known and snap.estimate.converged:
             self._position_known = True
             self._wall_gate = -math.inf

@@ -11,6 +11,7 @@ wrong and a non-zero exit code, never a traceback. Exit codes: 0 success,
 from __future__ import annotations
 
 import argparse
+import concurrent.futures
 import dataclasses
 import json
 import math
@@ -708,22 +709,29 @@ def _fly(args, scenario, sorties, scenario_path: str, connect: str, out: Path, t
     ``map.png``; several write them per sortie (``sortieN_*``) plus a summary
     ``report.json`` / ``report.txt`` with a row per sortie.
     """
-    from gcs.fly import (
-        GroundStation,
-        LinkConfig,
-        StatusPrinter,
-        VehicleError,
-        fly_mission,
-        write_flight_outputs,
-    )
-    from gcs.report import FlightRecorder, build_report, format_report, format_sorties, sorties_summary
-    from protocol.flight_model import FlightModel
-    from protocol.obstacles import ObstacleSet
+    from gcs.fly import LinkConfig
 
     t0 = time.monotonic()
     deadline = time.monotonic() + timeout_s
     make_out_dir(out)
     config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
+    with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="map") as maps:
+        # a sortie's map is drawn while the next one flies (the vehicle flies on regardless)
+        jobs: list[concurrent.futures.Future] = []
+        code = _fly_sorties(args, scenario, sorties, scenario_path, config, out, deadline, t0,
+                            lambda job: jobs.append(maps.submit(job)))
+        for job in jobs:
+            job.result()  # a failed map is an error here, not a silent gap
+    return code
+
+
+def _fly_sorties(args, scenario, sorties, scenario_path: str, config, out: Path, deadline: float,
+                 t0: float, defer_map) -> int:
+    from gcs.fly import GroundStation, StatusPrinter, VehicleError, fly_mission, write_flight_outputs
+    from gcs.report import FlightRecorder, build_report, format_report, format_sorties, sorties_summary
+    from protocol.flight_model import FlightModel
+    from protocol.obstacles import ObstacleSet
+
     many = len(sorties) > 1
     energy = FlightModel.for_scenario(scenario)
     obstacles = ObstacleSet(scenario.obstacles)
@@ -738,7 +746,7 @@ def _fly(args, scenario, sorties, scenario_path: str, connect: str, out: Path, t
         with GroundStation(config, tlog) as gs:
             v = gs.wait_vehicle()
             if s.index == 1:
-                _vehicle_line(args, v, connect)
+                _vehicle_line(args, v, config.connect)
             gs.announce_scenario(_scenario_ref(scenario_path))
             try:
                 if s.index > 1:
@@ -761,7 +769,8 @@ def _fly(args, scenario, sorties, scenario_path: str, connect: str, out: Path, t
         report = build_report(rec, s.mission, obstacles, scenario.limits, energy=energy,
                               scenario=scenario.name, log=str(tlog), sortie=s.index if many else None,
                               wind_forecast=scenario.wind.describe())
-        paths = write_flight_outputs(out, report, s.mission, scenario, rec, prefix=prefix)
+        paths = write_flight_outputs(out, report, s.mission, scenario, rec, prefix=prefix,
+                                     defer_map=defer_map)
         paths["tlog"] = tlog
         reports.append(report)
         all_paths.append(paths)

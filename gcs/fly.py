@@ -16,6 +16,7 @@ retried once only and the error says what to fix (``--signing-key``).
 from __future__ import annotations
 
 import contextlib
+import functools
 import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
@@ -497,10 +498,9 @@ def arm_from_any_mode(gs: GroundStation, mode: int | None, log: Callable[[str], 
 
 
 def _settle(gs: GroundStation, rec: FlightRecorder, wait_s: float = 0.3) -> None:
-    """Take in the telemetry that queued during the upload."""
-    end = time.monotonic() + wait_s
-    while time.monotonic() < end:
-        gs.pump(rec, 0.05)
+    """Take in the telemetry that queued during the upload: what is waiting, or (none yet) the
+    first message within ``wait_s``. No fixed wait: a fast simulation flies on meanwhile."""
+    gs.pump(rec, wait_s)
 
 
 def _wait_armable(gs: GroundStation, rec: FlightRecorder, timeout_s: float, log) -> None:
@@ -554,8 +554,12 @@ def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, d
 
 
 def write_flight_outputs(out_dir: Path, report, mission: Mission, scenario, rec: FlightRecorder,
-                         prefix: str = "") -> dict[str, Path]:
-    """report.json, report.txt and map.png in ``out_dir``; returns their paths."""
+                         prefix: str = "", defer_map: Callable[[Callable[[], object]], None] | None = None
+                         ) -> dict[str, Path]:
+    """report.json, report.txt and map.png in ``out_dir``; returns their paths.
+
+    ``defer_map`` takes the job that draws the map instead of drawing it now (a caller with
+    another sortie to fly draws it meanwhile, and waits for it before it is done)."""
     from gcs.mapplot import plot_map
     from gcs.report import format_report
 
@@ -566,9 +570,14 @@ def write_flight_outputs(out_dir: Path, report, mission: Mission, scenario, rec:
     paths["report_txt"].write_text(format_report(report) + "\n", encoding="utf-8")
     flown = np.array([s.position_m for s in rec.track]) if rec.track else None
     targets = [(leg.name.split("->")[-1], leg.target_m) for leg in mission.delivery_legs]
-    plot_map(paths["map"], scenario.obstacles if scenario is not None else (),
-             truck_m=mission.truck_m, targets=targets, planned_m=mission.polyline_m, flown_m=flown,
-             title=f"{report.scenario or ''}: {report.parcels_delivered}/{report.parcels_planned} "
-                   f"parcels, {report.collisions} collisions",
-             bounds=scenario.bounds if scenario is not None else None)
+    draw = functools.partial(
+        plot_map, paths["map"], scenario.obstacles if scenario is not None else (),
+        truck_m=mission.truck_m, targets=targets, planned_m=mission.polyline_m, flown_m=flown,
+        title=f"{report.scenario or ''}: {report.parcels_delivered}/{report.parcels_planned} "
+              f"parcels, {report.collisions} collisions",
+        bounds=scenario.bounds if scenario is not None else None)
+    if defer_map is None:
+        draw()
+    else:
+        defer_map(draw)
     return paths

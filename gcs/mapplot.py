@@ -10,16 +10,13 @@ from __future__ import annotations
 from collections.abc import Sequence
 from pathlib import Path
 
-import matplotlib
+import numpy as np
+from matplotlib.collections import PolyCollection
+from matplotlib.figure import Figure
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
-from matplotlib.patches import Polygon, Rectangle  # noqa: E402
-
-from protocol.geometry import rpy_deg_to_matrix  # noqa: E402
-from protocol.obstacles import load_mesh_triangles  # noqa: E402
-from protocol.scenario import Box, MeshObstacle, Obstacle, OrientedBox  # noqa: E402
+from protocol.geometry import rpy_deg_to_matrix
+from protocol.obstacles import load_mesh_triangles
+from protocol.scenario import Box, MeshObstacle, Obstacle, OrientedBox
 
 
 def _corners(o: Obstacle) -> np.ndarray:
@@ -59,18 +56,26 @@ def _hull_2d(pts: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _draw_obstacle(ax_top, ax_side, o: Obstacle) -> None:
-    style = dict(facecolor="0.82", edgecolor="0.45", linewidth=0.5, zorder=1)
+def _outlines(o: Obstacle) -> tuple[np.ndarray, np.ndarray] | None:
+    """The obstacle's top-view footprint and side-view (east-up) outline, as polygons."""
     if isinstance(o, Box):
-        ax_top.add_patch(Rectangle(o.min_m[:2], o.size_m[0], o.size_m[1], **style))
-        ax_side.add_patch(Rectangle((o.min_m[0], o.min_m[2]), o.size_m[0], o.size_m[2],
-                                    alpha=0.5, **style))
-        return
+        (x0, y0, z0), (x1, y1, z1) = o.min_m, o.max_m
+        return (np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)]),
+                np.array([(x0, z0), (x1, z0), (x1, z1), (x0, z1)]))
     c = _corners(o)
     if len(c) < 3:
+        return None
+    return _hull_2d(c[:, :2]), _hull_2d(c[:, [0, 2]])
+
+
+def _draw_obstacles(ax_top, ax_side, obstacles: Sequence[Obstacle]) -> None:
+    # One collection per view: a patch per building makes a city of hundreds render for seconds.
+    outlines = [ol for ol in map(_outlines, obstacles) if ol is not None]
+    if not outlines:
         return
-    ax_top.add_patch(Polygon(_hull_2d(c[:, :2]), closed=True, **style))
-    ax_side.add_patch(Polygon(_hull_2d(c[:, [0, 2]]), closed=True, alpha=0.5, **style))
+    style = dict(facecolors="0.82", edgecolors="0.45", linewidths=0.5, zorder=1)
+    ax_top.add_collection(PolyCollection([t for t, _ in outlines], **style))
+    ax_side.add_collection(PolyCollection([s for _, s in outlines], alpha=0.5, **style))
 
 
 def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, targets=(),
@@ -79,10 +84,10 @@ def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, t
     """Write the two-view PNG; ``targets`` is a sequence of (name, position_m)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig, (ax_top, ax_side) = plt.subplots(1, 2, figsize=(15, 7.5),
-                                          gridspec_kw={"width_ratios": [1, 1.15]})
-    for o in obstacles:
-        _draw_obstacle(ax_top, ax_side, o)
+    # A bare Figure (no pyplot): no global state, so a map can be drawn on a worker thread.
+    fig = Figure(figsize=(15, 7.5))
+    ax_top, ax_side = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.15]})
+    _draw_obstacles(ax_top, ax_side, obstacles)
     if planned_m is not None and len(planned_m):
         p = np.asarray(planned_m)
         for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
@@ -125,5 +130,4 @@ def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, t
         fig.suptitle(title)
     fig.tight_layout()
     fig.savefig(path, dpi=110)
-    plt.close(fig)
     return path

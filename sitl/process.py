@@ -230,9 +230,9 @@ class SitlProcess:
         self.cfg = cfg
         self.clock = PacedClock(cfg.speedup)
         self.stop_event = threading.Event()
+        # No link heartbeat thread: HEARTBEAT is one of the node's streams, at 1 Hz of simulated time.
         self.link = MavLink.listen(cfg.host, cfg.port, source_system=vehicle.cfg.system_id,
-                                   source_component=1, heartbeat=vehicle.autopilot.heartbeat,
-                                   signing=cfg.signing)
+                                   source_component=1, signing=cfg.signing)
         vehicle.autopilot.on_setup_signing(self._setup_signing)
         self._logged = 0
         self._crash_logged = False
