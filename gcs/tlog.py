@@ -7,8 +7,9 @@ every packet sent and received. pymavlink's ``mavutil.mavlink_connection``,
 
 Reading uses pymavlink's tlog reader (``mavutil.mavlogfile``). A log cut off
 mid-record, or with a damaged record (bad CRC, garbage where a packet should
-start, a timestamp that jumps by days), is read up to the damage; :class:`TlogReadResult` says at which byte
-offset and after how many messages it stopped.
+start, a message id the dialect does not have, a timestamp that jumps by days), is
+read up to the damage; :class:`TlogReadResult` says at which byte offset and after
+how many messages it stopped.
 """
 
 from __future__ import annotations
@@ -125,6 +126,11 @@ def read_tlog(path: str | Path) -> TlogReadResult:
             if m.get_type() == "BAD_DATA":
                 reason = getattr(m, "reason", "bad data")
                 damage = f"damaged record ({reason})"
+                break
+            if m.get_type().startswith("UNKNOWN_"):
+                # No message of the dialect: pymavlink cannot check its CRC (no CRC extra), so
+                # these are bytes that happen to frame, e.g. a cut packet's header and what follows.
+                damage = f"damaged record (message id {m.get_msgId()} is not in the MAVLink dialect)"
                 break
             t = getattr(m, "_timestamp", None)
             if prev_t is not None and t is not None and abs(t - prev_t) > 3 * 24 * 3600:

@@ -10,6 +10,7 @@ import json
 import os
 import re
 import signal
+import struct
 import subprocess
 import sys
 import time
@@ -210,3 +211,21 @@ def test_replay_of_a_cut_log_reports_where_it_stopped(demo, tmp_path):
     assert "log damaged" in rep["log"] and "stopped at byte" in rep["log"]
     assert "stopped at byte" in r.stderr
     assert not rep["landed"] and rep["track_samples"] > 10
+
+
+@pytest.mark.timeout(60)
+def test_a_cut_packet_header_followed_by_garbage_is_damage_not_a_message(demo, tmp_path):
+    """A record cut after a short packet's first header bytes, then garbage: the bytes frame a
+    MAVLink 2 packet of an id the dialect lacks (pymavlink cannot check its CRC); the reader
+    calls it damage instead of a message."""
+    from gcs.tlog import read_tlog, tlog_records
+
+    out, _, _ = demo
+    records = tlog_records(out / "flight.tlog")[:3]
+    good = b"".join(struct.pack(">Q", int(t * 1e6)) + pkt for t, pkt in records)
+    stamp = struct.pack(">Q", int(records[-1][0] * 1e6))
+    cut = tmp_path / "cut.tlog"
+    cut.write_bytes(good + stamp + bytes([0xFD, 0x01, 0x00, 0x00, 0x2F]) + b"\x07garbage")
+    res = read_tlog(cut)
+    assert res.count == 3 and res.stopped_at_byte == len(good)
+    assert "not in the MAVLink dialect" in res.damage
