@@ -51,9 +51,11 @@ from autopilot.notices import CurrentChanged, ItemReached, LandedAndDisarm, Noti
 from autopilot.site import Site
 from autopilot.smart_rtl import ReturnPlan, plan_return
 from autopilot.tasks import (
+    BalconyTask,
     ClimbTask,
     FlightPhase,
     FlightTask,
+    HoldTask,
     LandTask,
     PathFollower,
     PathTask,
@@ -457,6 +459,8 @@ class MissionExecutor:
             path = PathTask([start, goal], self.follower, self.cruise_speed_mps, radius, radius, speed,
                             next_after_m=nxt, yaw_rad=yaw)
             hold_s = it.param1
+            if delivery:
+                return self._balcony_task(path, start, goal, nxt, radius, speed, hold_s, yaw)
             if hold_s <= 0:
                 return path
             return SequenceTask([
@@ -482,6 +486,29 @@ class MissionExecutor:
             self.change_speed(it.param2, int(it.param1))
             return None
         return None  # validated at upload; unreachable
+
+    def _balcony_task(self, path: PathTask, start: np.ndarray, goal: np.ndarray, nxt, radius: float,
+                      speed: float, hold_s: float, yaw: float) -> BalconyTask:
+        """A delivery waypoint: the approach and hold, backed off from while the fix is lost."""
+        def again(here_m):
+            return PathTask([here_m, goal], self.follower, self.cruise_speed_mps, radius, radius, speed,
+                            next_after_m=nxt, yaw_rad=yaw)
+
+        def back_off(here_m, start_m):
+            return SequenceTask([
+                lambda t, e: PathTask([here_m, start_m], self.follower, self.cruise_speed_mps, 0.5, 0.5, 0.5,
+                                      yaw_rad=yaw),
+                lambda t, e: HoldTask(start_m, yaw)])
+
+        hold = None
+        if hold_s > 0:
+            def hold(t):
+                return TimedHoldTask(goal, yaw_towards(start, goal, yaw), t + hold_s)
+
+        def say(text):
+            self._notices.append(StatusText(mavlink.MAV_SEVERITY_WARNING, text))
+
+        return BalconyTask(path, again, hold, start, back_off, say)
 
     def land_task(self, here: np.ndarray, goal_m: np.ndarray | None, yaw: float):
         """Level to above ``goal_m`` (None: here), vertical descent, touchdown (also LAND mode)."""

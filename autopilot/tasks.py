@@ -291,5 +291,59 @@ class SequenceTask:
             self.task = None
 
 
-__all__ = ["ClimbTask", "FlightPhase", "FlightTask", "HoldTask", "LandTask", "LandingLimits", "PathFollower",
-           "PathTask", "SequenceTask", "TimedHoldTask", "VelocityTask", "takeoff_target_z", "yaw_towards"]
+class BalconyTask:
+    """Fly the final approach to a balcony and hold there, on a good position fix only.
+
+    The approach runs inside the planner's safety margin (a balcony is a metre or two
+    from its wall) and ends in the release; dead reckoning on IMU and barometer drifts
+    about a metre in ten seconds. So while the estimate is unhealthy (no GPS fix fused
+    within the estimator's timeout) for ``lost_s``, the vehicle backs off along the
+    approach to its start, which the planner placed with the full margin, and holds
+    there; once the estimate has been healthy for ``back_s`` it flies the approach again
+    and the hold at the balcony starts over. The release that follows this task comes
+    only after a whole hold on a good fix. (ArduCopter's EKF failsafe would land
+    instead, next to the wall.)
+    """
+
+    def __init__(self, first: FlightTask, approach: Callable[[np.ndarray], FlightTask],
+                 hold: Callable[[float], FlightTask] | None, start_m: np.ndarray,
+                 back_off: Callable[[np.ndarray, np.ndarray], FlightTask], say: Callable[[str], None],
+                 lost_s: float = 1.0, back_s: float = 2.0):
+        """``first``: the approach from its start; ``approach(here)`` one again from here;
+        ``hold(t)`` the hold at the balcony (None: none); ``back_off(here, start)`` flies back
+        and holds (never done); ``say`` tells the ground station."""
+        self._approach, self._hold, self._back_off, self._say = approach, hold, back_off, say
+        self.start = np.array(start_m, dtype=float)
+        self.lost_s, self.back_s = lost_s, back_s
+        self.task: FlightTask = first
+        self.state = "approach"  # approach -> hold (-> back_off -> approach ...)
+        self._since: float | None = None  # when the estimate's health last changed the way that counts
+
+    @property
+    def phase(self) -> FlightPhase:
+        return self.task.phase
+
+    def update(self, t_s: float, estimate: Estimate) -> tuple[Setpoint, bool]:
+        here = np.asarray(estimate.position_m, dtype=float)
+        backing = self.state == "back_off"
+        if estimate.healthy == backing:  # lost while approaching/holding, or back while backing off
+            if self._since is None:
+                self._since = t_s
+            if not backing and t_s - self._since >= self.lost_s:
+                self._say("Position fix lost near the balcony: backing off to the approach start")
+                self.state, self.task, self._since = "back_off", self._back_off(here, self.start), None
+            elif backing and t_s - self._since >= self.back_s:
+                self._say("Position fix back: approaching the balcony again")
+                self.state, self.task, self._since = "approach", self._approach(here), None
+        else:
+            self._since = None
+        sp, done = self.task.update(t_s, estimate)
+        if done and self.state == "approach" and self._hold is not None:
+            self.state, self.task = "hold", self._hold(t_s)
+            return self.task.update(t_s, estimate)[0], False
+        return sp, done and self.state != "back_off"
+
+
+__all__ = ["BalconyTask", "ClimbTask", "FlightPhase", "FlightTask", "HoldTask", "LandTask", "LandingLimits",
+           "PathFollower", "PathTask", "SequenceTask", "TimedHoldTask", "VelocityTask", "takeoff_target_z",
+           "yaw_towards"]

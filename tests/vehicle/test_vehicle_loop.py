@@ -10,7 +10,7 @@ from autopilot.vehicle import Mode
 from protocol.scenario import scenario_from_dict
 from sitl.dynamics import POS
 
-from .conftest import TRUCK, arm_in_auto, command, item, small_city
+from .conftest import TRUCK, arm_in_auto, command, item, short_delivery, small_city
 
 M = mavlink
 W = M.MAV_CMD_NAV_WAYPOINT
@@ -74,3 +74,35 @@ def test_rtl_back_along_an_out_and_back_spur_with_a_sharp_turn():
         v.step(0.0)
     assert not v.autopilot.armed and v.sim.crash is None
     assert np.hypot(*(v.sim.x[:2] - np.array(TRUCK[:2]))) < 0.3
+
+
+@pytest.mark.timeout(90)
+def test_a_lost_fix_on_the_balcony_approach_backs_off_and_releases_only_on_a_good_fix():
+    """GPS lost half-way along the final approach: the vehicle backs off to the approach's start
+    (planned with the full margin), holds, flies the approach again once the fix is back, and
+    releases the parcel only after a whole hold on a good fix."""
+    from sitl.process import Vehicle
+
+    balcony = np.array([35.0, 0.0, 10.0]) + np.array(TRUCK) * (1, 1, 0)
+    v = Vehicle(scenario_from_dict(small_city()))
+    v.autopilot.load_mission(short_delivery())
+    arm_in_auto(v)
+    outage = released_at = None
+    farthest_during = 0.0
+    while v.autopilot.armed and v.sim.t_s < 300 and not v.sim.crashed:
+        v.advance(0.0)
+        d = float(np.linalg.norm(v.sim.x[POS] - balcony))
+        if outage is None and v.autopilot.mission.seq == 3 and d < 9.0:
+            outage = (v.sim.t_s, v.sim.t_s + 6.0)
+            v.sim.sensors.gps_outage(*outage)
+        if outage is not None and v.sim.t_s < outage[1]:
+            farthest_during = max(farthest_during, d)
+        if released_at is None and v.autopilot.mission.parcels_delivered == 1:
+            released_at = v.sim.t_s
+    texts = [t for _, t in v.autopilot.statustext_log]
+    assert outage is not None and v.sim.crash is None and not v.autopilot.armed
+    assert "Position fix lost near the balcony: backing off to the approach start" in texts
+    assert "Position fix back: approaching the balcony again" in texts
+    assert farthest_during > 15.0  # back at the approach start, (20, 10): 18 m from the balcony
+    assert released_at > outage[1] + 2.0 + 1.0  # fix back for 2 s, the approach again, the 1 s hold
+    assert np.hypot(*(v.sim.x[:2] - np.array(TRUCK[:2]))) < 0.5  # home on the truck
