@@ -690,7 +690,12 @@ class VehicleNode:
             if last is not None and (snap.t_s - last[0] < iv - 1e-9 or wall_s - last[1] < min_wall):
                 gate = min(gate, last[1] + min_wall)
                 continue
-            self._last_sent[mid] = (snap.t_s, wall_s)
+            # The stream's own schedule (the instant it was due), not when the tick happened to
+            # come: a 10 Hz stream ticked at 25 Hz then averages 10 Hz, not 1 / 120 ms.
+            nominal = snap.t_s
+            if last is not None and snap.t_s - (last[0] + iv) < iv:
+                nominal = last[0] + iv
+            self._last_sent[mid] = (nominal, wall_s)
             gate = min(gate, wall_s + min_wall)
             out += self._one_message(mid)
         self._wall_gate = gate

@@ -233,3 +233,14 @@ def test_request_data_stream_sets_and_stops_the_position_group_rate():
     run(1.0)
     assert run(2.0)["VFR_HUD"] >= 2 * 3  # 4 Hz by default
 
+
+
+def test_a_stream_keeps_its_rate_when_the_ticks_do_not_divide_its_interval():
+    """Ticked at 25 Hz (every 40 ms), a 10 Hz stream sends 100 messages in 10 s, not one per
+    120 ms (the first tick after each 100 ms) = 84."""
+    node, _ = _node()
+    node.handle(_msg(M.MAVLink_command_long_message(
+        1, 1, M.MAV_CMD_SET_MESSAGE_INTERVAL, 0, M.MAVLINK_MSG_ID_ATTITUDE, 100000, 0, 0, 0, 0, 0)), 0, 0)
+    n = sum(m.get_type() == "ATTITUDE" for k in range(250)
+            for m in node.tick(_snap(t=0.04 * k), 0.04 * k))
+    assert n == pytest.approx(100, abs=1)
