@@ -52,7 +52,7 @@ def test_slow_events_run_at_their_rates_in_simulated_time():
     kinds = [m.get_type() for m in v.take_outbox()]
     assert est.gps_fused - fused0 == pytest.approx(100, abs=1)  # GPS at 10 Hz
     assert navigations == 500  # navigation at 50 Hz: a new setpoint every 20 ms
-    # The node looks for due streams every 20 steps (25 Hz): a 10 Hz stream goes out on
-    # every third look (0.12 s), as it did when the loop ran one Python step at a time.
-    assert kinds.count("ATTITUDE") == pytest.approx(10.0 / 0.12, abs=1)
-    assert kinds.count("GLOBAL_POSITION_INT") == pytest.approx(10.0 / 0.12, abs=1)
+    # The node looks for due streams every 20 steps (25 Hz); a 10 Hz stream keeps its own
+    # schedule (every second or third look), so it averages 10 Hz.
+    assert kinds.count("ATTITUDE") == pytest.approx(100, abs=1)
+    assert kinds.count("GLOBAL_POSITION_INT") == pytest.approx(100, abs=1)
