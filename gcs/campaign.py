@@ -27,7 +27,9 @@ link_loss       after parcel k (1..3) is released, the vehicle hears nothing fro
                 ground station for 18-24 wall seconds (the relay drops the uplink; without
                 the relay the ``gcs fly`` process is frozen, SIGSTOP/SIGCONT), longer than
                 the vehicle's GCS failsafe (no heartbeat for 5 s: BRAKE; 10 s more: RTL):
-                the vehicle returns and lands on the truck on its own (or finishes first)
+                the vehicle returns and lands on the truck on its own (or finishes first);
+                the sitl runs at 20x in these flights so the wall-clock failsafe has flight
+                left to act on (``gcs.campaign_flight.LINK_LOSS_SPEEDUP``)
 lossy_link      the relay drops 5-20 %, duplicates 5 % and reorders 5 % of the datagrams
                 both ways for the whole flight: deliver every parcel
 low_battery     the pack boots at the reserve plus 30-70 % of what the delivery is predicted

@@ -83,6 +83,18 @@ def sitl_fault_args(spec: FlightSpec) -> list[str]:
     return args
 
 
+LINK_LOSS_SPEEDUP = 20
+"""The sitl's speed-up in a link_loss flight. The vehicle's GCS failsafe counts wall seconds
+(a ground station's heartbeat is a wall-clock 1 Hz), so at full speed (~140x) its 5 s are
+~700 simulated seconds, longer than what is left of most sorties after the blackout starts,
+and the failsafe would never be put to the test; at 20x the 18-24 s blackout covers 360-480 s
+of flight and the failsafe's 5 s + 10 s are 100 + 200 s of it."""
+
+
+def sitl_speedup(spec: FlightSpec) -> str:
+    return str(LINK_LOSS_SPEEDUP) if spec.fault.kind == "link_loss" else "max"
+
+
 def gcs_fly_command(spec: FlightSpec, port: int, out: Path) -> list[str]:
     cmd = [sys.executable, "-m", "gcs.cli", "fly", spec.scenario, "--connect", f"udpout:127.0.0.1:{port}",
            "--out", str(out), "--json", "--seed", str(spec.seed), "--candidates", str(spec.candidates),
@@ -219,7 +231,8 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
 
     notes: dict = {}
     # a generous start: on a fresh install every worker's first sitl compiles its numba kernels at once
-    sitl = SitlProcess(spec.scenario, out / "sitl.log", speedup="max", seed=spec.seed, start_timeout_s=300.0,
+    sitl = SitlProcess(spec.scenario, out / "sitl.log", speedup=sitl_speedup(spec), seed=spec.seed,
+                       start_timeout_s=300.0,
                        extra_args=("--wait-gcs", "--telemetry-wall-hz", "100", *sitl_fault_args(spec)),
                        preexec_fn=die_with_parent)
     port = sitl.start()  # SitlError: let Dask retry the flight
