@@ -8,7 +8,8 @@ import pytest
 from autopilot.control import Controller
 from autopilot.estimator import Estimator
 from autopilot.inner_loop import MOTORS_FLY, MOTORS_OFF, InnerLoopArrays
-from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample, Setpoint
+from autopilot.messages import Setpoint
+from autopilot.vehicle import InnerLoop
 from sitl.dynamics import POS
 from sitl.fast_loop import FastLoop
 from sitl.simulation import Simulation, fly
@@ -33,32 +34,21 @@ def _climb_then_east(truck: np.ndarray):
     return fn
 
 
-def _feed(est: Estimator, samples) -> None:
-    for s in samples:
-        t = type(s)
-        if t is ImuSample:
-            est.update_imu(s)
-        elif t is GpsSample:
-            est.update_gps(s)
-        elif t is BaroSample:
-            est.update_baro(s)
-        elif t is MagSample:
-            est.update_mag(s)
-
-
 def _compiled_flight(scenario, seed: int, setpoint_fn, duration_s: float, chunk_steps: int):
     """The compiled loop with navigation (``setpoint_fn``) every 10 steps, chunks of at most
     ``chunk_steps`` between the slow events; the true position at every 10th step."""
     sim = Simulation(scenario, seed=seed)
     est = Estimator(origin=scenario.home)
-    inner = InnerLoopArrays(est, Controller())
+    ctrl = Controller()
+    sensed = InnerLoop(scenario.home, ctrl, est)  # hands each slow sample to the estimator
+    inner = InnerLoopArrays(est, ctrl)
     loop = FastLoop(sim, inner)
-    _feed(est, sim.samples)  # the samples at t = 0
+    sensed.feed(sim.samples)  # the samples at t = 0
     n = round(duration_s / sim.dt_s)
     track = []
     while sim.steps < n:
         k = sim.steps
-        _feed(est, loop.sample_slow())
+        sensed.feed(loop.sample_slow())
         if k % 10 == 0:
             sp = setpoint_fn(sim.t_s, est.estimate())
             inner.set_command(MOTORS_OFF if sp is None else MOTORS_FLY, sp)
