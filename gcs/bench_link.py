@@ -28,7 +28,6 @@ from pathlib import Path
 
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.cli import positive_int
 from protocol.mission_items import MissionItem
 
 FRAME = mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT
@@ -66,6 +65,16 @@ def _size_range(text: str) -> tuple[int, int]:
     if not 1 <= a <= b <= 1000:
         raise argparse.ArgumentTypeError(f"{text!r}: item counts 1..1000 MIN <= MAX")
     return a, b
+
+
+def _count(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        v = 0
+    if v < 1:
+        raise argparse.ArgumentTypeError(f"{text!r}: a whole number, at least 1")
+    return v
 
 
 def _probability(text: str) -> float:
@@ -111,8 +120,7 @@ def faults_from_args(args):
 def add_arguments(p: argparse.ArgumentParser) -> None:
     from missions import MANHATTAN
 
-    p.add_argument("--uploads", type=positive_int, default=20, metavar="N",
-                   help="missions to upload (default 20)")
+    p.add_argument("--uploads", type=_count, default=20, metavar="N", help="missions to upload (default 20)")
     p.add_argument("--items", type=_size_range, default=(50, 700), metavar="N|MIN-MAX",
                    help="items per mission, uniform in MIN-MAX (default 50-700)")
     add_fault_arguments(p)
