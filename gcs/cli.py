@@ -279,6 +279,11 @@ def build_parser() -> argparse.ArgumentParser:
                     "the vehicle's key) to udpout:HOST:PORT")
     sp.add_argument("--rate", type=positive_float, default=1.0, metavar="X",
                     help="stream X times faster than the flight (default 1)")
+    from protocol.link import SIGNING_KEY_SPEC
+
+    sp.add_argument("--signing-key", metavar=SIGNING_KEY_SPEC,
+                    help="the flight's MAVLink 2 signing key (as for gcs fly): every signed record's "
+                    "signature is checked, and one that does not verify ends the log as damage")
     sp.set_defaults(func=cmd_replay)
 
     sp = sub.add_parser("bench", help="benchmarks")
@@ -988,7 +993,8 @@ def cmd_replay(args) -> int:
     from gcs.replay import replay_log, stream_log
     from gcs.report import format_report
 
-    r = replay_log(args.log, args.scenario)
+    cfg = signing_config(args)
+    r = replay_log(args.log, args.scenario, None if cfg is None else cfg.key)
     out = make_out_dir(Path(args.out) if args.out else Path(args.log).parent / "replay")
     paths = write_flight_outputs(out, r.report, r.mission, r.scenario, r.recorder)
     if not r.log.complete:

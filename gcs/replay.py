@@ -41,9 +41,11 @@ class Replay:
     report: DeliveryReport
 
 
-def replay_log(path: str | Path, scenario_path: str | Path | None = None) -> Replay:
+def replay_log(path: str | Path, scenario_path: str | Path | None = None,
+               signing_key: bytes | None = None) -> Replay:
+    """The report of a logged flight; ``signing_key`` also verifies every signed record."""
     path = Path(path)
-    log = read_tlog(path)
+    log = read_tlog(path, signing_key)
     if not log.messages:
         raise ReplayError(f"{path}: no MAVLink messages in the log ({log.summary()})")
     # First pass: the scenario named in the log (or given) for the geodetic origin.

@@ -10,6 +10,12 @@ mid-record, or with a damaged record (bad CRC, garbage where a packet should
 start, a message id the dialect does not have, a timestamp that jumps by days), is
 read up to the damage; :class:`TlogReadResult` says at which byte offset and after
 how many messages it stopped.
+
+A record whose bytes frame a valid packet can still be damaged inside its 13-byte
+signature block, which the CRC does not cover. Only the key can tell: given the
+signing key, the reader checks every signed record with pymavlink's signature check
+(replay protection off: a log legitimately holds reordered and re-sent packets) and
+calls a signature that does not verify damage.
 """
 
 from __future__ import annotations
@@ -94,8 +100,36 @@ class TlogReadResult:
                 f"{self.stopped_at_byte} of {self.size_bytes}: {self.damage}")
 
 
-def read_tlog(path: str | Path) -> TlogReadResult:
-    """Read every message up to the end or the first damage (see module docstring)."""
+MAVLINK_IFLAG_SIGNED = 0x01
+"""MAVLink 2 incompat flag: the packet carries a signature block."""
+
+
+def _check_signatures(mav, key: bytes) -> None:
+    """Make ``mav`` verify signed packets with ``key``, as a reader of a finished log."""
+    mav.signing.secret_key = key
+    mav.signing.sign_outgoing = False
+    # Unsigned packets are read as they are; a signed one's verdict is m._signed.
+    mav.signing.allow_unsigned_callback = lambda _mav, _msgid: True
+
+
+def _forget_streams(mav) -> None:
+    """Replay protection off: every packet's timestamp is judged as a new stream's."""
+    mav.signing.stream_timestamps.clear()
+    mav.signing.timestamp = 0
+
+
+def _badly_signed(m) -> bool:
+    buf = m.get_msgbuf()
+    return (len(buf) > 2 and buf[0] == 0xFD and bool(buf[2] & MAVLINK_IFLAG_SIGNED)
+            and not getattr(m, "_signed", False))
+
+
+def read_tlog(path: str | Path, signing_key: bytes | None = None) -> TlogReadResult:
+    """Read every message up to the end or the first damage (see module docstring).
+
+    ``signing_key`` (32 bytes, as ``protocol.link.load_signing_key`` gives) also
+    checks the signature of every signed record.
+    """
     path = Path(path)
     if not path.is_file():
         raise TlogError(f"{path}: no such tlog file")
@@ -106,12 +140,19 @@ def read_tlog(path: str | Path) -> TlogReadResult:
         conn = mavutil.mavlogfile(str(path), robust_parsing=True)
     except OSError as e:
         raise TlogError(f"{path}: cannot read tlog: {e.strerror or e}") from None
+    if signing_key is not None:
+        # pymavlink swaps in a fresh MAVLink 2 parser at the first 0xFD it reads; swap now,
+        # so the parser that checks the signatures is the one that reads the log.
+        conn.auto_mavlink_version(b"\xfd")
+        _check_signatures(conn.mav, signing_key)
     messages: list = []
     good_end = 0
     damage: str | None = None
     prev_t: float | None = None
     try:
         while True:
+            if signing_key is not None:
+                _forget_streams(conn.mav)
             try:
                 m = conn.recv_msg()
             except (struct.error, ValueError, IndexError) as e:
@@ -132,6 +173,9 @@ def read_tlog(path: str | Path) -> TlogReadResult:
                 # these are bytes that happen to frame, e.g. a cut packet's header and what follows.
                 damage = f"damaged record (message id {m.get_msgId()} is not in the MAVLink dialect)"
                 break
+            if signing_key is not None and _badly_signed(m):
+                damage = "damaged record (its signature does not verify with the signing key)"
+                break
             t = getattr(m, "_timestamp", None)
             if prev_t is not None and t is not None and abs(t - prev_t) > 3 * 24 * 3600:
                 damage = "damaged record (timestamp jumps by more than 3 days)"
@@ -145,9 +189,9 @@ def read_tlog(path: str | Path) -> TlogReadResult:
     return TlogReadResult(messages, size, good_end, damage)
 
 
-def tlog_records(path: str | Path) -> list[tuple[float, bytes]]:
+def tlog_records(path: str | Path, signing_key: bytes | None = None) -> list[tuple[float, bytes]]:
     """(Unix time s, raw packet) for every good record, for re-streaming a log."""
-    res = read_tlog(path)
+    res = read_tlog(path, signing_key)
     return [(m._timestamp, bytes(m.get_msgbuf())) for m in res.messages]
 
 

@@ -201,9 +201,16 @@ def test_vehicle_lost_in_flight_is_a_clear_error(tmp_path):
 @pytest.mark.timeout(60)
 def test_replay_of_a_cut_log_reports_where_it_stopped(demo, tmp_path):
     out, _, _ = demo
+    from gcs.tlog import read_tlog
+
     data = (out / "flight.tlog").read_bytes()
+    whole = read_tlog(out / "flight.tlog")
+    # Cut inside the payload of the record 60 % into the log (past its 8-byte time and
+    # 10-byte header): a cut in the signature block instead frames a valid packet, which only
+    # the key can tell (test below).
+    at = whole.messages[int(whole.count * 0.6)]._offset + 8 + 10 + 3
     cut = tmp_path / "cut.tlog"
-    cut.write_bytes(data[: int(len(data) * 0.6)] + b"\x07garbage")
+    cut.write_bytes(data[:at] + b"\x07garbage")
     r = subprocess.run([PY, "-m", "gcs.cli", "replay", str(cut), "--out", str(tmp_path / "r"), "--json"],
                        capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert r.returncode == 1  # the log ends mid-flight: the deliveries are not all there
@@ -211,6 +218,38 @@ def test_replay_of_a_cut_log_reports_where_it_stopped(demo, tmp_path):
     assert "log damaged" in rep["log"] and "stopped at byte" in rep["log"]
     assert "stopped at byte" in r.stderr
     assert not rep["landed"] and rep["track_samples"] > 10
+
+
+@pytest.mark.timeout(60)
+def test_a_record_damaged_in_its_signature_is_found_with_the_key(demo, tmp_path):
+    """The CRC does not cover the signature block: without the key the damaged record reads
+    as a packet; with the flight's key (gcs replay --signing-key) the reader stops there."""
+    from gcs.tlog import read_tlog
+    from protocol.link import load_signing_key
+
+    out, _, _ = demo
+    key = load_signing_key(path=out.parent / f"{out.name}.key")
+    whole = read_tlog(out / "flight.tlog", key)
+    assert whole.complete and whole.count > 100
+    assert all(m.get_msgbuf()[2] & 0x01 for m in whole.messages[:50])  # the demo signs
+    victim = whole.messages[whole.count // 2]
+    end = victim._offset + 8 + len(victim.get_msgbuf())
+    data = bytearray((out / "flight.tlog").read_bytes())
+    data[end - 6:end] = b"\x07garbg"  # the signature's 6-byte hash, CRC still good
+    cut = tmp_path / "resigned.tlog"
+    cut.write_bytes(bytes(data))
+    assert read_tlog(cut).complete  # no key: nothing can tell
+    res = read_tlog(cut, key)
+    assert res.count == whole.count // 2 and res.stopped_at_byte == victim._offset
+    assert "signature does not verify" in res.damage
+    r = subprocess.run([PY, "-m", "gcs.cli", "replay", str(cut), "--out", str(tmp_path / "r"), "--json",
+                        "--signing-key", str(out.parent / f"{out.name}.key")],
+                       capture_output=True, text=True, timeout=60, cwd=ROOT)
+    assert f"stopped at byte {victim._offset}" in r.stderr, r.stderr[-2000:]
+    wrong = tmp_path / "wrong.key"
+    wrong.write_text("not the flight's passphrase\n")
+    res = read_tlog(out / "flight.tlog", load_signing_key(path=wrong))
+    assert res.count == 0 and "signature does not verify" in res.damage
 
 
 @pytest.mark.timeout(60)
