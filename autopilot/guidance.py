@@ -32,17 +32,17 @@ B -> C early (inside its acceptance radius) the vehicle is still on the
 fillet around B, and the follower keeps flying that fillet. (Only when the
 previous call was told B was a corner towards C; after a stop at B the new
 segment starts from rest at B.) Pure logic: no
-clocks; ``update`` costs ~10 us (plain floats), so call it at 50-100 Hz —
+clocks; ``update`` is compiled (numba, ~2 us a call), called at 50 Hz —
 the controller extrapolates a held setpoint along its velocity.
 """
 
 from __future__ import annotations
 
-import functools
 import math
 from dataclasses import dataclass, replace
 
 import numpy as np
+from numba import njit
 
 from autopilot.messages import Estimate, Setpoint
 from protocol.geometry import yaw_from_quaternion
@@ -77,31 +77,283 @@ class GuidanceParams:
                 raise ValueError(f"GuidanceParams.{name} = {v!r}: must be positive and finite")
 
 
-def _sub(a: Vec, b: Vec) -> Vec:
+# The geometry and the speed profile are compiled (numba): navigation runs them at 50 Hz and
+# in Python they were a tenth of the whole simulator's time. Vectors are float 3-tuples.
+
+
+@njit(cache=True)
+def _sub(a, b):
     return (a[0] - b[0], a[1] - b[1], a[2] - b[2])
 
 
-def _add(a: Vec, b: Vec, k: float = 1.0) -> Vec:
+@njit(cache=True)
+def _add(a, b, k):
     return (a[0] + k * b[0], a[1] + k * b[1], a[2] + k * b[2])
 
 
-def _dot(a: Vec, b: Vec) -> float:
+@njit(cache=True)
+def _dot(a, b) -> float:
     return a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
 
 
-def _norm(a: Vec) -> float:
+@njit(cache=True)
+def _norm(a) -> float:
     return math.sqrt(a[0] * a[0] + a[1] * a[1] + a[2] * a[2])
 
 
-def _unit(a: Vec) -> tuple[Vec, float]:
+@njit(cache=True)
+def _unit(a):
     n = _norm(a)
     if n < 1e-9:
         return (0.0, 0.0, 0.0), 0.0
     return (a[0] / n, a[1] / n, a[2] / n), n
 
 
-def _vec(p) -> Vec:
-    return (float(p[0]), float(p[1]), float(p[2]))
+@njit(cache=True)
+def _tuple3(x):
+    return (float(x[0]), float(x[1]), float(x[2]))
+
+
+_ZERO = (0.0, 0.0, 0.0)
+
+
+@njit(cache=True)
+def _fillet(a, v, c, tolerance_m, lateral_accel_mps2, cruise_mps):
+    """The fillet at vertex ``v`` between A->V and V->C: (ok, t1, t2, center, radius,
+    angle, u1, n1, speed); ok False when (nearly) straight or degenerate."""
+    z = (0.0, 0.0, 0.0)
+    u1, l1 = _unit(_sub(v, a))
+    u2, l2 = _unit(_sub(c, v))
+    if l1 < 1e-6 or l2 < 1e-6:
+        return False, z, z, z, 0.0, 0.0, z, z, 0.0
+    cos_th = max(-1.0, min(1.0, _dot(u1, u2)))
+    th = math.acos(cos_th)
+    if th < 1e-3:
+        return False, z, z, z, 0.0, 0.0, z, z, 0.0
+    half = 0.5 * th
+    n1, nn = _unit(_add(u2, u1, -cos_th))
+    if nn < 1e-9:  # a full reversal: turn about any horizontal-ish perpendicular
+        if abs(u1[2]) < 0.99:
+            n1, _ = _unit((-u1[1], u1[0], 0.0))
+        else:
+            n1 = (1.0, 0.0, 0.0)
+        th = math.pi - 1e-6
+        half = 0.5 * th
+    r = tolerance_m / (1.0 - math.cos(half))
+    r = min(r, 0.5 * min(l1, l2) / math.tan(half))
+    d = r * math.tan(half)
+    t1 = _add(v, u1, -d)
+    t2 = _add(v, u2, d)
+    center = _add(t1, n1, r)
+    speed = min(cruise_mps, math.sqrt(lateral_accel_mps2 * r))
+    return True, t1, t2, center, r, th, u1, n1, speed
+
+
+@njit(cache=True)
+def _arc_closest(p, center, n1, u1, r, angle):
+    """(arc length from t1, point, unit tangent) of the arc point closest to ``p``."""
+    w = _sub(p, center)
+    a = -_dot(w, n1)
+    b = _dot(w, u1)
+    phi = min(max(math.atan2(b, a), 0.0), angle)
+    c, s = math.cos(phi), math.sin(phi)
+    pt = (center[0] + r * (-n1[0] * c + u1[0] * s),
+          center[1] + r * (-n1[1] * c + u1[1] * s),
+          center[2] + r * (-n1[2] * c + u1[2] * s))
+    tan = (u1[0] * c + n1[0] * s, u1[1] * c + n1[1] * s, u1[2] * c + n1[2] * s)
+    return r * phi, pt, tan
+
+
+@njit(cache=True)
+def _closest_on_segment(p, a, b):
+    """(length, distance from a of the closest point, point, unit direction)."""
+    u, length = _unit(_sub(b, a))
+    if length == 0.0:
+        return 0.0, 0.0, a, u
+    s = min(max(_dot(_sub(p, a), u), 0.0), length)
+    return length, s, _add(a, u, s), u
+
+
+# The parameter vector the compiled functions read (from GuidanceParams).
+_P_ACCEL, _P_LAT, _P_TOL, _P_STOP_GAIN, _P_START, _P_CLIMB, _P_DESCENT, _P_STOP_R, _P_STOP_V = range(9)
+# The segment memory: the current segment a -> b (-> c) and the start of the one before.
+_S_A, _S_B, _S_C, _S_HAS_CUR, _S_CUR_HAS_C, _S_PREV, _S_HAS_PREV, _S_LEN = 0, 3, 6, 9, 10, 11, 14, 15
+# The output vector: setpoint position, velocity, acceleration, path tangent, cross-track.
+_O_POS, _O_VEL, _O_ACC, _O_TAN, _O_XTRACK, _O_LEN = 0, 3, 6, 9, 12, 13
+
+
+@njit(cache=True)
+def _exit_cap_mps(speed_mps, tangent_length_m, vertex, nxt, start_mps, accel_mps2):
+    """A fillet's speed, capped so the vehicle can brake within the segment after it."""
+    room = max(_norm(_sub(nxt, vertex)) - tangent_length_m, 0.0)
+    return min(speed_mps, math.sqrt(start_mps ** 2 + 2 * accel_mps2 * room))
+
+
+@njit(cache=True)
+def _track_segments(state, a, b, c, has_c) -> None:
+    """Remember the segment; a corner flown through keeps the one before (module docstring)."""
+    has_cur = state[_S_HAS_CUR] != 0.0
+    ca = (state[_S_A], state[_S_A + 1], state[_S_A + 2])
+    cb = (state[_S_B], state[_S_B + 1], state[_S_B + 2])
+    cc = (state[_S_C], state[_S_C + 1], state[_S_C + 2])
+    same = has_cur and ca == a and cb == b
+    if not same:
+        # A corner flown through: the last segment ended at a and was to continue to b.
+        through = (has_cur and state[_S_CUR_HAS_C] != 0.0 and ca != a
+                   and _norm(_sub(cb, a)) < 1e-6 and _norm(_sub(cc, b)) < 1e-6)
+        state[_S_HAS_PREV] = 1.0 if through else 0.0
+        if through:
+            state[_S_PREV], state[_S_PREV + 1], state[_S_PREV + 2] = ca
+    state[_S_A], state[_S_A + 1], state[_S_A + 2] = a
+    state[_S_B], state[_S_B + 1], state[_S_B + 2] = b
+    state[_S_C], state[_S_C + 1], state[_S_C + 2] = c
+    state[_S_HAS_CUR] = 1.0
+    state[_S_CUR_HAS_C] = 1.0 if has_c else 0.0
+
+
+@njit(cache=True)
+def _guide(state, start, end, nxt, has_next, pos, vel_in, cruise, prm, out) -> None:
+    """One guidance update into ``out`` (see the _O_* offsets); ``state`` is the segment memory."""
+    a, b = _tuple3(start), _tuple3(end)
+    c = _tuple3(nxt) if has_next else (0.0, 0.0, 0.0)
+    p, vel = _tuple3(pos), _tuple3(vel_in)
+    _track_segments(state, a, b, c, has_next)
+    tol, lat, acc = prm[_P_TOL], prm[_P_LAT], prm[_P_ACCEL]
+    has_prev = state[_S_HAS_PREV] != 0.0
+    prev_start = (state[_S_PREV], state[_S_PREV + 1], state[_S_PREV + 2])
+    fa = False
+    if has_prev:
+        fa, fa_t1, fa_t2, fa_c, fa_r, fa_th, fa_u1, fa_n1, fa_v = _fillet(prev_start, a, b, tol, lat, cruise)
+    else:
+        fa_t1 = fa_t2 = fa_c = fa_u1 = fa_n1 = a
+        fa_r = fa_th = fa_v = 0.0
+    stop_at_b = (not has_next) or _norm(_sub(c, b)) < 1e-6
+    fb = False
+    if not stop_at_b:
+        fb, fb_t1, fb_t2, fb_c, fb_r, fb_th, fb_u1, fb_n1, fb_v = _fillet(a, b, c, tol, lat, cruise)
+    else:
+        fb_t1 = fb_t2 = fb_c = fb_u1 = fb_n1 = b
+        fb_r = fb_th = fb_v = 0.0
+    # Guidance sees one corner ahead, so the waypoint after a corner may be a sharp corner or a
+    # stop: leave a corner no faster than can still brake by the end of the segment that follows
+    # it (a short segment between two corners would otherwise be entered too fast and its
+    # second corner cut).
+    fa_len = fa_r * fa_th
+    fb_len = fb_r * fb_th
+    va = _exit_cap_mps(fa_v, fa_r * math.tan(0.5 * fa_th), a, b, prm[_P_START], acc) if fa else 0.0
+    vb = _exit_cap_mps(fb_v, fb_r * math.tan(0.5 * fb_th), b, c, prm[_P_START], acc) if fb else 0.0
+
+    # Pieces of the local path, in order, with their path-length offsets.
+    s0 = fa_t2 if fa else a
+    s1 = fb_t1 if fb else b
+    best_d = math.inf
+    sigma = 0.0
+    point = a
+    tangent = (0.0, 0.0, 0.0)
+    piece = -1
+    sigma0 = 0.0
+    if fa:
+        l0, s, pt, u = _closest_on_segment(p, prev_start, fa_t1)
+        best_d, sigma, point, tangent, piece = _norm(_sub(p, pt)), s, pt, u, 0
+        sigma0 = l0
+        s_arc, pt, u = _arc_closest(p, fa_c, fa_n1, fa_u1, fa_r, fa_th)
+        d = _norm(_sub(p, pt))
+        if d <= best_d:
+            best_d, sigma, point, tangent, piece = d, sigma0 + s_arc, pt, u, 1
+        sigma0 += fa_len
+    sig_a_end = sigma0
+    l2, s, pt, u_seg = _closest_on_segment(p, s0, s1)
+    d = _norm(_sub(p, pt))
+    if piece < 0 or d <= best_d:
+        best_d, sigma, point, tangent, piece = d, sigma0 + s, pt, u_seg, 2
+    sig_b = sigma0 + l2
+    if u_seg == (0.0, 0.0, 0.0):
+        u_seg, _ = _unit(_sub(b, a))
+    if fb:
+        s_arc, pt, u = _arc_closest(p, fb_c, fb_n1, fb_u1, fb_r, fb_th)
+        d = _norm(_sub(p, pt))
+        if d <= best_d:
+            best_d, sigma, point, tangent, piece = d, sig_b + s_arc, pt, u, 3
+    if tangent == (0.0, 0.0, 0.0):
+        tangent = u_seg
+
+    # Speed profile along the path: the lowest of the limits, with its along-path acceleration.
+    v = cruise
+    a_t = 0.0
+    if fa:
+        if piece == 0:
+            cap, accel = math.sqrt(va ** 2 + 2 * acc * max(sig_a_end - fa_len - sigma, 0.0)), -acc
+        elif piece == 1:
+            cap, accel = va, 0.0
+        else:
+            cap, accel = math.sqrt(va ** 2 + 2 * acc * max(sigma - sig_a_end, 0.0)), acc
+        if cap < v:
+            v, a_t = cap, accel
+    elif not has_prev:
+        # From a standstill at a: accelerate; a vehicle already moving may keep its speed.
+        along_now = max(0.0, _dot(vel, u_seg))
+        ramp = math.sqrt(prm[_P_START] ** 2 + 2 * acc * max(sigma - sig_a_end, 0.0))
+        if ramp >= along_now:
+            cap, accel = ramp, acc
+        else:
+            cap, accel = along_now, 0.0
+        if cap < v:
+            v, a_t = cap, accel
+    if fb:
+        if piece == 3:
+            cap, accel = vb, 0.0
+        else:
+            cap, accel = math.sqrt(vb ** 2 + 2 * acc * max(sig_b - sigma, 0.0)), -acc
+        if cap < v:
+            v, a_t = cap, accel
+    elif stop_at_b:
+        rest = max(sig_b - sigma, 0.0)
+        brake = math.sqrt(2 * acc * rest)
+        final = prm[_P_STOP_GAIN] * rest
+        if final <= brake:
+            cap, accel = final, -prm[_P_STOP_GAIN] * final
+        else:
+            cap, accel = brake, -acc
+        if cap < v:
+            v, a_t = cap, accel
+    # Vertical speed limits along sloped directions.
+    if tangent[2] > 1e-6:
+        cap = prm[_P_CLIMB] / tangent[2]
+        if cap < v:
+            v, a_t = cap, 0.0
+    elif tangent[2] < -1e-6:
+        cap = prm[_P_DESCENT] / -tangent[2]
+        if cap < v:
+            v, a_t = cap, 0.0
+
+    acc_ff = (tangent[0] * a_t, tangent[1] * a_t, tangent[2] * a_t)
+    if (piece == 1 or piece == 3) and v > 0:
+        # Centripetal acceleration towards the fillet's centre.
+        centre, radius = (fa_c, fa_r) if piece == 1 else (fb_c, fb_r)
+        w, _ = _unit(_sub(centre, point))
+        acc_ff = _add(acc_ff, w, v * v / radius)
+    for i in range(3):
+        out[_O_POS + i] = point[i]
+        out[_O_VEL + i] = tangent[i] * v
+        out[_O_ACC + i] = acc_ff[i]
+        out[_O_TAN + i] = tangent[i]
+    out[_O_XTRACK] = best_d
+
+
+@njit(cache=True)
+def _reached(start, end, nxt, has_next, pos, vel, cruise, prm) -> bool:
+    p, b = _tuple3(pos), _tuple3(end)
+    c = _tuple3(nxt) if has_next else b
+    if not has_next or _norm(_sub(c, b)) < 1e-6:
+        return _norm(_sub(p, b)) <= prm[_P_STOP_R] and _norm(_tuple3(vel)) <= prm[_P_STOP_V]
+    a = _tuple3(start)
+    ok, t1, _t2, centre, r, th, u1, n1, _v = _fillet(a, b, c, prm[_P_TOL], prm[_P_LAT], cruise)
+    if not ok:
+        u, length = _unit(_sub(b, a))
+        return length == 0.0 or _dot(_sub(p, a), u) >= length
+    s_arc, _, _ = _arc_closest(p, centre, n1, u1, r, th)
+    u, length = _unit(_sub(t1, a))
+    return s_arc >= 0.5 * r * th or _dot(_sub(p, a), u) > length + r * math.tan(0.5 * th)
 
 
 @dataclass(frozen=True)
@@ -134,56 +386,23 @@ class Fillet:
 
     def closest(self, p: Vec) -> tuple[float, Vec, Vec]:
         """(arc length from t1, point, unit tangent) of the arc point closest to ``p``."""
-        w = _sub(p, self.center)
-        a = -_dot(w, self.n1)
-        b = _dot(w, self.u1)
-        phi = min(max(math.atan2(b, a), 0.0), self.angle_rad)
-        c, s = math.cos(phi), math.sin(phi)
-        r = self.radius_m
-        pt = (self.center[0] + r * (-self.n1[0] * c + self.u1[0] * s),
-              self.center[1] + r * (-self.n1[1] * c + self.u1[1] * s),
-              self.center[2] + r * (-self.n1[2] * c + self.u1[2] * s))
-        tan = (self.u1[0] * c + self.n1[0] * s, self.u1[1] * c + self.n1[1] * s,
-               self.u1[2] * c + self.n1[2] * s)
-        return r * phi, pt, tan
+        return _arc_closest(_vec(p), self.center, self.n1, self.u1, self.radius_m, self.angle_rad)
 
 
-@functools.lru_cache(maxsize=16)  # the same few corners are asked for at every 50 Hz update
-def corner_fillet(a: Vec, v: Vec, c: Vec, tolerance_m: float, lateral_accel_mps2: float,
+def _vec(p) -> Vec:
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def corner_fillet(a, v, c, tolerance_m: float, lateral_accel_mps2: float,
                   cruise_mps: float) -> Fillet | None:
     """The fillet at vertex ``v`` between A->V and V->C; None when (nearly) straight or degenerate."""
-    u1, l1 = _unit(_sub(v, a))
-    u2, l2 = _unit(_sub(c, v))
-    if l1 < 1e-6 or l2 < 1e-6:
-        return None
-    cos_th = max(-1.0, min(1.0, _dot(u1, u2)))
-    th = math.acos(cos_th)
-    if th < 1e-3:
-        return None
-    half = 0.5 * th
-    n_raw = _add(u2, u1, -cos_th)
-    n1, nn = _unit(n_raw)
-    if nn < 1e-9:  # a full reversal: turn about any horizontal-ish perpendicular
-        n1, _ = _unit((-u1[1], u1[0], 0.0)) if abs(u1[2]) < 0.99 else ((1.0, 0.0, 0.0), 1.0)
-        th = math.pi - 1e-6
-        half = 0.5 * th
-    r = tolerance_m / (1.0 - math.cos(half))
-    r = min(r, 0.5 * min(l1, l2) / math.tan(half))
-    d = r * math.tan(half)
-    t1 = _add(v, u1, -d)
-    t2 = _add(v, u2, d)
-    center = _add(t1, n1, r)
-    speed = min(cruise_mps, math.sqrt(lateral_accel_mps2 * r))
-    return Fillet(t1, t2, center, r, th, u1, n1, speed)
+    ok, *rest = _fillet(_vec(a), _vec(v), _vec(c), float(tolerance_m), float(lateral_accel_mps2),
+                        float(cruise_mps))
+    return Fillet(*rest) if ok else None
 
 
-def _closest_on_segment(p: Vec, a: Vec, b: Vec) -> tuple[float, float, Vec, Vec]:
-    """(length, distance from a of the closest point, point, unit direction)."""
-    u, length = _unit(_sub(b, a))
-    if length == 0.0:
-        return 0.0, 0.0, a, u
-    s = min(max(_dot(_sub(p, a), u), 0.0), length)
-    return length, s, _add(a, u, s), u
+def _as_point(p) -> np.ndarray:
+    return p if type(p) is np.ndarray and p.dtype == np.float64 else np.asarray(p, dtype=float)
 
 
 class Guidance:
@@ -191,11 +410,21 @@ class Guidance:
 
     def __init__(self, params: GuidanceParams | None = None):
         self.params = params or GuidanceParams()
-        self._cur: tuple[Vec, Vec, Vec | None] | None = None
-        self._prev: tuple[Vec, Vec] | None = None
+        self._state = np.zeros(_S_LEN)
         self._yaw: float | None = None
         self.last_cross_track_m = 0.0
         """Distance of the vehicle from the path at the last update (diagnostic)."""
+
+    @property
+    def params(self) -> GuidanceParams:
+        return self._params
+
+    @params.setter
+    def params(self, p: GuidanceParams) -> None:
+        self._params = p
+        self._prm = np.array([p.accel_mps2, p.lateral_accel_mps2, p.corner_tolerance_m, p.stop_gain_1ps,
+                              p.start_speed_mps, p.climb_speed_mps, p.descent_speed_mps, p.stop_radius_m,
+                              p.stop_speed_mps])
 
     def set_vertical_speeds(self, climb_mps: float, descent_mps: float) -> None:
         """New climb / descent limits for sloped segments (DO_CHANGE_SPEED)."""
@@ -203,26 +432,8 @@ class Guidance:
 
     def reset(self) -> None:
         """Forget the previous segment and held yaw (a new flight task)."""
-        self._cur = None
-        self._prev = None
+        self._state[:] = 0.0
         self._yaw = None
-
-    def _exit_cap_mps(self, fillet, vertex: Vec, nxt: Vec) -> float:
-        """A fillet's speed, capped so the vehicle can brake within the segment after it."""
-        pr = self.params
-        room = max(_norm(_sub(nxt, vertex)) - fillet.tangent_length_m, 0.0)
-        return min(fillet.speed_mps, math.sqrt(pr.start_speed_mps ** 2 + 2 * pr.accel_mps2 * room))
-
-    def _track_segments(self, a: Vec, b: Vec, c: Vec | None) -> None:
-        cur = self._cur
-        if cur is not None and cur[0] == a and cur[1] == b:
-            self._cur = (a, b, c)
-            return
-        # A corner flown through: the last segment ended at a and was to continue to b.
-        through = (cur is not None and cur[2] is not None and cur[0] != a
-                   and _norm(_sub(cur[1], a)) < 1e-6 and _norm(_sub(cur[2], b)) < 1e-6)
-        self._prev = (cur[0], cur[1]) if through else None
-        self._cur = (a, b, c)
 
     # The executor's PathFollower protocol (autopilot.mission).
     def setpoint(self, estimate: Estimate, start_m, end_m, next_m, speed_mps: float) -> Setpoint:
@@ -233,134 +444,24 @@ class Guidance:
         """Setpoint for flying segment ``start_m`` -> ``end_m`` then towards ``next_m`` (None: stop)."""
         if not (math.isfinite(cruise_speed_mps) and cruise_speed_mps > 0):
             raise ValueError(f"Guidance.update cruise_speed_mps = {cruise_speed_mps!r}: must be > 0")
-        pr = self.params
-        a, b = _vec(start_m), _vec(end_m)
-        c = None if next_m is None else _vec(next_m)
-        p = _vec(estimate.position_m)
-        vel = _vec(estimate.velocity_mps)
-        self._track_segments(a, b, c)
-        tol, lat, acc = pr.corner_tolerance_m, pr.lateral_accel_mps2, pr.accel_mps2
-        fa = None
-        prev_start = None
-        if self._prev is not None:
-            prev_start = self._prev[0]
-            fa = corner_fillet(prev_start, a, b, tol, lat, cruise_speed_mps)
-        stop_at_b = c is None or _norm(_sub(c, b)) < 1e-6
-        fb = None if stop_at_b else corner_fillet(a, b, c, tol, lat, cruise_speed_mps)
-        # Guidance sees one corner ahead, so the waypoint after a corner may be a sharp
-        # corner or a stop: leave a corner no faster than can still brake by the end of
-        # the segment that follows it (a short segment between two corners would
-        # otherwise be entered too fast and its second corner cut).
-        va = None if fa is None else self._exit_cap_mps(fa, a, b)
-        vb = None if fb is None else self._exit_cap_mps(fb, b, c)
-
-        # Pieces of the local path, in order, with their path-length offsets.
-        s0 = fa.t2 if fa is not None else a
-        s1 = fb.t1 if fb is not None else b
-        best = None  # (distance, sigma, point, tangent, piece)
-        sigma0 = 0.0
-        if fa is not None:
-            l0, s, pt, u = _closest_on_segment(p, prev_start, fa.t1)
-            best = (_norm(_sub(p, pt)), s, pt, u, 0)
-            sigma0 = l0
-            s_arc, pt, u = fa.closest(p)
-            d = _norm(_sub(p, pt))
-            if d <= best[0]:
-                best = (d, sigma0 + s_arc, pt, u, 1)
-            sigma0 += fa.length_m
-        sig_a_end = sigma0
-        l2, s, pt, u_seg = _closest_on_segment(p, s0, s1)
-        d = _norm(_sub(p, pt))
-        if best is None or d <= best[0]:
-            best = (d, sigma0 + s, pt, u_seg, 2)
-        sig_b = sigma0 + l2
-        if u_seg == (0.0, 0.0, 0.0):
-            u_seg, _ = _unit(_sub(b, a))
-        if fb is not None:
-            s_arc, pt, u = fb.closest(p)
-            d = _norm(_sub(p, pt))
-            if d <= best[0]:
-                best = (d, sig_b + s_arc, pt, u, 3)
-        dist, sigma, point, tangent, piece = best
-        self.last_cross_track_m = dist
-        if tangent == (0.0, 0.0, 0.0):
-            tangent = u_seg
-
-        # Speed profile along the path.
-        v = cruise_speed_mps
-        a_t = 0.0  # along-path acceleration feed-forward
-
-        def limit(cap: float, accel: float) -> None:
-            nonlocal v, a_t
-            if cap < v:
-                v, a_t = cap, accel
-
-        if fa is not None:
-            if piece == 0:
-                limit(math.sqrt(va ** 2 + 2 * acc * max(sig_a_end - fa.length_m - sigma, 0.0)),
-                      -acc)
-            elif piece == 1:
-                limit(va, 0.0)
-            else:
-                limit(math.sqrt(va ** 2 + 2 * acc * max(sigma - sig_a_end, 0.0)), acc)
-        elif self._prev is None:
-            # From a standstill at a: accelerate; a vehicle already moving may keep its speed.
-            along_now = max(0.0, _dot(vel, u_seg))
-            ramp = math.sqrt(pr.start_speed_mps ** 2 + 2 * acc * max(sigma - sig_a_end, 0.0))
-            if ramp >= along_now:
-                limit(ramp, acc)
-            else:
-                limit(along_now, 0.0)
-        if fb is not None:
-            if piece == 3:
-                limit(vb, 0.0)
-            else:
-                limit(math.sqrt(vb ** 2 + 2 * acc * max(sig_b - sigma, 0.0)), -acc)
-        elif stop_at_b:
-            rest = max(sig_b - sigma, 0.0)
-            brake = math.sqrt(2 * acc * rest)
-            final = pr.stop_gain_1ps * rest
-            if final <= brake:
-                limit(final, -pr.stop_gain_1ps * final)
-            else:
-                limit(brake, -acc)
-        # Vertical speed limits along sloped directions.
-        if tangent[2] > 1e-6:
-            limit(pr.climb_speed_mps / tangent[2], 0.0)
-        elif tangent[2] < -1e-6:
-            limit(pr.descent_speed_mps / -tangent[2], 0.0)
-
-        acc_ff = (tangent[0] * a_t, tangent[1] * a_t, tangent[2] * a_t)
-        arc = fa if piece == 1 else fb if piece == 3 else None
-        if arc is not None and v > 0:
-            # Centripetal acceleration towards the fillet's centre.
-            w, _ = _unit(_sub(arc.center, point))
-            k = v * v / arc.radius_m
-            acc_ff = _add(acc_ff, w, k)
-
-        horiz = math.hypot(tangent[0], tangent[1])
-        if horiz >= pr.yaw_min_horizontal:
-            self._yaw = math.atan2(tangent[1], tangent[0])
+        end = _as_point(end_m)
+        out = np.empty(_O_LEN)
+        _guide(self._state, _as_point(start_m), end, end if next_m is None else _as_point(next_m),
+               next_m is not None, _as_point(estimate.position_m), _as_point(estimate.velocity_mps),
+               float(cruise_speed_mps), self._prm, out)
+        self.last_cross_track_m = float(out[_O_XTRACK])
+        tx, ty = float(out[_O_TAN]), float(out[_O_TAN + 1])
+        if math.hypot(tx, ty) >= self._params.yaw_min_horizontal:
+            self._yaw = math.atan2(ty, tx)
         elif self._yaw is None:
             self._yaw = yaw_from_quaternion(estimate.quaternion)
-        return Setpoint(np.array(point), np.array((tangent[0] * v, tangent[1] * v, tangent[2] * v)),
-                        np.array(acc_ff), float(self._yaw))
+        return Setpoint(out[_O_POS:_O_POS + 3], out[_O_VEL:_O_VEL + 3], out[_O_ACC:_O_ACC + 3],
+                        float(self._yaw))
 
     def reached(self, estimate: Estimate, start_m, end_m, next_m, cruise_speed_mps: float) -> bool:
         """Is ``end_m`` done? A stop: within stop_radius below stop_speed. A corner: past the
         fillet's middle (or past ``end_m`` along-track when there is no fillet)."""
-        p = _vec(estimate.position_m)
-        b = _vec(end_m)
-        pr = self.params
-        if next_m is None or _norm(_sub(_vec(next_m), b)) < 1e-6:
-            return (_norm(_sub(p, b)) <= pr.stop_radius_m
-                    and _norm(_vec(estimate.velocity_mps)) <= pr.stop_speed_mps)
-        a = _vec(start_m)
-        f = corner_fillet(a, b, _vec(next_m), pr.corner_tolerance_m, pr.lateral_accel_mps2,
-                          cruise_speed_mps)
-        if f is None:
-            u, length = _unit(_sub(b, a))
-            return length == 0.0 or _dot(_sub(p, a), u) >= length
-        s_arc, _, _ = f.closest(p)
-        u, length = _unit(_sub(f.t1, a))
-        return s_arc >= 0.5 * f.length_m or _dot(_sub(p, a), u) > length + f.tangent_length_m
+        end = _as_point(end_m)
+        return bool(_reached(_as_point(start_m), end, end if next_m is None else _as_point(next_m),
+                             next_m is not None, _as_point(estimate.position_m),
+                             _as_point(estimate.velocity_mps), float(cruise_speed_mps), self._prm))
