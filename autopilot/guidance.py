@@ -230,16 +230,15 @@ def _guide(state, start, end, nxt, has_next, pos, vel_in, cruise, prm, out) -> N
     stop_at_b = (not has_next) or _norm(_sub(c, b)) < 1e-6
     fb = False
     if not stop_at_b:
-        fb, fb_t1, fb_t2, fb_c, fb_r, fb_th, fb_u1, fb_n1, fb_v = _fillet(a, b, c, tol, lat, cruise)
+        fb, fb_t1, _fb_t2, fb_c, fb_r, fb_th, fb_u1, fb_n1, fb_v = _fillet(a, b, c, tol, lat, cruise)
     else:
-        fb_t1 = fb_t2 = fb_c = fb_u1 = fb_n1 = b
+        fb_t1 = fb_c = fb_u1 = fb_n1 = b
         fb_r = fb_th = fb_v = 0.0
     # Guidance sees one corner ahead, so the waypoint after a corner may be a sharp corner or a
     # stop: leave a corner no faster than can still brake by the end of the segment that follows
     # it (a short segment between two corners would otherwise be entered too fast and its
     # second corner cut).
     fa_len = fa_r * fa_th
-    fb_len = fb_r * fb_th
     va = _exit_cap_mps(fa_v, fa_r * math.tan(0.5 * fa_th), a, b, prm[_P_START], acc) if fa else 0.0
     vb = _exit_cap_mps(fb_v, fb_r * math.tan(0.5 * fb_th), b, c, prm[_P_START], acc) if fb else 0.0
 
