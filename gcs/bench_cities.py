@@ -26,15 +26,19 @@ import json
 import statistics
 import sys
 import time
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from gcs.planning.city_zoo import FAMILIES, ZooCity, zoo
-from gcs.planning.collision_world import CollisionWorld
-from gcs.planning.funnel_rrt_star import PlannerConfig, PlanningError, UnreachableError
-from gcs.planning.route import plan_route
-from gcs.planning.visibility_graph import graph_for_world
 from protocol.geometry import polyline_length_m
+
+if TYPE_CHECKING:
+    from gcs.planning.collision_world import CollisionWorld
+    from gcs.planning.funnel_rrt_star import PlannerConfig
+
+# The planner's modules (numba, FCL) are imported where a benchmark runs, not when the
+# gcs command line is built: `gcs demo` starts its sitl that much sooner.
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -79,6 +83,11 @@ def _exact_check(world: CollisionWorld, leg, balcony_r: float) -> bool:
 
 def bench_city(city: ZooCity, config: PlannerConfig, planner_seed: int) -> dict:
     """Plan one city's route and judge it; JSON-ready."""
+    from gcs.planning.collision_world import CollisionWorld
+    from gcs.planning.funnel_rrt_star import PlanningError, UnreachableError
+    from gcs.planning.route import plan_route
+    from gcs.planning.visibility_graph import graph_for_world
+
     sc = city.scenario
     out: dict = {
         "city": city.name,
@@ -167,6 +176,8 @@ def summarise(results: list[dict]) -> dict:
 def run_benchmark(
     count: int, seed: int, planner_seed: int, families, time_limit_s: float, progress=None
 ) -> dict:
+    from gcs.planning.funnel_rrt_star import PlannerConfig
+
     cities = zoo(count, seed, tuple(families) if families else None)
     config = PlannerConfig(time_limit_s=time_limit_s)
     results = []

@@ -35,8 +35,6 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.planning.collision_world import CollisionWorld
-from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError
 from gcs.planning.study_data import BEST_KNOWN_M, LEGS, STUDY_RESULTS_CSV, load_study_results
 
 __all__ = ["BEST_KNOWN_M", "LEGS", "STUDY_RESULTS_CSV", "load_study_results", "run_benchmark", "main"]
@@ -83,6 +81,8 @@ def run_benchmark(
     scenario_path: str, runs: int, seed: int, samplers: tuple[str, ...], time_limit_s: float | None = 30.0
 ) -> dict:
     """Plan the study's legs ``runs`` times per sampler; returns the JSON-ready results."""
+    from gcs.planning.collision_world import CollisionWorld
+    from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError
     from protocol.scenario import load_scenario
 
     scenario = load_scenario(scenario_path)
@@ -267,6 +267,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"gcs bench planner: --time-limit {args.time_limit}: must be a positive number",
               file=sys.stderr)
         return 2
+    # The planner (numba, FCL) is imported when a benchmark runs, not when the gcs command
+    # line is built: `gcs demo` starts its sitl that much sooner.
+    from gcs.planning.funnel_rrt_star import PlanningError
+
     samplers = SAMPLERS if args.sampler == "both" else (args.sampler,)
     if args.fly_runs is not None and args.fly_runs < 0:
         print(f"gcs bench planner: --fly-runs {args.fly_runs}: must be 0 or more", file=sys.stderr)
@@ -291,6 +295,7 @@ def run(args: argparse.Namespace) -> int:
 
 def _run_study(args: argparse.Namespace, samplers: tuple[str, ...]) -> int:
     from gcs import bench_study
+    from gcs.planning.funnel_rrt_star import PlanningError
 
     try:
         fly_runs = 0 if args.no_fly else (args.runs if args.fly_runs is None else args.fly_runs)

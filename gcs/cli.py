@@ -1058,5 +1058,12 @@ def main(argv: list[str] | None = None) -> int:
         raise
 
 
+def entry() -> None:
+    """The process entry point (console script and ``python -m``): main(), then a fast exit."""
+    from protocol.process_exit import run_and_exit
+
+    run_and_exit(main)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()

@@ -293,5 +293,12 @@ def _wait_for_gcs(proc) -> bool:
     return False
 
 
+def entry() -> None:
+    """The process entry point (console script and ``python -m``): main(), then a fast exit."""
+    from protocol.process_exit import run_and_exit
+
+    run_and_exit(main)
+
+
 if __name__ == "__main__":
-    sys.exit(main())
+    entry()
