@@ -21,9 +21,12 @@ Figures and how they are measured:
   it), the first GLOBAL_POSITION_INT after flight within
   ``LANDED_ALT_M`` of home and slower than ``LANDED_SPEED_MPS``, or else the
   disarm after flight;
-* flown length sums the track between the leg's ends; energy used is the
-  difference of BATTERY_STATUS ``energy_consumed`` (or of ``current_consumed``
-  x voltage when the vehicle does not report energy);
+* flown length sums the track between the leg's ends; energy used is what
+  BATTERY_STATUS ``energy_consumed`` (or ``current_consumed`` x voltage when the
+  vehicle does not report energy) rose by between them. A counter that falls was
+  reset (a pack swap, MAV_CMD_BATTERY_RESET) and counts on from zero: a report
+  whose last sample before take-off still showed the old pack says what the
+  new one used, never a negative energy;
 * cross-track error is the distance of every track sample from the leg's
   planned polyline; clearance is python-fcl's distance from every track sample
   to the nearest building (not the truck pad it lands on). Only the samples
@@ -404,17 +407,34 @@ def _away_from(points: np.ndarray, centres: np.ndarray, radius_m: float) -> np.n
     return np.all(d > radius_m, axis=1)
 
 
-def _energy_at(rec: FlightRecorder, t_s: float) -> float | None:
-    """Energy consumed (Wh) at time t: the last BATTERY_STATUS at or before t."""
-    best = None
+def _energy_wh(rec: FlightRecorder, e: float | None, q: float | None) -> float | None:
+    if e is not None:
+        return e
+    if q is not None and rec.voltage_v is not None:
+        return q / 1000.0 * rec.voltage_v
+    return None
+
+
+def _energy_used_wh(rec: FlightRecorder, t0_s: float | None, t1_s: float) -> float | None:
+    """Energy used (Wh) from t0 to t1: the rise of the consumed-energy counter, from the last
+    BATTERY_STATUS at or before t0 to the last at or before t1; a fall is a reset (module
+    docstring) after which the counter counts from zero. None without a sample at or before t0."""
+    if t0_s is None:
+        return None
+    last = None
+    used = 0.0
     for bt, e, q, _pct in rec.battery:
-        if bt > t_s + 1e-9:
+        if bt > t1_s + 1e-9:
             break
-        if e is not None:
-            best = e
-        elif q is not None and rec.voltage_v is not None:
-            best = q / 1000.0 * rec.voltage_v
-    return best
+        wh = _energy_wh(rec, e, q)
+        if wh is None:
+            continue
+        if bt > t0_s + 1e-9:
+            if last is None:
+                return None
+            used += wh - last if wh >= last else wh
+        last = wh
+    return None if last is None else used
 
 
 def _arming_t_s(rec: FlightRecorder) -> float | None:
@@ -504,8 +524,7 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
                     if away.any():
                         enroute_all.append(float(c[away].min()))
             flown_t = float(window_end - leg_start) if completed else None
-            e0, e1 = _energy_at(rec, leg_start), _energy_at(rec, window_end)
-            used = (e1 - e0) if (e0 is not None and e1 is not None) else None
+            used = _energy_used_wh(rec, leg_start, window_end)
         delivered = release_err = None
         if leg.is_delivery:
             delivered = False
@@ -528,8 +547,7 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
     collisions, notes = _collisions(rec, pos, times, clear_samples, limits)
     e_total = None
     if rec.battery and start_t is not None:
-        e0, e1 = _energy_at(rec, start_t), _energy_at(rec, rec.battery[-1][0])
-        e_total = (e1 - e0) if (e0 is not None and e1 is not None) else None
+        e_total = _energy_used_wh(rec, start_t, rec.battery[-1][0])
     flown_total = polyline_length_m(pos)
     flight_time = None
     if start_t is not None and rec.touchdown_t_s is not None:

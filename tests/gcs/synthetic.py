@@ -12,13 +12,15 @@ from gcs.report import SCENARIO_TEXT_PREFIX
 def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 0.5,
                    speed_mps: float = 10.0, power_w: float = 90.0, skip_release_of: int | None = None,
                    scenario_path: str = "missions/manhattan.toml", t0_unix: float = 1.8e9,
-                   extended_sys_state: bool = True):
+                   extended_sys_state: bool = True, stale_pack_wh: float | None = None):
     """(unix time, raw bytes) of an upload by a GCS (255/190) and a vehicle (1/1) flying the polyline.
 
     The vehicle flies each leg's polyline shifted by ``offset_m`` (so the
     cross-track error is known), reports every item reached, and drains energy
     at ``power_w``; ``skip_release_of`` (leg index) suppresses one leg's release;
-    without ``extended_sys_state`` it never sends one (an ArduCopter not asked for it).
+    without ``extended_sys_state`` it never sends one (an ArduCopter not asked for it);
+    ``stale_pack_wh``: the battery reports on the pad up to arming still show the previous
+    pack's counter (the swap's reset not yet reported).
     """
     gcs = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     veh = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
@@ -38,22 +40,24 @@ def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 
     energy_j = 0.0
     off = np.asarray(offset_m, float)
 
-    def telemetry(p, v, armed, landed_state):
+    def telemetry(p, v, armed, landed_state, shown_j=None):
         lat, lon, alt = mission.origin.to_int(p)
+        e_j = energy_j if shown_j is None else shown_j
         t_ms = int(round(clock["sim"] * 1000))
         base = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (128 if armed else 0)
         emit(veh, mavlink.MAVLink_heartbeat_message(2, 3, base, 3, 4, 3))
         emit(veh, mavlink.MAVLink_global_position_int_message(
             t_ms, lat, lon, int(alt * 1000), int(alt * 1000), int(v * 100), 0, 0, 0))
         emit(veh, mavlink.MAVLink_battery_status_message(
-            0, 0, 0, 2500, [11800] + [65535] * 9, 500, int(energy_j / 3.6 / 11.8 * 1000 / 1000),
-            int(energy_j / 100), 90, 0, 0, [0] * 4, 0, 0))
+            0, 0, 0, 2500, [11800] + [65535] * 9, 500, int(e_j / 3.6 / 11.8 * 1000 / 1000),
+            int(e_j / 100), 90, 0, 0, [0] * 4, 0, 0))
         if extended_sys_state:
             emit(veh, mavlink.MAVLink_extended_sys_state_message(0, landed_state))
 
-    telemetry(mission.truck_m, 0.0, False, mavlink.MAV_LANDED_STATE_ON_GROUND)
+    stale_j = None if stale_pack_wh is None else stale_pack_wh * 3600.0
+    telemetry(mission.truck_m, 0.0, False, mavlink.MAV_LANDED_STATE_ON_GROUND, stale_j)
     clock["sim"] += dt_s
-    telemetry(mission.truck_m, 0.0, True, mavlink.MAV_LANDED_STATE_ON_GROUND)
+    telemetry(mission.truck_m, 0.0, True, mavlink.MAV_LANDED_STATE_ON_GROUND, stale_j)
     for k, leg in enumerate(mission.legs):
         poly = leg.polyline_m
         for a, b in zip(poly[:-1], poly[1:], strict=True):

@@ -103,6 +103,16 @@ def test_report_of_a_clean_flight(tmp_path, manhattan, mission):
     assert r.collisions > 0 and not r.success and "DELIVERY FAILED" in text
 
 
+def test_energy_of_a_sortie_whose_pre_takeoff_report_still_shows_the_old_pack(tmp_path, manhattan, mission):
+    """After a pack swap the counter restarts at zero; a battery report sent before the reset
+    took effect is the last one before arming. The energy used is the new pack's, not negative."""
+    clean = _report(mission, manhattan, flight_packets(mission), tmp_path)
+    stale = _report(mission, manhattan, flight_packets(mission, stale_pack_wh=17.78), tmp_path)
+    assert clean.energy_used_wh > 5.0
+    assert stale.energy_used_wh == pytest.approx(clean.energy_used_wh, abs=0.01)
+    assert stale.legs[0].energy_used_wh == pytest.approx(clean.legs[0].energy_used_wh, abs=0.01)
+
+
 def test_report_measures_cross_track_and_missing_release(tmp_path, manhattan, mission):
     r = _report(mission, manhattan, flight_packets(mission, offset_m=(0.0, 1.0, 1.0), skip_release_of=2),
                 tmp_path)
