@@ -407,13 +407,17 @@ def status_line(mission: Mission, rec: FlightRecorder) -> str:
             f"batt {bat}  {mode:<6} {'ARMED' if rec.armed else 'disarmed'}  t={rec.t_s:6.1f} s")
 
 
+STATUS_EVERY_S = 0.2
+"""How often the flight monitor makes a status line (a terminal shows each)."""
+
+
 class StatusPrinter:
     """Live status on stderr: one rewritten line on a terminal, a line every few seconds otherwise."""
 
     def __init__(self, stream=None, every_s: float = 2.0):
         self.stream = stream or sys.stderr
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
-        self.every_s = every_s if not self.tty else 0.2
+        self.every_s = every_s if not self.tty else STATUS_EVERY_S
         self._last = 0.0
 
     def __call__(self, text: str, force: bool = False) -> None:
@@ -533,16 +537,21 @@ def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, d
              ) -> str | None:
     """Until touchdown after flight and disarmed (or mission complete on the ground)."""
     cfg = gs.config
+    look_at = 0.0
     while True:
         gs.pump(rec, 0.1)
         gs.keep_link()
-        status(status_line(mission, rec), False)
         now = time.monotonic()
         if rec.landed_after_flight and not rec.armed:
             status(status_line(mission, rec), True)
             return None
-        if rec.crash_texts() and not rec.armed:
-            return "vehicle reported a crash"
+        if now >= look_at:
+            # The status line and the crash check at 5 Hz, not once per burst of telemetry
+            # (about 100 a second from a fast sitl): a terminal's status shows 5 a second.
+            look_at = now + STATUS_EVERY_S
+            status(status_line(mission, rec), False)
+            if rec.crash_texts() and not rec.armed:
+                return "vehicle reported a crash"
         if now - gs.last_rx_wall > cfg.link_lost_s:
             raise VehicleError(f"vehicle stopped answering: nothing heard for {cfg.link_lost_s:g} s")
         if now > deadline:
