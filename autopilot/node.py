@@ -9,9 +9,14 @@ ArduCopter mode numbers, a COMMAND_ACK for every COMMAND_LONG/COMMAND_INT
 
 Telemetry is the vehicle's ESTIMATE (as on a real vehicle), converted from ENU
 / FLU to NED / FRD and WGS-84 with :mod:`protocol.geodesy`. Stream intervals
-are in simulated seconds (telemetry timestamps are simulated time) and each
-stream is also capped at ``telemetry_wall_cap_hz`` of wall time, so a
-simulation at 100x does not flood the ground station.
+are in simulated seconds (telemetry timestamps are simulated time). A
+simulation faster than real time thins them in wall time, keeping their ratios:
+the link carries what a vehicle flying at ``k`` times real time would send, with
+``k = max(1, telemetry_wall_cap_hz / fastest stream's rate)``, and no stream goes
+above the cap. A ground station that asked for position at 10 Hz and the battery at
+1 Hz of a sitl at 180x with a 100 Hz cap gets 100 position and 10 battery messages
+a wall second (not 100 of each), and HEARTBEAT at 10 Hz: the link is not flooded
+with slow streams and a 1 Hz stream stays at least 1 Hz of wall time.
 """
 
 from __future__ import annotations
@@ -147,7 +152,7 @@ class NodeConfig:
     system_id: int = 1
     component_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
-    """Most messages per stream per wall second."""
+    """Most messages per stream per wall second (the fastest stream's; see the module docstring)."""
     ardupilot_fidelity: bool = False
     """Behave as an ArduCopter does where a GCS can tell: no telemetry until asked (stream rates 0,
     ArduCopter's REQUEST_DATA_STREAM groups), missions stored and read back as AP_Mission does
@@ -668,11 +673,16 @@ class VehicleNode:
             self._last_mission_key = key
             out.append(self.mission_current())
             self._last_sent[M.MAVLINK_MSG_ID_MISSION_CURRENT] = (snap.t_s, wall_s)
-        min_wall = 1.0 / self.cfg.telemetry_wall_cap_hz
+        cap_hz = self.cfg.telemetry_wall_cap_hz
+        min_wall = 1.0 / cap_hz
+        # k: the wall speed-up of the link (module docstring); a stream's wall interval is its
+        # interval / k, and never below the cap's
+        fastest = min(self.intervals_s.values(), default=math.inf)
+        k = max(1.0, cap_hz * fastest) if math.isfinite(fastest) else 1.0
         # HEARTBEAT at 1 Hz of the vehicle's own clock, as ArduPilot's SITL sends it (faster in
-        # wall time when the simulation runs faster; wall-capped like the streams)
+        # wall time when the simulation runs faster; thinned like the streams)
         if (snap.t_s - self._heartbeat_at[0] >= HEARTBEAT_INTERVAL_S - 1e-9
-                and wall_s - self._heartbeat_at[1] >= min_wall):
+                and wall_s - self._heartbeat_at[1] >= max(min_wall, HEARTBEAT_INTERVAL_S / k)):
             self._heartbeat_at = (snap.t_s, wall_s)
             out.append(self.heartbeat().to_msg())
         if not self._position_known and snap.estimate.converged:
@@ -687,8 +697,9 @@ class VehicleNode:
             if mid in _POSITION_STREAMS and not self._position_known:
                 continue
             last = self._last_sent.get(mid)
-            if last is not None and (snap.t_s - last[0] < iv - 1e-9 or wall_s - last[1] < min_wall):
-                gate = min(gate, last[1] + min_wall)
+            wall_iv = max(min_wall, iv / k)
+            if last is not None and (snap.t_s - last[0] < iv - 1e-9 or wall_s - last[1] < wall_iv):
+                gate = min(gate, last[1] + wall_iv)
                 continue
             # The stream's own schedule (the instant it was due), not when the tick happened to
             # come: a 10 Hz stream ticked at 25 Hz then averages 10 Hz, not 1 / 120 ms.
@@ -696,7 +707,7 @@ class VehicleNode:
             if last is not None and snap.t_s - (last[0] + iv) < iv:
                 nominal = last[0] + iv
             self._last_sent[mid] = (nominal, wall_s)
-            gate = min(gate, wall_s + min_wall)
+            gate = min(gate, wall_s + wall_iv)
             out += self._one_message(mid)
         self._wall_gate = gate
         return out
