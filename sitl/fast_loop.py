@@ -269,7 +269,8 @@ class FastLoop:
                 sim.sensors.refill_mag_noise()
             elif why == RAW_IMU:
                 o = self._imu_out
-                inner.start_up_imu(ImuSample(sim.t_s, o[0:3].copy(), o[3:6].copy()))
+                inner.start_up_imu(ImuSample(sim.t_s, o[IMU_ACCEL:IMU_ACCEL + 3].copy(),
+                                                      o[IMU_GYRO:IMU_GYRO + 3].copy()))
             if on:
                 inner.imu_integrated(why == CYCLE)
 

@@ -258,6 +258,11 @@ def sample_imu(sf, w, t_s, clock, noise, sigma, bias, out):
     return 1
 
 
+# One GPS fix's standard normals: position noise, velocity noise, the wander's step.
+_GPS_N_POS, _GPS_N_VEL, _GPS_N_WANDER = slice(0, 3), slice(3, 6), slice(6, 9)
+_GPS_NOISE_ROWS = 9
+
+
 class _Normals:
     """Standard normal draws from one generator, handed out in blocks."""
 
@@ -290,7 +295,7 @@ class SensorSuite:
         self._imu_block = imu_rng.standard_normal((_NOISE_BLOCK, IMU_NOISE_WIDTH))
         self._imu_clock = np.array([math.nan, 1.0 / p.imu_rate_hz, math.inf, 0.0])
         self._imu_out = np.zeros(IMU_SAMPLE_SIZE)
-        self._gps_noise = _Normals(gps_rng, 9)  # position, velocity, wander
+        self._gps_noise = _Normals(gps_rng, _GPS_NOISE_ROWS)
         self._baro_rng, self._mag_rng = baro_rng, mag_rng
         self._baro_block = baro_rng.standard_normal((_NOISE_BLOCK, 2))  # white noise, drift
         self._mag_block = mag_rng.standard_normal((_NOISE_BLOCK, 3))
@@ -486,7 +491,7 @@ class SensorSuite:
         n = self._gps_noise.row()
         # The slow error keeps wandering whether or not there is a fix.
         a = math.exp(-1.0 / (p.gps_rate_hz * p.gps_wander_time_constant_s))
-        self.gps_wander_m = a * self.gps_wander_m + math.sqrt(1.0 - a * a) * p.gps_wander_m * n[6:9]
+        self.gps_wander_m = a * self.gps_wander_m + math.sqrt(1.0 - a * a) * p.gps_wander_m * n[_GPS_N_WANDER]
         fix = self._gps_fix_type(t_s)
         if fix < 3:
             nan3 = np.full(3, np.nan)
@@ -504,8 +509,8 @@ class SensorSuite:
             sigma_p = np.array([p.gps_horizontal_noise_m, p.gps_horizontal_noise_m, p.gps_vertical_noise_m])
             sample = GpsSample(
                 t_s=t_s,
-                position_m=state.position_m + self.gps_wander_m + n[0:3] * sigma_p * k,
-                velocity_mps=state.velocity_mps + n[3:6] * (p.gps_velocity_noise_mps * k),
+                position_m=state.position_m + self.gps_wander_m + n[_GPS_N_POS] * sigma_p * k,
+                velocity_mps=state.velocity_mps + n[_GPS_N_VEL] * (p.gps_velocity_noise_mps * k),
                 fix_type=3,
                 satellites=p.gps_satellites,
                 eph_m=math.hypot(p.gps_horizontal_noise_m * k, p.gps_wander_m),
