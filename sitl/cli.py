@@ -168,7 +168,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="stop after S simulated seconds")
     p.add_argument("--telemetry-wall-hz", type=float, default=25.0,
-                   help="most messages per stream per wall second")
+                   help="most messages per stream per wall second; faster than real time the "
+                   "streams are thinned keeping their ratios (docs/MAVLINK.md)")
     p.add_argument("--ardupilot-fidelity", action="store_true",
                    help="behave as an ArduCopter where a ground station can tell: no telemetry until asked "
                    "(REQUEST_DATA_STREAM / SET_MESSAGE_INTERVAL), missions read back as ArduPilot stores "
