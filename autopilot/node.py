@@ -232,6 +232,8 @@ class VehicleNode:
         self._snap: Snapshot | None = None
         self._boot_t_s: float | None = None
         self._last_mission_key: tuple[int, int, int] | None = None
+        self._last_state_key: tuple | None = None
+        """(armed, mode, MAV_STATE, landed state) last sent: a change goes out at once."""
         self._gps_time_known = False
         self._position_known = False
         """Position streams wait for the first converged estimate (ArduPilot sends none before it)."""
@@ -681,10 +683,20 @@ class VehicleNode:
         k = max(1.0, cap_hz * fastest) if math.isfinite(fastest) else 1.0
         # HEARTBEAT at 1 Hz of the vehicle's own clock, as ArduPilot's SITL sends it (faster in
         # wall time when the simulation runs faster; thinned like the streams)
-        if (snap.t_s - self._heartbeat_at[0] >= HEARTBEAT_INTERVAL_S - 1e-9
-                and wall_s - self._heartbeat_at[1] >= max(min_wall, HEARTBEAT_INTERVAL_S / k)):
+        # A change of arming, mode, state or landed state is sent at once (HEARTBEAT, and
+        # EXTENDED_SYS_STATE when streamed): thinned streams would otherwise skip a short
+        # flight's take-off and touchdown, which a ground station reads from them.
+        state = (st.armed, st.mode, st.system_status, st.landed_state)
+        changed = state != self._last_state_key
+        self._last_state_key = state
+        if changed or (snap.t_s - self._heartbeat_at[0] >= HEARTBEAT_INTERVAL_S - 1e-9
+                       and wall_s - self._heartbeat_at[1] >= max(min_wall, HEARTBEAT_INTERVAL_S / k)):
             self._heartbeat_at = (snap.t_s, wall_s)
             out.append(self.heartbeat().to_msg())
+        ess = M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE
+        if changed and math.isfinite(self.intervals_s.get(ess, math.inf)):
+            self._last_sent[ess] = (snap.t_s, wall_s)
+            out += self._one_message(ess)
         if not self._position_known and snap.estimate.converged:
             self._position_known = True
             self._wall_gate = -math.inf

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from protocol.scenario import scenario_from_dict
 from sitl.dynamics import IX_POS
@@ -56,3 +57,32 @@ def test_slow_events_run_at_their_rates_in_simulated_time():
     # schedule (every second or third look), so it averages 10 Hz.
     assert kinds.count("ATTITUDE") == pytest.approx(100, abs=1)
     assert kinds.count("GLOBAL_POSITION_INT") == pytest.approx(100, abs=1)
+
+
+@pytest.mark.timeout(120)
+def test_a_fast_simulation_thins_streams_by_their_ratios_and_sends_state_changes_at_once():
+    """At 200x with a 25 Hz wall cap: position (10 Hz) at the cap, the 1 Hz battery at a tenth
+    of it; the whole short delivery lasts less than one thinned EXTENDED_SYS_STATE interval, yet
+    its take-off and touchdown both go out the moment they happen."""
+    v = Vehicle(scenario_from_dict(small_city()), VehicleConfig(seed=3, telemetry_wall_cap_hz=25.0))
+    v.autopilot.load_mission(short_delivery())
+    arm_in_auto(v)
+    v.take_outbox()
+    speedup = 200.0
+    t0 = v.sim.t_s
+    out = []
+    while v.autopilot.armed and v.sim.t_s - t0 < 300.0:
+        v.advance((v.sim.t_s - t0) / speedup)  # wall time: the simulated time / 200
+        out += v.take_outbox()
+    assert not v.autopilot.armed  # landed and disarmed
+    wall_s = (v.sim.t_s - t0) / speedup
+    kinds = [m.get_type() for m in out]
+    # the fastest stream (10 Hz) gets the cap, k = 25 / 10: the 1 Hz battery gets 2.5 Hz of wall time
+    assert kinds.count("GLOBAL_POSITION_INT") == pytest.approx(25.0 * wall_s, abs=2)
+    assert kinds.count("BATTERY_STATUS") == pytest.approx(2.5 * wall_s, abs=1.5)
+    landed = [m.landed_state for m in out if m.get_type() == "EXTENDED_SYS_STATE"]
+    air = mavlink.MAV_LANDED_STATE_IN_AIR
+    assert air in landed and mavlink.MAV_LANDED_STATE_ON_GROUND in landed[landed.index(air):]
+    armed = [bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+             for m in out if m.get_type() == "HEARTBEAT"]
+    assert armed[-1] is False and True in armed
