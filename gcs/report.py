@@ -37,9 +37,10 @@ Figures and how they are measured:
   at its physics rate);
 * the wind flown is the mean of the vehicle's own estimate (WIND, the
   ardupilotmega message ArduPilot sends) while airborne;
-* a parcel is delivered when the vehicle reports the leg's DO_GRIPPER reached
-  (or a STATUSTEXT "Parcel N released") while within ``delivery_tolerance_m`` of
-  the balcony.
+* a parcel is delivered when the vehicle was within ``delivery_tolerance_m``
+  of the balcony at the first report of its release: the leg's DO_GRIPPER
+  reached (ITEM_REACHED, MISSION_CURRENT past it) or a STATUSTEXT "Parcel N
+  released", whichever came first (a lossy link loses some of them).
 """
 
 from __future__ import annotations
@@ -81,6 +82,13 @@ AIRBORNE_ALT_M = 1.0
 
 _CRASH_RE = re.compile(r"^\s*crash\b", re.IGNORECASE)
 _RELEASE_RE = re.compile(r"\bparcel\s+\d+\s+released", re.IGNORECASE)
+_RELEASE_CMD_RE = re.compile(r"\bcmd\s*#(\d+)", re.IGNORECASE)
+"""The item a release text names ("Parcel 2 released (cmd #10)"), when it names one."""
+
+
+def _release_seq(text: str) -> int | None:
+    m = _RELEASE_CMD_RE.search(text)
+    return int(m.group(1)) if m else None
 
 
 @dataclass
@@ -190,16 +198,23 @@ class FlightRecorder:
             return
         if self.gcs_sysid is not None and src == self.gcs_sysid:
             return  # everything below is the vehicle's telemetry
+        boot_ms = getattr(m, "time_boot_ms", None)
+        if boot_ms is not None and t != "SYSTEM_TIME":
+            # The vehicle's clock, from every message that carries it (never back: a reordered
+            # packet is older news). Messages without one (STATUSTEXT, MISSION_ITEM_REACHED)
+            # are stamped with it, so over a link that lost a few positions a release is
+            # still dated by the ATTITUDE or LOCAL_POSITION_NED just before it.
+            self._t_s = max(self._t_s, boot_ms / 1000.0)
         if t == "GLOBAL_POSITION_INT":
             self.vehicle_sysid = src
-            self._t_s = m.time_boot_ms / 1000.0
             if self.origin is None:
                 return
             p = self.origin.to_enu(m.lat * 1e-7, m.lon * 1e-7, m.relative_alt / 1000.0)
             v = math.sqrt(m.vx**2 + m.vy**2 + m.vz**2) / 100.0
-            if self.track and self._t_s < self.track[-1].t_s:
+            t_fix = m.time_boot_ms / 1000.0
+            if self.track and t_fix <= self.track[-1].t_s:
                 return  # out-of-order or duplicated sample
-            self.track.append(TrackSample(self._t_s, p, v))
+            self.track.append(TrackSample(t_fix, p, v))
             if not self.landed_state_seen:
                 self._landing_from_position(m.relative_alt / 1000.0, v)
         elif t == "HEARTBEAT":
@@ -528,10 +543,13 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
         delivered = release_err = None
         if leg.is_delivery:
             delivered = False
-            rel_t = end_t
-            if rel_t is None:
-                in_leg = [t for t, _ in releases if leg_start is not None and t >= leg_start]
-                rel_t = in_leg[0] if in_leg else None
+            # The earliest report of the release: over a lossy link the DO_GRIPPER's
+            # ITEM_REACHED and the MISSION_CURRENT that moves past it can both be lost, and the
+            # next MISSION_CURRENT of the stream comes seconds later, away from the balcony.
+            said = [t for t, text in releases if leg_start is not None and t >= leg_start
+                    and (end_t is None or t <= end_t)
+                    and _release_seq(text) in (None, leg.gripper_seq)]
+            rel_t = min([t for t in (end_t, *said[:1]) if t is not None], default=None)
             if rel_t is not None and len(times):
                 i = int(np.argmin(np.abs(times - rel_t)))
                 release_err = float(np.linalg.norm(pos[i] - leg.target_m))

@@ -149,3 +149,24 @@ def test_a_vehicle_still_in_the_air_has_not_landed_without_extended_sys_state(tm
     for m in res.messages:
         rec.add(m)
     assert rec.airborne_seen and not rec.landed_after_flight
+
+
+def test_a_release_is_dated_by_the_vehicle_clock_of_any_message_not_only_positions(manhattan):
+    """Over a lossy link the positions just before a release can all be lost; the release text
+    is then dated by the ATTITUDE that did arrive, not by the last position 7 s earlier."""
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    link = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+
+    def heard(msg):
+        return link.decode(bytearray(msg.pack(link)))
+
+    rec = FlightRecorder(origin=manhattan.home)
+    lat, lon, alt = (int(v) for v in manhattan.home.to_int(manhattan.truck.position_m))
+    rec.add(heard(mavlink.MAVLink_global_position_int_message(242120, lat, lon, alt, 0, 0, 0, 0, 0)))
+    rec.add(heard(mavlink.MAVLink_attitude_message(248160, 0, 0, 0, 0, 0, 0)))
+    rec.add(heard(mavlink.MAVLink_statustext_message(6, b"Parcel 2 released (cmd #10)")))
+    rec.add(heard(mavlink.MAVLink_attitude_message(247000, 0, 0, 0, 0, 0, 0)))  # reordered: older news
+    rec.add(heard(mavlink.MAVLink_statustext_message(6, b"Reached command #11")))
+    assert rec.release_texts() == [(248.16, "Parcel 2 released (cmd #10)")]
+    assert [t for t, *_ in rec.statustext] == [248.16, 248.16]
