@@ -678,8 +678,10 @@ class VehicleNode:
         cap_hz = self.cfg.telemetry_wall_cap_hz
         min_wall = 1.0 / cap_hz
         # k: the wall speed-up of the link (module docstring); a stream's wall interval is its
-        # interval / k, and never below the cap's
-        fastest = min(self.intervals_s.values(), default=math.inf)
+        # interval / k, and never below the cap's. A stream asked for above the cap is only
+        # capped: it does not set k (100 Hz ATTITUDE would otherwise slow every other stream
+        # to its real-time rate).
+        fastest = min((iv for iv in self.intervals_s.values() if iv >= min_wall), default=math.inf)
         k = max(1.0, cap_hz * fastest) if math.isfinite(fastest) else 1.0
         # HEARTBEAT at 1 Hz of the vehicle's own clock, as ArduPilot's SITL sends it (faster in
         # wall time when the simulation runs faster; thinned like the streams)

@@ -544,7 +544,9 @@ def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, d
         now = time.monotonic()
         if rec.landed_after_flight and not rec.armed:
             status(status_line(mission, rec), True)
-            return None
+            # a crash ends in a disarm too, which a vehicle without EXTENDED_SYS_STATE reports
+            # only as the touchdown
+            return "vehicle reported a crash" if rec.crash_texts() else None
         if now >= look_at:
             # The status line and the crash check at 5 Hz, not once per burst of telemetry
             # (about 100 a second from a fast sitl): a terminal's status shows 5 a second.

@@ -23,10 +23,11 @@ Figures and how they are measured:
   disarm after flight;
 * flown length sums the track between the leg's ends; energy used is what
   BATTERY_STATUS ``energy_consumed`` (or ``current_consumed`` x voltage when the
-  vehicle does not report energy) rose by between them. A counter that falls was
-  reset (a pack swap, MAV_CMD_BATTERY_RESET) and counts on from zero: a report
-  whose last sample before take-off still showed the old pack says what the
-  new one used, never a negative energy;
+  vehicle does not report energy) of the first battery rose by between them. A
+  counter that falls to half or less, by 0.5 Wh or more, was reset (a pack swap,
+  MAV_CMD_BATTERY_RESET) and counts on from zero: a report whose last sample
+  before take-off still showed the old pack says what the new one used, never
+  a negative energy; a smaller fall is a late (reordered) report and is skipped;
 * cross-track error is the distance of every track sample from the leg's
   planned polyline; clearance is python-fcl's distance from every track sample
   to the nearest building (not the truck pad it lands on). Only the samples
@@ -199,7 +200,9 @@ class FlightRecorder:
         if self.gcs_sysid is not None and src == self.gcs_sysid:
             return  # everything below is the vehicle's telemetry
         boot_ms = getattr(m, "time_boot_ms", None)
-        if boot_ms is not None and t != "SYSTEM_TIME":
+        if (boot_ms is not None and t != "SYSTEM_TIME"
+                and (self.vehicle_sysid is None or src == self.vehicle_sysid)
+                and m.get_srcComponent() == mavlink.MAV_COMP_ID_AUTOPILOT1):
             # The vehicle's clock, from every message that carries it (never back: a reordered
             # packet is older news). Messages without one (STATUSTEXT, MISSION_ITEM_REACHED)
             # are stamped with it, so over a link that lost a few positions a release is
@@ -233,6 +236,8 @@ class FlightRecorder:
                 if not self.modes_seen or self.modes_seen[-1] != m.custom_mode:
                     self.modes_seen.append(m.custom_mode)
         elif t == "BATTERY_STATUS":
+            if m.id != 0:
+                return  # the first battery is the one the energy model predicts
             e = m.energy_consumed / 36.0 if m.energy_consumed >= 0 else None  # hJ -> Wh
             q = float(m.current_consumed) if m.current_consumed >= 0 else None
             if m.voltages and m.voltages[0] not in (0, 65535):
@@ -422,6 +427,12 @@ def _away_from(points: np.ndarray, centres: np.ndarray, radius_m: float) -> np.n
     return np.all(d > radius_m, axis=1)
 
 
+RESET_FRACTION = 0.5
+RESET_MIN_DROP_WH = 0.5
+"""A consumed-energy counter that falls to at most RESET_FRACTION of its last value, and by at
+least this much, was reset; a smaller fall is an older report that arrived late."""
+
+
 def _energy_wh(rec: FlightRecorder, e: float | None, q: float | None) -> float | None:
     if e is not None:
         return e
@@ -447,7 +458,12 @@ def _energy_used_wh(rec: FlightRecorder, t0_s: float | None, t1_s: float) -> flo
         if bt > t0_s + 1e-9:
             if last is None:
                 return None
-            used += wh - last if wh >= last else wh
+            if wh >= last:
+                used += wh - last
+            elif wh <= RESET_FRACTION * last and last - wh >= RESET_MIN_DROP_WH:
+                used += wh  # a reset: the new pack's counter
+            else:
+                continue  # a late (reordered) older report: the counter is not back there
         last = wh
     return None if last is None else used
 

@@ -12,7 +12,8 @@ from gcs.report import SCENARIO_TEXT_PREFIX
 def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 0.5,
                    speed_mps: float = 10.0, power_w: float = 90.0, skip_release_of: int | None = None,
                    scenario_path: str = "missions/manhattan.toml", t0_unix: float = 1.8e9,
-                   extended_sys_state: bool = True, stale_pack_wh: float | None = None):
+                   extended_sys_state: bool = True, stale_pack_wh: float | None = None,
+                   late_battery: bool = False):
     """(unix time, raw bytes) of an upload by a GCS (255/190) and a vehicle (1/1) flying the polyline.
 
     The vehicle flies each leg's polyline shifted by ``offset_m`` (so the
@@ -20,7 +21,9 @@ def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 
     at ``power_w``; ``skip_release_of`` (leg index) suppresses one leg's release;
     without ``extended_sys_state`` it never sends one (an ArduCopter not asked for it);
     ``stale_pack_wh``: the battery reports on the pad up to arming still show the previous
-    pack's counter (the swap's reset not yet reported).
+    pack's counter (the swap's reset not yet reported); ``late_battery``: after every battery
+    report in flight the one before it arrives again, late (a reordering link), and a second
+    battery (id 1) reports its own, smaller counter.
     """
     gcs = mavlink.MAVLink(None, srcSystem=255, srcComponent=190)
     veh = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
@@ -40,6 +43,13 @@ def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 
     energy_j = 0.0
     off = np.asarray(offset_m, float)
 
+    last_j = [0.0]
+
+    def battery(e_j, battery_id=0):
+        emit(veh, mavlink.MAVLink_battery_status_message(
+            battery_id, 0, 0, 2500, [11800] + [65535] * 9, 500, int(e_j / 3.6 / 11.8 * 1000 / 1000),
+            int(e_j / 100), 90, 0, 0, [0] * 4, 0, 0))
+
     def telemetry(p, v, armed, landed_state, shown_j=None):
         lat, lon, alt = mission.origin.to_int(p)
         e_j = energy_j if shown_j is None else shown_j
@@ -48,9 +58,11 @@ def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 
         emit(veh, mavlink.MAVLink_heartbeat_message(2, 3, base, 3, 4, 3))
         emit(veh, mavlink.MAVLink_global_position_int_message(
             t_ms, lat, lon, int(alt * 1000), int(alt * 1000), int(v * 100), 0, 0, 0))
-        emit(veh, mavlink.MAVLink_battery_status_message(
-            0, 0, 0, 2500, [11800] + [65535] * 9, 500, int(e_j / 3.6 / 11.8 * 1000 / 1000),
-            int(e_j / 100), 90, 0, 0, [0] * 4, 0, 0))
+        battery(e_j)
+        if late_battery and armed:
+            battery(last_j[0])
+            battery(0.2 * e_j, battery_id=1)
+        last_j[0] = e_j
         if extended_sys_state:
             emit(veh, mavlink.MAVLink_extended_sys_state_message(0, landed_state))
 

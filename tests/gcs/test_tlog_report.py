@@ -113,6 +113,14 @@ def test_energy_of_a_sortie_whose_pre_takeoff_report_still_shows_the_old_pack(tm
     assert stale.legs[0].energy_used_wh == pytest.approx(clean.legs[0].energy_used_wh, abs=0.01)
 
 
+def test_energy_ignores_late_battery_reports_and_a_second_battery(tmp_path, manhattan, mission):
+    """A reordered older report is not a reset (its counter is just behind), and a second
+    battery's counter is not the first one's."""
+    clean = _report(mission, manhattan, flight_packets(mission), tmp_path)
+    late = _report(mission, manhattan, flight_packets(mission, late_battery=True), tmp_path)
+    assert late.energy_used_wh == pytest.approx(clean.energy_used_wh, abs=0.01)
+
+
 def test_report_measures_cross_track_and_missing_release(tmp_path, manhattan, mission):
     r = _report(mission, manhattan, flight_packets(mission, offset_m=(0.0, 1.0, 1.0), skip_release_of=2),
                 tmp_path)

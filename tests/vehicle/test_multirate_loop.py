@@ -10,7 +10,7 @@ from protocol.scenario import scenario_from_dict
 from sitl.dynamics import IX_POS
 from sitl.process import Vehicle, VehicleConfig
 
-from .conftest import arm_in_auto, short_delivery, small_city
+from .conftest import arm_in_auto, command, short_delivery, small_city
 
 
 def _armed_vehicle(seed: int) -> Vehicle:
@@ -61,24 +61,24 @@ def test_slow_events_run_at_their_rates_in_simulated_time():
 
 @pytest.mark.timeout(120)
 def test_a_fast_simulation_thins_streams_by_their_ratios_and_sends_state_changes_at_once():
-    """At 200x with a 25 Hz wall cap: position (10 Hz) at the cap, the 1 Hz battery at a tenth
-    of it; the whole short delivery lasts less than one thinned EXTENDED_SYS_STATE interval, yet
-    its take-off and touchdown both go out the moment they happen."""
+    """At 50x with a 25 Hz wall cap: position (10 Hz) at the cap, the 1 Hz battery at a tenth
+    of it (not at the cap, not starved); the short delivery's take-off and touchdown go out the
+    moment they happen although the thinned EXTENDED_SYS_STATE comes every 20 simulated s."""
     v = Vehicle(scenario_from_dict(small_city()), VehicleConfig(seed=3, telemetry_wall_cap_hz=25.0))
     v.autopilot.load_mission(short_delivery())
     arm_in_auto(v)
     v.take_outbox()
-    speedup = 200.0
+    speedup, span_s = 50.0, 200.0
     t0 = v.sim.t_s
     out = []
-    while v.autopilot.armed and v.sim.t_s - t0 < 300.0:
-        v.advance((v.sim.t_s - t0) / speedup)  # wall time: the simulated time / 200
+    while v.sim.t_s - t0 < span_s:  # the flight, then the vehicle on the pad
+        v.advance((v.sim.t_s - t0) / speedup)  # wall time: the simulated time / 50
         out += v.take_outbox()
     assert not v.autopilot.armed  # landed and disarmed
-    wall_s = (v.sim.t_s - t0) / speedup
+    wall_s = span_s / speedup
     kinds = [m.get_type() for m in out]
     # the fastest stream (10 Hz) gets the cap, k = 25 / 10: the 1 Hz battery gets 2.5 Hz of wall time
-    assert kinds.count("GLOBAL_POSITION_INT") == pytest.approx(25.0 * wall_s, abs=2)
+    assert kinds.count("GLOBAL_POSITION_INT") == pytest.approx(25.0 * wall_s, abs=3)
     assert kinds.count("BATTERY_STATUS") == pytest.approx(2.5 * wall_s, abs=1.5)
     landed = [m.landed_state for m in out if m.get_type() == "EXTENDED_SYS_STATE"]
     air = mavlink.MAV_LANDED_STATE_IN_AIR
@@ -86,3 +86,25 @@ def test_a_fast_simulation_thins_streams_by_their_ratios_and_sends_state_changes
     armed = [bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
              for m in out if m.get_type() == "HEARTBEAT"]
     assert armed[-1] is False and True in armed
+
+
+@pytest.mark.timeout(120)
+def test_a_stream_asked_for_above_the_cap_is_capped_and_leaves_the_others_their_share():
+    """ATTITUDE at 100 Hz with a 25 Hz cap: ATTITUDE gets the cap, and position (10 Hz) still
+    gets 25 Hz of wall time at 50x instead of falling back to its real-time 10 Hz."""
+    v = Vehicle(scenario_from_dict(small_city()), VehicleConfig(seed=3, telemetry_wall_cap_hz=25.0))
+    while not v.autopilot.estimate.converged:
+        v.step(0.0)
+    assert command(v, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_ATTITUDE,
+                   10_000) == mavlink.MAV_RESULT_ACCEPTED
+    v.take_outbox()
+    speedup, span_s = 50.0, 100.0
+    t0 = v.sim.t_s
+    out = []
+    while v.sim.t_s - t0 < span_s:
+        v.advance((v.sim.t_s - t0) / speedup)
+        out += v.take_outbox()
+    kinds = [m.get_type() for m in out]
+    wall_s = span_s / speedup
+    assert kinds.count("ATTITUDE") == pytest.approx(25.0 * wall_s, abs=3)
+    assert kinds.count("GLOBAL_POSITION_INT") == pytest.approx(25.0 * wall_s, abs=3)
