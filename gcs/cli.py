@@ -997,7 +997,7 @@ def cmd_replay(args) -> int:
     r = replay_log(args.log, args.scenario, None if cfg is None else cfg.key)
     out = make_out_dir(Path(args.out) if args.out else Path(args.log).parent / "replay")
     paths = write_flight_outputs(out, r.report, r.mission, r.scenario, r.recorder)
-    if not r.log.complete:
+    if not r.log.complete or r.log.unverified:
         _info(args, r.log.summary())
     if args.json:
         print(json.dumps(json.loads(r.report.to_json()) | {"files": {k: str(v) for k, v in paths.items()}},

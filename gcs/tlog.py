@@ -14,8 +14,11 @@ how many messages it stopped.
 A record whose bytes frame a valid packet can still be damaged inside its 13-byte
 signature block, which the CRC does not cover. Only the key can tell: given the
 signing key, the reader checks every signed record with pymavlink's signature check
-(replay protection off: a log legitimately holds reordered and re-sent packets) and
-calls a signature that does not verify damage.
+(replay protection off: a log legitimately holds reordered and re-sent packets). A
+signature that does not verify in a stream (link id, system, component) whose earlier
+records did is damage; one in a stream that never verified was signed with another
+key (a vehicle and a ground station that disagree): those records are read and counted
+(:attr:`TlogReadResult.unverified`).
 """
 
 from __future__ import annotations
@@ -84,6 +87,8 @@ class TlogReadResult:
     """Offset just past the last good record (== size_bytes when the log is whole)."""
     damage: str | None
     """What stopped the reader early, None for an undamaged log."""
+    unverified: int = 0
+    """With a key: signed records of streams that never verified with it (another key)."""
 
     @property
     def complete(self) -> bool:
@@ -94,10 +99,12 @@ class TlogReadResult:
         return len(self.messages)
 
     def summary(self) -> str:
+        other = (f"; {self.unverified} signed records do not verify with the given key (signed "
+                 "with another key)" if self.unverified else "")
         if self.damage is None:
-            return f"{self.count} messages, {self.size_bytes} bytes, complete"
+            return f"{self.count} messages, {self.size_bytes} bytes, complete{other}"
         return (f"log damaged: read {self.count} messages, stopped at byte "
-                f"{self.stopped_at_byte} of {self.size_bytes}: {self.damage}")
+                f"{self.stopped_at_byte} of {self.size_bytes}: {self.damage}{other}")
 
 
 MAVLINK_IFLAG_SIGNED = 0x01
@@ -118,10 +125,12 @@ def _forget_streams(mav) -> None:
     mav.signing.timestamp = 0
 
 
-def _badly_signed(m) -> bool:
+def _signature(m) -> tuple[tuple[int, int, int], bool] | None:
+    """(stream, verified) of a signed MAVLink 2 record, None for an unsigned one."""
     buf = m.get_msgbuf()
-    return (len(buf) > 2 and buf[0] == 0xFD and bool(buf[2] & MAVLINK_IFLAG_SIGNED)
-            and not getattr(m, "_signed", False))
+    if len(buf) < 13 or buf[0] != 0xFD or not buf[2] & MAVLINK_IFLAG_SIGNED:
+        return None
+    return (buf[-13], m.get_srcSystem(), m.get_srcComponent()), bool(getattr(m, "_signed", False))
 
 
 def read_tlog(path: str | Path, signing_key: bytes | None = None) -> TlogReadResult:
@@ -148,6 +157,8 @@ def read_tlog(path: str | Path, signing_key: bytes | None = None) -> TlogReadRes
     messages: list = []
     good_end = 0
     damage: str | None = None
+    verified: set[tuple[int, int, int]] = set()
+    unverified = 0
     prev_t: float | None = None
     try:
         while True:
@@ -173,9 +184,16 @@ def read_tlog(path: str | Path, signing_key: bytes | None = None) -> TlogReadRes
                 # these are bytes that happen to frame, e.g. a cut packet's header and what follows.
                 damage = f"damaged record (message id {m.get_msgId()} is not in the MAVLink dialect)"
                 break
-            if signing_key is not None and _badly_signed(m):
-                damage = "damaged record (its signature does not verify with the signing key)"
-                break
+            sig = _signature(m) if signing_key is not None else None
+            if sig is not None:
+                stream, ok = sig
+                if ok:
+                    verified.add(stream)
+                elif stream in verified:
+                    damage = "damaged record (its signature does not verify with the signing key)"
+                    break
+                else:
+                    unverified += 1
             t = getattr(m, "_timestamp", None)
             if prev_t is not None and t is not None and abs(t - prev_t) > 3 * 24 * 3600:
                 damage = "damaged record (timestamp jumps by more than 3 days)"
@@ -186,7 +204,7 @@ def read_tlog(path: str | Path, signing_key: bytes | None = None) -> TlogReadRes
             good_end = end
     finally:
         conn.close()
-    return TlogReadResult(messages, size, good_end, damage)
+    return TlogReadResult(messages, size, good_end, damage, unverified)
 
 
 def tlog_records(path: str | Path, signing_key: bytes | None = None) -> list[tuple[float, bytes]]:

@@ -223,7 +223,8 @@ def test_replay_of_a_cut_log_reports_where_it_stopped(demo, tmp_path):
 @pytest.mark.timeout(60)
 def test_a_record_damaged_in_its_signature_is_found_with_the_key(demo, tmp_path):
     """The CRC does not cover the signature block: without the key the damaged record reads
-    as a packet; with the flight's key (gcs replay --signing-key) the reader stops there."""
+    as a packet; with the flight's key (gcs replay --signing-key) the reader stops there, in a
+    stream whose earlier records verified."""
     from gcs.tlog import read_tlog
     from protocol.link import load_signing_key
 
@@ -246,10 +247,13 @@ def test_a_record_damaged_in_its_signature_is_found_with_the_key(demo, tmp_path)
                         "--signing-key", str(out.parent / f"{out.name}.key")],
                        capture_output=True, text=True, timeout=60, cwd=ROOT)
     assert f"stopped at byte {victim._offset}" in r.stderr, r.stderr[-2000:]
+    # another key: nothing verifies, so it is not damage but records signed with another key
     wrong = tmp_path / "wrong.key"
     wrong.write_text("not the flight's passphrase\n")
     res = read_tlog(out / "flight.tlog", load_signing_key(path=wrong))
-    assert res.count == 0 and "signature does not verify" in res.damage
+    signed = sum(1 for m in whole.messages if m.get_msgbuf()[2] & 0x01)
+    assert res.complete and res.count == whole.count and res.unverified == signed > 100
+    assert f"{signed} signed records do not verify with the given key" in res.summary()
 
 
 @pytest.mark.timeout(60)
