@@ -20,7 +20,7 @@ mode the vehicle stores, flies and returns what an ArduCopter would:
 
 Commands this vehicle does not fly are refused before storage, so only
 those are modelled.  Pure functions; the GCS side's checker
-(gcs/readback.py) is written separately on purpose.
+(gcs/mission/readback.py) is written separately on purpose.
 """
 
 from __future__ import annotations

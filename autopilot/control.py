@@ -49,7 +49,7 @@ margin against estimator noise.
 Mass: the thrust ``f = m (a + g e_z)`` uses :attr:`Controller.mass_kg`, the
 airframe with its pack plus the payload the mission declares (each
 ``DO_GRIPPER`` release gives its parcel's mass in param3, see
-``gcs/mission_builder.py``); the velocity integrator absorbs what the
+``gcs/mission/builder.py``); the velocity integrator absorbs what the
 declaration gets wrong, up to ``PSC_VEL_IMAX``.
 
 The controller flies on the estimate (:class:`autopilot.messages.Estimate`),

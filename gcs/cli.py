@@ -96,7 +96,7 @@ def speedup_arg(text: str) -> str:
 
 def link_address(text: str) -> str:
     """``udpout:HOST:PORT`` / ``udpin:HOST:PORT`` (``udp:`` and bare ``HOST:PORT`` mean udpout)."""
-    from gcs.replay import parse_udp_address
+    from gcs.logs.replay import parse_udp_address
 
     kind = "udpout"
     rest = text
@@ -236,7 +236,7 @@ def build_parser() -> argparse.ArgumentParser:
                         description="Monte-Carlo campaign: every flight is its own sitl process and a gcs "
                         "fly against it, over the matrix scenario x wind x fault (flight i flies cell i mod "
                         "cells with seed SEED+i). Faults: none, gps_outage, link_loss, lossy_link, "
-                        "low_battery, turbulence (gcs/campaign.py says what each does and demands).")
+                        "low_battery, turbulence (gcs/campaign/matrix.py says what each does and demands).")
     sp.add_argument("scenario", nargs="+", help="scenario TOML file(s)")
     sp.add_argument("--flights", type=positive_int, metavar="N",
                     help="number of flights (default: one per scenario x wind x fault cell)")
@@ -289,7 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("bench", help="benchmarks")
     bsub = sp.add_subparsers(dest="bench", metavar="BENCH")
     cp = bsub.add_parser("campaign", help="campaign throughput against the number of Dask workers",
-                         description="The same flights once per LocalCluster size (gcs/campaign_bench.py).")
+                         description="The same flights once per LocalCluster size (gcs/campaign/bench.py).")
     cp.add_argument("scenario", help="scenario TOML file")
     cp.add_argument("--flights", type=positive_int, default=6, metavar="N",
                     help="flights per run (default 6)")
@@ -308,7 +308,7 @@ def build_parser() -> argparse.ArgumentParser:
     cp.set_defaults(func=cmd_bench_campaign)
     bp = bsub.add_parser("planner", help="the study's Fig. 4 planner benchmark")
     try:
-        from gcs import bench_planner
+        from gcs.bench import planner as bench_planner
     except ImportError:
         bench_planner = None
     if bench_planner is not None:
@@ -316,12 +316,12 @@ def build_parser() -> argparse.ArgumentParser:
         bp.set_defaults(func=lambda a: bench_planner.run(a) or 0)
     else:
         bp.set_defaults(func=_no_bench)
-    from gcs import bench_cities
+    from gcs.bench import cities as bench_cities
 
     bc = bsub.add_parser("cities", help="the planner on a zoo of 200 seeded cities (solved, time, length)")
     bench_cities.add_arguments(bc)
     bc.set_defaults(func=lambda a: bench_cities.run(a) or 0)
-    from gcs import bench_link
+    from gcs.bench import link as bench_link
 
     bp = bsub.add_parser("link", help="mission uploads to a sitl through a lossy relay: intact, failed, "
                          "hung, how fast")
@@ -344,7 +344,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def _no_bench(args) -> int:
-    raise CliError("the planner benchmark (gcs/bench_planner.py) is not installed", EXIT_FAILED)
+    raise CliError("the planner benchmark (gcs/bench/planner.py) is not installed", EXIT_FAILED)
 
 
 # --------------------------------------------------------------------------
@@ -459,7 +459,7 @@ def plan_mission(scenario, seed: int, candidates: int = 1, log=None, time_limit_
     descends at 1.5 m/s against 10 m/s cruise), so with ``candidates`` > 1 the
     route with the least predicted energy among that many seeds is kept.
     """
-    from gcs.mission_builder import build_mission
+    from gcs.mission.builder import build_mission
     from gcs.planning.funnel_rrt_star import PlannerConfig
     from gcs.planning.route import plan_route
 
@@ -481,7 +481,7 @@ def plan_mission(scenario, seed: int, candidates: int = 1, log=None, time_limit_
 
 
 def plan_table(route, preds, scenario) -> tuple[str, dict]:
-    from gcs.mission_builder import usable_energy_wh
+    from gcs.mission.builder import usable_energy_wh
 
     limits = scenario.limits
 
@@ -534,7 +534,7 @@ def _scenario_ref(path: str) -> str:
         rel = str(p.resolve().relative_to(Path.cwd()))
     except ValueError:
         rel = str(p)
-    from gcs.report import SCENARIO_TEXT_PREFIX
+    from gcs.logs.report import SCENARIO_TEXT_PREFIX
 
     room = 50 - len(SCENARIO_TEXT_PREFIX)  # STATUSTEXT carries 50 characters
     best = min((str(p), rel), key=len)
@@ -569,8 +569,8 @@ def apply_wind(args, scenario):
 
 
 def plan_delivery(args, scenario):
-    """The sorties that deliver the scenario's parcels (:mod:`gcs.sorties`)."""
-    from gcs.sorties import plan_sorties
+    """The sorties that deliver the scenario's parcels (:mod:`gcs.mission.sorties`)."""
+    from gcs.mission.sorties import plan_sorties
 
     def plan(sub, round_index):
         # round r plans seeds seed + r * candidates ..: fresh ones in every round
@@ -582,7 +582,7 @@ def plan_delivery(args, scenario):
 
 def sorties_table(sorties, scenario) -> tuple[str, dict]:
     """The plan table: a block per sortie (its legs and totals), then the delivery's totals."""
-    from gcs.mission_builder import usable_energy_wh
+    from gcs.mission.builder import usable_energy_wh
 
     blocks, data_sorties = [], []
     for s in sorties:
@@ -634,8 +634,8 @@ def write_sortie_missions(out: Path, sorties) -> dict[str, str]:
 def cmd_plan(args) -> int:
     import numpy as np
 
-    from gcs.mapplot import plot_map
-    from gcs.sorties import SortieError
+    from gcs.logs.mapplot import plot_map
+    from gcs.mission.sorties import SortieError
 
     out = make_out_dir(Path(args.out))  # before planning: fail fast
     scenario = apply_wind(args, load_city_scenario(args.scenario, args.city_csv, args.city_mesh,
@@ -664,7 +664,7 @@ def cmd_plan(args) -> int:
 
 
 def cmd_upload(args) -> int:
-    from gcs.fly import GroundStation, LinkConfig, StatusPrinter
+    from gcs.flight.fly import GroundStation, LinkConfig, StatusPrinter
     from protocol.wpl import read_wpl
 
     path = Path(args.mission)
@@ -714,7 +714,7 @@ def _fly(args, scenario, sorties, scenario_path: str, connect: str, out: Path, t
     ``map.png``; several write them per sortie (``sortieN_*``) plus a summary
     ``report.json`` / ``report.txt`` with a row per sortie.
     """
-    from gcs.fly import LinkConfig
+    from gcs.flight.fly import LinkConfig
 
     t0 = time.monotonic()
     deadline = time.monotonic() + timeout_s
@@ -732,8 +732,8 @@ def _fly(args, scenario, sorties, scenario_path: str, connect: str, out: Path, t
 
 def _fly_sorties(args, scenario, sorties, scenario_path: str, config, out: Path, deadline: float,
                  t0: float, defer_map) -> int:
-    from gcs.fly import GroundStation, StatusPrinter, VehicleError, fly_mission, write_flight_outputs
-    from gcs.report import FlightRecorder, build_report, format_report, format_sorties, sorties_summary
+    from gcs.flight.fly import GroundStation, StatusPrinter, VehicleError, fly_mission, write_flight_outputs
+    from gcs.logs.report import FlightRecorder, build_report, format_report, format_sorties, sorties_summary
     from protocol.flight_model import FlightModel
     from protocol.obstacles import ObstacleSet
 
@@ -816,7 +816,7 @@ def cmd_fly(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from gcs.demo import SitlProcess
+    from gcs.flight.sitl_launcher import SitlProcess
 
     signing_config(args)  # a bad key fails before anything starts
     scenario = apply_wind(args, load_city_scenario(args.scenario, targets=args.targets))
@@ -855,7 +855,7 @@ def cmd_relay(args) -> int:
     import signal
     import threading
 
-    from gcs.bench_link import faults_from_args
+    from gcs.bench.link import faults_from_args
     from protocol.relay import UdpRelay
 
     if not args.listen.startswith("udpin:"):
@@ -886,8 +886,8 @@ def cmd_relay(args) -> int:
 
 def scenario_facts(paths, targets: int | None, seed: int, candidates: int = 1) -> list:
     """What the campaign matrix needs of each scenario (bad files -> the loader's named errors)."""
-    from gcs.campaign import ScenarioFacts
-    from gcs.sorties import plan_sorties
+    from gcs.campaign.matrix import ScenarioFacts
+    from gcs.mission.sorties import plan_sorties
 
     facts = []
     for path in paths:
@@ -903,8 +903,8 @@ def scenario_facts(paths, targets: int | None, seed: int, candidates: int = 1) -
 
 def check_injectable(flights) -> None:
     """Refuse, naming what is missing, a campaign whose faults this installation cannot inject."""
-    from gcs.campaign import unavailable_faults
-    from gcs.campaign_flight import have_relay, sitl_flags
+    from gcs.campaign.flight import have_relay, sitl_flags
+    from gcs.campaign.matrix import unavailable_faults
 
     missing = unavailable_faults(flights, have_relay(), sitl_flags())
     if missing:
@@ -913,7 +913,7 @@ def check_injectable(flights) -> None:
 
 def campaign_flights(args, scenarios: list[str]):
     """The flights a campaign's arguments ask for, once it is sure every fault can be injected."""
-    from gcs.campaign import CampaignError, MatrixConfig, make_flights, parse_faults, parse_winds
+    from gcs.campaign.matrix import CampaignError, MatrixConfig, make_flights, parse_faults, parse_winds
 
     try:
         faults, winds = parse_faults(args.faults), parse_winds(args.wind)
@@ -927,7 +927,7 @@ def campaign_flights(args, scenarios: list[str]):
 
 
 def cmd_bench_campaign(args) -> int:
-    from gcs.campaign_bench import format_runs, run
+    from gcs.campaign.bench import format_runs, run
 
     flights, _, _, _ = campaign_flights(args, [args.scenario])
     out = make_out_dir(Path(args.out)).resolve()
@@ -942,9 +942,9 @@ def cmd_bench_campaign(args) -> int:
 
 
 def cmd_campaign(args) -> int:
-    from gcs.campaign import format_summary, summarize, wind_text
-    from gcs.campaign_dask import EngineError, run_flights
-    from gcs.campaign_plots import plot_histograms
+    from gcs.campaign.dask_runner import EngineError, run_flights
+    from gcs.campaign.matrix import format_summary, summarize, wind_text
+    from gcs.campaign.plots import plot_histograms
 
     flights, facts, faults, winds = campaign_flights(args, args.scenario)
     out = make_out_dir(Path(args.out)).resolve()
@@ -989,9 +989,9 @@ def cmd_campaign(args) -> int:
 
 
 def cmd_replay(args) -> int:
-    from gcs.fly import write_flight_outputs
-    from gcs.replay import replay_log, stream_log
-    from gcs.report import format_report
+    from gcs.flight.fly import write_flight_outputs
+    from gcs.logs.replay import replay_log, stream_log
+    from gcs.logs.report import format_report
 
     cfg = signing_config(args)
     r = replay_log(args.log, args.scenario, None if cfg is None else cfg.key)
@@ -1017,13 +1017,13 @@ def cmd_replay(args) -> int:
 
 def _known_errors() -> tuple[tuple[type, int], ...]:
     """Exception types that are a person's input or the vehicle, with their exit codes."""
-    from gcs.demo import SitlError
-    from gcs.fly import VehicleError
-    from gcs.mission_builder import EnergyBudgetError, MissionBuildError
+    from gcs.flight.fly import VehicleError
+    from gcs.flight.sitl_launcher import SitlError
+    from gcs.logs.replay import ReplayError
+    from gcs.logs.tlog import TlogError
+    from gcs.mission.builder import EnergyBudgetError, MissionBuildError
+    from gcs.mission.sorties import SortieError
     from gcs.planning.funnel_rrt_star import PlanningError
-    from gcs.replay import ReplayError
-    from gcs.sorties import SortieError
-    from gcs.tlog import TlogError
     from protocol.scenario import ScenarioError
     from protocol.wpl import MissionFileError
 

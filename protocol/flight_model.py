@@ -1,6 +1,6 @@
 """How long a flight takes and what energy it costs: the one model both processes predict with.
 
-The ground station predicts each leg before upload (``gcs.mission_builder``)
+The ground station predicts each leg before upload (``gcs.mission.builder``)
 and the vehicle's commander predicts its way home when a return starts
 (``autopilot.commander``); both fly the same guidance limits, so they share
 this model instead of two copies that could drift apart. The physics and its

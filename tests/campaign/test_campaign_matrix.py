@@ -7,7 +7,8 @@ import sys
 
 import pytest
 
-from gcs.campaign import (
+from gcs.campaign.flight import sitl_fault_args, sitl_flags
+from gcs.campaign.matrix import (
     FAULT_KINDS,
     CampaignError,
     MatrixConfig,
@@ -20,7 +21,6 @@ from gcs.campaign import (
     summarize,
     unavailable_faults,
 )
-from gcs.campaign_flight import sitl_fault_args, sitl_flags
 
 from ..gcs.conftest import FIVE_BALCONIES, ROOT
 

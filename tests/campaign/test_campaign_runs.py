@@ -19,7 +19,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs.campaign import DETERMINISTIC_FIELDS
+from gcs.campaign.matrix import DETERMINISTIC_FIELDS
 
 from ..gcs.conftest import FIVE_BALCONIES, ROOT
 

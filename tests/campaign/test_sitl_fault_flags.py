@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from gcs.demo import SitlProcess
+from gcs.flight.sitl_launcher import SitlProcess
 from protocol.link import GCS_HEARTBEAT, MavLink
 
 from ..gcs.conftest import FIVE_BALCONIES

@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs.demo import SitlProcess
+from gcs.flight.sitl_launcher import SitlProcess
 from protocol.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]

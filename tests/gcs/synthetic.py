@@ -5,8 +5,8 @@ from __future__ import annotations
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.mission_builder import Mission
-from gcs.report import SCENARIO_TEXT_PREFIX
+from gcs.logs.report import SCENARIO_TEXT_PREFIX
+from gcs.mission.builder import Mission
 
 
 def flight_packets(mission: Mission, *, offset_m=(0.0, 0.0, 0.0), dt_s: float = 0.5,

@@ -9,8 +9,8 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.cli import main
-from gcs.demo import SitlProcess
-from gcs.fly import GroundStation, LinkConfig
+from gcs.flight.fly import GroundStation, LinkConfig
+from gcs.flight.sitl_launcher import SitlProcess
 from protocol.command import send_command
 from protocol.link import GCS_HEARTBEAT, MavLink
 from protocol.wpl import read_wpl

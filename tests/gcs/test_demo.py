@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.demo import SitlProcess
+from gcs.flight.sitl_launcher import SitlProcess
 from protocol.wpl import read_wpl
 
 from .conftest import FIVE_BALCONIES, FIVE_BALCONIES_REL, MANHATTAN, ROOT
@@ -63,7 +63,7 @@ def test_demo_delivers_five_parcels_without_collisions(demo):
 @pytest.mark.timeout(150)
 def test_demo_signs_both_ways_with_the_one_key(demo):
     """--signing-key went to the sitl too: the vehicle's packets in the log are signed, and ours."""
-    from gcs.tlog import read_tlog
+    from gcs.logs.tlog import read_tlog
 
     out, r, _ = demo
     assert r.returncode == 0, r.stderr[-2000:]
@@ -201,7 +201,7 @@ def test_vehicle_lost_in_flight_is_a_clear_error(tmp_path):
 @pytest.mark.timeout(60)
 def test_replay_of_a_cut_log_reports_where_it_stopped(demo, tmp_path):
     out, _, _ = demo
-    from gcs.tlog import read_tlog
+    from gcs.logs.tlog import read_tlog
 
     data = (out / "flight.tlog").read_bytes()
     whole = read_tlog(out / "flight.tlog")
@@ -225,7 +225,7 @@ def test_a_record_damaged_in_its_signature_is_found_with_the_key(demo, tmp_path)
     """The CRC does not cover the signature block: without the key the damaged record reads
     as a packet; with the flight's key (gcs replay --signing-key) the reader stops there, in a
     stream whose earlier records verified."""
-    from gcs.tlog import read_tlog
+    from gcs.logs.tlog import read_tlog
     from protocol.link import load_signing_key
 
     out, _, _ = demo
@@ -261,7 +261,7 @@ def test_a_cut_packet_header_followed_by_garbage_is_damage_not_a_message(demo, t
     """A record cut after a short packet's first header bytes, then garbage: the bytes frame a
     MAVLink 2 packet of an id the dialect lacks (pymavlink cannot check its CRC); the reader
     calls it damage instead of a message."""
-    from gcs.tlog import read_tlog, tlog_records
+    from gcs.logs.tlog import read_tlog, tlog_records
 
     out, _, _ = demo
     records = tlog_records(out / "flight.tlog")[:3]

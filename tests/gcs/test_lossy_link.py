@@ -10,7 +10,7 @@ import threading
 import pytest
 
 from gcs.cli import main
-from gcs.fly import GroundStation, LinkConfig
+from gcs.flight.fly import GroundStation, LinkConfig
 from protocol.mission_client import download_mission
 from protocol.mission_server import MissionServerParams
 from protocol.relay import LinkFaults, UdpRelay

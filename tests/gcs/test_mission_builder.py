@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.mission_builder import (
+from gcs.mission.builder import (
     EnergyBudgetError,
     MissionBuildError,
     MissionConfig,
@@ -147,7 +147,7 @@ def test_mission_over_the_energy_budget_is_refused_with_the_excess(manhattan):
 
 
 def test_parcels_over_the_payload_are_refused_naming_them(manhattan):
-    from gcs.mission_builder import PayloadError
+    from gcs.mission.builder import PayloadError
 
     with pytest.raises(PayloadError) as e:
         build_mission(manhattan, straight_route(manhattan))

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.readback import compare_readback
+from gcs.mission.readback import compare_readback
 from protocol.wpl import read_wpl
 
 M = mavlink

@@ -9,9 +9,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs.mission_builder import build_mission
-from gcs.report import FlightRecorder, build_report, format_report
-from gcs.tlog import TlogWriter, read_tlog
+from gcs.logs.report import FlightRecorder, build_report, format_report
+from gcs.logs.tlog import TlogWriter, read_tlog
+from gcs.mission.builder import build_mission
 from protocol.obstacles import ObstacleSet
 
 from .conftest import straight_route

@@ -9,9 +9,9 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.fly import MODE_AUTO, MODE_RTL, GroundStation, LinkConfig, VehicleError, arm_from_any_mode
-from gcs.report import FlightRecorder
-from gcs.tlog import read_tlog
+from gcs.flight.fly import MODE_AUTO, MODE_RTL, GroundStation, LinkConfig, VehicleError, arm_from_any_mode
+from gcs.logs.report import FlightRecorder
+from gcs.logs.tlog import read_tlog
 from protocol.mission_client import download_mission
 from protocol.wpl import read_wpl
 

@@ -8,8 +8,8 @@ import math
 import numpy as np
 import pytest
 
-from gcs import bench_cities
-from gcs.planning.city_zoo import FAMILIES, make_city, zoo
+from gcs.bench import cities as bench_cities
+from gcs.bench.city_zoo import FAMILIES, make_city, zoo
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.enclosure import find_pocket
 from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError, UnreachableError

@@ -7,8 +7,8 @@ import json
 import pytest
 import tomli_w
 
-from gcs import bench_planner
-from gcs.bench_study import STUDY_CONFIG
+from gcs.bench import planner as bench_planner
+from gcs.bench.study import STUDY_CONFIG
 
 
 def _study_city(path):

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs import bench_planner
+from gcs.bench import planner as bench_planner
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import FunnelRRTStar
 from gcs.planning.world_source import bounds_around, load_world_source

@@ -23,7 +23,7 @@ import pytest
 from pymavlink import mavwp
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.bench_link import bench_mission
+from gcs.bench.link import bench_mission
 from protocol.link import GCS_HEARTBEAT, MavLink
 from protocol.mission_client import download_mission
 from protocol.mission_items import has_location

@@ -5,7 +5,7 @@
 from the flight's spec), puts the lossy relay in between for link faults,
 runs ``gcs fly`` as a subprocess exactly as a person would (its tlog, report
 and map land in the flight's folder), then reads the report and the tlog
-back to judge the flight (:func:`gcs.campaign.judge`). It returns a plain
+back to judge the flight (:func:`gcs.campaign.matrix.judge`). It returns a plain
 dict, so the result travels back from any worker.
 
 Errors: whatever the flight does (a refusal, a crash, a ground station that
@@ -38,7 +38,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.campaign import FlightSpec, failsafes_in, judge
+from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
 
 PR_SET_PDEATHSIG = 1
 LINK_LOSS_POLL_S = 0.05
@@ -101,7 +101,7 @@ def gcs_fly_command(spec: FlightSpec, port: int, out: Path) -> list[str]:
            "--timeout", "60", "--flight-timeout", f"{spec.flight_timeout_s:g}"]
     if spec.targets is not None:
         cmd += ["--targets", str(spec.targets)]
-    if spec.wind_mps is not None:  # the forecast the sorties are planned for (module gcs.campaign)
+    if spec.wind_mps is not None:  # the forecast the sorties are planned for (module gcs.campaign.matrix)
         cmd += ["--wind-speed", f"{spec.wind_mps:g}", "--wind-from", f"{spec.wind_from_deg:g}"]
     return cmd
 
@@ -192,7 +192,7 @@ def _children_cpu_s() -> float:
 
 
 def run_flight(spec_dict: dict, out_root: str) -> dict:
-    """Fly one flight of the campaign; its result (see :func:`gcs.campaign.summarize` for the fields)."""
+    """Fly one flight of the campaign; its result (fields: :func:`gcs.campaign.matrix.summarize`)."""
     spec = FlightSpec.from_dict(spec_dict)
     out = Path(out_root) / spec.name
     shutil.rmtree(out, ignore_errors=True)  # a retried flight starts clean
@@ -227,7 +227,7 @@ def _failed(reason: str) -> dict:
 
 def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
     """Run sitl (+ relay) + gcs fly to the end; (gcs fly's exit code or None on timeout, notes)."""
-    from gcs.demo import SitlProcess
+    from gcs.flight.sitl_launcher import SitlProcess
 
     notes: dict = {}
     # a generous start: on a fresh install every worker's first sitl compiles its numba kernels at once
@@ -296,8 +296,8 @@ def _gcs_error(out: Path) -> str:
 
 def _touchdown(tlog: Path, scenario) -> tuple[np.ndarray | None, float | None]:
     """Where the vehicle touched down and the last simulated time, from a flight's tlog."""
-    from gcs.report import FlightRecorder
-    from gcs.tlog import read_tlog
+    from gcs.logs.report import FlightRecorder
+    from gcs.logs.tlog import read_tlog
 
     try:
         log = read_tlog(tlog)

@@ -26,10 +26,10 @@ from pathlib import Path
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.mission_builder import Mission
-from gcs.readback import ReadbackResult, compare_readback
-from gcs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
-from gcs.tlog import TlogWriter
+from gcs.logs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
+from gcs.logs.tlog import TlogWriter
+from gcs.mission.builder import Mission
+from gcs.mission.readback import ReadbackResult, compare_readback
 from protocol.command import CommandTimeoutError, mav_result_name, send_command
 from protocol.geometry import polyline_length_m
 from protocol.link import GCS_HEARTBEAT, MavLink, SigningConfig
@@ -262,7 +262,7 @@ class GroundStation:
     def upload_and_verify(self, items: Sequence[MissionItem],
                           progress: Callable[[int, int], None] | None = None,
                           notify: Callable[[str], None] | None = None) -> ReadbackResult:
-        """Upload, read back, compare (accepting ArduCopter's ways of storing, see gcs.readback).
+        """Upload, read back, compare (accepting ArduCopter's ways of storing, see gcs.mission.readback).
 
         ``notify`` hears about silences and restarts; the result's ``notes``
         list what the vehicle stored differently but acceptably.
@@ -571,8 +571,8 @@ def write_flight_outputs(out_dir: Path, report, mission: Mission, scenario, rec:
 
     ``defer_map`` takes the job that draws the map instead of drawing it now (a caller with
     another sortie to fly draws it meanwhile, and waits for it before it is done)."""
-    from gcs.mapplot import plot_map
-    from gcs.report import format_report
+    from gcs.logs.mapplot import plot_map
+    from gcs.logs.report import format_report
 
     out_dir.mkdir(parents=True, exist_ok=True)
     paths = {"report_json": out_dir / f"{prefix}report.json", "report_txt": out_dir / f"{prefix}report.txt",

@@ -5,7 +5,7 @@ from the truck position like the study) ``--runs`` times with the funnel and
 with uniform sampling, each run seeded, and prints per leg the median
 planning time, tree nodes and iterations, path length against the straight
 line and against the best path known (:data:`BEST_KNOWN_M`, from the study data), next to
-the study's own per-run results (``gcs/planning/study_results.csv``).
+the study's own per-run results (``gcs/bench/study_results.csv``).
 
 The legs use the scenario's safety margin (reported in the output). The truck
 pad is left out of the obstacles here: the study's start is the pad top and
@@ -17,7 +17,7 @@ straight segment first, candidate trees, shortcutting), which is what plans
 best, and most of whose tuning helps both samplers alike, so funnel and
 uniform come out close here. ``--study`` runs the study's experiment as the
 study describes it instead, with flight time flown in a sitl as the fourth
-metric (:mod:`gcs.bench_study`).
+metric (:mod:`gcs.bench.study`).
 
 Timings are wall time on one core (the planner is single-threaded); the
 machine is shared, so compare medians of several invocations.
@@ -35,11 +35,11 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.planning.study_data import BEST_KNOWN_M, LEGS, STUDY_RESULTS_CSV, load_study_results
+from gcs.bench.study_data import BEST_KNOWN_M, LEGS, STUDY_RESULTS_CSV, load_study_results
 
 __all__ = ["BEST_KNOWN_M", "LEGS", "STUDY_RESULTS_CSV", "load_study_results", "run_benchmark", "main"]
 
-DEFAULT_SCENARIO = Path(__file__).resolve().parents[1] / "missions" / "manhattan.toml"
+DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "manhattan.toml"
 SAMPLERS = ("funnel", "uniform")
 
 
@@ -60,7 +60,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--study", action="store_true",
                         help="the study's experiment as it describes it (eq. (8) l, r, alpha uniform, reach "
                         "from 0.2 L, bounded eq. (9) cube, one tree, no straight segment or shortcutting) "
-                        "and its fourth metric, flight time per leg flown in a sitl (gcs/bench_study.py)")
+                        "and its fourth metric, flight time per leg flown in a sitl (gcs/bench/study.py)")
     parser.add_argument("--no-fly", action="store_true", help="with --study: skip the sitl flights")
     parser.add_argument("--fly-runs", type=int, default=None, metavar="N",
                         help="with --study: fly only the first N runs per sampler (default: every run)")
@@ -294,7 +294,7 @@ def run(args: argparse.Namespace) -> int:
 
 
 def _run_study(args: argparse.Namespace, samplers: tuple[str, ...]) -> int:
-    from gcs import bench_study
+    from gcs.bench import study as bench_study
     from gcs.planning.funnel_rrt_star import PlanningError
 
     try:

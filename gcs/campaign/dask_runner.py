@@ -1,6 +1,6 @@
 """Running a campaign's flights on Dask distributed: a LocalCluster here, or an existing cluster.
 
-Each flight is one Dask task (:func:`gcs.campaign_flight.run_flight`) that
+Each flight is one Dask task (:func:`gcs.campaign.flight.run_flight`) that
 keeps one core busy with its ``sitl`` for the whole flight, so workers get
 one thread each and a LocalCluster one worker process per core. Dask does
 the scheduling, the retries and the bookkeeping of lost workers:
@@ -27,7 +27,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 
-from gcs.campaign import FlightSpec
+from gcs.campaign.matrix import FlightSpec
 
 
 class EngineError(RuntimeError):
@@ -63,7 +63,7 @@ def run_flights(flights: Sequence[FlightSpec], out_dir: str, *, workers: int | N
         raise EngineError(f"Dask is not installed in this Python ({e}): `make` or "
                           "`pip install -e .` installs dask and distributed") from None
 
-    from gcs.campaign_flight import run_flight
+    from gcs.campaign.flight import run_flight
 
     client, cluster = _client(workers, scheduler, retries, connect_timeout_s)
     try:

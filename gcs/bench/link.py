@@ -135,9 +135,9 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 
 def run(args) -> int:
-    from gcs.demo import SitlProcess
-    from gcs.fly import GroundStation, LinkConfig, VehicleError
-    from gcs.readback import compare_readback
+    from gcs.flight.fly import GroundStation, LinkConfig, VehicleError
+    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.mission.readback import compare_readback
     from protocol.mission_client import MissionTransferError, TransferParams, download_mission, upload_mission
     from protocol.relay import UdpRelay
     from protocol.scenario import load_scenario

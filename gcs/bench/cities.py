@@ -1,6 +1,6 @@
 """``gcs bench cities``: the planner on a zoo of seeded cities it was never tuned on.
 
-For every city of :func:`gcs.planning.city_zoo.zoo` the whole delivery route
+For every city of :func:`gcs.bench.city_zoo.zoo` the whole delivery route
 is planned as ``gcs plan`` plans it (:func:`gcs.planning.route.plan_route`:
 takeoff point, balcony approach points, the truck pad as an obstacle). Then:
 
@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
-from gcs.planning.city_zoo import FAMILIES, ZooCity, zoo
+from gcs.bench.city_zoo import FAMILIES, ZooCity, zoo
 from protocol.geometry import polyline_length_m
 
 if TYPE_CHECKING:

@@ -1,8 +1,8 @@
 """Monte-Carlo flight campaigns: which flights to fly, what each one proved, and the sum of them.
 
 Pure logic (no processes, no sockets, no Dask): ``gcs campaign`` builds the
-flight list here, :mod:`gcs.campaign_flight` flies one flight,
-:mod:`gcs.campaign_dask` spreads them over a Dask cluster, and the results
+flight list here, :mod:`gcs.campaign.flight` flies one flight,
+:mod:`gcs.campaign.dask_runner` spreads them over a Dask cluster, and the results
 come back here to be judged and summed up.
 
 The matrix. Every combination of scenario x wind speed x fault kind is a
@@ -29,7 +29,7 @@ link_loss       after parcel k (1..3) is released, the vehicle hears nothing fro
                 the vehicle's GCS failsafe (no heartbeat for 5 s: BRAKE; 10 s more: RTL):
                 the vehicle returns and lands on the truck on its own (or finishes first);
                 the sitl runs at 20x in these flights so the wall-clock failsafe has flight
-                left to act on (``gcs.campaign_flight.LINK_LOSS_SPEEDUP``)
+                left to act on (``gcs.campaign.flight.LINK_LOSS_SPEEDUP``)
 lossy_link      the relay drops 5-20 %, duplicates 5 % and reorders 5 % of the datagrams
                 both ways for the whole flight: deliver every parcel
 low_battery     the pack boots at the reserve plus 30-70 % of what the delivery is predicted

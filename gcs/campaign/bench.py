@@ -6,7 +6,7 @@ seconds per flight (the flights' sitl and gcs processes), CPU use as a share
 of the workers' cores, the machine's load average at start and end (other
 work on the machine slows the wall figures, not the CPU ones), and the
 speed-up against the first run. Every run must reproduce the first run's
-deterministic per-flight figures (``gcs.campaign.DETERMINISTIC_FIELDS``);
+deterministic per-flight figures (``gcs.campaign.matrix.DETERMINISTIC_FIELDS``);
 differences are listed.
 
 Scaling beyond one machine: flights are independent, each needs one core
@@ -26,8 +26,8 @@ from pathlib import Path
 
 def run(flights, out: Path, worker_counts, *, log=None) -> list[dict]:
     """Fly ``flights`` once per worker count; one row per run (``differences``: not repeated figures)."""
-    from gcs.campaign import DETERMINISTIC_FIELDS, summarize
-    from gcs.campaign_dask import run_flights
+    from gcs.campaign.dask_runner import run_flights
+    from gcs.campaign.matrix import DETERMINISTIC_FIELDS, summarize
 
     runs, first = [], None
     for w in worker_counts:

@@ -55,7 +55,7 @@ import numpy as np
 from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.mission_builder import (
+from gcs.mission.builder import (
     Mission,
     MissionBuildError,
     mission_from_items,

@@ -20,8 +20,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from gcs.report import DeliveryReport, FlightRecorder, build_report
-from gcs.tlog import TlogReadResult, read_tlog
+from gcs.logs.report import DeliveryReport, FlightRecorder, build_report
+from gcs.logs.tlog import TlogReadResult, read_tlog
 from missions import MISSIONS_DIR
 from protocol.flight_model import FlightModel
 from protocol.obstacles import ObstacleSet

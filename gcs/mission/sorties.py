@@ -25,7 +25,7 @@ import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 
-from gcs.mission_builder import LegPrediction, Mission, MissionBuildError, usable_energy_wh
+from gcs.mission.builder import LegPrediction, Mission, MissionBuildError, usable_energy_wh
 from protocol.scenario import Scenario, Target
 
 

@@ -45,9 +45,9 @@ from pathlib import Path
 
 import numpy as np
 
+from gcs.bench.study_data import LEGS, load_study_results
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError
-from gcs.planning.study_data import LEGS, load_study_results
 
 STUDY_CONFIG = PlannerConfig(
     funnel_density="study",
@@ -128,7 +128,7 @@ def _sorties(scenario, legs: list[_Leg], to_target: dict, back: dict, usable_wh:
     leg), and each ends with a product-planned return. Legs are added while the
     mission's predicted energy stays within the usable battery.
     """
-    from gcs.mission_builder import build_mission
+    from gcs.mission.builder import build_mission
 
     def mission_legs(i: int, j: int) -> list[_Leg]:
         out = [] if i == 0 else [to_target[i]]
@@ -155,10 +155,10 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
     sorties as its predicted energy allows (:func:`_sorties`); flight time per
     study leg comes from the sortie that flew it. Fills ``flight_times_s``.
     """
-    from gcs.demo import SitlError, SitlProcess
-    from gcs.fly import GroundStation, LinkConfig, VehicleError, fly_mission
-    from gcs.mission_builder import build_mission, usable_energy_wh
-    from gcs.report import FlightRecorder, build_report
+    from gcs.flight.fly import GroundStation, LinkConfig, VehicleError, fly_mission
+    from gcs.flight.sitl_launcher import SitlError, SitlProcess
+    from gcs.logs.report import FlightRecorder, build_report
+    from gcs.mission.builder import build_mission, usable_energy_wh
     from protocol.obstacles import ObstacleSet
     from protocol.scenario import load_scenario
 

@@ -1,0 +1,1 @@
+"""Benchmarks (`gcs bench ...`) and the data they compare against."""

@@ -1,0 +1,1 @@
+"""Campaigns: many seeded flights with faults, scheduled on Dask."""

@@ -1,0 +1,1 @@
+"""Mission building from a planned route: items, sorties, read-back checks."""
