@@ -1,4 +1,4 @@
-"""The event bus: fan-out, a broken subscriber does not stop the publisher, slow readers keep the newest state."""
+"""The event bus: fan-out, a broken subscriber does not stop the publisher, slow readers see the newest."""
 
 from gcs.events import Alert, EventBus, LatestQueue, ParcelReleased, VehicleState
 
