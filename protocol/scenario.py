@@ -88,22 +88,75 @@ class Wind:
         return text
 
 
+PACK_SWAP_S = 60.0
+"""Default time on the pad per landing: the crew swaps the pack and loads the next parcels."""
+COLUMN_RADIUS_M = 4.0
+"""Default horizontal radius of the column above a pad that takeoffs and landings fly in."""
+
+
+HOLD_GAP_M = 15.0
+"""Least horizontal distance of a holding point from a pad's column edge and from another holding point:
+the 10 m minimum separation between drones plus 5 m for their position error while holding."""
+
+
 @dataclass(frozen=True)
 class Truck:
-    """The launch and landing pad: ``position_m`` is the pad's top centre.
+    """The truck: its pads, the column above them and the holding points of its fleet.
 
-    The pad is solid from the ground up to its top over ``pad_size_m``
-    (east x north), so the vehicle rests on it and the planner avoids it.
+    ``position_m`` is the truck point: the top centre of its bed and of the first pad
+    (with the default single pad). ``pads_m`` are the pads' centres as [east, north]
+    offsets from it (the pads are on the bed's top, at ``position_m``'s height);
+    the bed is solid from the ground up over the pads' footprints (``pad_size_m``
+    each), so a vehicle rests on it and the planner avoids it. A drone takes off
+    from and lands on its own pad, straight up and down in that pad's column
+    (``column_radius_m`` about the pad centre, up to ``takeoff_altitude_m``); a
+    returning drone that finds the column busy waits at one of the ``holding_m``
+    points ([east, north, up] offsets from the truck point). Every landing is
+    followed by ``pack_swap_s`` on the pad (a fresh pack, the next parcels).
     """
 
     position_m: tuple[float, float, float]
     pad_size_m: tuple[float, float] = (3.0, 3.0)
+    pads_m: tuple[tuple[float, float], ...] = ((0.0, 0.0),)
+    holding_m: tuple[tuple[float, float, float], ...] = ()
+    column_radius_m: float = COLUMN_RADIUS_M
+    pack_swap_s: float = PACK_SWAP_S
 
     @property
     def pad(self) -> Box:
+        """The bed: solid from the ground to the pads' top, covering every pad's footprint."""
         x, y, z = self.position_m
         sx, sy = self.pad_size_m
-        return Box((x - sx / 2, y - sy / 2, 0.0), (sx, sy, max(z, 1e-3)))
+        xs = [x + dx for dx, _ in self.pads_m]
+        ys = [y + dy for _, dy in self.pads_m]
+        lo = (min(xs) - sx / 2, min(ys) - sy / 2, 0.0)
+        return Box(lo, (max(xs) - min(xs) + sx, max(ys) - min(ys) + sy, max(z, 1e-3)))
+
+    def pad_position_m(self, index: int) -> tuple[float, float, float]:
+        """Top centre of pad ``index`` (0-based), ENU metres."""
+        dx, dy = self.pads_m[index]
+        x, y, z = self.position_m
+        return (x + dx, y + dy, z)
+
+    @property
+    def holding_points_m(self) -> tuple[tuple[float, float, float], ...]:
+        """The holding points in ENU metres (absolute)."""
+        x, y, z = self.position_m
+        return tuple((x + dx, y + dy, z + dz) for dx, dy, dz in self.holding_m)
+
+    def for_pad(self, index: int) -> Truck:
+        """The same truck seen from pad ``index``: its truck point is that pad (the bed unchanged).
+
+        A vehicle flying from pad ``index`` takes this truck as its launch and
+        landing point (its MAVLink home, its RTL target).
+        """
+        px, py, pz = self.pad_position_m(index)
+        x, y, z = self.position_m
+        pads = tuple((x + dx - px, y + dy - py) for dx, dy in self.pads_m)
+        pads = (pads[index],) + pads[:index] + pads[index + 1:]
+        holding = tuple((x + dx - px, y + dy - py, dz) for dx, dy, dz in self.holding_m)
+        return Truck((px, py, pz), self.pad_size_m, pads, holding, self.column_radius_m,
+                     self.pack_swap_s)
 
 
 @dataclass(frozen=True)
@@ -291,15 +344,7 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
     home_alt_amsl_m = r.number(home_t, "alt_amsl_m", "home.", 0.0)
 
     truck_t = r.table(data, "truck", "")
-    r.no_unknown(truck_t, {"position_m", "pad_size_m"}, "truck.")
-    truck = Truck(
-        r.vector(truck_t, "position_m", "truck."),
-        r.vector(truck_t, "pad_size_m", "truck.", n=2, default=(3.0, 3.0)),
-    )
-    if truck.position_m[2] < 0:
-        raise _fail(src, "truck.position_m[2]", truck.position_m[2], "below ground")
-    if min(truck.pad_size_m) <= 0:
-        raise _fail(src, "truck.pad_size_m", list(truck.pad_size_m), "must be positive")
+    truck = _truck(r, truck_t, data)
     # The vehicle's MAVLink home is the truck pad, where it arms (ArduPilot's rule).
     home = GeoOrigin(lat, lon, home_alt_amsl_m, home_enu_m=truck.position_m)
 
@@ -401,6 +446,78 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
     return scenario
 
 
+_TRUCK_FIELDS = {"position_m", "pad_size_m", "pads_m", "holding_m", "column_radius_m", "pack_swap_s"}
+
+
+def _truck(r: _Reader, truck_t: dict, data: dict) -> Truck:
+    """The ``[truck]`` table: truck point, pads, column, holding points, pack swap."""
+    src = r.src
+    r.no_unknown(truck_t, _TRUCK_FIELDS, "truck.")
+    position = r.vector(truck_t, "position_m", "truck.")
+    pad_size = r.vector(truck_t, "pad_size_m", "truck.", n=2, default=(3.0, 3.0))
+    if position[2] < 0:
+        raise _fail(src, "truck.position_m[2]", position[2], "below ground")
+    if min(pad_size) <= 0:
+        raise _fail(src, "truck.pad_size_m", list(pad_size), "must be positive")
+    pads = tuple(_vectors(r, truck_t, "pads_m", 2, ((0.0, 0.0),)))
+    if not pads:
+        raise _fail(src, "truck.pads_m", [], "must name at least one pad")
+    for i, a in enumerate(pads):
+        for j in range(i):
+            b = pads[j]
+            if abs(a[0] - b[0]) < pad_size[0] and abs(a[1] - b[1]) < pad_size[1]:
+                raise _fail(src, f"truck.pads_m[{i}]", list(a),
+                            f"overlaps pad {j} at {list(b)} (pads are {pad_size[0]:g} x {pad_size[1]:g} m)")
+    column = r.number(truck_t, "column_radius_m", "truck.", COLUMN_RADIUS_M)
+    if column <= 0:
+        raise _fail(src, "truck.column_radius_m", column, "must be positive")
+    swap = r.number(truck_t, "pack_swap_s", "truck.", PACK_SWAP_S)
+    if swap < 0:
+        raise _fail(src, "truck.pack_swap_s", swap, "must not be negative")
+    limits_t = data.get("limits") if isinstance(data.get("limits"), dict) else {}
+    takeoff = limits_t.get("takeoff_altitude_m", FlightLimits.takeoff_altitude_m)
+    takeoff = float(takeoff) if isinstance(takeoff, int | float) and not isinstance(takeoff, bool) else 10.0
+    if len(pads) > 1 and "holding_m" not in truck_t:
+        raise ScenarioError(f"{src}: truck.holding_m: missing (a truck with {len(pads)} pads needs a "
+                            "holding point per pad, clear of the buildings)")
+    holding = tuple(_vectors(r, truck_t, "holding_m", 3, ()))
+    if len(pads) > 1 and len(holding) < len(pads):
+        raise _fail(src, "truck.holding_m", [list(h) for h in holding],
+                    f"needs one holding point per pad ({len(pads)} pads, {len(holding)} given)")
+    for i, h in enumerate(holding):
+        if h[2] <= takeoff:
+            raise _fail(src, f"truck.holding_m[{i}]", list(h),
+                        f"must be higher above the truck than the takeoff altitude {takeoff:g} m "
+                        "(the column's top)")
+        over = [k for k, (px, py) in enumerate(pads)
+                if math.hypot(h[0] - px, h[1] - py) < column + HOLD_GAP_M]
+        if over:
+            raise _fail(src, f"truck.holding_m[{i}]", list(h),
+                        f"within {column + HOLD_GAP_M:g} m of pad {over[0]}'s centre: "
+                        "over the truck's column")
+        for j in range(i):
+            if math.dist(h, holding[j]) < HOLD_GAP_M:
+                raise _fail(src, f"truck.holding_m[{i}]", list(h),
+                            f"within {HOLD_GAP_M:g} m of holding point {j}: drones holding there would meet")
+    return Truck(position, pad_size, pads, holding, column, swap)
+
+
+def _vectors(r: _Reader, data: dict, key: str, n: int, default) -> list[tuple]:
+    """An array of ``n``-number vectors (``key = [[...], ...]``), each named in errors."""
+    if key not in data:
+        return list(default)
+    v = data[key]
+    if not isinstance(v, list):
+        raise _fail(r.src, f"truck.{key}", v, f"must be a list of [{n} numbers] lists")
+    return [r.vector({key: x}, key, "truck.", n=n) if isinstance(x, list) else
+            _raise(_fail(r.src, f"truck.{key}[{i}]", x, f"must be a list of {n} numbers"))
+            for i, x in enumerate(v)]
+
+
+def _raise(e: Exception):
+    raise e
+
+
 def _battery(r: _Reader, data: dict, limits_t: dict) -> BatteryPack:
     """The ``[battery]`` pack (default the stock pack); ``limits.battery_capacity_wh`` is shorthand
     for a pack of the stock pack's chemistry and specific energy scaled to that capacity."""
@@ -472,6 +589,15 @@ def check_points(s: Scenario) -> None:
     if world.clearance_m(above) < need_m:
         raise _fail(s.source, "truck.position_m", list(s.truck.position_m),
                     f"pad is inside or within {need_m} m of an obstacle")
+    for i, h in enumerate(s.truck.holding_points_m):
+        if not s.bounds.contains(h):
+            raise _fail(s.source, f"truck.holding_m[{i}]", list(s.truck.holding_m[i]),
+                        "outside the city bounds")
+        hold_need_m = s.limits.vehicle_radius_m + s.limits.safety_margin_m
+        if world.clearance_m(h) < hold_need_m:
+            raise _fail(s.source, f"truck.holding_m[{i}]", list(s.truck.holding_m[i]),
+                        f"only {world.clearance_m(h):.2f} m from an obstacle (a drone holds there: "
+                        f"needs {hold_need_m:.2f} m)")
     for i, t in enumerate(s.targets):
         name = f"targets[{i}].position_m"
         p = t.position_m
@@ -491,6 +617,6 @@ def as_array(p) -> np.ndarray:
     return np.asarray(p, dtype=float)
 
 
-__all__ = ["Bounds", "Box", "FlightLimits", "MeshObstacle", "Obstacle", "OrientedBox", "Scenario",
-           "ScenarioError", "Target", "Truck", "as_array", "check_points", "extend_to_ground",
-           "load_scenario", "scenario_from_dict"]
+__all__ = ["COLUMN_RADIUS_M", "HOLD_GAP_M", "PACK_SWAP_S", "Bounds", "Box", "FlightLimits",
+           "MeshObstacle", "Obstacle", "OrientedBox", "Scenario", "ScenarioError", "Target", "Truck",
+           "as_array", "check_points", "extend_to_ground", "load_scenario", "scenario_from_dict"]

@@ -165,6 +165,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "or a passphrase in "
                    f"${SIGNING_KEY_ENV} (env) or $VAR (env:VAR); default: no signing")
     p.add_argument("--sysid", type=_sysid, default=1, help="MAVLink system id (1..254)")
+    p.add_argument("--pad", type=_seed, default=0, metavar="I",
+                   help="start on (and take as home and RTL point) pad I of the scenario's truck "
+                   "(0-based, [truck] pads_m; default 0): a fleet's vehicles each on their own pad")
     p.add_argument("--duration", type=float, default=None, metavar="S",
                    help="stop after S simulated seconds")
     p.add_argument("--telemetry-wall-hz", type=float, default=25.0,
@@ -218,6 +221,18 @@ def main(argv: list[str] | None = None) -> int:
     except ScenarioError as e:
         print(f"sitl: {e}", file=sys.stderr)
         return 2
+    if args.pad >= len(scenario.truck.pads_m):
+        print(f"sitl: --pad {args.pad}: the truck of {args.scenario} has {len(scenario.truck.pads_m)} "
+              f"pad(s) (0..{len(scenario.truck.pads_m) - 1}, [truck] pads_m)", file=sys.stderr)
+        return 2
+    if args.pad:
+        import dataclasses
+
+        # The vehicle's world is the scenario seen from its pad: home, start, landing, RTL.
+        scenario = dataclasses.replace(scenario, truck=scenario.truck.for_pad(args.pad),
+                                       home=dataclasses.replace(
+                                           scenario.home,
+                                           home_enu_m=scenario.truck.pad_position_m(args.pad)))
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration {args.duration}: must be > 0")
     if not args.telemetry_wall_hz > 0:

@@ -132,6 +132,23 @@ BAD = [
     (("battery",), {"cells": 2.5}, "battery.cells", "integer"),
     (("battery",), {"capacity_mah": 0.0}, "battery.capacity_mah", "positive"),
     (("limits",), {"battery_capacity_wh": 60.0}, "limits.battery_capacity_wh", "cannot lift off"),
+    (("truck", "pads_m"), [], "truck.pads_m", "at least one pad"),
+    (("truck", "pads_m"), [[0.0, 0.0], [1.0, 0.0]], "truck.pads_m[1]", "overlaps pad 0"),
+    (("truck", "pads_m"), [[0.0, 0.0], [0.0, "x"]], "truck.pads_m[1]", "number"),
+    (("truck", "pads_m"), [[0.0, 0.0], [0.0, 4.0]], "truck.holding_m", "missing"),
+    (("truck",), {"position_m": [0.0, 0.0, 2.0], "pads_m": [[0.0, 0.0], [0.0, 4.0]],
+                  "holding_m": [[-40.0, 0.0, 20.0]]}, "truck.holding_m", "one holding point per pad"),
+    (("truck",), {"position_m": [0.0, 0.0, 2.0], "holding_m": [[5.0, 0.0, 20.0]]},
+     "truck.holding_m[0]", "over the truck's column"),
+    (("truck",), {"position_m": [0.0, 0.0, 2.0], "holding_m": [[-40.0, 0.0, 5.0]]},
+     "truck.holding_m[0]", "takeoff altitude"),
+    (("truck",), {"position_m": [0.0, 0.0, 2.0], "holding_m": [[-40.0, 0.0, 20.0], [-40.0, 8.0, 20.0]]},
+     "truck.holding_m[1]", "holding point 0"),
+    (("truck",), {"position_m": [0.0, 0.0, 2.0], "holding_m": [[24.0, 0.0, 20.0]]},
+     "truck.holding_m[0]", "from an obstacle"),
+    (("truck", "column_radius_m"), 0.0, "truck.column_radius_m", "positive"),
+    (("truck", "pack_swap_s"), -1.0, "truck.pack_swap_s", "negative"),
+    (("truck", "trailer"), 1, "truck.trailer", "unknown field"),
 ]
 
 
@@ -184,3 +201,23 @@ def test_battery_parcels_and_wind_load_with_their_defaults_and_the_mass_adds_up(
     d["limits"] = {"battery_capacity_wh": 11.655}  # half the stock pack: half its mass
     s = load_scenario(_write(tmp_path, d))
     assert s.battery.mass_kg == pytest.approx(0.085) and s.battery.capacity_wh == pytest.approx(11.655)
+
+
+def test_fleet_truck_has_its_pads_bed_and_holding_points_and_a_pad_view():
+    s = load_scenario(REPO / "missions" / "manhattan_fleet.toml")
+    t = s.truck
+    assert len(t.pads_m) == 4 and len(t.holding_m) == 4 and t.pack_swap_s == 60.0
+    bed = t.pad  # solid under every pad
+    for i in range(4):
+        x, y, z = t.pad_position_m(i)
+        assert bed.min_m[1] <= y - 1.5 and y + 1.5 <= bed.min_m[1] + bed.size_m[1] + 1e-9
+        assert z == pytest.approx(bed.size_m[2])
+    seen = t.for_pad(2)  # the truck as the vehicle on pad 2 sees it: same bed, home on pad 2
+    assert seen.position_m == t.pad_position_m(2) and seen.pads_m[0] == (0.0, 0.0)
+    assert seen.pad == bed and seen.holding_points_m == t.holding_points_m
+    world = ObstacleSet(s.obstacles)
+    assert len(s.targets) == 20 and len({tg.name for tg in s.targets}) == 20
+    assert min(world.clearance_m(tg.position_m) for tg in s.targets) >= 15.0
+    assert min(world.clearance_m(h) for h in t.holding_points_m) >= 5.3
+    ref = load_scenario(MANHATTAN)  # the reference keeps its single pad and five balconies
+    assert ref.truck.pads_m == ((0.0, 0.0),) and len(ref.targets) == 5
