@@ -1,0 +1,1 @@
+"""A fleet from one truck: pads, the truck's column, deconfliction, separation (docs/FLEET.md)."""
