@@ -7,9 +7,10 @@ four pads, 3.5 m apart, are one); a shared column is used by one drone at a
 time. A drone holds it from the start of its takeoff until it is out of the
 column's **protection zone** (the column widened by the strategic separation
 distance, :attr:`gcs.fleet.rules.SeparationRules.strategic_distance_m`, sideways
-and on top: a drone out of it is clear of any drone in the column), and from leaving its holding point until it has
-landed. Around that the pad is busy for ``truck.pack_swap_s`` after each
-landing, which does not block the column (the crew works on the bed).
+and on top: a drone out of it is clear of any drone in the column), and
+from leaving its holding point until it has landed. Around that the pad is
+busy for ``truck.pack_swap_s`` after each landing, which does not block the
+column (the crew works on the bed).
 
 :class:`ColumnSchedule` books the column for a plan (simulated times);
 :class:`ColumnGate` grants it live to the drones of a flight.
@@ -90,7 +91,8 @@ class ColumnSchedule:
 
     def book(self, pad: int, start_s: float, duration_s: float, vehicle: int, what: str) -> Booking:
         if not self.is_free(pad, start_s, duration_s):
-            raise ValueError(f"column of pad {pad} is booked within {start_s:.1f}..{start_s + duration_s:.1f} s")
+            raise ValueError(f"column of pad {pad} is booked within "
+                             f"{start_s:.1f}..{start_s + duration_s:.1f} s")
         b = Booking(start_s, start_s + duration_s, vehicle, what)
         self.bookings.setdefault(self.groups[pad], []).append(b)
         return b

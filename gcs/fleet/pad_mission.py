@@ -80,7 +80,9 @@ def mission_for_pad(mission: Mission, scenario: Scenario, pad_index: int,
         # Leave the route before its last waypoint above the truck: fly to the holding point.
         nav_idx = [i for i, it in enumerate(body) if it.command in NAV]
         last = body[nav_idx[-1]] if nav_idx else None
-        if last is not None and np.linalg.norm(_pos(scenario, last)[:2] - above_truck[:2]) < truck.column_radius_m:
+        near = last is not None and (np.linalg.norm(_pos(scenario, last)[:2] - above_truck[:2])
+                                     < truck.column_radius_m)
+        if near:
             prev = _pos(scenario, body[nav_idx[-2]]) if len(nav_idx) > 1 else above_truck
             if world.segment_free(prev, hold):
                 body = body[:nav_idx[-1]] + body[nav_idx[-1] + 1:]

@@ -87,7 +87,8 @@ class FleetPlan:
         """First release to the last landing's pack swap done (every landing's swap counted)."""
         if not self.flights:
             return 0.0
-        return max(f.landed_s for f in self.flights) + self.pack_swap_s - min(f.release_s for f in self.flights)
+        end = max(f.landed_s for f in self.flights) + self.pack_swap_s
+        return end - min(f.release_s for f in self.flights)
 
     @property
     def parcels_per_hour(self) -> float:
@@ -147,7 +148,8 @@ class FleetPlanner:
             if m is None:
                 continue
             try:
-                routes.append((f"replanned (route {k + 1})", mission_for_pad(m, self.scenario, pad, self.world)))
+                routes.append((f"replanned (route {k + 1})",
+                               mission_for_pad(m, self.scenario, pad, self.world)))
             except PadMissionError:
                 continue
         options = [(label, self.option(m, pad)) for label, m in routes]
@@ -241,9 +243,9 @@ class FleetPlanner:
     @staticmethod
     def _file(f: FlightPlan, column: ColumnSchedule, filed: list[Volume]) -> None:
         """Book the flight's column times and file its volume."""
-        column.book(f.vehicle, f.takeoff.start_s, f.takeoff.end_s - f.takeoff.start_s, f.vehicle, "takeoff")
-        if f.landing.end_s > f.landing.start_s:
-            column.book(f.vehicle, f.landing.start_s, f.landing.end_s - f.landing.start_s, f.vehicle, "landing")
+        for b in (f.takeoff, f.landing):
+            if b.end_s > b.start_s:
+                column.book(f.vehicle, b.start_s, b.end_s - b.start_s, f.vehicle, b.what)
         filed.append(f.resolution.volume)
 
 

@@ -79,7 +79,8 @@ class SeparationMonitor:
     """Least actual distance seen between two airborne drones outside the column."""
     _in_loss: set = field(default_factory=set)
 
-    def update(self, fixes: Mapping[int, Fix], rank: Mapping[int, float], t_s: float) -> list[SeparationEvent]:
+    def update(self, fixes: Mapping[int, Fix], rank: Mapping[int, float], t_s: float
+               ) -> list[SeparationEvent]:
         """New holds and resumes (and losses) for the latest fixes; ``rank``: higher = priority."""
         out: list[SeparationEvent] = []
         ids = sorted(v for v, f in fixes.items() if f.airborne)
