@@ -1,0 +1,258 @@
+"""Fleet logic without processes: pads, the truck's column, deconfliction, assignment, separation.
+
+The fleet scenario (missions/manhattan_fleet.toml) is planned for real (funnel RRT*, python-fcl);
+the synthetic tracks are straight lines whose meeting points are known by construction.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from gcs.fleet.assignment import assign_sorties
+from gcs.fleet.column import ColumnGate, ColumnSchedule, column_groups
+from gcs.fleet.deconfliction import Candidate, DeconflictionError, first_conflict, resolve, volume
+from gcs.fleet.pad_mission import holding_point_m, mission_for_pad
+from gcs.fleet.planner import FleetPlanner, audit
+from gcs.fleet.routes import fleet_sorties
+from gcs.fleet.rules import SeparationRules
+from gcs.fleet.separation import Fix, SeparationMonitor, closest_approach_m
+from gcs.fleet.track import Track, mission_track
+from gcs.planning.collision_world import CollisionWorld
+from protocol.flight_model import FlightModel
+from protocol.scenario import Truck, load_scenario
+
+ROOT = Path(__file__).resolve().parents[2]
+FLEET = ROOT / "missions" / "manhattan_fleet.toml"
+RULES = SeparationRules()
+
+
+@pytest.fixture(scope="module")
+def fleet():
+    scenario = load_scenario(FLEET)
+    return scenario, fleet_sorties(scenario, seed=1)
+
+
+def _line(a, b, speed_mps=10.0, t0=0.0) -> Track:
+    a, b = np.asarray(a, float), np.asarray(b, float)
+    return Track(np.array([t0, t0 + np.linalg.norm(b - a) / speed_mps]), np.vstack([a, b]))
+
+
+# -- the column -------------------------------------------------------------
+
+def test_close_pads_share_one_column_and_far_pads_have_their_own():
+    close = Truck((0.0, 0.0, 2.0), pads_m=((0.0, 0.0), (0.0, 3.5), (0.0, 7.0)))
+    assert column_groups(close, 10.0) == (0, 0, 0)
+    far = Truck((0.0, 0.0, 2.0), pads_m=((0.0, 0.0), (0.0, 30.0), (0.0, 3.5)))
+    assert column_groups(far, 10.0) == (0, 1, 0)
+
+
+def test_a_booked_column_gives_the_next_free_slot_and_refuses_an_overlap():
+    col = ColumnSchedule((0, 0, 1))
+    col.book(0, 10.0, 20.0, vehicle=0, what="takeoff")
+    assert col.earliest_s(1, 5.0, 10.0) == 30.0  # pad 1 shares pad 0's column
+    assert col.earliest_s(1, 0.0, 10.0) == 0.0  # fits before
+    assert col.earliest_s(2, 12.0, 10.0) == 12.0  # pad 2 has its own column
+    with pytest.raises(ValueError, match="booked"):
+        col.book(1, 25.0, 10.0, vehicle=1, what="landing")
+
+
+def test_the_live_gate_serves_the_first_drone_and_frees_on_release():
+    gate = ColumnGate((0, 0))
+    assert gate.request(1, 0, "landing")
+    assert not gate.request(2, 1, "takeoff") and gate.held_by(1) == (1, "landing")
+    gate.release(1)
+    assert gate.request(2, 1, "takeoff")
+
+
+# -- pads and planned tracks ----------------------------------------------
+
+def test_a_pad_mission_takes_off_from_its_pad_returns_via_its_holding_point_and_lands_on_it(fleet):
+    scenario, sorties = fleet
+    world = CollisionWorld.from_scenario(scenario)
+    for pad in range(4):
+        m = mission_for_pad(sorties[0].mission, scenario, pad, world)
+        poly = m.polyline_m
+        assert np.allclose(poly[0], scenario.truck.pad_position_m(pad), atol=0.01)
+        assert np.allclose(poly[-1], scenario.truck.pad_position_m(pad), atol=0.01)
+        hold = holding_point_m(scenario, pad)
+        assert min(np.linalg.norm(poly - hold, axis=1)) < 0.05
+        assert world.path_free(poly[1:-1].tolist())  # every segment between the climb and the landing
+        assert [leg.name for leg in m.legs] == [leg.name for leg in sorties[0].mission.legs]
+
+
+def test_a_mission_track_lasts_what_the_flight_model_predicts(fleet):
+    scenario, sorties = fleet
+    model = FlightModel.for_scenario(scenario)
+    for s in sorties[:3]:
+        track = mission_track(s.mission, model, scenario.limits.cruise_speed_mps)
+        assert track.duration_s == pytest.approx(s.time_s, rel=1e-6)
+        assert np.allclose(track.position_at(0.0), scenario.truck.position_m)
+
+
+# -- strategic deconfliction ----------------------------------------------
+
+def test_volumes_that_cross_at_the_same_time_meet_and_far_apart_in_time_do_not():
+    a = _line((-200, 0, 50), (200, 0, 50))  # passes (0, 0, 50) at t = 20 s
+    b = _line((0, -200, 50), (0, 200, 50))
+    va, vb = volume(0, "a", a, 0.0, RULES), volume(1, "b", b, 0.0, RULES)
+    c = first_conflict(va, vb, RULES)
+    assert c is not None and c.vehicle == 1 and abs(c.t_s - 20.0) < 3.0
+    # 40 s later the crossing drone is long gone, even with both clocks' uncertainty
+    assert first_conflict(volume(0, "a", a, 40.0, RULES), vb, RULES) is None
+    # 10 s later: inside the timing uncertainty (5 s each at release): still a conflict
+    assert first_conflict(volume(0, "a", a, 10.0, RULES), vb, RULES) is not None
+
+
+def test_resolve_waits_when_that_is_cheapest_and_climbs_when_that_is():
+    filed = [volume(1, "b", _line((0, -200, 50), (0, 200, 50)), 0.0, RULES)]
+    low = _line((-200, 0, 50), (200, 0, 50))
+    high = _line((-200, 0, 80), (200, 0, 80))
+    tracks = {"planned": low, "altitude +30 m": high}
+
+    def file(c, release):
+        return volume(0, c.strategy, tracks[c.strategy], release, RULES)
+
+    dear = [Candidate("planned", 0.0, 0.0), Candidate("altitude +30 m", 500.0, 2.0)]
+    r = resolve(dear, 0.0, filed, file, RULES)
+    assert r.candidate.strategy == "planned" and r.delay_s > 0 and r.avoided
+    assert r.strategy.startswith("waited")
+    cheap = [Candidate("planned", 0.0, 0.0), Candidate("altitude +30 m", 4.0, 0.1)]
+    r = resolve(cheap, 0.0, filed, file, RULES)
+    assert r.candidate.strategy == "altitude +30 m" and r.delay_s == 0 and r.strategy == "altitude +30 m"
+    free = resolve(cheap, 100.0, filed, file, RULES)
+    assert free.strategy == "none needed" and free.release_s == 100.0
+
+
+def test_a_sortie_that_can_never_be_released_is_an_error_naming_what_it_met():
+    rules = dataclasses.replace(RULES, max_release_delay_s=30.0)
+    forever = volume(1, "hover", Track(np.array([0.0, 5000.0]), np.array([[0, 0, 50.0], [0, 0, 50.0]])),
+                     0.0, rules)
+    line = _line((-100, 0, 50), (100, 0, 50))
+    with pytest.raises(DeconflictionError, match="vehicle 1"):
+        resolve([Candidate("planned", 0, 0)], 0.0, [forever],
+                lambda c, t: volume(0, "a", line, t, rules), rules, what="drone 1 sortie 1")
+
+
+# -- assignment -------------------------------------------------------------
+
+def test_assignment_gives_every_sortie_once_in_delivery_order_and_balances_the_queues():
+    sorties = [SimpleNamespace(index=i + 1, time_s=t)
+               for i, t in enumerate([301, 423, 328, 153, 510, 463, 660, 384, 286, 590])]
+    queues = assign_sorties(sorties, 4, [(0, 0)] * 4, pack_swap_s=60.0)
+    assert sorted(s.index for q in queues for s in q) == list(range(1, 11))
+    assert all([s.index for s in q] == sorted(s.index for s in q) for q in queues)
+    loads = [sum(s.time_s + 60 for s in q) for q in queues]
+    assert max(loads) <= 1200  # LPT alone: 1352 s
+    with pytest.raises(ValueError, match="one drone per pad"):
+        assign_sorties(sorties, 5, [(0, 0)] * 4)
+
+
+# -- the fleet plan ---------------------------------------------------------
+
+def test_the_fleet_plan_books_the_column_once_at_a_time_and_keeps_its_volumes_apart(fleet):
+    scenario, sorties = fleet
+    planner = FleetPlanner(scenario)
+    plan = planner.plan(sorties, 4)
+    assert sorted(f.sortie.index for f in plan.flights) == [s.index for s in sorties]
+    bookings = sorted((b for f in plan.flights for b in (f.takeoff, f.landing)), key=lambda b: b.start_s)
+    for a, b in zip(bookings, bookings[1:], strict=False):  # one shared column: never two at once
+        assert a.end_s <= b.start_s + 1e-6, (a, b)
+    for f in plan.flights:  # a drone flies again only after its landing and the pack swap
+        later = [g for g in plan.flights if g.vehicle == f.vehicle and g.release_s > f.release_s]
+        assert all(g.release_s >= f.landed_s + scenario.truck.pack_swap_s - 1e-6 for g in later)
+    vols = [f.resolution.volume for f in plan.flights]
+    for i, v in enumerate(vols):
+        for w in vols[:i]:
+            if v.vehicle != w.vehicle:
+                assert first_conflict(v, w, planner.rules) is None
+    a = audit(plan, planner)
+    assert a.losses_of_separation == 0 and a.collisions == 0
+    assert a.min_separation_m >= planner.rules.min_separation_m
+    assert a.min_building_clearance_m >= scenario.limits.vehicle_radius_m + scenario.limits.safety_margin_m - 0.01
+    one = FleetPlanner(scenario).plan(sorties, 1)
+    assert plan.parcels == one.parcels == sum(len(s.targets) for s in sorties)
+    assert plan.parcels_per_hour > 2.5 * one.parcels_per_hour
+
+
+def test_a_returning_drone_holds_at_its_holding_point_while_the_column_is_booked(fleet):
+    scenario, sorties = fleet
+    planner = FleetPlanner(scenario)
+    plan = planner.plan(sorties[:2], 2)
+    first, second = sorted(plan.flights, key=lambda f: f.landing.start_s)
+    # book the column across the second's planned landing and plan it again: it must hold
+    col = ColumnSchedule(planner.groups)
+    col.book(0, first.takeoff.start_s, first.takeoff.end_s - first.takeoff.start_s, 0, "takeoff")
+    col.book(0, second.landing.start_s - 5.0, 60.0, 0, "landing")
+    f = planner._release(second.vehicle, second.sortie, second.ready_s, col, [])
+    assert f.hold_s > 0
+    hold = holding_point_m(scenario, second.vehicle)
+    at = f.track.position_at(f.landing.start_s - 1.0)
+    assert np.linalg.norm(at - hold) < 0.5  # waiting at its own point, outside the column
+    assert f.landing.start_s >= second.landing.start_s + 55.0 - 1e-6
+
+
+# -- tactical separation ----------------------------------------------------
+
+def test_closest_approach_of_two_drones_head_on():
+    a = Fix(1, 0.0, (0.0, 0.0, 50.0), (5.0, 0.0, 0.0))
+    b = Fix(2, 0.0, (40.0, 3.0, 50.0), (-5.0, 0.0, 0.0))
+    d, t = closest_approach_m(a, b, 10.0)
+    assert d == pytest.approx(3.0) and t == pytest.approx(4.0)
+    d, t = closest_approach_m(a, b, 2.0)  # beyond the look-ahead: only as close as in 2 s
+    assert d == pytest.approx(math.hypot(20.0, 3.0)) and t == 2.0
+
+
+def _fly_pair(mon, pa, va, pb, vb, rank, until_s=20.0, dt=0.2):
+    """Two drones at constant velocity; a held one stands still (as a paused vehicle does)."""
+    events, t = [], 0.0
+    pa, va, pb, vb = (np.asarray(x, float) for x in (pa, va, pb, vb))
+    while t < until_s:
+        fixes = {1: Fix(1, t, tuple(pa), tuple(np.zeros(3) if 1 in mon.held else va)),
+                 2: Fix(2, t, tuple(pb), tuple(np.zeros(3) if 2 in mon.held else vb))}
+        events += mon.update(fixes, rank, t)
+        pa = pa + (0 if 1 in mon.held else 1) * va * dt
+        pb = pb + (0 if 2 in mon.held else 1) * vb * dt
+        t += dt
+    return events
+
+
+def test_the_monitor_holds_the_lower_priority_drone_and_resumes_it_when_clear():
+    mon = SeparationMonitor(RULES, min_hold_s=1.0)
+    # crossing paths: drone 1 east along y = 0, drone 2 north along x = 40, both at (40, 0) at t = 4 s
+    events = _fly_pair(mon, (0, 0, 50), (10, 0, 0), (40, -40, 50), (0, 10, 0), rank={1: 2.0, 2: 1.0})
+    kinds = [(e.kind, e.vehicle, e.other) for e in events]
+    assert ("hold", 2, 1) in kinds and ("resume", 2, 1) in kinds
+    assert not any(e.kind == "hold" and e.vehicle == 1 for e in events)
+    hold = next(e for e in events if e.kind == "hold")
+    assert hold.predicted_m < RULES.min_separation_m <= hold.distance_m
+    resume = next(e for e in events if e.kind == "resume")
+    assert resume.t_s >= hold.t_s + 1.0 and resume.distance_m >= RULES.min_separation_m + RULES.resume_margin_m
+    assert mon.losses == 0 and mon.least_m >= RULES.min_separation_m
+    # without the monitor's hold they would have met
+    assert closest_approach_m(Fix(1, 0, (0, 0, 50), (10, 0, 0)), Fix(2, 0, (40, -40, 50), (0, 10, 0)),
+                              10.0)[0] < 1.0
+
+
+def test_a_loss_of_separation_is_reported_with_both_drones_and_the_distance():
+    mon = SeparationMonitor(RULES)
+    # head-on on one line: holding one cannot separate them (the strategic volumes must), and the
+    # monitor says so: one hold, then a loss with both vehicles and the distance
+    events = _fly_pair(mon, (0, 0, 50), (10, 0, 0), (60, 2, 50), (-10, 0, 0), rank={1: 2.0, 2: 1.0},
+                       until_s=8.0)
+    loss = [e for e in events if e.kind == "loss"]
+    assert len(loss) == 1 and (loss[0].vehicle, loss[0].other) == (2, 1)
+    assert loss[0].distance_m < RULES.min_separation_m and mon.losses == 1
+
+
+def test_pairs_both_in_the_column_or_on_the_ground_are_left_alone():
+    mon = SeparationMonitor(RULES)
+    fixes = {1: Fix(1, 0, (0, 0, 60), (0, 0, 1), in_column=True),
+             2: Fix(2, 0, (0, 3, 60), (0, 0, -1), in_column=True),
+             3: Fix(3, 0, (0, 1, 52), (0, 0, 0), airborne=False)}
+    assert mon.update(fixes, {}, 0.0) == [] and not mon.held
