@@ -321,6 +321,11 @@ def build_parser() -> argparse.ArgumentParser:
     bc = bsub.add_parser("cities", help="the planner on a zoo of 200 seeded cities (solved, time, length)")
     bench_cities.add_arguments(bc)
     bc.set_defaults(func=lambda a: bench_cities.run(a) or 0)
+    from gcs.bench import fleet as bench_fleet
+
+    bf = bsub.add_parser("fleet", help="deliveries per hour per truck with 1, 2, 4 drones; separation audit")
+    bench_fleet.add_arguments(bf)
+    bf.set_defaults(func=bench_fleet.run)
     from gcs.bench import link as bench_link
 
     bp = bsub.add_parser("link", help="mission uploads to a sitl through a lossy relay: intact, failed, "

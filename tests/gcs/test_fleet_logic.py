@@ -174,7 +174,8 @@ def test_the_fleet_plan_books_the_column_once_at_a_time_and_keeps_its_volumes_ap
     a = audit(plan, planner)
     assert a.losses_of_separation == 0 and a.collisions == 0
     assert a.min_separation_m >= planner.rules.min_separation_m
-    assert a.min_building_clearance_m >= scenario.limits.vehicle_radius_m + scenario.limits.safety_margin_m - 0.01
+    lim = scenario.limits
+    assert a.min_building_clearance_m >= lim.vehicle_radius_m + lim.safety_margin_m - 0.01
     one = FleetPlanner(scenario).plan(sorties, 1)
     assert plan.parcels == one.parcels == sum(len(s.targets) for s in sorties)
     assert plan.parcels_per_hour > 2.5 * one.parcels_per_hour
@@ -232,7 +233,8 @@ def test_the_monitor_holds_the_lower_priority_drone_and_resumes_it_when_clear():
     hold = next(e for e in events if e.kind == "hold")
     assert hold.predicted_m < RULES.min_separation_m <= hold.distance_m
     resume = next(e for e in events if e.kind == "resume")
-    assert resume.t_s >= hold.t_s + 1.0 and resume.distance_m >= RULES.min_separation_m + RULES.resume_margin_m
+    assert resume.t_s >= hold.t_s + 1.0
+    assert resume.distance_m >= RULES.min_separation_m + RULES.resume_margin_m
     assert mon.losses == 0 and mon.least_m >= RULES.min_separation_m
     # without the monitor's hold they would have met
     assert closest_approach_m(Fix(1, 0, (0, 0, 50), (10, 0, 0)), Fix(2, 0, (40, -40, 50), (0, 10, 0)),
