@@ -26,6 +26,24 @@ takeoff; a multirotor cruising at 10 m/s draws close to its hover power, so
 the flight's own average is a fair and simple predictor).
 * Geofence (scenario bounds, ceiling included) -> BRAKE; after ``fence_hold_s``
   (flight time) -> RTL, which flies back inside along the trail.
+* Estimator (EKF) failsafe, as ArduCopter's ``ekf_check.cpp``: checked every
+  step, a position 1-sigma at or over ``ekf_pos_std_m`` for ``ekf_check_s``
+  (ArduCopter: variances over ``FS_EKF_THRESH`` for 10 checks at 10 Hz) is
+  "EKF variance". A path is planned ``safety_margin_m`` (5 m) from the
+  buildings and dead reckoning drifts about a metre in ten seconds, so an
+  AUTO mission in cruise **stops and holds** (paused, as
+  ``DO_PAUSE_CONTINUE`` 0: no more metres flown on a drifting estimate, no
+  corner hugged) at the most open point within ``ekf_away_m`` (the city map's
+  clearance, python-fcl, reached on a free straight line while the estimate is
+  still good to a metre or two: dead reckoning in a hover drifts 5-6 m in 20 s,
+  the planned path may pass 5.3 m from a wall); it flies back to where it left
+  the mission's line before the mission goes on and **continues** once the 1-sigma is back under
+  ``ekf_clear_std_m`` for ``ekf_check_s`` (ArduCopter clears the failsafe as
+  its counter runs down; it leaves the mode to the pilot, here the mission
+  goes on as the ground station would resume it). Still bad after
+  ``ekf_land_after_s`` of holding: LAND (ArduCopter's ``FS_EKF_ACTION`` 1,
+  ``set_mode_land_with_pause``). A balcony approach backs off on its own
+  (``BalconyTask``); takeoffs, landings, RTL and LAND carry on.
 * Crash (reported by the world, as a crash detector would) -> motors off,
   disarmed, STATUSTEXT EMERGENCY, MAV_STATE_EMERGENCY; arming refused after.
 """
@@ -102,6 +120,19 @@ class CommanderConfig:
     fence_enabled: bool = True
     fence_hold_s: float = 3.0
     """Flight seconds of BRAKE after a fence breach before returning."""
+    ekf_failsafe_enabled: bool = True
+    ekf_pos_std_m: float = 1.0
+    """Position 1-sigma (m) that is "EKF variance": a fifth of the 5 m safety margin (~8 s dead reckoning)."""
+    ekf_clear_std_m: float = 0.5
+    """Position 1-sigma (m) under which the failsafe clears (a fix is fused again)."""
+    ekf_check_s: float = 1.0
+    """Seconds over (or back under) the threshold before it counts (ArduCopter: 10 checks at 10 Hz)."""
+    ekf_away_m: float = 15.0
+    """The hold point is the most open point within this distance (and a free line to it)."""
+    ekf_move_speed_mps: float = 3.0
+    """Speed to the hold point (slow: the estimate is drifting)."""
+    ekf_land_after_s: float = 30.0
+    """Seconds of holding on a bad estimate before landing where it is (ArduCopter lands at once)."""
 
 
 @dataclass(frozen=True)
@@ -172,6 +203,16 @@ class Commander:
         self._drain_from: tuple[float, float] | None = None
         """(t_s, battery %) when this flight took off: the drain rate's start."""
         self._battery_pct = 100.0
+        self._ekf_bad = False
+        self._ekf_since: float | None = None
+        """When the 1-sigma last crossed the way that counts (over while good, under while bad)."""
+        self._ekf_bad_at: float | None = None
+        self._ekf_paused = False
+        """The EKF failsafe paused the mission (so it, and only it, continues it)."""
+        self._ekf_left_m: np.ndarray | None = None
+        """Where the EKF hold left the mission's line (it rejoins there)."""
+        self._ekf_rejoin = False
+        """Flying back to the line: the mission resumes on arrival."""
         self._handlers = {
             ArmRequest: self._arm_disarm, SetModeRequest: self._set_mode, GuidedRequest: self._guided,
             TakeoffRequest: self._takeoff, MissionStart: self._start_mission,
@@ -202,7 +243,7 @@ class Commander:
 
     @property
     def failsafe(self) -> str | None:
-        """The failsafe in force ("battery", "gcs", "fence"), None when none is."""
+        """The failsafe in force ("battery", "gcs", "fence", "ekf"), None when none is."""
         return self._failsafe
 
     # -- configuration ---------------------------------------------------------
@@ -598,6 +639,11 @@ class Commander:
             if self._task is None:
                 return self._out(None, Motors.IDLE if self._armed else Motors.OFF)
         sp, done = self._task.update(t_s, estimate)
+        if done and self._ekf_rejoin and self._mode == Mode.AUTO:
+            self._ekf_rejoin = False
+            self._task = None
+            if self._executor.state == MissionState.PAUSED:
+                self._notices += self._executor.resume()
         if done and self._mode in (Mode.RTL, Mode.LAND):
             self._landed = True
             self._task = None
@@ -640,6 +686,7 @@ class Commander:
         self._guided_target = None
         self._guided_paused = False
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
+        self._ekf_paused = self._ekf_rejoin = False  # a new mode: the operator's (or a failsafe's) call
         if m == Mode.AUTO and self._armed:
             self._notices += self._executor.resume()
 
@@ -657,6 +704,8 @@ class Commander:
             if not settled:
                 self._enter(Mode.RTL)
             return
+        if cfg.ekf_failsafe_enabled:
+            self._ekf_check(t_s, est)
         # GCS link loss, in wall time.
         if cfg.gcs_failsafe_enabled and self._gcs_last_wall is not None:
             if not self._gcs_lost and wall_s - self._gcs_last_wall > cfg.gcs_timeout_s:
@@ -687,8 +736,80 @@ class Commander:
             self._enter(Mode.RTL)
             self._failsafe = "fence"
 
+    def _ekf_check(self, t_s: float, est: Estimate) -> None:
+        """The estimator failsafe (module docstring): hold on a too uncertain position, go on when good."""
+        cfg = self.cfg
+        sigma = float(est.position_std_m)
+        crossing = sigma >= cfg.ekf_pos_std_m if not self._ekf_bad else sigma < cfg.ekf_clear_std_m
+        if not crossing:
+            self._ekf_since = None
+        elif self._ekf_since is None:
+            self._ekf_since = t_s
+        counted = self._ekf_since is not None and t_s - self._ekf_since >= cfg.ekf_check_s
+        if not self._ekf_bad and counted:
+            self._ekf_bad, self._ekf_since, self._ekf_bad_at = True, None, t_s
+            ex = self._executor
+            cruising = (self._mode == Mode.AUTO and ex.state == MissionState.ACTIVE
+                        and ex.phase in (FlightPhase.CRUISE, FlightPhase.HOLD) and not ex.flying_to_balcony)
+            if cruising:
+                ex.pause()
+                self._task = self._ekf_hold_task(est)
+                self._ekf_paused = True
+                self._failsafe = "ekf"
+            self._say(mavlink.MAV_SEVERITY_CRITICAL, f"EKF variance: position 1-sigma {sigma:.1f} m"
+                      + (": holding" if cruising else ""))
+        elif self._ekf_bad and counted:
+            self._ekf_bad, self._ekf_since = False, None
+            self._say(mavlink.MAV_SEVERITY_WARNING, f"EKF variance cleared: position 1-sigma {sigma:.1f} m"
+                      + (": continuing the mission" if self._ekf_paused else ""))
+            if self._ekf_paused and self._mode == Mode.AUTO and self._executor.state == MissionState.PAUSED:
+                ex = self._executor
+                left = self._ekf_left_m if self._ekf_left_m is not None else np.array(est.position_m)
+                self._task = PathTask([np.array(est.position_m, dtype=float), left], ex.follower,
+                                      self.cfg.ekf_move_speed_mps, ex.cfg.waypoint_radius_m, 0.5, 0.5,
+                                      yaw_rad=yaw_from_quaternion(est.quaternion))
+                self._ekf_rejoin = True
+            if self._failsafe == "ekf":
+                self._failsafe = None
+            self._ekf_paused = False
+        elif (self._ekf_bad and self._ekf_paused and self._ekf_bad_at is not None
+              and t_s - self._ekf_bad_at >= cfg.ekf_land_after_s):
+            self._ekf_paused = False
+            self._say(mavlink.MAV_SEVERITY_CRITICAL,
+                      f"EKF failsafe: still uncertain after {cfg.ekf_land_after_s:g} s: LAND")
+            self._enter(Mode.LAND)
+            self._failsafe = "ekf"
+
+    def _ekf_hold_task(self, est: Estimate) -> FlightTask:
+        """Slowly to the most open point within ``ekf_away_m`` (the city map's clearance, python-fcl;
+        a free straight line there) and hold: the drift has the most room. The mission rejoins the
+        line where it left it (:meth:`_ekf_check`)."""
+        here = np.array(est.position_m, dtype=float)
+        yaw = yaw_from_quaternion(est.quaternion)
+        self._ekf_left_m = here
+        rmap = self.site.return_map
+        if rmap is None:
+            return HoldTask(here, yaw)
+        r = self.cfg.ekf_away_m
+        best, best_c = here, rmap.obstacles.clearance_m(here)
+        for k in range(16):
+            a = 2.0 * np.pi * k / 16
+            for d in (r / 3, 2 * r / 3, r):
+                p = here + d * np.array([np.cos(a), np.sin(a), 0.0])
+                c = rmap.obstacles.clearance_m(p)
+                # the move starts inside the planner's margin: a 1 m sphere (the vehicle 0.3 m) swept
+                if c > best_c + 0.5 and self.bounds.contains(p) and rmap.obstacles.segment_free(here, p, 1.0):
+                    best, best_c = p, c
+        if best is here:
+            return HoldTask(here, yaw)
+        ex = self._executor
+        go = PathTask([here, best], ex.follower, self.cfg.ekf_move_speed_mps, ex.cfg.waypoint_radius_m, 0.5,
+                      0.5, yaw_rad=yaw)
+        return SequenceTask([lambda t, e: go, lambda t, e: HoldTask(best, yaw)])
+
     def _disarm(self, text: str) -> None:
         self._armed = False
+        self._ekf_bad, self._ekf_since, self._ekf_paused, self._ekf_rejoin = False, None, False, False
         self._task = None
         self._failsafe = None  # handled: it ended on the ground
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None

@@ -264,6 +264,20 @@ class MissionExecutor:
         """What the running item is doing (between two items: cruising on)."""
         return self.task.phase if self.task is not None else FlightPhase.CRUISE
 
+    @property
+    def leg_start_m(self) -> np.ndarray | None:
+        """Where the straight line to the current waypoint began (None: the item is no waypoint)."""
+        if self.state not in (MissionState.ACTIVE, MissionState.PAUSED) or not self.items:
+            return None
+        if self.items[self.seq].command != mavlink.MAV_CMD_NAV_WAYPOINT:
+            return None
+        return getattr(self, "_leg_start_m", None)
+
+    @property
+    def flying_to_balcony(self) -> bool:
+        """The current item is a balcony (its approach handles a lost fix itself: it backs off)."""
+        return self.state == MissionState.ACTIVE and self._is_delivery(self.seq)
+
     def release_parcel(self) -> int:
         """A gripper release commanded outside the mission (MAV_CMD_DO_GRIPPER); the new count."""
         self.parcels_delivered += 1
@@ -456,6 +470,7 @@ class MissionExecutor:
                 speed = min(speed, 0.5)  # a hold starts from (near) rest
             nxt = self._next_nav_position(self.seq)
             self._last_nav_m = goal
+            self._leg_start_m = np.array(start, dtype=float)
             path = PathTask([start, goal], self.follower, self.cruise_speed_mps, radius, radius, speed,
                             next_after_m=nxt, yaw_rad=yaw)
             hold_s = it.param1
