@@ -258,3 +258,42 @@ def test_pairs_both_in_the_column_or_on_the_ground_are_left_alone():
              2: Fix(2, 0, (0, 3, 60), (0, 0, -1), in_column=True),
              3: Fix(3, 0, (0, 1, 52), (0, 0, 0), airborne=False)}
     assert mon.update(fixes, {}, 0.0) == [] and not mon.held
+
+
+# -- the live supervisor ----------------------------------------------------
+
+def test_the_supervisor_pauses_a_drone_at_its_holding_point_while_another_lands_then_continues_it(fleet):
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario)
+    world = CollisionWorld.from_scenario(scenario)
+    missions = {1: mission_for_pad(sorties[0].mission, scenario, 0, world),
+                2: mission_for_pad(sorties[1].mission, scenario, 1, world)}
+    assert sup.request_takeoff(1, 0) and not sup.request_takeoff(2, 1)  # one shared column
+    sup.start_sortie(1, 0, missions[1], released_s=0.0)
+    above = tuple(np.array(scenario.truck.pad_position_m(0)) + [0, 0, 10])
+    out = (above[0] + 40.0, above[1], above[2] + 30.0)  # out of the column's protection zone
+    sup.update({1: DroneState(10.0, out, (8.0, 0.0, 0.0), True, 0, 500.0)}, 10.0)
+    assert sup.request_takeoff(2, 1)  # drone 1 left the zone: the column is free for drone 2
+    sup.start_sortie(2, 1, missions[2], released_s=20.0)
+    sup.update({2: DroneState(40.0, out, (8.0, 0.0, 0.0), True, 0, 500.0)}, 40.0)
+    # drone 1 comes home first: it reaches its holding point and takes the column to land
+    h1, h2 = holding_point_m(scenario, 0), holding_point_m(scenario, 1)
+    last1, last2 = len(missions[1].legs) - 1, len(missions[2].legs) - 1
+    to_go1 = sup._drones[1].hold_to_go_m
+    to_go2 = sup._drones[2].hold_to_go_m
+    cmds = sup.update({1: DroneState(300.0, tuple(h1), (0.0, 0.0, 0.0), True, last1, to_go1),
+                       2: DroneState(300.0, (out[0] + 200, out[1], out[2]), (5.0, 0.0, 0.0), True, 0, 900.0)},
+                      300.0)
+    assert cmds == [] and sup.gate.held_by(0) == (1, "landing")
+    # drone 2 arrives at its holding point while drone 1 is landing: paused there
+    cmds = sup.update({1: DroneState(310.0, above, (0.0, 0.0, -1.5), True, last1, 8.0),
+                       2: DroneState(310.0, tuple(h2), (2.0, 0.0, 0.0), True, last2, to_go2 + 3.0)}, 310.0)
+    assert [(c.action, c.vehicle, c.reason, c.other) for c in cmds] == [("pause", 2, "column", 1)]
+    assert cmds[0].distance_m == pytest.approx(float(np.linalg.norm(np.array(above) - h2)), abs=0.01)
+    # drone 1 is down and disarmed: the column is free, drone 2 goes on
+    sup.end_sortie(1)
+    cmds = sup.update({2: DroneState(330.0, tuple(h2), (0.0, 0.0, 0.0), True, last2, to_go2 + 1.0)}, 330.0)
+    assert [(c.action, c.vehicle, c.reason) for c in cmds] == [("continue", 2, "column")]
+    assert sup.gate.held_by(1) == (2, "landing")

@@ -1,0 +1,204 @@
+"""The fleet's live rules in one place: the truck's column and tactical separation, from telemetry.
+
+Pure logic: the fleet flier feeds it each drone's latest state (position and
+velocity ENU, armed, which leg and how far to go, as ``gcs.events.VehicleState``
+carries them) and sends what it returns: ``pause`` (``MAV_CMD_DO_PAUSE_CONTINUE``
+0, the vehicle brakes and hovers in AUTO) or ``continue`` (1). A drone is held
+while any reason holds it, and continued when none does:
+
+* **column**: a drone coming home asks for the truck's column when it is a
+  braking distance (``v^2 / 2a`` + 5 m) before its holding point (the last leg,
+  ``to_go_m`` from there to touchdown known from its mission); if another drone
+  holds the column it is paused there and continued when the column is free.
+  A takeoff asks for the column before the flier uploads (:meth:`request_takeoff`).
+  The column is given back when the drone is out of the protection zone
+  (takeoff) or disarmed on its pad (landing).
+* **separation**: :class:`gcs.fleet.separation.SeparationMonitor` (predicted
+  closest approach under the minimum: hold the lower-priority drone). Priority:
+  a drone in the column first, then the drone whose sortie was released first
+  (its volume was filed first).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from gcs.fleet.column import ColumnGate, column_groups, in_protection_zone
+from gcs.fleet.pad_mission import holding_point_m
+from gcs.fleet.rules import SeparationRules
+from gcs.fleet.separation import Fix, SeparationEvent, SeparationMonitor
+from protocol.scenario import Scenario
+
+BRAKE_MPS2 = 2.5
+"""The guidance's braking (``protocol.flight_model.FlightModel.accel_mps2``)."""
+
+
+@dataclass(frozen=True)
+class Command:
+    action: str
+    """"pause" or "continue"."""
+    vehicle: int
+    reason: str
+    """"column" or "separation"."""
+    other: int | None = None
+    distance_m: float | None = None
+    t_s: float = 0.0
+
+
+@dataclass
+class _Drone:
+    vehicle: int
+    pad: int
+    released_s: float
+    hold_to_go_m: float | None
+    """``to_go_m`` at the holding point (None: the truck has none)."""
+    last_leg: int
+    phase: str = "takeoff"
+    """takeoff -> cruise -> home (asked for the column) -> landing -> done."""
+    reasons: set = field(default_factory=set)
+    paused: bool = False
+
+
+@dataclass(frozen=True)
+class DroneState:
+    """What the supervisor needs of a drone's telemetry (a ``VehicleState`` gives all of it)."""
+
+    t_s: float
+    position_m: tuple[float, float, float] | None
+    velocity_mps: tuple[float, float, float] | None
+    armed: bool
+    leg_index: int
+    to_go_m: float | None
+
+
+class FleetSupervisor:
+    """Column gate + separation monitor over the drones in the air (module docstring)."""
+
+    def __init__(self, scenario: Scenario, rules: SeparationRules | None = None):
+        self.scenario = scenario
+        self.rules = rules or SeparationRules(cruise_speed_mps=scenario.limits.cruise_speed_mps)
+        self.groups = column_groups(scenario.truck, self.rules.min_separation_m)
+        self.gate = ColumnGate(self.groups)
+        self.monitor = SeparationMonitor(self.rules)
+        self.column_top_m = scenario.truck.position_m[2] + scenario.limits.takeoff_altitude_m
+        self._drones: dict[int, _Drone] = {}
+        self.commands: list[Command] = []
+        """Every command given, in order (the fleet report lists them)."""
+        self._last_reason: dict[int, str] = {}
+        self._sep_info: dict[int, tuple[int | None, float | None]] = {}
+
+    # -- sorties --------------------------------------------------------------
+    def request_takeoff(self, vehicle: int, pad: int) -> bool:
+        """May ``vehicle`` take off from ``pad`` now? (It then holds the column until out of the zone.)"""
+        return self.gate.request(vehicle, pad, "takeoff")
+
+    def start_sortie(self, vehicle: int, pad: int, mission, released_s: float) -> None:
+        """``vehicle`` flies ``mission`` (a pad mission, ``gcs.fleet.pad_mission``) from now."""
+        hold = holding_point_m(self.scenario, pad)
+        to_go = None
+        if hold is not None:
+            poly = mission.legs[-1].polyline_m
+            k = int(np.argmin(np.linalg.norm(poly - hold, axis=1)))
+            to_go = float(np.sum(np.linalg.norm(np.diff(poly[k:], axis=0), axis=1)))
+        self._drones[vehicle] = _Drone(vehicle, pad, released_s, to_go, len(mission.legs) - 1)
+
+    def end_sortie(self, vehicle: int) -> list[Command]:
+        """The sortie is over (landed, or ended otherwise): its column and holds are given back."""
+        self.gate.release(vehicle)
+        self._drones.pop(vehicle, None)
+        self.monitor.held.pop(vehicle, None)
+        return []
+
+    def in_column(self, vehicle: int, p) -> bool:
+        d = self._drones.get(vehicle)
+        if d is None or p is None:
+            return False
+        pads = tuple(i for i, g in enumerate(self.groups) if g == self.groups[d.pad])
+        return in_protection_zone(self.scenario.truck, pads, p, self.column_top_m,
+                                  self.rules.strategic_distance_m)
+
+    # -- telemetry ------------------------------------------------------------
+    def update(self, states: dict[int, DroneState], t_s: float) -> list[Command]:
+        """The commands to send for the latest states (``t_s``: the fleet's clock)."""
+        out: list[Command] = []
+        for vid, d in self._drones.items():
+            s = states.get(vid)
+            if s is None or s.position_m is None:
+                continue
+            self._column(d, s, t_s)
+        fixes, rank = {}, {}
+        for vid, s in states.items():
+            d = self._drones.get(vid)
+            if d is None or s.position_m is None:
+                continue
+            inside = self.in_column(vid, s.position_m)
+            airborne = s.armed and s.position_m[2] > self.scenario.truck.position_m[2] + 1.0
+            fixes[vid] = Fix(vid, s.t_s, tuple(s.position_m), tuple(s.velocity_mps or (0.0, 0.0, 0.0)),
+                             airborne, inside)
+            first = d.phase == "landing" or (d.phase == "takeoff" and inside)
+            rank[vid] = (1e9 if first else 0.0) - d.released_s
+        events = self.monitor.update(fixes, rank, t_s)
+        for e in events:
+            d = self._drones.get(e.vehicle)
+            if d is None:
+                continue
+            if e.kind == "hold":
+                d.reasons.add("separation")
+                self._sep_event(e)
+            elif e.kind == "resume":
+                d.reasons.discard("separation")
+                self._sep_event(e)
+        for vid, d in self._drones.items():
+            want = bool(d.reasons)
+            if want and not d.paused:
+                d.paused = True
+                reason = "separation" if "separation" in d.reasons else "column"
+                other, dist = self._why(vid, reason, states)
+                out.append(Command("pause", vid, reason, other, dist, t_s))
+            elif not want and d.paused:
+                d.paused = False
+                out.append(Command("continue", vid, self._last_reason.get(vid, "column"), None, None, t_s))
+            if want:
+                self._last_reason[vid] = "separation" if "separation" in d.reasons else "column"
+        self.commands.extend(out)
+        return out
+
+    def _sep_event(self, e: SeparationEvent) -> None:
+        self._sep_info[e.vehicle] = (e.other, e.distance_m)
+
+    def _why(self, vid: int, reason: str, states) -> tuple[int | None, float | None]:
+        if reason == "separation":
+            return self._sep_info.get(vid, (None, None))
+        holder = self.gate.held_by(self._drones[vid].pad)
+        if holder is None:
+            return None, None
+        other = holder[0]
+        a, b = states.get(vid), states.get(other)
+        dist = (math.dist(a.position_m, b.position_m)
+                if a is not None and b is not None and a.position_m and b.position_m else None)
+        return other, dist
+
+    def _column(self, d: _Drone, s: DroneState, t_s: float) -> None:
+        if d.phase == "takeoff":
+            if not self.in_column(d.vehicle, s.position_m) and s.position_m[2] > self.column_top_m - 1.0:
+                self.gate.release(d.vehicle)
+                d.phase = "cruise"
+            return
+        if d.phase == "cruise" and d.hold_to_go_m is not None and s.leg_index == d.last_leg \
+                and s.to_go_m is not None:
+            v = math.hypot(*(s.velocity_mps or (0.0, 0.0, 0.0))[:2])
+            brake_m = v * v / (2 * BRAKE_MPS2) + 5.0
+            if s.to_go_m <= d.hold_to_go_m + brake_m:
+                d.phase = "home"
+        if d.phase == "home":
+            if self.gate.request(d.vehicle, d.pad, "landing"):
+                d.reasons.discard("column")
+                d.phase = "landing"
+            else:
+                d.reasons.add("column")
+
+
+__all__ = ["BRAKE_MPS2", "Command", "DroneState", "FleetSupervisor"]
