@@ -1,0 +1,321 @@
+"""Fly a delivery with a fleet from one truck: N vehicles, one ground station, one event stream.
+
+The use case behind ``gcs fly SCENARIO --connect A --connect B ...`` and ``gcs demo
+--fleet N``. The fleet plan (:mod:`gcs.fleet.planner`: which drone flies which
+sortie from which pad, released when, resolved how) is made first, then every
+vehicle has a thread that flies its queue with :func:`gcs.flight.delivery.fly_sortie`
+(its own link, tlog, report and map under ``vehicleN/``), all publishing on one
+:class:`~gcs.events.EventBus` whose events carry the vehicle's system id. A sortie
+is released when the fleet clock reaches its planned release and the truck's column
+is free for its takeoff.
+
+The **fleet clock** is simulated seconds since the fleet started: wall seconds times
+``speedup``, the rate every vehicle is asked to run at (``sitl --speedup N``; real
+vehicles: 1). Vehicles that run at different rates (``--speedup max``) would meet
+at different simulated times than planned: the fleet needs one rate.
+
+A supervisor thread (:class:`gcs.fleet.supervisor.FleetSupervisor`) reads each
+vehicle's latest :class:`~gcs.events.VehicleState` at 5 Hz wall and decides the
+column's gate and the separation holds; the vehicle's own thread sends them (its
+link, ``MAV_CMD_DO_PAUSE_CONTINUE``) and publishes :class:`~gcs.events.Hold` /
+:class:`~gcs.events.Resume`. One vehicle's failure (link lost, a failsafe return,
+a crash) ends its own queue and gives its column back; the others fly on.
+
+Files: ``vehicleN/sortieK_*`` (tlog, report, map) per sortie, ``vehicleN/report.*``
+per vehicle, and the fleet's ``fleet.json`` / ``fleet.txt`` (plan, per-vehicle rows,
+every hold and resume with both vehicles, the distance and the time, the least
+separation seen, losses of separation).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import queue
+import threading
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from pathlib import Path
+
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs.events import EventBus, Hold, Notice, Resume, VehicleState
+from gcs.fleet.planner import FleetPlan, FleetPlanner
+from gcs.fleet.routes import replanner
+from gcs.fleet.supervisor import Command, DroneState, FleetSupervisor
+from gcs.flight.delivery import SortieResult, fly_sortie
+from gcs.flight.fly import GroundStation, LinkConfig, VehicleError
+from gcs.logs.report import FlightRecorder, format_sorties, sorties_summary
+
+SUPERVISOR_PERIOD_S = 0.2
+"""Wall seconds between the supervisor's looks at the fleet (5 Hz, the status rate)."""
+
+
+@dataclass(frozen=True)
+class FleetOptions:
+    out_dir: Path
+    scenario_ref: str
+    speedup: float = 1.0
+    """Simulated seconds per wall second every vehicle runs at (the fleet clock's rate)."""
+    flight_timeout_s: float = 3600.0
+    """Wall seconds the whole fleet delivery may take."""
+    replans: int = 3
+    """Alternative routes the deconfliction may take per conflicting sortie."""
+
+
+@dataclass
+class FleetResult:
+    plan: FleetPlan
+    sorties: dict[int, list[SortieResult]]
+    """Per vehicle index (0-based, its pad): the sorties it flew."""
+    system_ids: dict[int, int]
+    commands: list[Command]
+    losses: list
+    least_separation_m: float
+    summary: dict
+    text: str
+    wall_s: float
+    errors: dict[int, str] = field(default_factory=dict)
+
+    @property
+    def success(self) -> bool:
+        flown = sum(len(v) for v in self.sorties.values())
+        return (flown == len(self.plan.flights) and not self.errors
+                and all(r.report.success and r.error is None for v in self.sorties.values() for r in v))
+
+
+class _Fleet:
+    """The threads of one fleet flight and what they share."""
+
+    def __init__(self, scenario, plan: FleetPlan, links: Sequence[LinkConfig], bus: EventBus,
+                 options: FleetOptions, supervisor: FleetSupervisor):
+        self.scenario, self.plan, self.links, self.bus, self.options = scenario, plan, links, bus, options
+        self.sup = supervisor
+        self.lock = threading.Lock()
+        self.t0 = time.monotonic()
+        self.deadline = self.t0 + options.flight_timeout_s
+        self.sysid: dict[int, int] = {}
+        self.index_of: dict[int, int] = {}
+        self.states: dict[int, DroneState] = {}
+        self.pending: dict[int, queue.SimpleQueue] = {i: queue.SimpleQueue() for i in range(len(links))}
+        self.results: dict[int, list[SortieResult]] = {i: [] for i in range(len(links))}
+        self.errors: dict[int, str] = {}
+        self.stop = threading.Event()
+        self._losses_seen = 0
+        bus.subscribe(self._on_event)
+
+    def clock_s(self) -> float:
+        return (time.monotonic() - self.t0) * self.options.speedup
+
+    def _on_event(self, e) -> None:
+        if isinstance(e, VehicleState):
+            i = self.index_of.get(e.vehicle_id)
+            if i is not None:
+                with self.lock:
+                    self.states[i] = DroneState(e.t_s, e.position_m, e.velocity_mps, e.armed, e.leg_index,
+                                                e.to_go_m)
+
+    # -- the supervisor thread ------------------------------------------------
+    def supervise(self) -> None:
+        while not self.stop.wait(SUPERVISOR_PERIOD_S):
+            with self.lock:
+                states = dict(self.states)
+                cmds = self.sup.update(states, self.clock_s())
+                losses = [e for e in self.sup.monitor.events if e.kind == "loss"]
+            for c in cmds:
+                self.pending[c.vehicle].put(c)
+            for e in losses[self._losses_seen:]:
+                self.bus.publish(Notice(self.sysid.get(e.vehicle, 0),
+                                        text=f"LOSS OF SEPARATION: vehicle {self.sysid.get(e.vehicle)} and "
+                                        f"{self.sysid.get(e.other)} {e.distance_m:.1f} m apart at "
+                                        f"t={e.t_s:.1f} s"))
+            self._losses_seen = len(losses)
+
+    # -- a vehicle's thread -------------------------------------------------
+    def control(self, i: int):
+        """The fly thread's hook: send vehicle ``i``'s pending pause/continue on its own link."""
+
+        def send(gs: GroundStation, rec: FlightRecorder) -> None:
+            q = self.pending[i]
+            while not q.empty():
+                c: Command = q.get()
+                vid = self.sysid.get(i, 0)
+                other = self.sysid.get(c.other) if c.other is not None else None
+                try:
+                    gs.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 0.0 if c.action == "pause" else 1.0,
+                               what=f"{c.action} ({c.reason})")
+                except VehicleError as e:
+                    self.bus.publish(Notice(vid, text=f"{c.action} for {c.reason} refused: {e}"))
+                    continue
+                if c.action == "pause":
+                    self.bus.publish(Hold(vid, reason=c.reason, other_vehicle_id=other,
+                                          distance_m=c.distance_m))
+                else:
+                    self.bus.publish(Resume(vid, reason=c.reason))
+
+        return send
+
+    def fly_queue(self, i: int) -> None:
+        link = self.links[i]
+        out = self.options.out_dir / f"vehicle{i + 1}"
+        out.mkdir(parents=True, exist_ok=True)
+        flights = self.plan.by_vehicle(i)
+        for f in flights:
+            while self.clock_s() < f.release_s and not self.stop.is_set():
+                time.sleep(0.02)
+            while not self._takeoff_granted(i, f.vehicle) and not self.stop.is_set():
+                time.sleep(0.02)
+            if self.stop.is_set() or time.monotonic() > self.deadline:
+                break
+            preds = tuple(f.mission.predict(self.scenario.limits))
+            sortie = dataclasses.replace(f.sortie, mission=f.mission, predictions=preds)
+            with self.lock:
+                self.sup.start_sortie(i, f.vehicle, f.mission, self.clock_s())
+            try:
+                r = fly_sortie(self.scenario, sortie, link, self.bus, out_dir=out,
+                               scenario_ref=self.options.scenario_ref, sorties_planned=max(2, len(flights)),
+                               deadline=self.deadline, control=self.control(i),
+                               on_vehicle=lambda v, i=i: self._known(i, v.system_id))
+            except VehicleError as e:
+                self.errors[i] = str(e)
+                break
+            finally:
+                with self.lock:
+                    self.sup.end_sortie(i)
+                while not self.pending[i].empty():  # a hold for a sortie that is over
+                    self.pending[i].get()
+            self.results[i].append(r)
+            if r.ended:
+                why = str(r.error) if r.error is not None else (r.outcome.message if r.outcome else None)
+                self.errors[i] = why or "sortie did not deliver"
+                break
+
+    def _takeoff_granted(self, i: int, pad: int) -> bool:
+        with self.lock:
+            return self.sup.request_takeoff(i, pad)
+
+    def _known(self, i: int, system_id: int) -> None:
+        with self.lock:
+            other = self.index_of.get(system_id)
+            if other is not None and other != i:
+                raise VehicleError(f"--connect {self.links[i].connect}: system id {system_id} is also "
+                                   f"{self.links[other].connect}'s: every vehicle needs its own "
+                                   "(sitl --sysid)")
+            self.sysid[i] = system_id
+            self.index_of[system_id] = i
+
+
+def fly_fleet(scenario, sorties: Sequence, links: Sequence[LinkConfig], bus: EventBus, options: FleetOptions,
+              plan: FleetPlan | None = None) -> FleetResult:
+    """Plan the fleet (unless given), fly it, write the fleet's files (module docstring)."""
+    t0 = time.monotonic()
+    n = len(links)
+    planner = FleetPlanner(scenario, replan=replanner(scenario), replans=options.replans)
+    if plan is None:
+        plan = planner.plan(sorties, n, log=lambda t: bus.publish(Notice(0, text=t)))
+    options.out_dir.mkdir(parents=True, exist_ok=True)
+    sup = FleetSupervisor(scenario, planner.rules)
+    fleet = _Fleet(scenario, plan, links, bus, options, sup)
+    threads = [threading.Thread(target=fleet.fly_queue, args=(i,), name=f"vehicle{i + 1}", daemon=True)
+               for i in range(n)]
+    watcher = threading.Thread(target=fleet.supervise, name="fleet-supervisor", daemon=True)
+    watcher.start()
+    for t in threads:
+        t.start()
+    try:
+        for t in threads:
+            while t.is_alive():
+                t.join(0.2)
+    finally:
+        fleet.stop.set()
+        watcher.join(2.0)
+    result = _result(scenario, plan, fleet, sup, time.monotonic() - t0, options)
+    (options.out_dir / "fleet.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
+    (options.out_dir / "fleet.txt").write_text(result.text + "\n", encoding="utf-8")
+    return result
+
+
+def _result(scenario, plan: FleetPlan, fleet: _Fleet, sup: FleetSupervisor, wall_s: float,
+            options: FleetOptions) -> FleetResult:
+    rows = []
+    for i, results in fleet.results.items():
+        reports = [r.report for r in results]
+        planned = len(plan.by_vehicle(i))
+        out = options.out_dir / f"vehicle{i + 1}"
+        if reports:
+            summary = sorties_summary(reports, planned)
+            (out / "report.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+            (out / "report.txt").write_text(format_sorties(reports, planned) + "\n", encoding="utf-8")
+        rows.append({
+            "vehicle": i + 1, "system_id": fleet.sysid.get(i), "pad": i, "sorties_planned": planned,
+            "sorties_flown": len(results),
+            "parcels_delivered": sum(r.report.parcels_delivered for r in results),
+            "success": all(r.report.success and r.error is None for r in results) and len(results) == planned,
+            "error": fleet.errors.get(i),
+            "files": [{k: str(v) for k, v in r.files.items()} for r in results],
+        })
+    sysid = fleet.sysid
+    events = [{"t_s": round(c.t_s, 1), "action": c.action, "vehicle": sysid.get(c.vehicle),
+               "reason": c.reason, "other": sysid.get(c.other) if c.other is not None else None,
+               "distance_m": None if c.distance_m is None else round(c.distance_m, 1)} for c in sup.commands]
+    losses = [e for e in sup.monitor.events if e.kind == "loss"]
+    least = sup.monitor.least_m
+    summary = {
+        "vehicles": len(fleet.links), "speedup": options.speedup,
+        "parcels_planned": plan.parcels,
+        "parcels_delivered": sum(r["parcels_delivered"] for r in rows),
+        "planned_parcels_per_hour": round(plan.parcels_per_hour, 2),
+        "planned_makespan_s": round(plan.makespan_s, 1),
+        "least_separation_m": None if least == float("inf") else round(least, 2),
+        "holds": sum(1 for c in sup.commands if c.action == "pause"),
+        "holds_column": sum(1 for c in sup.commands if c.action == "pause" and c.reason == "column"),
+        "holds_separation": sum(1 for c in sup.commands if c.action == "pause" and c.reason == "separation"),
+        "losses_of_separation": len(losses),
+        "losses": [{"t_s": round(e.t_s, 1), "vehicles": [sysid.get(e.vehicle), sysid.get(e.other)],
+                    "distance_m": round(e.distance_m, 2)} for e in losses],
+        "events": events,
+        "plan": [{"vehicle": f.vehicle + 1, "sortie": f.sortie.index,
+                  "targets": [t.name for t in f.sortie.targets], "release_s": round(f.release_s, 1),
+                  "resolution": f.resolution.strategy, "planned_hold_s": round(f.hold_s, 1),
+                  "planned_landing_s": round(f.landed_s, 1)} for f in plan.flights],
+        "rows": rows,
+        "wall_time_s": round(wall_s, 1),
+    }
+    result = FleetResult(plan, fleet.results, dict(sysid), list(sup.commands), losses,
+                         least, summary, "", wall_s, dict(fleet.errors))
+    summary["success"] = result.success
+    result.text = format_fleet(summary)
+    return result
+
+
+def format_fleet(s: dict) -> str:
+    """The fleet summary as text (fleet.txt)."""
+    lines = [f"fleet of {s['vehicles']}: {s['parcels_delivered']}/{s['parcels_planned']} parcels delivered, "
+             f"planned {s['planned_parcels_per_hour']:.1f} parcels/h ({s['planned_makespan_s']:.0f} s), "
+             f"{'success' if s['success'] else 'NOT all delivered'}",
+             f"separation: least {s['least_separation_m']} m between airborne drones outside the column, "
+             f"{s['losses_of_separation']} losses of separation; holds: {s['holds_column']} for the column, "
+             f"{s['holds_separation']} for separation",
+             "", f"{'vehicle':>7} {'sysid':>5} {'pad':>3} {'sorties':>9} {'parcels':>7}  result"]
+    for r in s["rows"]:
+        lines.append(f"{r['vehicle']:>7} {r['system_id'] or '-':>5} {r['pad']:>3} "
+                     f"{r['sorties_flown']:>4}/{r['sorties_planned']:<4} {r['parcels_delivered']:>7}  "
+                     f"{'ok' if r['success'] else r['error'] or 'failed'}")
+    if s["events"]:
+        lines += ["", "holds and resumes (fleet clock, simulated s):"]
+        for e in s["events"]:
+            other = f" for vehicle {e['other']}" if e["other"] is not None else ""
+            dist = f", {e['distance_m']} m apart" if e["distance_m"] is not None else ""
+            lines.append(f"  t={e['t_s']:8.1f} s  {e['action']:<8} vehicle {e['vehicle']} ({e['reason']}"
+                         f"{other}{dist})")
+    for e in s["losses"]:
+        lines.append(f"  LOSS OF SEPARATION t={e['t_s']} s vehicles {e['vehicles']} {e['distance_m']} m")
+    lines += ["", "plan:"]
+    for p in s["plan"]:
+        lines.append(f"  vehicle {p['vehicle']} sortie {p['sortie']} ({' '.join(p['targets'])}): release "
+                     f"{p['release_s']:.0f} s, {p['resolution']}, planned hold {p['planned_hold_s']:.0f} s")
+    return "\n".join(lines)
+
+
+__all__ = ["FleetOptions", "FleetResult", "fly_fleet", "format_fleet"]
