@@ -321,11 +321,9 @@ def build_parser() -> argparse.ArgumentParser:
     bc = bsub.add_parser("cities", help="the planner on a zoo of 200 seeded cities (solved, time, length)")
     bench_cities.add_arguments(bc)
     bc.set_defaults(func=lambda a: bench_cities.run(a) or 0)
-    from gcs.bench import fleet as bench_fleet
-
     bf = bsub.add_parser("fleet", help="deliveries per hour per truck with 1, 2, 4 drones; separation audit")
-    bench_fleet.add_arguments(bf)
-    bf.set_defaults(func=bench_fleet.run)
+    add_fleet_bench_args(bf)
+    bf.set_defaults(func=cmd_bench_fleet)
     from gcs.bench import link as bench_link
 
     bp = bsub.add_parser("link", help="mission uploads to a sitl through a lossy relay: intact, failed, "
@@ -346,6 +344,37 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--duration", type=positive_float, metavar="S", help="stop after S seconds")
     sp.set_defaults(func=cmd_relay)
     return p
+
+
+def add_fleet_bench_args(parser) -> None:
+    from gcs.bench.fleet import FLEET_SCENARIO
+
+    parser.add_argument("scenario", nargs="?", default=str(FLEET_SCENARIO),
+                        help="scenario with a multi-pad [truck] (default missions/manhattan_fleet.toml)")
+    parser.add_argument("--drones", default="1,2,4", metavar="N,N,...",
+                        help="fleet sizes to compare (default 1,2,4; at most the truck's pads)")
+    parser.add_argument("--seed", type=int, default=1, help="planner seed of the sorties (default 1)")
+    parser.add_argument("--replans", type=int, default=3,
+                        help="alternative routes offered per conflicting sortie (default 3)")
+    parser.add_argument("--trials", type=int, default=20,
+                        help="Monte-Carlo timing draws for the separation audit (default 20)")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
+
+
+def cmd_bench_fleet(args) -> int:
+    from gcs.bench.fleet import FleetBenchError, format_output, parse_sizes, run
+
+    try:
+        out = run(args.scenario, parse_sizes(args.drones), args.seed, args.replans, args.trials)
+    except FleetBenchError as e:
+        raise CliError(str(e)) from None
+    except ValueError as e:
+        raise CliError(str(e)) from None
+    if args.json:
+        print(json.dumps({k: v for k, v in out.items() if not k.startswith("_")}, indent=2))
+    else:
+        print(format_output(out))
+    return 0
 
 
 def _no_bench(args) -> int:

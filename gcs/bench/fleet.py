@@ -17,9 +17,6 @@ radii) and the least clearance of any path to the city.
 
 from __future__ import annotations
 
-import argparse
-import json
-import sys
 import time
 from pathlib import Path
 
@@ -29,20 +26,8 @@ MISSIONS = Path(__file__).resolve().parents[2] / "missions"
 FLEET_SCENARIO = MISSIONS / "manhattan_fleet.toml"
 
 
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("scenario", nargs="?", default=str(FLEET_SCENARIO),
-                        help="scenario with a multi-pad [truck] (default missions/manhattan_fleet.toml)")
-    parser.add_argument("--drones", default="1,2,4", metavar="N,N,...",
-                        help="fleet sizes to compare (default 1,2,4; at most the truck's pads)")
-    parser.add_argument("--seed", type=int, default=1, help="planner seed of the sorties (default 1)")
-    parser.add_argument("--replans", type=int, default=3,
-                        help="alternative routes offered per conflicting sortie (default 3)")
-    parser.add_argument("--trials", type=int, default=20,
-                        help="Monte-Carlo timing draws for the separation audit (default 20)")
-    parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
-
-
-def _sizes(text: str) -> list[int]:
+def parse_sizes(text: str) -> list[int]:
+    """``--drones 1,2,4``."""
     try:
         out = [int(x) for x in text.split(",") if x.strip()]
     except ValueError:
@@ -143,32 +128,33 @@ def format_table(runs: list[dict], base: float) -> str:
     return "\n".join(lines)
 
 
-def run(args: argparse.Namespace) -> int:
+class FleetBenchError(ValueError):
+    """The benchmark cannot run as asked; the message names the argument."""
+
+
+def run(scenario_path: str, sizes: list[int], seed: int = 1, replans: int = 3, trials: int = 20) -> dict:
+    """Every fleet size's figures, the parcels per hour keyed by the number of drones."""
     from gcs.fleet.routes import fleet_sorties
     from gcs.fleet.rules import SeparationRules
-    from protocol.scenario import ScenarioError, load_scenario
+    from protocol.scenario import load_scenario
 
-    try:
-        sizes = _sizes(args.drones)
-        scenario = load_scenario(args.scenario)
-    except (ValueError, ScenarioError) as e:
-        print(f"gcs bench fleet: {e}", file=sys.stderr)
-        return 2
+    scenario = load_scenario(scenario_path)
     pads = len(scenario.truck.pads_m)
     if max(sizes) > pads:
-        print(f"gcs bench fleet: --drones {args.drones}: {args.scenario} has {pads} pad(s) "
-              "([truck] pads_m): one drone per pad", file=sys.stderr)
-        return 2
-    if args.replans < 0 or args.trials < 0:
-        print("gcs bench fleet: --replans and --trials must not be negative", file=sys.stderr)
-        return 2
-    sorties = fleet_sorties(scenario, seed=args.seed)
-    runs = [bench_fleet(scenario, sorties, n, args.replans, args.trials, args.seed) for n in sizes]
-    base = runs[0]["parcels_per_hour"] if sizes[0] == 1 else bench_fleet(
-        scenario, sorties, 1, args.replans, 0, args.seed)["parcels_per_hour"]
+        raise FleetBenchError(f"--drones {','.join(map(str, sizes))}: {scenario_path} has {pads} pad(s) "
+                              "([truck] pads_m): one drone per pad")
+    if replans < 0 or trials < 0:
+        raise FleetBenchError("--replans and --trials must not be negative")
+    sorties = fleet_sorties(scenario, seed=seed)
+    runs = [bench_fleet(scenario, sorties, n, replans, trials, seed) for n in sizes]
+    base = runs[sizes.index(1)]["parcels_per_hour"] if 1 in sizes else bench_fleet(
+        scenario, sorties, 1, replans, 0, seed)["parcels_per_hour"]
     rules = SeparationRules()
-    out = {
-        "scenario": str(args.scenario),
+    return {
+        "scenario": str(scenario_path),
+        "name": scenario.name,
+        "parcels": sum(len(s.targets) for s in sorties),
+        "sorties": len(sorties),
         "parcels_per_hour": {str(r["drones"]): r["parcels_per_hour"] for r in runs},
         "speedup_vs_1": {str(r["drones"]): round(r["parcels_per_hour"] / base, 3) for r in runs},
         "rules": {"min_separation_m": rules.min_separation_m,
@@ -178,16 +164,19 @@ def run(args: argparse.Namespace) -> int:
                   "pack_swap_s": scenario.truck.pack_swap_s,
                   "column_radius_m": scenario.truck.column_radius_m},
         "runs": {str(r["drones"]): r for r in runs},
+        "_base": base,
     }
-    if args.json:
-        print(json.dumps(out, indent=2))
-        return 0
-    print(f"{scenario.name}: {len(sorties)} sorties, {sum(len(s.targets) for s in sorties)} parcels; "
-          f"simulated time on the flight model, pack swap {scenario.truck.pack_swap_s:g} s per landing; "
-          f"min separation {rules.min_separation_m:g} m, volumes {rules.strategic_distance_m:g} m apart, "
-          f"timing +-{rules.timing_uncertainty_s:g} s + {100 * rules.timing_growth:g} % of time flown")
-    print(format_table(runs, base))
-    return 0
 
 
-__all__ = ["add_arguments", "bench_fleet", "format_table", "run"]
+def format_output(out: dict) -> str:
+    """The table ``gcs bench fleet`` prints."""
+    r = out["rules"]
+    head = (f"{out['name']}: {out['sorties']} sorties, {out['parcels']} parcels; simulated time on the "
+            f"flight model, pack swap {r['pack_swap_s']:g} s per landing; "
+            f"min separation {r['min_separation_m']:g} m, "
+            f"volumes {r['strategic_distance_m']:g} m apart, timing +-{r['timing_uncertainty_s']:g} s + "
+            f"{100 * r['timing_growth']:g} % of time flown")
+    return head + "\n" + format_table(list(out["runs"].values()), out["_base"])
+
+
+__all__ = ["FleetBenchError", "bench_fleet", "format_output", "format_table", "parse_sizes", "run"]
