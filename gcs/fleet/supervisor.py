@@ -88,6 +88,8 @@ class FleetSupervisor:
         self.commands: list[Command] = []
         """Every command given, in order (the fleet report lists them)."""
         self._last_reason: dict[int, str] = {}
+        self._lost: dict[int, float] = {}
+        """Vehicles whose link is lost -> until when (fleet clock) their column stays theirs."""
         self._sep_info: dict[int, tuple[int | None, float | None]] = {}
 
     # -- sorties --------------------------------------------------------------
@@ -109,8 +111,19 @@ class FleetSupervisor:
         """The sortie is over (landed, or ended otherwise): its column and holds are given back."""
         self.gate.release(vehicle)
         self._drones.pop(vehicle, None)
+        self._lost.pop(vehicle, None)
         self.monitor.held.pop(vehicle, None)
         return []
+
+    def link_lost(self, vehicle: int, pad: int, until_s: float) -> None:
+        """``vehicle``'s link is gone mid-sortie: it flies home on its own failsafe (BRAKE, then RTL
+        to its pad), so its pad's column stays its own until ``until_s`` (fleet clock: its planned
+        landing plus a margin) or :meth:`end_sortie`; it is no longer paused (it cannot be told)."""
+        self.gate.release(vehicle)
+        self.gate.holder[self.groups[pad]] = (vehicle, "landing")
+        self._lost[vehicle] = until_s
+        self._drones.pop(vehicle, None)
+        self.monitor.held.pop(vehicle, None)
 
     def in_column(self, vehicle: int, p) -> bool:
         d = self._drones.get(vehicle)
@@ -124,6 +137,10 @@ class FleetSupervisor:
     def update(self, states: dict[int, DroneState], t_s: float) -> list[Command]:
         """The commands to send for the latest states (``t_s``: the fleet's clock)."""
         out: list[Command] = []
+        for vid, until in list(self._lost.items()):
+            if t_s >= until:
+                del self._lost[vid]
+                self.gate.release(vid)
         for vid, d in self._drones.items():
             s = states.get(vid)
             if s is None or s.position_m is None:

@@ -62,6 +62,8 @@ class FleetOptions:
     """Wall seconds the whole fleet delivery may take."""
     replans: int = 3
     """Alternative routes the deconfliction may take per conflicting sortie."""
+    lost_column_margin_s: float = 300.0
+    """A vehicle lost in flight keeps its column this long past its planned landing (fleet clock)."""
 
 
 @dataclass
@@ -161,7 +163,7 @@ class _Fleet:
         out = self.options.out_dir / f"vehicle{i + 1}"
         out.mkdir(parents=True, exist_ok=True)
         flights = self.plan.by_vehicle(i)
-        for f in flights:
+        for k, f in enumerate(flights):
             while self.clock_s() < f.release_s and not self.stop.is_set():
                 time.sleep(0.02)
             while not self._takeoff_granted(i, f.vehicle) and not self.stop.is_set():
@@ -175,16 +177,26 @@ class _Fleet:
             try:
                 r = fly_sortie(self.scenario, sortie, link, self.bus, out_dir=out,
                                scenario_ref=self.options.scenario_ref, sorties_planned=max(2, len(flights)),
-                               deadline=self.deadline, control=self.control(i),
+                               deadline=self.deadline, control=self.control(i), pack_swap=k > 0,
                                on_vehicle=lambda v, i=i: self._known(i, v.system_id))
             except VehicleError as e:
                 self.errors[i] = str(e)
-                break
-            finally:
                 with self.lock:
                     self.sup.end_sortie(i)
-                while not self.pending[i].empty():  # a hold for a sortie that is over
-                    self.pending[i].get()
+                break
+            with self.lock:
+                if r.error is not None and not r.report.landed:
+                    # lost in the air: it comes home on its own failsafe; its column stays its own
+                    until = f.landed_s + self.options.lost_column_margin_s
+                    until = max(until, self.clock_s() + self.options.lost_column_margin_s)
+                    self.sup.link_lost(i, f.vehicle, until)
+                    self.bus.publish(Notice(self.sysid.get(i, 0),
+                                            text=f"link lost in flight: the column of pad {f.vehicle} stays "
+                                            f"this vehicle's until t={until:.0f} s"))
+                else:
+                    self.sup.end_sortie(i)
+            while not self.pending[i].empty():  # a hold for a sortie that is over
+                self.pending[i].get()
             self.results[i].append(r)
             if r.ended:
                 why = str(r.error) if r.error is not None else (r.outcome.message if r.outcome else None)

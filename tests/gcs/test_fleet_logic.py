@@ -297,3 +297,19 @@ def test_the_supervisor_pauses_a_drone_at_its_holding_point_while_another_lands_
     cmds = sup.update({2: DroneState(330.0, tuple(h2), (0.0, 0.0, 0.0), True, last2, to_go2 + 1.0)}, 330.0)
     assert [(c.action, c.vehicle, c.reason) for c in cmds] == [("continue", 2, "column")]
     assert sup.gate.held_by(1) == (2, "landing")
+
+
+def test_a_drone_lost_in_flight_keeps_its_column_until_it_should_be_down(fleet):
+    from gcs.fleet.supervisor import FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario)
+    m = mission_for_pad(sorties[0].mission, scenario, 0)
+    assert sup.request_takeoff(1, 0)
+    sup.start_sortie(1, 0, m, released_s=0.0)
+    sup.link_lost(1, 0, until_s=500.0)  # it flies home on its own failsafe and lands on pad 0
+    assert sup.gate.held_by(2) == (1, "landing") and not sup.request_takeoff(2, 2)
+    sup.update({}, 499.0)
+    assert not sup.request_takeoff(2, 2)
+    sup.update({}, 500.0)
+    assert sup.request_takeoff(2, 2)
