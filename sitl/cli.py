@@ -225,10 +225,11 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sitl: --pad {args.pad}: the truck of {args.scenario} has {len(scenario.truck.pads_m)} "
               f"pad(s) (0..{len(scenario.truck.pads_m) - 1}, [truck] pads_m)", file=sys.stderr)
         return 2
-    if args.pad:
+    if scenario.truck.pads_m != ((0.0, 0.0),) or args.pad:
         import dataclasses
 
-        # The vehicle's world is the scenario seen from its pad: home, start, landing, RTL.
+        # The vehicle's world is the scenario seen from its pad: home, start, landing, RTL (pad 0
+        # too: its centre need not be the truck point).
         scenario = dataclasses.replace(scenario, truck=scenario.truck.for_pad(args.pad),
                                        home=dataclasses.replace(
                                            scenario.home,

@@ -54,8 +54,11 @@ def _client(workers: int | None, scheduler: str | None, retries: int, connect_ti
 def run_flights(flights: Sequence[FlightSpec], out_dir: str, *, workers: int | None = None,
                 scheduler: str | None = None, retries: int = 2, progress: bool = True,
                 on_result: Callable[[dict, int, int], None] | None = None,
-                connect_timeout_s: float = 30.0) -> tuple[list[dict], dict]:
-    """Fly every flight; (results in flight order, engine facts: scheduler address, workers)."""
+                connect_timeout_s: float = 30.0, fleet: int = 1) -> tuple[list[dict], dict]:
+    """Fly every flight; (results in flight order, engine facts: scheduler address, workers).
+
+    ``fleet`` > 1: each flight is a fleet of that many vehicles and one ground station, still
+    one task (:func:`gcs.campaign.fleet_flight.run_fleet_flight`)."""
     try:
         from dask.distributed import as_completed
         from dask.distributed import progress as dask_progress
@@ -75,8 +78,14 @@ def run_flights(flights: Sequence[FlightSpec], out_dir: str, *, workers: int | N
             client.wait_for_workers(1, timeout=connect_timeout_s)
             engine["workers"] = len(client.scheduler_info().get("workers", {}))
         token = f"{os.getpid()}-{time.time_ns()}"
-        futures = {client.submit(run_flight, f.to_dict(), out_dir, key=f"{f.name}-{token}", pure=False,
-                                 retries=retries): f for f in flights}
+        if fleet > 1:
+            from gcs.campaign.fleet_flight import run_fleet_flight
+
+            futures = {client.submit(run_fleet_flight, f.to_dict(), out_dir, fleet, key=f"{f.name}-{token}",
+                                     pure=False, retries=retries): f for f in flights}
+        else:
+            futures = {client.submit(run_flight, f.to_dict(), out_dir, key=f"{f.name}-{token}", pure=False,
+                                     retries=retries): f for f in flights}
         if progress and sys.stderr.isatty():
             dask_progress(list(futures), notebook=False)  # dask's bar; returns when all are done
             print(file=sys.stderr)

@@ -12,7 +12,9 @@ while any reason holds it, and continued when none does:
   holds the column it is paused there and continued when the column is free.
   A takeoff asks for the column before the flier uploads (:meth:`request_takeoff`).
   The column is given back when the drone is out of the protection zone
-  (takeoff) or disarmed on its pad (landing).
+  (takeoff) or reported disarmed on its pad (landing). The flier looks every
+  ``status_period_s`` of fleet time: the column is asked for that much flight
+  earlier and the separation look-ahead is at least two periods.
 * **separation**: :class:`gcs.fleet.separation.SeparationMonitor` (predicted
   closest approach under the minimum: hold the lower-priority drone). Priority:
   a drone in the column first, then the drone whose sortie was released first
@@ -57,7 +59,7 @@ class _Drone:
     """``to_go_m`` at the holding point (None: the truck has none)."""
     last_leg: int
     phase: str = "takeoff"
-    """takeoff -> cruise -> home (asked for the column) -> landing -> done."""
+    """takeoff -> cruise -> home (asked for the column) -> landing -> down (disarmed on its pad)."""
     reasons: set = field(default_factory=set)
     paused: bool = False
 
@@ -77,9 +79,19 @@ class DroneState:
 class FleetSupervisor:
     """Column gate + separation monitor over the drones in the air (module docstring)."""
 
-    def __init__(self, scenario: Scenario, rules: SeparationRules | None = None):
+    def __init__(self, scenario: Scenario, rules: SeparationRules | None = None,
+                 status_period_s: float = 1.0):
+        """``status_period_s``: fleet-clock seconds between two looks (the flier's 5 Hz wall times its
+        speed-up): the column is asked for that much flight earlier, and the separation look-ahead is
+        at least two periods."""
         self.scenario = scenario
-        self.rules = rules or SeparationRules(cruise_speed_mps=scenario.limits.cruise_speed_mps)
+        rules = rules or SeparationRules(cruise_speed_mps=scenario.limits.cruise_speed_mps)
+        if rules.lookahead_s < 2.0 * status_period_s:
+            import dataclasses
+
+            rules = dataclasses.replace(rules, lookahead_s=2.0 * status_period_s)
+        self.rules = rules
+        self.status_period_s = status_period_s
         self.groups = column_groups(scenario.truck, self.rules.min_separation_m)
         self.gate = ColumnGate(self.groups)
         self.monitor = SeparationMonitor(self.rules)
@@ -207,9 +219,13 @@ class FleetSupervisor:
         if d.phase == "cruise" and d.hold_to_go_m is not None and s.leg_index == d.last_leg \
                 and s.to_go_m is not None:
             v = math.hypot(*(s.velocity_mps or (0.0, 0.0, 0.0))[:2])
-            brake_m = v * v / (2 * BRAKE_MPS2) + 5.0
+            brake_m = v * v / (2 * BRAKE_MPS2) + 5.0 + v * self.status_period_s
             if s.to_go_m <= d.hold_to_go_m + brake_m:
                 d.phase = "home"
+        if d.phase == "landing" and not s.armed:
+            self.gate.release(d.vehicle)  # down and disarmed: the column is free (the pad is swapping)
+            d.phase = "down"
+            return
         if d.phase == "home":
             if self.gate.request(d.vehicle, d.pad, "landing"):
                 d.reasons.discard("column")

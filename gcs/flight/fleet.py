@@ -227,7 +227,7 @@ def fly_fleet(scenario, sorties: Sequence, links: Sequence[LinkConfig], bus: Eve
     if plan is None:
         plan = planner.plan(sorties, n, log=lambda t: bus.publish(Notice(0, text=t)))
     options.out_dir.mkdir(parents=True, exist_ok=True)
-    sup = FleetSupervisor(scenario, planner.rules)
+    sup = FleetSupervisor(scenario, planner.rules, status_period_s=SUPERVISOR_PERIOD_S * options.speedup)
     fleet = _Fleet(scenario, plan, links, bus, options, sup)
     threads = [threading.Thread(target=fleet.fly_queue, args=(i,), name=f"vehicle{i + 1}", daemon=True)
                for i in range(n)]

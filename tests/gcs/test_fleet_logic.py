@@ -292,9 +292,13 @@ def test_the_supervisor_pauses_a_drone_at_its_holding_point_while_another_lands_
                        2: DroneState(310.0, tuple(h2), (2.0, 0.0, 0.0), True, last2, to_go2 + 3.0)}, 310.0)
     assert [(c.action, c.vehicle, c.reason, c.other) for c in cmds] == [("pause", 2, "column", 1)]
     assert cmds[0].distance_m == pytest.approx(float(np.linalg.norm(np.array(above) - h2)), abs=0.01)
-    # drone 1 is down and disarmed: the column is free, drone 2 goes on
+    # drone 1 reports itself down and disarmed on its pad: the column is free, drone 2 goes on
+    pad1 = tuple(scenario.truck.pad_position_m(0))
+    cmds = sup.update({1: DroneState(325.0, pad1, (0.0, 0.0, 0.0), False, last1, 0.0),
+                       2: DroneState(325.0, tuple(h2), (0.0, 0.0, 0.0), True, last2, to_go2 + 1.0)}, 325.0)
+    assert sup.gate.held_by(1) == (2, "landing")  # freed by the telemetry, before the sortie's files
     sup.end_sortie(1)
-    cmds = sup.update({2: DroneState(330.0, tuple(h2), (0.0, 0.0, 0.0), True, last2, to_go2 + 1.0)}, 330.0)
+    cmds += sup.update({2: DroneState(330.0, tuple(h2), (0.0, 0.0, 0.0), True, last2, to_go2 + 1.0)}, 330.0)
     assert [(c.action, c.vehicle, c.reason) for c in cmds] == [("continue", 2, "column")]
     assert sup.gate.held_by(1) == (2, "landing")
 
