@@ -63,6 +63,10 @@ class VehicleState(Event):
     to_go_m: float | None
     """Metres left along the planned legs of the current leg."""
     sortie: int = 1
+    legs: int = 0
+    """How many legs the sortie has (``leg_index`` counts into them)."""
+    speed_mps: float | None = None
+    """Ground speed of the last position."""
 
 
 @dataclass(frozen=True)
@@ -132,6 +136,22 @@ class Alert(Event):
     text: str
     severity: int = 4
     """MAV_SEVERITY (0 emergency .. 7 debug)."""
+
+
+@dataclass(frozen=True)
+class Notice(Event):
+    """What the ground station is doing, for a person (uploading, armed, pack swapped ...)."""
+
+    text: str
+
+
+@dataclass(frozen=True)
+class UploadProgress(Event):
+    """Mission items the vehicle has taken of a sortie's upload."""
+
+    sortie: int
+    sent: int
+    total: int
 
 
 @dataclass(frozen=True)

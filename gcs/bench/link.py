@@ -17,7 +17,6 @@ median, and the relay's counters.
 
 from __future__ import annotations
 
-import argparse
 import json
 import random
 import statistics
@@ -56,85 +55,8 @@ def bench_mission(n: int, lat0_e7: int, lon0_e7: int, rng: random.Random) -> lis
     return items[:n]
 
 
-def _size_range(text: str) -> tuple[int, int]:
-    lo, sep, hi = text.partition("-")
-    try:
-        a, b = int(lo), int(hi) if sep else int(lo)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r}: N or MIN-MAX item counts") from None
-    if not 1 <= a <= b <= 1000:
-        raise argparse.ArgumentTypeError(f"{text!r}: item counts 1..1000 MIN <= MAX")
-    return a, b
-
-
-def _count(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = 0
-    if v < 1:
-        raise argparse.ArgumentTypeError(f"{text!r}: a whole number, at least 1")
-    return v
-
-
-def _probability(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = -1.0
-    if not 0.0 <= v <= 1.0:
-        raise argparse.ArgumentTypeError(f"{text!r}: a probability 0..1 (0.3 = 30 %)")
-    return v
-
-
-def _non_negative(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = -1.0
-    if not 0.0 <= v < 1e6:
-        raise argparse.ArgumentTypeError(f"{text!r}: a number >= 0")
-    return v
-
-
-def add_fault_arguments(p: argparse.ArgumentParser) -> None:
-    """--drop/--dup/--reorder/--delay-ms/--jitter-ms (shared with ``gcs relay``)."""
-    p.add_argument("--drop", type=_probability, default=0.0, metavar="P",
-                   help="probability each datagram is lost, each direction (e.g. 0.3)")
-    p.add_argument("--dup", type=_probability, default=0.0, metavar="P",
-                   help="probability a datagram arrives twice")
-    p.add_argument("--reorder", type=_probability, default=0.0, metavar="P",
-                   help="probability a datagram is held back until the next one overtakes it")
-    p.add_argument("--delay-ms", type=_non_negative, default=0.0, metavar="MS", help="one-way latency")
-    p.add_argument("--jitter-ms", type=_non_negative, default=0.0, metavar="MS",
-                   help="extra one-way latency, uniform 0..MS")
-
-
-def faults_from_args(args):
-    from protocol.relay import LinkFaults
-
-    return LinkFaults(drop=args.drop, duplicate=args.dup, reorder=args.reorder,
-                      delay_s=args.delay_ms / 1000.0, jitter_s=args.jitter_ms / 1000.0)
-
-
-def add_arguments(p: argparse.ArgumentParser) -> None:
-    from missions import MANHATTAN
-
-    p.add_argument("--uploads", type=_count, default=20, metavar="N", help="missions to upload (default 20)")
-    p.add_argument("--items", type=_size_range, default=(50, 700), metavar="N|MIN-MAX",
-                   help="items per mission, uniform in MIN-MAX (default 50-700)")
-    add_fault_arguments(p)
-    p.add_argument("--seed", type=int, default=1, help="seed of the mission sizes and the relay's faults")
-    p.add_argument("--hang-s", type=float, default=60.0, metavar="S",
-                   help="an upload with no result after S wall seconds is a hang (default 60)")
-    p.add_argument("--scenario", default=str(MANHATTAN), metavar="FILE",
-                   help="scenario the sitl loads (default the reference city)")
-    p.add_argument("--out", default="out/bench_link",
-                   help="folder for the sitl's log (default out/bench_link)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
-
-
-def run(args) -> int:
+def run(args, faults) -> int:
+    """The benchmark of ``gcs bench link``'s arguments (gcs/commands/bench.py), relayed with ``faults``."""
     from gcs.flight.fly import GroundStation, LinkConfig, VehicleError
     from gcs.flight.sitl_launcher import SitlProcess
     from gcs.mission.readback import compare_readback
@@ -148,7 +70,6 @@ def run(args) -> int:
         out.mkdir(parents=True, exist_ok=True)
     except OSError as e:
         raise OSError(e.errno, f"--out {out}: could not create the output folder: {e.strerror}") from None
-    faults = faults_from_args(args)
     rng = random.Random(args.seed)
     lat0, lon0, _ = scenario.home.to_int(scenario.truck.position_m)
     rows: list[dict] = []

@@ -26,12 +26,13 @@ from pathlib import Path
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from gcs.events import Event, UploadProgress, VehicleState
+from gcs.flight.monitor import format_state, vehicle_state
 from gcs.logs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
 from gcs.logs.tlog import TlogWriter
 from gcs.mission.builder import Mission
 from gcs.mission.readback import ReadbackResult, compare_readback
 from protocol.command import CommandTimeoutError, mav_result_name, send_command
-from protocol.geometry import polyline_length_m
 from protocol.link import GCS_HEARTBEAT, MavLink, SigningConfig
 from protocol.mission_client import MissionTransferError, TransferParams, download_mission, upload_mission
 from protocol.mission_items import MissionItem
@@ -377,34 +378,9 @@ class GroundStation:
 # Status line
 
 
-def distance_to_go_m(mission: Mission, seq: int | None, pos: np.ndarray | None) -> tuple[int, float | None]:
-    """(leg index, metres left on that leg) from the current item and position."""
-    if seq is None:
-        return 0, None
-    leg = next((lg for lg in mission.legs if lg.first_seq <= seq <= lg.last_seq), mission.legs[-1])
-    if pos is None:
-        return leg.index, None
-    nav = [it for it in mission.items[leg.first_seq:leg.last_seq + 1]
-           if it.command in (mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_TAKEOFF,
-                             mavlink.MAV_CMD_NAV_LAND)]
-    ahead = [mission.origin.from_int(it.x, it.y, it.z) for it in nav if it.seq >= seq]
-    if not ahead:
-        return leg.index, 0.0
-    pts = np.vstack([pos] + ahead)
-    return leg.index, polyline_length_m(pts)
-
-
 def status_line(mission: Mission, rec: FlightRecorder) -> str:
-    leg_i, togo = distance_to_go_m(mission, rec.mission_seq, rec.position_m)
-    leg = mission.legs[leg_i]
-    pos = rec.position_m
-    alt = f"{pos[2]:6.1f} m" if pos is not None else "     - m"
-    spd = f"{rec.speed_mps:4.1f} m/s" if rec.speed_mps is not None else "   - m/s"
-    bat = f"{rec.battery_pct:3d} %" if rec.battery_pct is not None else "  - %"
-    mode = COPTER_MODE_NAMES.get(rec.mode, str(rec.mode)) if rec.mode is not None else "-"
-    tg = f"{togo:7.0f} m" if togo is not None else "      - m"
-    return (f"leg {leg_i + 1}/{len(mission.legs)} {leg.name:<12} to go {tg}  alt {alt}  {spd}  "
-            f"batt {bat}  {mode:<6} {'ARMED' if rec.armed else 'disarmed'}  t={rec.t_s:6.1f} s")
+    """The terminal's status line of the vehicle as the recorder last heard it."""
+    return format_state(vehicle_state(mission, rec, rec.vehicle_sysid or 0))
 
 
 STATUS_EVERY_S = 0.2
@@ -419,6 +395,7 @@ class StatusPrinter:
         self.tty = hasattr(self.stream, "isatty") and self.stream.isatty()
         self.every_s = every_s if not self.tty else STATUS_EVERY_S
         self._last = 0.0
+        self._armed: bool | None = None
 
     def __call__(self, text: str, force: bool = False) -> None:
         now = time.monotonic()
@@ -430,6 +407,16 @@ class StatusPrinter:
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
+
+    def on_event(self, event: Event) -> None:
+        """A bus subscriber: the status line of each VehicleState, the upload's progress."""
+        if isinstance(event, VehicleState):
+            # forced when arming changes (the touchdown's line is always shown)
+            changed = self._armed is not None and event.armed != self._armed
+            self._armed = event.armed
+            self(format_state(event), changed)
+        elif isinstance(event, UploadProgress):
+            self(f"upload {event.sent}/{event.total}", event.sent == event.total)
 
     def done(self) -> None:
         if self.tty:
@@ -450,23 +437,36 @@ class FlightOutcome:
     message: str | None
 
 
+Watch = Callable[[FlightRecorder, bool], None]
+"""Called by the monitor after every batch of messages (``tick`` False) and at the status
+rate, ``STATUS_EVERY_S`` (``tick`` True): where the events of a flight are made."""
+
+
 def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
                 status: Callable[[str, bool], None] | None = None,
                 log: Callable[[str], None] = lambda s: None,
                 flight_timeout_s: float = 3600.0, landed_timeout_s: float = 600.0,
-                armable_timeout_s: float = 30.0) -> FlightOutcome:
+                armable_timeout_s: float = 30.0, watch: Watch | None = None,
+                upload_progress: Callable[[int, int], None] | None = None) -> FlightOutcome:
     """Upload + verify, arm, AUTO + MISSION_START, then monitor to touchdown (bounded).
 
     Ctrl-C during the flight sends RTL and keeps monitoring until the vehicle lands.
+    ``status`` gets the status line's text at the status rate; ``watch`` the recorder
+    (see :data:`Watch`); ``upload_progress`` (items sent, total) during the upload.
     """
     status = status or (lambda s, f=False: None)
+    watch = watch or (lambda r, tick: None)
+
+    def progress(i: int, n: int) -> None:
+        status(f"upload {i}/{n}", i == n)
+        if upload_progress is not None:
+            upload_progress(i, n)
     if gs.notify is None:
         gs.notify = log
     gs.send_timesync()
     gs.request_streams(log)
     log(f"uploading {len(mission.items)} mission items")
-    check = gs.upload_and_verify(mission.items, progress=lambda i, n: status(f"upload {i}/{n}", i == n),
-                                 notify=log)
+    check = gs.upload_and_verify(mission.items, progress=progress, notify=log)
     log("mission uploaded and verified" + (": the vehicle stores it as ArduCopter does" if check.notes
                                            else ""))
     for note in check.notes:
@@ -480,13 +480,13 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
         gs.set_mode(MODE_AUTO)
         gs.mission_start()
         log("AUTO, mission started")
-        msg = _monitor(gs, mission, rec, status, deadline)
+        msg = _monitor(gs, mission, rec, status, deadline, watch)
     except KeyboardInterrupt:
         interrupted = True
         status(status_line(mission, rec), True)
         log("interrupted: sending the vehicle home (RTL) and waiting for it to land")
         _send_rtl(gs)
-        msg = _monitor(gs, mission, rec, status, time.monotonic() + landed_timeout_s)
+        msg = _monitor(gs, mission, rec, status, time.monotonic() + landed_timeout_s, watch)
     timed_out = msg is not None and msg.startswith("timeout")
     return FlightOutcome(rec, interrupted, timed_out, msg)
 
@@ -533,17 +533,19 @@ def _send_rtl(gs: GroundStation) -> None:
                 raise
 
 
-def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, deadline: float
-             ) -> str | None:
+def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, deadline: float,
+             watch: Watch) -> str | None:
     """Until touchdown after flight and disarmed (or mission complete on the ground)."""
     cfg = gs.config
     look_at = 0.0
     while True:
         gs.pump(rec, 0.1)
         gs.keep_link()
+        watch(rec, False)
         now = time.monotonic()
         if rec.landed_after_flight and not rec.armed:
             status(status_line(mission, rec), True)
+            watch(rec, True)
             # a crash ends in a disarm too, which a vehicle without EXTENDED_SYS_STATE reports
             # only as the touchdown
             return "vehicle reported a crash" if rec.crash_texts() else None
@@ -552,6 +554,7 @@ def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, d
             # (about 100 a second from a fast sitl): a terminal's status shows 5 a second.
             look_at = now + STATUS_EVERY_S
             status(status_line(mission, rec), False)
+            watch(rec, True)
             if rec.crash_texts() and not rec.armed:
                 return "vehicle reported a crash"
         if now - gs.last_rx_wall > cfg.link_lost_s:

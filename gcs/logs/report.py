@@ -132,6 +132,10 @@ class FlightRecorder:
     wind: list[tuple[float, float, float]] = field(default_factory=list)
     """(t_s, east m/s, north m/s): the vehicle's wind estimate (WIND) while airborne."""
     messages: int = 0
+    velocity_mps: tuple[float, float, float] | None = None
+    """ENU m/s of the last GLOBAL_POSITION_INT."""
+    heading_deg: float | None = None
+    """Compass heading of the last GLOBAL_POSITION_INT (None: the vehicle did not know)."""
     _items: tuple[MissionItem, ...] | None = None
     _transfers: dict[int, tuple[int, dict[int, MissionItem]]] = field(default_factory=dict)
     _t_s: float = 0.0
@@ -218,6 +222,8 @@ class FlightRecorder:
             if self.track and t_fix <= self.track[-1].t_s:
                 return  # out-of-order or duplicated sample
             self.track.append(TrackSample(t_fix, p, v))
+            self.velocity_mps = (m.vy / 100.0, m.vx / 100.0, -m.vz / 100.0)  # NED cm/s -> ENU m/s
+            self.heading_deg = m.hdg / 100.0 if m.hdg != 65535 else None
             if not self.landed_state_seen:
                 self._landing_from_position(m.relative_alt / 1000.0, v)
         elif t == "HEARTBEAT":
@@ -498,6 +504,18 @@ def _liftoff_t_s(rec: FlightRecorder, times: np.ndarray, pos: np.ndarray, moved_
     return armed_t
 
 
+def release_t_s(releases: list[tuple[float, str]], leg, leg_start_s: float | None,
+                end_t_s: float | None) -> float | None:
+    """When the vehicle first reported the release of ``leg``'s parcel (module docstring).
+
+    ``releases`` is :meth:`FlightRecorder.release_texts`; ``end_t_s`` when the leg's last
+    item was reported done (None: not yet). The report and the live monitor both ask this."""
+    said = [t for t, text in releases if leg_start_s is not None and t >= leg_start_s
+            and (end_t_s is None or t <= end_t_s)
+            and _release_seq(text) in (None, leg.gripper_seq)]
+    return min([t for t in (end_t_s, *said[:1]) if t is not None], default=None)
+
+
 def wind_text(east_mps: float, north_mps: float) -> str:
     """A wind vector as a forecast says it: speed and the direction it blows from."""
     speed = math.hypot(east_mps, north_mps)
@@ -562,10 +580,7 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
             # The earliest report of the release: over a lossy link the DO_GRIPPER's
             # ITEM_REACHED and the MISSION_CURRENT that moves past it can both be lost, and the
             # next MISSION_CURRENT of the stream comes seconds later, away from the balcony.
-            said = [t for t, text in releases if leg_start is not None and t >= leg_start
-                    and (end_t is None or t <= end_t)
-                    and _release_seq(text) in (None, leg.gripper_seq)]
-            rel_t = min([t for t in (end_t, *said[:1]) if t is not None], default=None)
+            rel_t = release_t_s(releases, leg, leg_start, end_t)
             if rel_t is not None and len(times):
                 i = int(np.argmin(np.abs(times - rel_t)))
                 release_err = float(np.linalg.norm(pos[i] - leg.target_m))

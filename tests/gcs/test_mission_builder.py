@@ -111,13 +111,12 @@ def test_prediction_follows_the_documented_model(manhattan):
 @pytest.mark.timeout(60)
 def test_reference_delivery_splits_into_sorties_that_fit_the_stock_pack():
     """`gcs plan missions/manhattan.toml`: every sortie within the payload and the usable pack."""
-    from gcs.cli import build_parser, load_city_scenario, plan_delivery
+    from gcs.mission.delivery_plan import CityOptions, PlanOptions, load_city, plan_delivery
 
     from .conftest import MANHATTAN
 
-    args = build_parser().parse_args(["plan", str(MANHATTAN)])
-    scenario = load_city_scenario(args.scenario)
-    sorties = plan_delivery(args, scenario)
+    scenario = load_city(CityOptions(str(MANHATTAN)))
+    sorties = plan_delivery(scenario, PlanOptions())  # gcs plan's defaults: seed 1, 4 candidates
     assert [t.name for s in sorties for t in s.targets] == ["G1", "G2", "G3", "G4", "G5"]
     assert len(sorties) > 1  # 0.51 kg of parcels, 0.2 kg payload
     usable = usable_energy_wh(scenario)

@@ -1,0 +1,245 @@
+"""The argparse types and flag groups every command shares (one of each).
+
+Types raise ``argparse.ArgumentTypeError`` (argparse turns it into a usage error,
+exit 2). Flag groups add the flags and turn the parsed namespace into the
+library's typed options (:class:`~gcs.mission.delivery_plan.CityOptions`,
+:class:`~gcs.mission.delivery_plan.WindOptions`, ``SigningConfig``, ``LinkFaults``).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+from pathlib import Path
+
+from gcs.commands.common import CliError
+
+SIGNING_KEY_ENV = "GCS_SIGNING_KEY"
+"""``--signing-key env`` reads the passphrase from this environment variable."""
+
+CONNECT_HELP = ("vehicle address: udpout:HOST:PORT (the vehicle listens there, e.g. "
+                "udpout:127.0.0.1:14550, the sitl default) or udpin:HOST:PORT (wait for it)")
+TIMEOUT_HELP = "wait this many wall seconds for the vehicle's first HEARTBEAT (default 10)"
+
+
+# --------------------------------------------------------------------------
+# Types
+
+
+def _number(text: str) -> float:
+    try:
+        return float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+
+
+def positive_float(text: str) -> float:
+    v = _number(text)
+    if not math.isfinite(v) or v <= 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
+    return v
+
+
+def nonneg_float(text: str) -> float:
+    v = _number(text)
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a number >= 0")
+    return v
+
+
+def finite_float(text: str) -> float:
+    v = _number(text)
+    if not math.isfinite(v):
+        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
+    return v
+
+
+def probability(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        v = -1.0
+    if not 0.0 <= v <= 1.0:
+        raise argparse.ArgumentTypeError(f"{text!r}: a probability 0..1 (0.3 = 30 %)")
+    return v
+
+
+def _int_at_least(minimum: int, what: str):
+    def parse(text: str) -> int:
+        try:
+            v = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+        if v < minimum:
+            raise argparse.ArgumentTypeError(f"{text!r} must be {what}")
+        return v
+
+    return parse
+
+
+positive_int = _int_at_least(1, "at least 1")
+seed_int = _int_at_least(0, "0 or more")
+
+
+def speedup_arg(text: str) -> str:
+    if text == "max":
+        return text
+    positive_float(text)
+    return text
+
+
+def link_address(text: str) -> str:
+    """``udpout:HOST:PORT`` / ``udpin:HOST:PORT`` (``udp:`` and bare ``HOST:PORT`` mean udpout)."""
+    from gcs.logs.replay import parse_udp_address
+
+    kind = "udpout"
+    rest = text
+    for prefix in ("udpout:", "udpin:", "udp:"):
+        if text.startswith(prefix):
+            kind = "udpin" if prefix == "udpin:" else "udpout"
+            rest = text[len(prefix):]
+    if kind == "udpin":
+        host, sep, port_s = rest.rpartition(":")
+        if not sep or not host or not port_s.isdigit() or not 0 <= int(port_s) <= 65535:
+            raise argparse.ArgumentTypeError(f"{text!r}: expected udpin:HOST:PORT")
+        return f"udpin:{host}:{int(port_s)}"
+    try:
+        host, port = parse_udp_address(rest)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e).replace(repr(rest), repr(text))) from None
+    return f"udpout:{host}:{port}"
+
+
+def split_address(address: str) -> tuple[str, int]:
+    """(host, port) of a :func:`link_address` result."""
+    host, _, port = address.split(":", 1)[1].rpartition(":")
+    return host, int(port)
+
+
+def worker_counts(text: str) -> tuple[int, ...]:
+    try:
+        counts = tuple(int(v) for v in text.split(","))
+    except ValueError:
+        counts = ()
+    if not counts or any(c < 1 for c in counts):
+        raise argparse.ArgumentTypeError(f"{text!r}: comma-separated worker counts >= 1, e.g. 1,2")
+    return counts
+
+
+def scheduler_address(text: str) -> str:
+    """``tcp://HOST:PORT`` of a Dask scheduler (bare ``HOST:PORT`` means tcp)."""
+    rest = text.removeprefix("tcp://")
+    host, sep, port = rest.rpartition(":")
+    if "://" in rest or not sep or not host or not port.isdigit() or not 0 < int(port) <= 65535:
+        raise argparse.ArgumentTypeError(f"{text!r}: expected tcp://HOST:PORT of a Dask scheduler")
+    return f"tcp://{host}:{int(port)}"
+
+
+# --------------------------------------------------------------------------
+# Flag groups
+
+
+def add_city_args(sp: argparse.ArgumentParser) -> None:
+    """Seed, route candidates, a replacement city, the first N balconies, the planner's time limit."""
+    sp.add_argument("--seed", type=seed_int, default=1, help="planner seed (default 1)")
+    sp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
+                    help="plan N routes (seeds SEED..SEED+N-1) and keep the one with the least "
+                    "predicted energy (default 4)")
+    sp.add_argument("--city-csv", metavar="FILE", help="replace the scenario's buildings by a "
+                    "box CSV (min_x,min_y,min_z,len_x,len_y,len_z per line)")
+    sp.add_argument("--city-mesh", metavar="FILE", help="replace the buildings by an OBJ/STL mesh")
+    sp.add_argument("--scale", type=positive_float, default=1.0,
+                    help="scale of --city-csv/--city-mesh coordinates to metres (the study's CSV: 100)")
+    sp.add_argument("--targets", type=positive_int, metavar="N",
+                    help="deliver to the first N balconies only")
+    sp.add_argument("--time-limit", type=positive_float, default=30.0, metavar="S",
+                    help="planner wall-time limit per leg in seconds, OMPL-style: the best path "
+                    "by then, or an error naming the leg (default 30)")
+
+
+def city_options(args):
+    from gcs.mission.delivery_plan import CityOptions
+
+    return CityOptions(args.scenario, getattr(args, "city_csv", None), getattr(args, "city_mesh", None),
+                       getattr(args, "scale", 1.0), getattr(args, "targets", None))
+
+
+def plan_options(args):
+    from gcs.mission.delivery_plan import PlanOptions
+
+    return PlanOptions(args.seed, args.candidates, getattr(args, "time_limit", 30.0))
+
+
+def add_signing_arg(sp: argparse.ArgumentParser, what: str = "", help_text: str | None = None) -> None:
+    from protocol.link import SIGNING_KEY_SPEC
+
+    sp.add_argument("--signing-key", metavar=SIGNING_KEY_SPEC,
+                    help=help_text or f"MAVLink 2 signing{what}: a passphrase file (hashed as MAVProxy's "
+                    f"signing setup does), or a passphrase in ${SIGNING_KEY_ENV} (env) or $VAR "
+                    "(env:VAR); the same key as the vehicle's (sitl --signing-key); default: no signing")
+
+
+def signing_config(args):
+    """The ``--signing-key`` of a command as a SigningConfig (None: no signing); bad key -> CliError."""
+    from protocol.link import GCS_UNSIGNED_OK, SigningConfig, signing_key_from_spec
+
+    spec = getattr(args, "signing_key", None)
+    if spec is None:
+        return None
+    try:
+        return SigningConfig(signing_key_from_spec(spec, SIGNING_KEY_ENV),
+                             allow_unsigned_msgids=GCS_UNSIGNED_OK)
+    except ValueError as e:
+        raise CliError(f"--signing-key {spec}: {e}") from None
+
+
+def sitl_signing_spec(spec: str) -> str:
+    """The same key for a sitl subprocess: a file by absolute path, ``env`` by our variable's name."""
+    if spec == "env":
+        return f"env:{SIGNING_KEY_ENV}"
+    if spec.startswith("env:"):
+        return spec
+    return str(Path(spec).resolve())
+
+
+def add_wind_args(sp: argparse.ArgumentParser, what: str) -> None:
+    sp.add_argument("--wind-speed", type=nonneg_float, metavar="MPS",
+                    help=f"steady wind speed, m/s ({what}; default the scenario's [wind])")
+    sp.add_argument("--wind-from", type=finite_float, metavar="DEG",
+                    help="direction the wind blows from, degrees clockwise from north")
+    sp.add_argument("--turbulence", type=nonneg_float, metavar="MPS",
+                    help="turbulence: rms gust speed per horizontal axis, m/s")
+
+
+def wind_options(args):
+    from gcs.mission.delivery_plan import WindOptions
+
+    return WindOptions(getattr(args, "wind_speed", None), getattr(args, "wind_from", None),
+                       getattr(args, "turbulence", None))
+
+
+def add_link_args(sp: argparse.ArgumentParser, timeout_default_s: float = 10.0) -> None:
+    """--connect (required) and --timeout of a command that talks to a vehicle."""
+    sp.add_argument("--connect", required=True, type=link_address, metavar="ADDR", help=CONNECT_HELP)
+    sp.add_argument("--timeout", type=positive_float, default=timeout_default_s, metavar="S",
+                    help=TIMEOUT_HELP)
+
+
+def add_fault_args(p: argparse.ArgumentParser) -> None:
+    """--drop/--dup/--reorder/--delay-ms/--jitter-ms: a lossy relay's faults (relay, bench link)."""
+    p.add_argument("--drop", type=probability, default=0.0, metavar="P",
+                   help="probability each datagram is lost, each direction (e.g. 0.3)")
+    p.add_argument("--dup", type=probability, default=0.0, metavar="P",
+                   help="probability a datagram arrives twice")
+    p.add_argument("--reorder", type=probability, default=0.0, metavar="P",
+                   help="probability a datagram is held back until the next one overtakes it")
+    p.add_argument("--delay-ms", type=nonneg_float, default=0.0, metavar="MS", help="one-way latency")
+    p.add_argument("--jitter-ms", type=nonneg_float, default=0.0, metavar="MS",
+                   help="extra one-way latency, uniform 0..MS")
+
+
+def link_faults(args):
+    from protocol.relay import LinkFaults
+
+    return LinkFaults(drop=args.drop, duplicate=args.dup, reorder=args.reorder,
+                      delay_s=args.delay_ms / 1000.0, jitter_s=args.jitter_ms / 1000.0)

@@ -1,0 +1,105 @@
+"""``gcs bench campaign|planner|cities|link``: the benchmark commands (tables, ``--json``)."""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from gcs.commands.args import (
+    add_fault_args,
+    positive_float,
+    positive_int,
+    seed_int,
+    worker_counts,
+)
+from gcs.commands.common import EXIT_FAILED, CliError, info, make_out_dir
+
+
+def _size_range(text: str) -> tuple[int, int]:
+    lo, sep, hi = text.partition("-")
+    try:
+        a, b = int(lo), int(hi) if sep else int(lo)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r}: N or MIN-MAX item counts") from None
+    if not 1 <= a <= b <= 1000:
+        raise argparse.ArgumentTypeError(f"{text!r}: item counts 1..1000 MIN <= MAX")
+    return a, b
+
+
+def register(sub) -> None:
+    sp = sub.add_parser("bench", help="benchmarks")
+    bsub = sp.add_subparsers(dest="bench", metavar="BENCH")
+    cp = bsub.add_parser("campaign", help="campaign throughput against the number of Dask workers",
+                         description="The same flights once per LocalCluster size (gcs/campaign/bench.py).")
+    cp.add_argument("scenario", help="scenario TOML file")
+    cp.add_argument("--flights", type=positive_int, default=6, metavar="N",
+                    help="flights per run (default 6)")
+    cp.add_argument("--workers", type=worker_counts, default=(1, 2), metavar="N[,N...]",
+                    help="LocalCluster sizes to compare (default 1,2)")
+    cp.add_argument("--faults", default="none", metavar="KIND[,KIND...]", help="fault kinds (default none)")
+    cp.add_argument("--wind", metavar="MPS[,MPS...]", help="wind speeds (default: the scenario's)")
+    cp.add_argument("--seed", type=seed_int, default=1, help="first seed (default 1)")
+    cp.add_argument("--targets", type=positive_int, metavar="N", help="deliver to the first N balconies only")
+    cp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
+                    help="route candidates per flight (default 4)")
+    cp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
+                    help="wall seconds each gcs fly may monitor its flight (default 1800)")
+    cp.add_argument("--out", default="out/bench-campaign", help="output folder (default out/bench-campaign)")
+    cp.add_argument("--json", action="store_true", help="machine-readable output")
+    cp.set_defaults(func=run_campaign)
+
+    from gcs.bench import planner as bench_planner
+
+    bp = bsub.add_parser("planner", help="the study's Fig. 4 planner benchmark")
+    bench_planner.add_arguments(bp)
+    bp.set_defaults(func=lambda a: bench_planner.run(a) or 0)
+
+    from gcs.bench import cities as bench_cities
+
+    bc = bsub.add_parser("cities", help="the planner on a zoo of 200 seeded cities (solved, time, length)")
+    bench_cities.add_arguments(bc)
+    bc.set_defaults(func=lambda a: bench_cities.run(a) or 0)
+
+    from missions import MANHATTAN
+
+    bl = bsub.add_parser("link", help="mission uploads to a sitl through a lossy relay: intact, failed, "
+                         "hung, how fast")
+    bl.add_argument("--uploads", type=positive_int, default=20, metavar="N",
+                    help="missions to upload (default 20)")
+    bl.add_argument("--items", type=_size_range, default=(50, 700), metavar="N|MIN-MAX",
+                    help="items per mission, uniform in MIN-MAX (default 50-700)")
+    add_fault_args(bl)
+    bl.add_argument("--seed", type=int, default=1, help="seed of the mission sizes and the relay's faults")
+    bl.add_argument("--hang-s", type=float, default=60.0, metavar="S",
+                    help="an upload with no result after S wall seconds is a hang (default 60)")
+    bl.add_argument("--scenario", default=str(MANHATTAN), metavar="FILE",
+                    help="scenario the sitl loads (default the reference city)")
+    bl.add_argument("--out", default="out/bench_link",
+                    help="folder for the sitl's log (default out/bench_link)")
+    bl.add_argument("--json", action="store_true", help="machine-readable output")
+    bl.set_defaults(func=run_link)
+    sp.set_defaults(func=lambda a: (sp.print_help(), 0)[1] if a.bench is None else a.func(a))
+
+
+def run_link(args) -> int:
+    from gcs.bench import link as bench_link
+    from gcs.commands.args import link_faults
+
+    return bench_link.run(args, link_faults(args))
+
+
+def run_campaign(args) -> int:
+    from gcs.campaign.bench import format_runs, run
+    from gcs.commands.campaign import campaign_flights
+
+    flights, _, _, _ = campaign_flights(args, [args.scenario])
+    out = make_out_dir(Path(args.out)).resolve()
+    runs = run(flights, out, args.workers, log=info)
+    if args.json:
+        print(json.dumps({"scenario": args.scenario, "flights": len(flights), "runs": runs}, indent=2))
+    else:
+        print(format_runs(runs))
+    if any(r.get("differences") for r in runs):
+        raise CliError("the runs did not repeat each other's deterministic figures", EXIT_FAILED)
+    return 0

@@ -1,0 +1,175 @@
+"""``gcs fly`` and ``gcs demo``: plan, then fly the delivery through :mod:`gcs.flight.delivery`.
+
+The commands are callers of the library: they build the typed options from their
+flags, subscribe the terminal (status line and progress lines) to the event bus,
+and print the result the use case returns.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+from gcs.commands.args import (
+    CONNECT_HELP,
+    TIMEOUT_HELP,
+    add_city_args,
+    add_signing_arg,
+    add_wind_args,
+    link_address,
+    plan_options,
+    positive_float,
+    positive_int,
+    seed_int,
+    signing_config,
+    sitl_signing_spec,
+    speedup_arg,
+)
+from gcs.commands.common import EXIT_FAILED, EXIT_VEHICLE, CliError, info, make_out_dir
+from gcs.commands.plan import load_scenario_of
+from missions import MANHATTAN
+
+
+def register(sub) -> None:
+    sp = sub.add_parser("fly", help="plan, upload, arm, start and monitor a delivery flight")
+    sp.add_argument("scenario", help="scenario TOML file (the one the vehicle flies in)")
+    sp.add_argument("--connect", required=True, type=link_address, metavar="ADDR", help=CONNECT_HELP)
+    sp.add_argument("--out", default="out/fly", help="output folder for tlog, report, map (default out/fly)")
+    sp.add_argument("--json", action="store_true", help="print the report as JSON")
+    sp.add_argument("--timeout", type=positive_float, default=10.0, metavar="S", help=TIMEOUT_HELP)
+    sp.add_argument("--flight-timeout", type=positive_float, default=3600.0, metavar="S",
+                    help="give up monitoring after this many wall seconds (default 3600)")
+    add_signing_arg(sp)
+    add_city_args(sp)
+    add_wind_args(sp, "the forecast planned with")
+    sp.set_defaults(func=run)
+
+    sp = sub.add_parser("demo", help="start a sitl vehicle and fly the reference route on it")
+    sp.add_argument("--scenario", default=str(MANHATTAN), metavar="FILE",
+                    help="scenario TOML file the vehicle flies in and the route is planned for "
+                    "(default the reference city, missions/manhattan.toml)")
+    sp.add_argument("--out", default="out/demo", help="output folder (default out/demo)")
+    sp.add_argument("--targets", type=positive_int, metavar="N", help="deliver to the first N balconies only")
+    sp.add_argument("--speedup", type=speedup_arg, default="max", metavar="N|max",
+                    help="simulated seconds per wall second, or 'max' as fast as possible (default max)")
+    sp.add_argument("--seed", type=seed_int, default=1, help="planner and simulator seed")
+    sp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
+                    help="plan N routes and fly the one with the least predicted energy (default 4)")
+    sp.add_argument("--telemetry-hz", type=positive_float, default=100.0,
+                    help="most telemetry messages per stream per wall second from the sitl (default 100; "
+                    "more gives a denser flown track when the simulation runs fast)")
+    sp.add_argument("--ardupilot-fidelity", action="store_true",
+                    help="start the sitl in its ArduPilot fidelity mode (sitl --ardupilot-fidelity: no "
+                    "telemetry until asked, missions read back as ArduCopter stores them)")
+    sp.add_argument("--json", action="store_true", help="print the report as JSON")
+    sp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
+                    help="give up after this many wall seconds (default 1800)")
+    add_signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
+    add_wind_args(sp, "the forecast planned with and the air the sitl flies in")
+    sp.set_defaults(func=run_demo)
+
+
+class TerminalView:
+    """The terminal as a bus subscriber: progress lines on stderr and the live status line."""
+
+    def __init__(self) -> None:
+        from gcs.flight.fly import StatusPrinter
+
+        self.status = StatusPrinter()
+
+    def __call__(self, event) -> None:
+        from gcs.events import Notice, SortieDone
+
+        if isinstance(event, Notice):
+            info(event.text)
+        elif isinstance(event, SortieDone):
+            self.status.done()
+        else:
+            self.status.on_event(event)
+
+
+def plan_for_flight(args, scenario, out: Path):
+    """Plan the sorties, print their table, write their mission files; the sorties."""
+    from gcs.mission.delivery_plan import plan_delivery, sorties_table, write_sortie_missions
+
+    sorties = plan_delivery(scenario, plan_options(args), log=info)
+    table, _ = sorties_table(sorties, scenario)
+    info(table)
+    make_out_dir(out)
+    write_sortie_missions(out, sorties)
+    return sorties
+
+
+def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out: Path,
+                  timeout_s: float) -> int:
+    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed."""
+    from gcs.events import EventBus
+    from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
+    from gcs.flight.fly import LinkConfig
+
+    make_out_dir(out)
+    config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
+    bus = EventBus()
+    bus.subscribe(TerminalView())
+    result = fly_delivery(scenario, sorties, config, bus,
+                          FlyOptions(out, scenario_ref(scenario_path), timeout_s))
+    if args.json:
+        files = [{k: str(v) for k, v in s.files.items()} for s in result.sorties]
+        extra = {"files": files[0] if len(sorties) == 1 else files, "wall_time_s": round(result.wall_s, 2)}
+        print(json.dumps(result.summary | extra, indent=2))
+    else:
+        print(result.text)
+        print(f"wall time {result.wall_s:.1f} s")
+    if result.error is not None:
+        raise CliError(f"{result.error} (report of the flight so far: "
+                       f"{result.sorties[-1].files['report_txt']})", EXIT_VEHICLE)
+    if result.message:
+        info(f"flight ended early: {result.message}")
+    if result.interrupted:
+        info("flight interrupted by Ctrl-C; the vehicle was sent home (RTL)")
+    return 0 if result.success and not result.interrupted else EXIT_FAILED
+
+
+def run(args) -> int:
+    signing_config(args)  # a bad key fails before planning
+    make_out_dir(Path(args.out))
+    scenario = load_scenario_of(args)
+    sorties = plan_for_flight(args, scenario, Path(args.out))
+    return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+                         args.flight_timeout)
+
+
+def run_demo(args) -> int:
+    from gcs.flight.sitl_launcher import SitlProcess
+
+    signing_config(args)  # a bad key fails before anything starts
+    scenario = load_scenario_of(args)
+    out = make_out_dir(Path(args.out))
+    args.timeout = 30.0
+    t0 = time.monotonic()
+    # The vehicle starts (imports, loads its compiled loop) while the route is planned; it waits
+    # for the ground station's first packet, so no simulated time passes on the pad meanwhile.
+    extra = ["--telemetry-wall-hz", f"{args.telemetry_hz:g}", "--wait-gcs"]
+    if args.ardupilot_fidelity:
+        extra.append("--ardupilot-fidelity")
+    if args.signing_key is not None:
+        extra += ["--signing-key", sitl_signing_spec(args.signing_key)]
+    w = scenario.wind  # the sitl flies in the air the demo forecasts
+    extra += ["--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
+              "--turbulence", f"{w.turbulence_mps:g}"]
+    sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
+                       extra_args=tuple(extra))
+    sitl.launch()
+    try:
+        sorties = plan_for_flight(args, scenario, out)
+        port = sitl.wait_port()
+        info(f"sitl vehicle listening on udpin:127.0.0.1:{port} (pid {sitl.proc.pid})")
+        code = fly_and_print(args, scenario, sorties, args.scenario, f"udpout:127.0.0.1:{port}", out,
+                             args.flight_timeout)
+    finally:
+        rc = sitl.stop()
+        info(f"sitl stopped (exit code {rc})")
+    info(f"demo finished in {time.monotonic() - t0:.1f} s wall")
+    print(f"output folder: {out.resolve()}")
+    return code

@@ -1,0 +1,52 @@
+"""``gcs replay``: rebuild the report and map from a tlog (:func:`gcs.logs.replay.replay_log`)."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from gcs.commands.args import link_address, positive_float, signing_config
+from gcs.commands.common import EXIT_FAILED, info, make_out_dir
+
+
+def register(sub) -> None:
+    from protocol.link import SIGNING_KEY_SPEC
+
+    sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
+    sp.add_argument("log", help=".tlog file written by gcs fly/demo/upload")
+    sp.add_argument("--scenario", metavar="FILE", help="scenario file (default: the one named in the log)")
+    sp.add_argument("--out", help="output folder (default: LOGDIR/replay)")
+    sp.add_argument("--json", action="store_true", help="print the report as JSON")
+    sp.add_argument("--stream", type=link_address, metavar="ADDR",
+                    help="re-send the vehicle's packets byte for byte (signed ones stay signed with "
+                    "the vehicle's key) to udpout:HOST:PORT")
+    sp.add_argument("--rate", type=positive_float, default=1.0, metavar="X",
+                    help="stream X times faster than the flight (default 1)")
+    sp.add_argument("--signing-key", metavar=SIGNING_KEY_SPEC,
+                    help="the flight's MAVLink 2 signing key (as for gcs fly): every signed record's "
+                    "signature is checked, and one that does not verify ends the log as damage")
+    sp.set_defaults(func=run)
+
+
+def run(args) -> int:
+    from gcs.flight.fly import write_flight_outputs
+    from gcs.logs.replay import replay_log, stream_log
+    from gcs.logs.report import format_report
+
+    cfg = signing_config(args)
+    r = replay_log(args.log, args.scenario, None if cfg is None else cfg.key)
+    out = make_out_dir(Path(args.out) if args.out else Path(args.log).parent / "replay")
+    paths = write_flight_outputs(out, r.report, r.mission, r.scenario, r.recorder)
+    if not r.log.complete or r.log.unverified:
+        info(r.log.summary())
+    if args.json:
+        print(json.dumps(json.loads(r.report.to_json()) | {"files": {k: str(v) for k, v in paths.items()}},
+                         indent=2))
+    else:
+        print(format_report(r.report))
+        print(f"report and map: {out}")
+    if args.stream:
+        info(f"streaming the vehicle's telemetry to {args.stream} at {args.rate:g}x")
+        n = stream_log(r.log, args.stream, args.rate, vehicle_sysid=r.recorder.vehicle_sysid)
+        info(f"sent {n} packets")
+    return 0 if r.report.success else EXIT_FAILED
