@@ -1,0 +1,118 @@
+"""The ground-station core through its front door: plan, fly a delivery, and watch the event bus.
+
+Real sitl processes (their own MAVLink system ids), real UDP; the library calls a fleet
+flier or a web server make, no CLI in between.
+"""
+
+from __future__ import annotations
+
+import threading
+
+import pytest
+
+from gcs.events import (
+    EventBus,
+    LegProgress,
+    Notice,
+    ParcelReleased,
+    PlanReady,
+    SortieDone,
+    SortieStarted,
+    UploadProgress,
+    VehicleState,
+)
+from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
+from gcs.flight.fly import LinkConfig
+from gcs.mission.delivery_plan import (
+    CityOptions,
+    DeliveryPlanError,
+    PlanOptions,
+    WindOptions,
+    apply_wind,
+    load_city,
+    plan_delivery,
+)
+
+from .conftest import FIVE_BALCONIES, running_sitl
+
+SITL_ARGS = ("--wait-gcs", "--telemetry-wall-hz", "100")
+
+
+def _fly(scenario, sorties, port: int, bus: EventBus, out) -> object:
+    link = LinkConfig(f"udpout:127.0.0.1:{port}", heartbeat_timeout_s=30.0)
+    return fly_delivery(scenario, sorties, link, bus, FlyOptions(out, scenario_ref(FIVE_BALCONIES), 300.0))
+
+
+def test_plan_delivery_takes_typed_options_and_publishes_the_plan():
+    bus, got = EventBus(), []
+    bus.subscribe(got.append)
+    scenario = load_city(CityOptions(str(FIVE_BALCONIES), targets=2))
+    sorties = plan_delivery(scenario, PlanOptions(seed=3, candidates=1), bus=bus)
+    assert [t.name for s in sorties for t in s.targets] == [t.name for t in scenario.targets]
+    (plan,) = got
+    assert isinstance(plan, PlanReady) and plan.vehicle_id == 0 and list(plan.sorties) == sorties
+    with pytest.raises(DeliveryPlanError, match="only 5 balconies"):
+        load_city(CityOptions(str(FIVE_BALCONIES), targets=6))
+    with pytest.raises(DeliveryPlanError, match="--wind-speed"):
+        apply_wind(scenario, WindOptions(speed_mps=-1.0))
+    assert apply_wind(scenario, WindOptions(speed_mps=4.0)).wind.speed_mps == 4.0
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_flying_a_delivery_publishes_state_progress_and_a_release_per_balcony(tmp_path):
+    scenario = load_city(CityOptions(str(FIVE_BALCONIES)))
+    sorties = plan_delivery(scenario, PlanOptions(seed=1, candidates=1))
+    bus, got = EventBus(), []
+    bus.subscribe(got.append)
+    with running_sitl(tmp_path / "sitl.log", "--sysid", "7", *SITL_ARGS, speedup="max") as sitl:
+        result = _fly(scenario, sorties, sitl.port, bus, tmp_path)
+    assert not bus.errors
+    assert result.success and result.error is None, result.text
+    assert {e.vehicle_id for e in got} == {7}  # every event names the vehicle by its sysid
+    states = [e for e in got if isinstance(e, VehicleState)]
+    assert len(states) > 10 and any(s.armed and s.position_m is not None for s in states)
+    assert all(s.legs == len(sorties[0].mission.legs) for s in states if s.sortie == 1)
+    assert [type(e) for e in got if isinstance(e, SortieStarted | SortieDone)] == \
+        [SortieStarted, SortieDone] * len(sorties)
+    assert any(isinstance(e, UploadProgress) and e.sent == e.total for e in got)
+    assert any(isinstance(e, Notice) and e.text == "armed" for e in got)
+    legs = [e.leg_index for e in got if isinstance(e, LegProgress) and e.sortie == 1]
+    assert legs == sorted(legs) and len(legs) >= 2
+    # one release per balcony, each where the report (built after the flight) says it was
+    released = [e for e in got if isinstance(e, ParcelReleased)]
+    delivered = {leg.name.split("->")[-1]: leg for r in result.reports for leg in r.legs if leg.delivered}
+    assert sorted(e.target for e in released) == sorted(delivered) == sorted(t.name for t in scenario.targets)
+    for e in released:
+        assert e.delivered and e.offset_m == pytest.approx(delivered[e.target].release_error_m, abs=0.5)
+    done = [e for e in got if isinstance(e, SortieDone)]
+    assert all(e.success for e in done) and sum(e.parcels_delivered for e in done) == 5
+    assert all(e.report_path and (tmp_path / e.report_path).is_file() for e in done)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_two_vehicles_fly_at_once_on_one_bus_and_their_events_stay_apart(tmp_path):
+    """What a fleet flier does: one GroundStation (fly_delivery) per vehicle, one bus for all."""
+    scenario = load_city(CityOptions(str(FIVE_BALCONIES), targets=1))
+    sorties = plan_delivery(scenario, PlanOptions(seed=1, candidates=1))
+    bus, got = EventBus(), []
+    bus.subscribe(got.append)
+    results: dict[int, object] = {}
+    with running_sitl(tmp_path / "a.log", "--sysid", "11", *SITL_ARGS, speedup="max") as a, \
+            running_sitl(tmp_path / "b.log", "--sysid", "12", *SITL_ARGS, speedup="max") as b:
+        def fly(vid: int, port: int) -> None:
+            out = tmp_path / f"v{vid}"
+            results[vid] = _fly(scenario, sorties, port, bus, out)
+
+        threads = [threading.Thread(target=fly, args=(vid, s.port)) for vid, s in ((11, a), (12, b))]
+        for t in threads:
+            t.start()
+        for t in threads:
+            t.join(200)
+    assert set(results) == {11, 12} and all(r.success for r in results.values())
+    for vid in (11, 12):
+        mine = [e for e in got if e.vehicle_id == vid]
+        assert any(isinstance(e, VehicleState) for e in mine)
+        assert [e.target for e in mine if isinstance(e, ParcelReleased)] == ["G1"]
+        assert sum(isinstance(e, SortieDone) and e.success for e in mine) == 1
