@@ -27,7 +27,7 @@ API::
     relay.stats()                                # {"up": ChannelStats, "down": ChannelStats}
     relay.close()
 
-``gcs relay`` is the command-line face (gcs/cli.py).
+``gcs relay`` is the command-line face (gcs/commands/relay.py).
 """
 
 from __future__ import annotations

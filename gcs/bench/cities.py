@@ -21,7 +21,6 @@ is shared, so compare medians of several invocations.
 
 from __future__ import annotations
 
-import argparse
 import json
 import statistics
 import sys
@@ -39,25 +38,6 @@ if TYPE_CHECKING:
 
 # The planner's modules (numba, FCL) are imported where a benchmark runs, not when the
 # gcs command line is built: `gcs demo` starts its sitl that much sooner.
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--count", type=int, default=200, help="cities (default 200; families in turn)")
-    parser.add_argument("--seed", type=int, default=0, help="zoo seed (default 0)")
-    parser.add_argument("--planner-seed", type=int, default=1, help="planner seed (default 1)")
-    parser.add_argument(
-        "--family", action="append", choices=tuple(FAMILIES), help="only this family (repeatable)"
-    )
-    parser.add_argument(
-        "--time-limit",
-        type=float,
-        default=30.0,
-        metavar="S",
-        help="planner wall-time limit per leg in seconds (default 30)",
-    )
-    parser.add_argument(
-        "--json", action="store_true", help="print JSON (every city and leg) instead of the table"
-    )
 
 
 def _middle(leg) -> list[tuple[float, float, float]]:
@@ -243,7 +223,8 @@ def format_table(res: dict) -> str:
     return "\n".join(lines)
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args) -> int:
+    """``gcs bench cities`` of its parsed arguments (gcs/commands/bench.py)."""
     if args.count < 1:
         print(f"gcs bench cities: --count {args.count}: must be at least 1", file=sys.stderr)
         return 2
@@ -266,13 +247,3 @@ def run(args: argparse.Namespace) -> int:
         print(file=sys.stderr)
     print(json.dumps(res, indent=1) if args.json else format_table(res))
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="gcs bench cities", description=__doc__.splitlines()[0])
-    add_arguments(p)
-    return run(p.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

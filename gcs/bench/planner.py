@@ -25,7 +25,6 @@ machine is shared, so compare medians of several invocations.
 
 from __future__ import annotations
 
-import argparse
 import json
 import math
 import statistics
@@ -37,36 +36,10 @@ import numpy as np
 
 from gcs.bench.study_data import BEST_KNOWN_M, LEGS, STUDY_RESULTS_CSV, load_study_results
 
-__all__ = ["BEST_KNOWN_M", "LEGS", "STUDY_RESULTS_CSV", "load_study_results", "run_benchmark", "main"]
+__all__ = ["BEST_KNOWN_M", "LEGS", "STUDY_RESULTS_CSV", "load_study_results", "run_benchmark"]
 
 DEFAULT_SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "manhattan.toml"
 SAMPLERS = ("funnel", "uniform")
-
-
-def add_arguments(parser: argparse.ArgumentParser) -> None:
-    parser.add_argument("--runs", type=int, default=None,
-                        help="seeded runs per sampler (default 20; 10 with --study, like the study)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
-    parser.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario TOML (default manhattan)")
-    parser.add_argument(
-        "--sampler", choices=("both", *SAMPLERS), default="both", help="which samplers to run (default both)"
-    )
-    parser.add_argument(
-        "--json", action="store_true", help="print machine-readable JSON instead of the table"
-    )
-    parser.add_argument("--plot", metavar="FILE.png", help="write the Fig. 4 bar charts to a PNG")
-    parser.add_argument("--time-limit", type=float, default=30.0, metavar="S",
-                        help="planner wall-time limit per leg in seconds (default 30)")
-    parser.add_argument("--study", action="store_true",
-                        help="the study's experiment as it describes it (eq. (8) l, r, alpha uniform, reach "
-                        "from 0.2 L, bounded eq. (9) cube, one tree, no straight segment or shortcutting) "
-                        "and its fourth metric, flight time per leg flown in a sitl (gcs/bench/study.py)")
-    parser.add_argument("--no-fly", action="store_true", help="with --study: skip the sitl flights")
-    parser.add_argument("--fly-runs", type=int, default=None, metavar="N",
-                        help="with --study: fly only the first N runs per sampler (default: every run)")
-    parser.add_argument("--out", default="out/bench_study",
-                        help="with --study: folder for the flown scenario and the sitl logs "
-                        "(default out/bench_study)")
 
 
 def _median(xs) -> float:
@@ -257,7 +230,8 @@ def write_plot(res: dict, path: str) -> None:
     plt.close(fig)
 
 
-def run(args: argparse.Namespace) -> int:
+def run(args) -> int:
+    """``gcs bench planner`` of its parsed arguments (gcs/commands/bench.py)."""
     if args.runs is None:
         args.runs = 10 if args.study else 20
     if args.runs < 1:
@@ -293,7 +267,7 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _run_study(args: argparse.Namespace, samplers: tuple[str, ...]) -> int:
+def _run_study(args, samplers: tuple[str, ...]) -> int:
     from gcs.bench import study as bench_study
     from gcs.planning.funnel_rrt_star import PlanningError
 
@@ -313,13 +287,3 @@ def _run_study(args: argparse.Namespace, samplers: tuple[str, ...]) -> int:
         if args.plot:
             print(f"plot: {args.plot}")
     return 0
-
-
-def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="gcs bench planner", description=__doc__.splitlines()[0])
-    add_arguments(p)
-    return run(p.parse_args(argv))
-
-
-if __name__ == "__main__":
-    sys.exit(main())

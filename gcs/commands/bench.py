@@ -49,17 +49,12 @@ def register(sub) -> None:
     cp.add_argument("--json", action="store_true", help="machine-readable output")
     cp.set_defaults(func=run_campaign)
 
-    from gcs.bench import planner as bench_planner
-
     bp = bsub.add_parser("planner", help="the study's Fig. 4 planner benchmark")
-    bench_planner.add_arguments(bp)
-    bp.set_defaults(func=lambda a: bench_planner.run(a) or 0)
-
-    from gcs.bench import cities as bench_cities
-
+    add_planner_args(bp)
+    bp.set_defaults(func=run_planner)
     bc = bsub.add_parser("cities", help="the planner on a zoo of 200 seeded cities (solved, time, length)")
-    bench_cities.add_arguments(bc)
-    bc.set_defaults(func=lambda a: bench_cities.run(a) or 0)
+    add_cities_args(bc)
+    bc.set_defaults(func=run_cities)
 
     from missions import MANHATTAN
 
@@ -80,6 +75,63 @@ def register(sub) -> None:
     bl.add_argument("--json", action="store_true", help="machine-readable output")
     bl.set_defaults(func=run_link)
     sp.set_defaults(func=lambda a: (sp.print_help(), 0)[1] if a.bench is None else a.func(a))
+
+
+def add_planner_args(parser: argparse.ArgumentParser) -> None:
+    """``gcs bench planner``'s flags (gcs/bench/planner.py checks their ranges)."""
+    from gcs.bench.planner import DEFAULT_SCENARIO, SAMPLERS
+
+    parser.add_argument("--runs", type=int, default=None,
+                        help="seeded runs per sampler (default 20; 10 with --study, like the study)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the first run (default 0)")
+    parser.add_argument("--scenario", default=str(DEFAULT_SCENARIO), help="scenario TOML (default manhattan)")
+    parser.add_argument(
+        "--sampler", choices=("both", *SAMPLERS), default="both", help="which samplers to run (default both)"
+    )
+    parser.add_argument(
+        "--json", action="store_true", help="print machine-readable JSON instead of the table"
+    )
+    parser.add_argument("--plot", metavar="FILE.png", help="write the Fig. 4 bar charts to a PNG")
+    parser.add_argument("--time-limit", type=float, default=30.0, metavar="S",
+                        help="planner wall-time limit per leg in seconds (default 30)")
+    parser.add_argument("--study", action="store_true",
+                        help="the study's experiment as it describes it (eq. (8) l, r, alpha uniform, reach "
+                        "from 0.2 L, bounded eq. (9) cube, one tree, no straight segment or shortcutting) "
+                        "and its fourth metric, flight time per leg flown in a sitl (gcs/bench/study.py)")
+    parser.add_argument("--no-fly", action="store_true", help="with --study: skip the sitl flights")
+    parser.add_argument("--fly-runs", type=int, default=None, metavar="N",
+                        help="with --study: fly only the first N runs per sampler (default: every run)")
+    parser.add_argument("--out", default="out/bench_study",
+                        help="with --study: folder for the flown scenario and the sitl logs "
+                        "(default out/bench_study)")
+
+
+def add_cities_args(parser: argparse.ArgumentParser) -> None:
+    from gcs.bench.city_zoo import FAMILIES
+
+    parser.add_argument("--count", type=int, default=200, help="cities (default 200; families in turn)")
+    parser.add_argument("--seed", type=int, default=0, help="zoo seed (default 0)")
+    parser.add_argument("--planner-seed", type=int, default=1, help="planner seed (default 1)")
+    parser.add_argument(
+        "--family", action="append", choices=tuple(FAMILIES), help="only this family (repeatable)"
+    )
+    parser.add_argument("--time-limit", type=float, default=30.0, metavar="S",
+                        help="planner wall-time limit per leg in seconds (default 30)")
+    parser.add_argument(
+        "--json", action="store_true", help="print JSON (every city and leg) instead of the table"
+    )
+
+
+def run_planner(args) -> int:
+    from gcs.bench import planner as bench_planner
+
+    return bench_planner.run(args) or 0
+
+
+def run_cities(args) -> int:
+    from gcs.bench import cities as bench_cities
+
+    return bench_cities.run(args) or 0
 
 
 def run_link(args) -> int:

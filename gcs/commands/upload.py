@@ -17,16 +17,8 @@ def register(sub) -> None:
     sp.set_defaults(func=run)
 
 
-def vehicle_line(v, connect: str, signing_key: str | None) -> None:
-    """Say which vehicle answered and whether signing matches."""
-    signing = " (MAVLink 2 signing)" if v.signs else ""
-    info(f"vehicle {v.system_id}/{v.component_id} on {connect}{signing}")
-    if v.signs and signing_key is None:
-        info("warning: the vehicle signs its messages; without --signing-key it drops our commands")
-
-
 def run(args) -> int:
-    from gcs.flight.fly import GroundStation, LinkConfig, StatusPrinter
+    from gcs.flight.fly import GroundStation, LinkConfig, StatusPrinter, vehicle_lines
     from protocol.wpl import read_wpl
 
     path = Path(args.mission)
@@ -38,7 +30,8 @@ def run(args) -> int:
     config = LinkConfig(args.connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
     with GroundStation(config, args.tlog) as gs:
         v = gs.wait_vehicle()
-        vehicle_line(v, args.connect, args.signing_key)
+        for line in vehicle_lines(v, args.connect, config.signing is not None):
+            info(line)
         status = StatusPrinter(every_s=1.0)  # one rewritten line on a terminal, plain lines otherwise
 
         def notify(text: str) -> None:

@@ -43,6 +43,7 @@ from gcs.flight.fly import (
     LinkConfig,
     VehicleError,
     fly_mission,
+    vehicle_lines,
     write_flight_outputs,
 )
 from gcs.flight.monitor import SortieWatcher
@@ -163,10 +164,8 @@ def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Pa
         v = gs.wait_vehicle()
         vid = v.system_id
         if sortie.index == 1:
-            signing = " (MAVLink 2 signing)" if v.signs else ""
-            say(f"vehicle {v.system_id}/{v.component_id} on {link.connect}{signing}")
-            if v.signs and link.signing is None:
-                say("warning: the vehicle signs its messages; without --signing-key it drops our commands")
+            for line in vehicle_lines(v, link.connect, link.signing is not None):
+                say(line)
         gs.announce_scenario(scenario_ref)
         names = tuple(t.name for t in sortie.targets)
         bus.publish(SortieStarted(vid, sortie=sortie.index, targets=names, payload_kg=sortie.payload_kg))

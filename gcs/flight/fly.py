@@ -100,6 +100,15 @@ class Vehicle:
         return (not we_sign and self.signs) or (we_sign and not self.signature_ok)
 
 
+def vehicle_lines(v: Vehicle, connect: str, we_sign: bool) -> list[str]:
+    """What to tell a person when a vehicle answered: which one, and a signing mismatch."""
+    lines = [f"vehicle {v.system_id}/{v.component_id} on {connect}"
+             + (" (MAVLink 2 signing)" if v.signs else "")]
+    if v.signs and not we_sign:
+        lines.append("warning: the vehicle signs its messages; without --signing-key it drops our commands")
+    return lines
+
+
 class GroundStation:
     """One link to one vehicle, logging every packet to a tlog."""
 

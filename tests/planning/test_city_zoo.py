@@ -10,6 +10,7 @@ import pytest
 
 from gcs.bench import cities as bench_cities
 from gcs.bench.city_zoo import FAMILIES, make_city, zoo
+from gcs.cli import main as gcs_main
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.enclosure import find_pocket
 from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError, UnreachableError
@@ -153,7 +154,8 @@ def test_no_approach_point_names_the_obstacle_in_the_way():
 
 @pytest.mark.timeout(60)
 def test_bench_cities_json_counts_solved_and_enclosed(capsys):
-    assert bench_cities.main(["--count", "2", "--family", "bridge", "--family", "enclosed", "--json"]) == 0
+    args = ["--count", "2", "--family", "bridge", "--family", "enclosed", "--json"]
+    assert gcs_main(["bench", "cities", *args]) == 0
     out = json.loads(capsys.readouterr().out)
     a = out["summary"]["all"]
     assert a["cities"] == 2 and a["solvable"] == 1 and a["solved"] == 1
@@ -162,7 +164,7 @@ def test_bench_cities_json_counts_solved_and_enclosed(capsys):
     assert legs and all(leg["collision_free"] for leg in legs)
     assert all(leg["reference_m"] > 0 for leg in legs)
     assert np.isfinite(a["leg_time_s"]["median"])
-    assert bench_cities.main(["--count", "0"]) == 2
+    assert gcs_main(["bench", "cities", "--count", "0"]) == 2
 
 
 @pytest.mark.timeout(20)

@@ -9,6 +9,7 @@ import tomli_w
 
 from gcs.bench import planner as bench_planner
 from gcs.bench.study import STUDY_CONFIG
+from gcs.cli import main as gcs_main
 
 
 def _study_city(path):
@@ -50,7 +51,7 @@ def test_study_mode_plans_flies_and_says_where_the_funnel_wins(tmp_path, capsys)
     city = _study_city(tmp_path / "city.toml")
     png = tmp_path / "study.png"
     args = ["--study", "--runs", "1", "--scenario", str(city), "--json", "--plot", str(png)]
-    code = bench_planner.main([*args, "--out", str(tmp_path / "flights")])
+    code = gcs_main(["bench", "planner", *args, "--out", str(tmp_path / "flights")])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out["samplers"]) == {"funnel", "uniform"} and out["runs"] == 1

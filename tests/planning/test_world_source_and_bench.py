@@ -8,6 +8,7 @@ from pathlib import Path
 import pytest
 
 from gcs.bench import planner as bench_planner
+from gcs.cli import main as gcs_main
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import FunnelRRTStar
 from gcs.planning.world_source import bounds_around, load_world_source
@@ -83,7 +84,7 @@ def test_study_results_are_in_the_repository():
 @pytest.mark.timeout(60)
 def test_bench_planner_json_and_plot(tmp_path, capsys):
     png = tmp_path / "fig4.png"
-    assert bench_planner.main(["--runs", "1", "--json", "--plot", str(png)]) == 0
+    assert gcs_main(["bench", "planner", "--runs", "1", "--json", "--plot", str(png)]) == 0
     out = json.loads(capsys.readouterr().out)
     assert out["safety_margin_m"] == 5.0 and out["runs"] == 1
     legs = out["samplers"]["funnel"]["legs"]
@@ -98,5 +99,5 @@ def test_bench_planner_json_and_plot(tmp_path, capsys):
 
 @pytest.mark.timeout(10)
 def test_bench_planner_refuses_zero_runs(capsys):
-    assert bench_planner.main(["--runs", "0"]) == 2
+    assert gcs_main(["bench", "planner", "--runs", "0"]) == 2
     assert "--runs 0" in capsys.readouterr().err
