@@ -32,7 +32,7 @@ from protocol.geometry import polyline_length_m
 
 LINK_QUIET_S = 1.5
 """Nothing heard from the vehicle for this long (wall): :class:`~gcs.events.LinkLost`."""
-_FAILSAFE_RE = re.compile(r"\bfailsafe\b", re.IGNORECASE)
+_FAILSAFE_RE = re.compile(r"\bfailsafe\b|\bfence breach\b", re.IGNORECASE)
 
 
 def distance_to_go_m(mission: Mission, seq: int | None, pos: np.ndarray | None) -> tuple[int, float | None]:

@@ -12,6 +12,7 @@ import pytest
 
 from gcs.events import (
     EventBus,
+    Failsafe,
     LegProgress,
     Notice,
     ParcelReleased,
@@ -116,3 +117,22 @@ def test_two_vehicles_fly_at_once_on_one_bus_and_their_events_stay_apart(tmp_pat
         assert any(isinstance(e, VehicleState) for e in mine)
         assert [e.target for e in mine if isinstance(e, ParcelReleased)] == ["G1"]
         assert sum(isinstance(e, SortieDone) and e.success for e in mine) == 1
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(180)
+def test_a_battery_failsafe_is_published_and_ends_the_delivery(tmp_path):
+    """A pack that boots just above the reserve: the vehicle's failsafe reaches the bus, the sortie fails."""
+    scenario = load_city(CityOptions(str(FIVE_BALCONIES), targets=2))
+    sorties = plan_delivery(scenario, PlanOptions(seed=1, candidates=1))
+    bus, got = EventBus(), []
+    bus.subscribe(got.append)
+    pct = f"{scenario.limits.battery_reserve_pct + 0.5:g}"
+    with running_sitl(tmp_path / "sitl.log", "--sysid", "5", "--battery-pct", pct, *SITL_ARGS,
+                      speedup="max") as sitl:
+        result = _fly(scenario, sorties, sitl.port, bus, tmp_path)
+    failsafes = [e for e in got if isinstance(e, Failsafe)]
+    assert failsafes and failsafes[0].vehicle_id == 5 and "battery" in failsafes[0].reason.lower()
+    assert not result.success and len(result.sorties) == 1
+    (done,) = [e for e in got if isinstance(e, SortieDone)]
+    assert not done.success and done.parcels_delivered < len(sorties[0].targets)
