@@ -82,6 +82,7 @@ class TerminalView:
         from gcs.events import Notice, SortieDone
 
         if isinstance(event, Notice):
+            self.status.done()  # a progress line on a line of its own, not over the status line
             info(event.text)
         elif isinstance(event, SortieDone):
             self.status.done()
@@ -111,9 +112,13 @@ def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out
     make_out_dir(out)
     config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
     bus = EventBus()
-    bus.subscribe(TerminalView())
-    result = fly_delivery(scenario, sorties, config, bus,
-                          FlyOptions(out, scenario_ref(scenario_path), timeout_s))
+    view = TerminalView()
+    bus.subscribe(view)
+    try:
+        result = fly_delivery(scenario, sorties, config, bus,
+                              FlyOptions(out, scenario_ref(scenario_path), timeout_s))
+    finally:
+        view.status.done()  # an error line starts on a line of its own
     if args.json:
         files = [{k: str(v) for k, v in s.files.items()} for s in result.sorties]
         extra = {"files": files[0] if len(sorties) == 1 else files, "wall_time_s": round(result.wall_s, 2)}

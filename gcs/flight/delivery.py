@@ -110,7 +110,8 @@ class DeliveryResult:
 
     @property
     def success(self) -> bool:
-        return len(self.sorties) == self.planned and all(s.report.success for s in self.sorties)
+        return (len(self.sorties) == self.planned and self.error is None
+                and all(s.report.success for s in self.sorties))
 
     @property
     def interrupted(self) -> bool:

@@ -405,6 +405,7 @@ class StatusPrinter:
         self.every_s = every_s if not self.tty else STATUS_EVERY_S
         self._last = 0.0
         self._armed: bool | None = None
+        self._open = False
 
     def __call__(self, text: str, force: bool = False) -> None:
         now = time.monotonic()
@@ -413,6 +414,7 @@ class StatusPrinter:
         self._last = now
         if self.tty:
             self.stream.write("\r" + text[:160].ljust(160))
+            self._open = True
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
@@ -428,9 +430,11 @@ class StatusPrinter:
             self(f"upload {event.sent}/{event.total}", event.sent == event.total)
 
     def done(self) -> None:
-        if self.tty:
+        """End the rewritten line (once: a second call adds no empty line)."""
+        if self.tty and self._open:
             self.stream.write("\n")
             self.stream.flush()
+        self._open = False
 
 
 # --------------------------------------------------------------------------

@@ -81,8 +81,10 @@ class SortieWatcher:
 
     ``last_rx_wall`` reads when the vehicle was last heard (the ground station's clock).
     Each delivery leg's :class:`~gcs.events.ParcelReleased` is published once, when the
-    vehicle first reports the release (its DO_GRIPPER reached, or its release text),
-    at the track sample nearest that moment.
+    vehicle first reports the release (its DO_GRIPPER reached, or its release text) and a
+    position from after that moment has arrived; position and offset are those of the
+    track sample nearest the release, as the report (:func:`gcs.logs.report.build_report`)
+    judges it.
     """
 
     def __init__(self, bus: EventBus, mission: Mission, vehicle_id: int, sortie: int = 1,
@@ -128,7 +130,7 @@ class SortieWatcher:
                 self.bus.publish(Alert(self.vehicle_id, text=text, severity=sev))
         self._seen_texts = len(rec.statustext)
 
-    def _releases(self, rec: FlightRecorder) -> None:
+    def _releases(self, rec: FlightRecorder, final: bool = False) -> None:
         releases = None
         start: float | None = 0.0
         for leg in self.mission.legs:
@@ -137,7 +139,9 @@ class SortieWatcher:
                 if releases is None:
                     releases = rec.release_texts()
                 rel_t = release_t_s(releases, leg, start, end_t)
-                if rel_t is not None:
+                # published once a position after the release is in (the nearest sample is then
+                # the report's too), or when the flight is over
+                if rel_t is not None and (final or (rec.track and rec.track[-1].t_s >= rel_t)):
                     self._released.add(leg.index)
                     self._publish_release(rec, leg, rel_t)
             start = end_t
@@ -169,5 +173,5 @@ class SortieWatcher:
         """After the link is closed: the events of the messages still queued, and a last state."""
         self._progress(rec)
         self._texts(rec)
-        self._releases(rec)
+        self._releases(rec, final=True)
         self.bus.publish(vehicle_state(self.mission, rec, self.vehicle_id, self.sortie))

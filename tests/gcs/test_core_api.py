@@ -6,6 +6,7 @@ flier or a web server make, no CLI in between.
 
 from __future__ import annotations
 
+import io
 import threading
 
 import pytest
@@ -23,7 +24,7 @@ from gcs.events import (
     VehicleState,
 )
 from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
-from gcs.flight.fly import LinkConfig
+from gcs.flight.fly import LinkConfig, StatusPrinter
 from gcs.mission.delivery_plan import (
     CityOptions,
     DeliveryPlanError,
@@ -66,13 +67,22 @@ def test_flying_a_delivery_publishes_state_progress_and_a_release_per_balcony(tm
     sorties = plan_delivery(scenario, PlanOptions(seed=1, candidates=1))
     bus, got = EventBus(), []
     bus.subscribe(got.append)
+    terminal = io.StringIO()
+    bus.subscribe(StatusPrinter(terminal, every_s=0.0).on_event)  # the status line is a subscriber
     with running_sitl(tmp_path / "sitl.log", "--sysid", "7", *SITL_ARGS, speedup="max") as sitl:
         result = _fly(scenario, sorties, sitl.port, bus, tmp_path)
     assert not bus.errors
+    lines = terminal.getvalue().splitlines()
+    assert any(ln.startswith("upload ") for ln in lines)
+    legs_text = f"/{len(sorties[0].mission.legs)} "
+    assert any(ln.startswith("leg ") and legs_text in ln and "ARMED" in ln for ln in lines), lines
     assert result.success and result.error is None, result.text
     assert {e.vehicle_id for e in got} == {7}  # every event names the vehicle by its sysid
     states = [e for e in got if isinstance(e, VehicleState)]
-    assert len(states) > 10 and any(s.armed and s.position_m is not None for s in states)
+    assert len(states) >= 2 and any(s.armed and s.position_m is not None for s in states)
+    # at the status rate (5 Hz wall), plus the touchdown's and the last one, not per message
+    span_s = states[-1].wall_s - states[0].wall_s
+    assert len(states) <= span_s / 0.2 + 3 * len(sorties), (len(states), span_s)
     assert all(s.legs == len(sorties[0].mission.legs) for s in states if s.sortie == 1)
     assert [type(e) for e in got if isinstance(e, SortieStarted | SortieDone)] == \
         [SortieStarted, SortieDone] * len(sorties)
@@ -85,7 +95,7 @@ def test_flying_a_delivery_publishes_state_progress_and_a_release_per_balcony(tm
     delivered = {leg.name.split("->")[-1]: leg for r in result.reports for leg in r.legs if leg.delivered}
     assert sorted(e.target for e in released) == sorted(delivered) == sorted(t.name for t in scenario.targets)
     for e in released:
-        assert e.delivered and e.offset_m == pytest.approx(delivered[e.target].release_error_m, abs=0.5)
+        assert e.delivered and e.offset_m == pytest.approx(delivered[e.target].release_error_m, abs=1e-3)
     done = [e for e in got if isinstance(e, SortieDone)]
     assert all(e.success for e in done) and sum(e.parcels_delivered for e in done) == 5
     assert all(e.report_path and (tmp_path / e.report_path).is_file() for e in done)
