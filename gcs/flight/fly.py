@@ -27,7 +27,7 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.events import Event, UploadProgress, VehicleState
-from gcs.flight.monitor import format_state, vehicle_state
+from gcs.flight.monitor import STATUS_EVERY_S, format_state, vehicle_state
 from gcs.logs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
 from gcs.logs.tlog import TlogWriter
 from gcs.mission.builder import Mission
@@ -390,10 +390,6 @@ class GroundStation:
 def status_line(mission: Mission, rec: FlightRecorder) -> str:
     """The terminal's status line of the vehicle as the recorder last heard it."""
     return format_state(vehicle_state(mission, rec, rec.vehicle_sysid or 0))
-
-
-STATUS_EVERY_S = 0.2
-"""How often the flight monitor makes a status line (a terminal shows each)."""
 
 
 class StatusPrinter:

@@ -30,6 +30,8 @@ from gcs.logs.report import COPTER_MODE_NAMES, FlightRecorder, ReportConfig, rel
 from gcs.mission.builder import Mission
 from protocol.geometry import polyline_length_m
 
+STATUS_EVERY_S = 0.2
+"""How often the flight monitor makes a status line and a VehicleState (a terminal shows each)."""
 LINK_QUIET_S = 1.5
 """Nothing heard from the vehicle for this long (wall): :class:`~gcs.events.LinkLost`."""
 _FAILSAFE_RE = re.compile(r"\bfailsafe\b|\bfence breach\b", re.IGNORECASE)

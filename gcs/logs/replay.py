@@ -20,6 +20,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
+from gcs.events import EventBus
 from gcs.logs.report import DeliveryReport, FlightRecorder, build_report
 from gcs.logs.tlog import TlogReadResult, read_tlog
 from missions import MISSIONS_DIR
@@ -42,8 +43,12 @@ class Replay:
 
 
 def replay_log(path: str | Path, scenario_path: str | Path | None = None,
-               signing_key: bytes | None = None) -> Replay:
-    """The report of a logged flight; ``signing_key`` also verifies every signed record."""
+               signing_key: bytes | None = None, bus: EventBus | None = None) -> Replay:
+    """The report of a logged flight; ``signing_key`` also verifies every signed record.
+
+    With ``bus``, the flight's events are published again as the monitor published them
+    live (``LegProgress``, ``ParcelReleased``, ``Failsafe``, ``Alert``, and a ``VehicleState``
+    every 0.2 s of the vehicle's clock), in the log's order, as fast as they are read."""
     path = Path(path)
     log = read_tlog(path, signing_key)
     if not log.messages:
@@ -79,11 +84,31 @@ def replay_log(path: str | Path, scenario_path: str | Path | None = None,
                           f"({log.summary()}); cannot rebuild the planned route")
     where = f"{path}: {log.summary()}"
     sortie = re.match(r"sortie(\d+)_", Path(path).name)  # gcs fly/demo name each sortie's log so
+    if bus is not None:
+        _publish_events(log, scenario, mission, rec.vehicle_sysid or 0, bus,
+                        int(sortie.group(1)) if sortie else 1)
     report = build_report(rec, mission, ObstacleSet(scenario.obstacles), scenario.limits,
                           energy=FlightModel.for_scenario(scenario), scenario=scenario.name, log=where,
                           sortie=int(sortie.group(1)) if sortie else None,
                           wind_forecast=scenario.wind.describe())
     return Replay(log, rec, mission, scenario, report)
+
+
+def _publish_events(log: TlogReadResult, scenario: Scenario, mission, vehicle_id: int, bus: EventBus,
+                    sortie: int) -> None:
+    """The live monitor's events from the log's messages (the link never goes quiet here)."""
+    from gcs.flight.monitor import STATUS_EVERY_S, SortieWatcher
+
+    rec = FlightRecorder(origin=scenario.home)
+    watch = SortieWatcher(bus, mission, vehicle_id, sortie, last_rx_wall=time.monotonic)
+    next_state_t = 0.0
+    for m in log.messages:
+        rec.add(m)
+        tick = rec.t_s >= next_state_t
+        if tick:
+            next_state_t = rec.t_s + STATUS_EVERY_S
+        watch(rec, tick)
+    watch.finish(rec)
 
 
 def stream_log(log: TlogReadResult, address: str, rate: float, vehicle_sysid: int | None = None,

@@ -25,6 +25,7 @@ from gcs.events import (
 )
 from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
 from gcs.flight.fly import LinkConfig, StatusPrinter
+from gcs.logs.replay import replay_log
 from gcs.mission.delivery_plan import (
     CityOptions,
     DeliveryPlanError,
@@ -99,6 +100,15 @@ def test_flying_a_delivery_publishes_state_progress_and_a_release_per_balcony(tm
     done = [e for e in got if isinstance(e, SortieDone)]
     assert all(e.success for e in done) and sum(e.parcels_delivered for e in done) == 5
     assert all(e.report_path and (tmp_path / e.report_path).is_file() for e in done)
+    # a replay of each sortie's tlog publishes the same releases again (a web page can show a log)
+    again = EventBus()
+    replayed: list = []
+    again.subscribe(replayed.append)
+    for s in result.sorties:
+        replay_log(s.files["tlog"], bus=again)
+    assert [(e.vehicle_id, e.target, e.offset_m) for e in replayed if isinstance(e, ParcelReleased)] == \
+        [(e.vehicle_id, e.target, e.offset_m) for e in released]
+    assert any(isinstance(e, VehicleState) and e.vehicle_id == 7 and e.armed for e in replayed)
 
 
 @pytest.mark.slow
