@@ -61,9 +61,10 @@ def register(sub) -> None:
     sp.add_argument("--seed", type=seed_int, default=1, help="planner and simulator seed")
     sp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
                     help="plan N routes and fly the one with the least predicted energy (default 4)")
-    sp.add_argument("--telemetry-hz", type=positive_float, default=100.0,
-                    help="most telemetry messages per stream per wall second from the sitl (default 100; "
-                    "more gives a denser flown track when the simulation runs fast)")
+    sp.add_argument("--telemetry-hz", type=positive_float, default=None,
+                    help="most telemetry messages per stream per wall second from the sitl (default 100, "
+                    "with --fleet 25 per vehicle: one ground station reads them all; more gives a denser "
+                    "flown track when the simulation runs fast)")
     sp.add_argument("--ardupilot-fidelity", action="store_true",
                     help="start the sitl in its ArduPilot fidelity mode (sitl --ardupilot-fidelity: no "
                     "telemetry until asked, missions read back as ArduCopter stores them)")
@@ -226,7 +227,7 @@ def run_demo(args) -> int:
     t0 = time.monotonic()
     # The vehicle starts (imports, loads its compiled loop) while the route is planned; it waits
     # for the ground station's first packet, so no simulated time passes on the pad meanwhile.
-    extra = ["--telemetry-wall-hz", f"{args.telemetry_hz:g}", "--wait-gcs"]
+    extra = ["--telemetry-wall-hz", f"{args.telemetry_hz or 100.0:g}", "--wait-gcs"]
     if args.ardupilot_fidelity:
         extra.append("--ardupilot-fidelity")
     if args.signing_key is not None:
@@ -261,7 +262,7 @@ def _run_fleet_demo(args, scenario) -> int:
     speedup = 10.0 if args.speedup == "max" else float(args.speedup)
     t0 = time.monotonic()
     w = scenario.wind
-    common = ["--telemetry-wall-hz", f"{args.telemetry_hz:g}", "--wait-gcs",
+    common = ["--telemetry-wall-hz", f"{args.telemetry_hz or 25.0:g}", "--wait-gcs",
               "--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
               "--turbulence", f"{w.turbulence_mps:g}"]
     if args.ardupilot_fidelity:
