@@ -503,19 +503,13 @@ def _truck(r: _Reader, truck_t: dict, data: dict) -> Truck:
 
 
 def _vectors(r: _Reader, data: dict, key: str, n: int, default) -> list[tuple]:
-    """An array of ``n``-number vectors (``key = [[...], ...]``), each named in errors."""
+    """An array of ``n``-number vectors (``key = [[...], ...]``), each named in errors (``key[i]``)."""
     if key not in data:
         return list(default)
     v = data[key]
     if not isinstance(v, list):
         raise _fail(r.src, f"truck.{key}", v, f"must be a list of [{n} numbers] lists")
-    return [r.vector({key: x}, key, "truck.", n=n) if isinstance(x, list) else
-            _raise(_fail(r.src, f"truck.{key}[{i}]", x, f"must be a list of {n} numbers"))
-            for i, x in enumerate(v)]
-
-
-def _raise(e: Exception):
-    raise e
+    return [r.vector({f"{key}[{i}]": x}, f"{key}[{i}]", "truck.", n=n) for i, x in enumerate(v)]
 
 
 def _battery(r: _Reader, data: dict, limits_t: dict) -> BatteryPack:

@@ -13,10 +13,9 @@ resumed (``DO_PAUSE_CONTINUE`` 1) once held for ``min_hold_s`` when, for every
 other drone, the distance and the predicted closest approach with the held
 drone standing still are at least ``min_separation_m + resume_margin_m``.
 
-Priority (highest first): a drone in the column, then a drone held longer ago
-... as the caller ranks them (:class:`SeparationMonitor` takes the ranking each
-update; the fleet flier ranks the drone released earlier first, as its volume
-was filed first). Every hold, resume and loss of separation (actual distance
+Priority is the caller's ranking, given each update (the fleet's supervisor
+ranks a drone in the column first, then the drone released earlier, whose
+volume was filed first). Every hold, resume and loss of separation (actual distance
 under the minimum outside the column) is an event with both vehicles, the
 distance and the time.
 """
