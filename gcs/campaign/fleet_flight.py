@@ -114,6 +114,9 @@ def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
         for p in sitls:
             p.stop()
     result = base | judge_fleet(spec, scenario, out, code, n)
+    if loss is not None:
+        result["link_loss_started"] = loss.started_wall is not None
+        result["link_loss_how"] = loss.how
     result["wall_s"] = round(time.monotonic() - t0, 2)
     (out / "result.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     return result
