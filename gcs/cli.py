@@ -340,6 +340,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--seed", type=seed_int, default=1, help="seed of the faults (default 1)")
     sp.add_argument("--duration", type=positive_float, metavar="S", help="stop after S seconds")
     sp.set_defaults(func=cmd_relay)
+    from gcs.commands import city as city_command  # noqa: PLC0415 (the commands/ split's hook)
+
+    city_command.register(sub)
     return p
 
 

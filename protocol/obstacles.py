@@ -17,7 +17,8 @@ import fcl
 import numpy as np
 
 from protocol.geometry import capsule_pose, rpy_deg_to_matrix
-from protocol.obstacle_types import Box, MeshObstacle, Obstacle, OrientedBox
+from protocol.mesh_solid import points_inside
+from protocol.obstacle_types import Box, BuildingMesh, MeshObstacle, Obstacle, OrientedBox
 
 
 def load_mesh_triangles(m: MeshObstacle) -> tuple[np.ndarray, np.ndarray]:
@@ -34,24 +35,28 @@ def load_mesh_triangles(m: MeshObstacle) -> tuple[np.ndarray, np.ndarray]:
     return verts, np.asarray(mesh.faces, dtype=np.int32)
 
 
-def to_fcl(o: Obstacle) -> fcl.CollisionObject:
-    """One obstacle -> an FCL collision object in ENU metres."""
+def fcl_geometry(o: Obstacle) -> tuple[fcl.CollisionGeometry, fcl.Transform]:
+    """One obstacle -> its FCL geometry and placement in ENU metres."""
     if isinstance(o, Box):
         size = np.asarray(o.size_m)
         centre = np.asarray(o.min_m) + size / 2
-        return fcl.CollisionObject(fcl.Box(*size), fcl.Transform(centre))
+        return fcl.Box(*size), fcl.Transform(centre)
     if isinstance(o, OrientedBox):
-        return fcl.CollisionObject(
-            fcl.Box(*o.size_m), fcl.Transform(rpy_deg_to_matrix(o.rpy_deg), np.asarray(o.center_m))
-        )
-    if isinstance(o, MeshObstacle):
-        verts, tris = load_mesh_triangles(o)
+        return fcl.Box(*o.size_m), fcl.Transform(rpy_deg_to_matrix(o.rpy_deg), np.asarray(o.center_m))
+    if isinstance(o, MeshObstacle | BuildingMesh):
+        verts, tris = load_mesh_triangles(o) if isinstance(o, MeshObstacle) else (
+            np.asarray(o.vertices_m, float), np.asarray(o.triangles, np.int32))
         model = fcl.BVHModel()
         model.beginModel(len(verts), len(tris))
         model.addSubModel(verts, tris)
         model.endModel()
-        return fcl.CollisionObject(model, fcl.Transform())
+        return model, fcl.Transform()
     raise TypeError(f"unknown obstacle type {type(o).__name__}")
+
+
+def to_fcl(o: Obstacle) -> fcl.CollisionObject:
+    """One obstacle -> an FCL collision object in ENU metres."""
+    return fcl.CollisionObject(*fcl_geometry(o))
 
 
 class _FirstHit:
@@ -85,7 +90,16 @@ class ObstacleSet:
 
     def __init__(self, obstacles: Iterable[Obstacle]):
         self.obstacles = tuple(obstacles)
-        self.objects = [to_fcl(o) for o in self.obstacles]
+        placed = [fcl_geometry(o) for o in self.obstacles]
+        self.objects = [fcl.CollisionObject(g, t) for g, t in placed]
+        # python-fcl's distance result names the nearest geometry: map it back to the obstacle.
+        self._geometries = [g for g, _ in placed]
+        self._index_of_geometry = {id(g): i for i, g in enumerate(self._geometries)}
+        self._buildings = [(i, o) for i, o in enumerate(self.obstacles)
+                           if isinstance(o, BuildingMesh) and o.closed]
+        self._building_boxes = (np.array([o.vertices_m.min(axis=0) for _, o in self._buildings]),
+                                np.array([o.vertices_m.max(axis=0) for _, o in self._buildings])
+                                ) if self._buildings else None
         self.manager = fcl.DynamicAABBTreeCollisionManager()
         if self.objects:
             self.manager.registerObjects(self.objects)
@@ -103,6 +117,37 @@ class ObstacleSet:
         self.manager.distance(self._probe, data, fcl.defaultDistanceCallback)
         d = data.result.min_distance
         return max(0.0, float(d))
+
+    def nearest(self, point) -> tuple[int, float]:
+        """Index of the obstacle whose surface is nearest ``point`` and that distance ((-1, inf) if none).
+
+        One broad-phase distance query (not one per obstacle): for naming an obstacle in an error.
+        """
+        if not self.objects:
+            return -1, math.inf
+        self._probe.setTranslation(np.asarray(point, dtype=float))
+        data = fcl.DistanceData()
+        self.manager.distance(self._probe, data, fcl.defaultDistanceCallback)
+        res = data.result
+        k = self._index_of_geometry.get(id(res.o1), self._index_of_geometry.get(id(res.o2), -1))
+        return k, max(0.0, float(res.min_distance))
+
+    def building_containing(self, point) -> int:
+        """Index of the closed building mesh whose solid holds ``point``, or -1.
+
+        FCL's distance is to a mesh's surface, so inside a building it is not 0;
+        this is the solid test (:func:`protocol.mesh_solid.points_inside`),
+        asked only of buildings whose bounding box holds the point.
+        """
+        if self._building_boxes is None:
+            return -1
+        p = np.asarray(point, dtype=float)
+        lo, hi = self._building_boxes
+        for j in np.nonzero(((lo <= p) & (p <= hi)).all(axis=1))[0]:
+            i, b = self._buildings[j]
+            if points_inside(b.vertices_m, b.triangles, p[None, :])[0]:
+                return i
+        return -1
 
     def sphere_collides(self, point, radius_m: float) -> bool:
         """True when a sphere of ``radius_m`` at ``point`` touches an obstacle."""
@@ -150,3 +195,27 @@ class ObstacleSet:
         h.hit = False
         self.manager.collide(obj, h, _first_hit)
         return h.hit
+
+
+class ObstacleCache:
+    """Obstacle sets built once per process for the same obstacles (a scenario carries one).
+
+    Building python-fcl objects (a BVH per mesh, the broad-phase tree) is the
+    costly part of a planner run in a mesh city, and ``gcs plan`` runs the
+    planner about 20 times on the same buildings (sortie groupings x route
+    candidates). The key is the obstacle tuple itself (by identity, held
+    here so it stays alive) plus any extra obstacles (the truck pad, by value),
+    so a scenario copied with other obstacles never gets a stale set.
+    """
+
+    def __init__(self, max_entries: int = 4):
+        self._entries: list[tuple[tuple, tuple, ObstacleSet]] = []
+        self._max = max_entries
+
+    def get(self, obstacles: tuple, extra: tuple = ()) -> ObstacleSet:
+        for base, ext, oset in self._entries:
+            if base is obstacles and ext == extra:
+                return oset
+        oset = ObstacleSet((*obstacles, *extra))
+        self._entries = [(obstacles, extra, oset), *self._entries][: self._max]
+        return oset

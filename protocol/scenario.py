@@ -30,9 +30,18 @@ from protocol.airframe import (
     vehicle_mass_kg,
 )
 from protocol.city_csv import load_boxes_csv
+from protocol.city_file import read_city
 from protocol.geodesy import GeoOrigin
-from protocol.obstacle_types import Box, MeshObstacle, Obstacle, OrientedBox, extend_to_ground
-from protocol.obstacles import ObstacleSet
+from protocol.obstacle_types import (
+    Box,
+    BuildingMesh,
+    MeshObstacle,
+    Obstacle,
+    OrientedBox,
+    describe_obstacle,
+    extend_to_ground,
+)
+from protocol.obstacles import ObstacleCache, ObstacleSet
 from protocol.scenario_error import ScenarioError
 
 
@@ -86,6 +95,16 @@ class Wind:
         if self.turbulence_mps > 0:
             text += f", turbulence {self.turbulence_mps:.1f} m/s rms"
         return text
+
+
+@dataclass(frozen=True)
+class GpsConfig:
+    """The simulated receiver: ``city_shading`` lets the buildings hide satellites (sitl/gnss.py).
+
+    Default on for an imported city (``[city] buildings``), off otherwise.
+    """
+
+    city_shading: bool = False
 
 
 @dataclass(frozen=True)
@@ -151,6 +170,13 @@ class Scenario:
     battery: BatteryPack = STOCK_PACK
     """The pack each flight starts with (swapped for a full one between sorties)."""
     wind: Wind = field(default_factory=Wind)
+    gps: GpsConfig = field(default_factory=GpsConfig)
+    collision_cache: ObstacleCache = field(default_factory=ObstacleCache, compare=False, repr=False)
+    """python-fcl sets of these obstacles, built once and shared by every copy of the scenario."""
+
+    def obstacle_set(self, include_truck_pad: bool = True) -> ObstacleSet:
+        """The obstacles (and the truck pad) as one python-fcl set, built once per process."""
+        return self.collision_cache.get(self.obstacles, (self.truck.pad,) if include_truck_pad else ())
 
     @property
     def empty_mass_kg(self) -> float:
@@ -277,7 +303,7 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
     r = _Reader(src)
     base_dir = base_dir or Path(".")
     r.no_unknown(data, {"name", "home", "truck", "targets", "city", "limits", "battery", "parcels",
-                        "wind"}, "")
+                        "wind", "gps"}, "")
     name = r.string(data, "name", "")
 
     home_t = r.table(data, "home", "")
@@ -306,7 +332,7 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
     city_t = r.table(data, "city", "")
     r.no_unknown(
         city_t, {"bounds_min_m", "bounds_max_m", "extend_to_ground", "boxes", "oriented_boxes",
-                 "meshes", "boxes_csv", "boxes_csv_scale"}, "city.")
+                 "meshes", "boxes_csv", "boxes_csv_scale", "buildings"}, "city.")
     bounds = Bounds(r.vector(city_t, "bounds_min_m", "city."), r.vector(city_t, "bounds_max_m", "city."))
     for i in range(3):
         if bounds.min_m[i] >= bounds.max_m[i]:
@@ -348,6 +374,11 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
         obstacles.append(MeshObstacle(mpath, scale, r.vector(m, "offset_m", p, default=(0.0, 0.0, 0.0))))
     if extend:
         obstacles = [extend_to_ground(o) for o in obstacles]
+    if "buildings" in city_t:  # an imported city (gcs city import): one file of building meshes
+        bpath = base_dir / r.string(city_t, "buildings", "city.")
+        if not bpath.is_file():
+            raise _fail(src, "city.buildings", str(bpath), "no such file")
+        obstacles.extend(read_city(bpath))
 
     limits_t = dict(r.table(data, "limits", "", required=False))
     battery = _battery(r, data, limits_t)
@@ -395,8 +426,11 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
                         f"{vehicle_mass_kg(battery):.3f} kg)")
         targets.append(Target(r.string(t, "name", p, f"G{i + 1}"), r.vector(t, "position_m", p), parcel))
 
+    gps_t = r.table(data, "gps", "", required=False)
+    r.no_unknown(gps_t, {"city_shading"}, "gps.")
+    gps = GpsConfig(r.boolean(gps_t, "city_shading", "gps.", "buildings" in city_t))
     scenario = Scenario(name, home, truck, tuple(targets), tuple(obstacles), bounds, limits, src,
-                        battery=battery, wind=wind)
+                        battery=battery, wind=wind, gps=gps)
     check_points(scenario)
     return scenario
 
@@ -461,17 +495,27 @@ def _array_of_tables(r: _Reader, data: dict, key: str, prefix: str) -> list[dict
 
 
 def check_points(s: Scenario) -> None:
-    """Targets and truck must be in bounds, above ground and clear of obstacles."""
-    world = ObstacleSet(s.obstacles)
+    """Targets and truck must be in bounds, above ground, outside every building and clear of it.
+
+    Inside a closed building mesh is tested on the solid (FCL's distance to a
+    mesh is to its surface); errors name the building by its source id.
+    """
+    world = s.obstacle_set(include_truck_pad=False)
     need_m = s.limits.vehicle_radius_m + s.limits.balcony_margin_m
     tx, ty, tz = s.truck.position_m
     if not s.bounds.contains(s.truck.position_m):
         raise _fail(s.source, "truck.position_m", list(s.truck.position_m), "outside the city bounds")
     # The truck's pad top must be clear of buildings for the vehicle to land.
     above = (tx, ty, tz + s.limits.vehicle_radius_m)
-    if world.clearance_m(above) < need_m:
+    k = world.building_containing(above)
+    if k >= 0:
         raise _fail(s.source, "truck.position_m", list(s.truck.position_m),
-                    f"pad is inside or within {need_m} m of an obstacle")
+                    f"pad is inside an obstacle ({describe_obstacle(world.obstacles[k], k)})")
+    k, c = world.nearest(above)
+    if c < need_m:
+        raise _fail(s.source, "truck.position_m", list(s.truck.position_m),
+                    f"pad is inside or within {need_m} m of an obstacle "
+                    f"({describe_obstacle(world.obstacles[k], k)})")
     for i, t in enumerate(s.targets):
         name = f"targets[{i}].position_m"
         p = t.position_m
@@ -479,18 +523,25 @@ def check_points(s: Scenario) -> None:
             raise _fail(s.source, name, list(p), "below ground (z must be > 0)")
         if not s.bounds.contains(p):
             raise _fail(s.source, name, list(p), "outside the city bounds")
-        c = world.clearance_m(p)
+        k = world.building_containing(p)
+        if k >= 0:
+            raise _fail(s.source, name, list(p),
+                        f"inside an obstacle ({describe_obstacle(world.obstacles[k], k)})")
+        k, c = world.nearest(p)
         if c <= 0:
-            raise _fail(s.source, name, list(p), "inside an obstacle")
+            raise _fail(s.source, name, list(p),
+                        f"inside an obstacle ({describe_obstacle(world.obstacles[k], k)})")
         if c < need_m:
             raise _fail(s.source, name, list(p),
-                        f"only {c:.2f} m from an obstacle (needs {need_m:.2f} m)")
+                        f"only {c:.2f} m from an obstacle ({describe_obstacle(world.obstacles[k], k)}) "
+                        f"(needs {need_m:.2f} m)")
 
 
 def as_array(p) -> np.ndarray:
     return np.asarray(p, dtype=float)
 
 
-__all__ = ["Bounds", "Box", "FlightLimits", "MeshObstacle", "Obstacle", "OrientedBox", "Scenario",
+__all__ = ["Bounds", "Box", "BuildingMesh", "FlightLimits", "GpsConfig", "MeshObstacle", "Obstacle",
+           "OrientedBox", "Scenario",
            "ScenarioError", "Target", "Truck", "as_array", "check_points", "extend_to_ground",
            "load_scenario", "scenario_from_dict"]

@@ -67,7 +67,8 @@ class CollisionWorld:
         margin = scenario.limits.safety_margin_m if safety_margin_m is None else safety_margin_m
         if margin < 0:
             raise ValueError(f"safety_margin_m = {margin!r}: must not be negative")
-        obstacles = scenario.all_obstacles if include_truck_pad else scenario.obstacles
+        # The python-fcl set is the scenario's, built once per process (not per planner run).
+        obstacles = scenario.obstacle_set(include_truck_pad)
         return cls(obstacles, scenario.bounds, scenario.limits.vehicle_radius_m + margin)
 
     def with_radius(self, radius_m: float) -> CollisionWorld:
@@ -110,14 +111,11 @@ class CollisionWorld:
     def nearest_obstacle(self, p: Sequence[float]) -> tuple[int, float]:
         """Index of the obstacle nearest ``p`` and its distance ((-1, inf) without obstacles).
 
-        One FCL distance query per obstacle: for naming an obstacle in an error, not for planning.
+        One broad-phase distance query (:meth:`ObstacleSet.nearest`); 0 inside a box, the
+        distance to the surface inside a mesh.
         """
-        best = (-1, math.inf)
-        for k in range(len(self.obstacle_set.objects)):
-            d = self.obstacle_distance_m(k, p)
-            if d < best[1]:
-                best = (k, d)
-        return best
+        k, d = self.obstacle_set.nearest(p)
+        return (k, d + 1e-6 if 0.0 < d < math.inf else d)
 
     def boundary_clearance_m(self, p: Sequence[float]) -> float:
         """Distance from ``p`` to the ground, the ceiling or a side of the bounds (<= 0 outside)."""

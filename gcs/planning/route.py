@@ -50,7 +50,8 @@ from gcs.planning.funnel_rrt_star import (
     check_endpoint,
 )
 from protocol.geometry import polyline_length_m
-from protocol.scenario import Box, Scenario
+from protocol.obstacle_types import describe_obstacle
+from protocol.scenario import Scenario
 
 Point = tuple[float, float, float]
 
@@ -144,7 +145,7 @@ def find_approach_point(
     check_endpoint(world, "balcony", b, balcony_radius_m)
     distances = approach_distances_m(world, b, distance_m)
     rings = [_ring(e) for e in APPROACH_ELEVATIONS_DEG]
-    in_the_way: dict[int, int] = {}
+    rejected: list[Point] = []
     bounds_hits = 0
     for d in distances:
         for ring in rings:
@@ -155,8 +156,7 @@ def find_approach_point(
                     bounds_hits += 1
                     continue
                 if not world.point_free(p) or not world.segment_free(b, p, balcony_radius_m):
-                    k = world.nearest_obstacle(p)[0]
-                    in_the_way[k] = in_the_way.get(k, 0) + 1
+                    rejected.append(p)  # named only if no candidate is found (one query each then)
                     continue
                 c = world.clearance_m(p)
                 if best is None or c > best[0] + 1e-9:
@@ -164,13 +164,14 @@ def find_approach_point(
             if best is not None:
                 return best[1]
     obstacles = world.obstacle_set.obstacles
+    in_the_way: dict[int, int] = {}
+    for p in rejected[:: max(1, len(rejected) // 64)]:  # a sample is enough to say what is in the way
+        k = world.nearest_obstacle(p)[0]
+        in_the_way[k] = in_the_way.get(k, 0) + 1
     blame = sorted(in_the_way, key=lambda k: -in_the_way[k])[:2]
     parts = []
     for k in blame:
-        o = obstacles[k]
-        what = f"#{k} {type(o).__name__}"
-        if isinstance(o, Box):
-            what += f" (min {_fmt1(o.min_m)}, size {_fmt1(o.size_m)})"
+        what = describe_obstacle(obstacles[k], k)
         parts.append(f"obstacle {what}, {world.obstacle_distance_m(k, b):.2f} m from the balcony")
     if bounds_hits:
         parts.append("the ground or the city bounds")

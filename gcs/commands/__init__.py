@@ -1,0 +1,1 @@
+"""``gcs`` subcommands, one module each with ``register(subparsers)``."""
