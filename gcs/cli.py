@@ -321,6 +321,9 @@ def build_parser() -> argparse.ArgumentParser:
     bc = bsub.add_parser("cities", help="the planner on a zoo of 200 seeded cities (solved, time, length)")
     bench_cities.add_arguments(bc)
     bc.set_defaults(func=lambda a: bench_cities.run(a) or 0)
+    from gcs.bench import city_import as bench_city_import  # noqa: PLC0415
+
+    bench_city_import.register(bsub)
     from gcs.bench import link as bench_link
 
     bp = bsub.add_parser("link", help="mission uploads to a sitl through a lossy relay: intact, failed, "

@@ -100,9 +100,30 @@ class ObstacleSet:
         self._building_boxes = (np.array([o.vertices_m.min(axis=0) for _, o in self._buildings]),
                                 np.array([o.vertices_m.max(axis=0) for _, o in self._buildings])
                                 ) if self._buildings else None
+        # Every building mesh in one BVH for the queries: a long capsule overlaps the boxes of
+        # dozens of buildings, and each overlap is a Python callback through the broad phase;
+        # inside one BVH the whole descent is FCL's C++. Triangle -> building for naming.
+        meshes = [i for i, o in enumerate(self.obstacles) if isinstance(o, BuildingMesh)]
+        self._merged = None
+        managed = self.objects
+        if len(meshes) >= 2:
+            verts = np.concatenate([self.obstacles[i].vertices_m for i in meshes]).astype(float)
+            offs = np.cumsum([0] + [len(self.obstacles[i].vertices_m) for i in meshes])
+            tris = np.concatenate([np.asarray(self.obstacles[i].triangles) + o
+                                   for i, o in zip(meshes, offs, strict=False)]).astype(np.int32)
+            self._triangle_owner = np.repeat(np.array(meshes), [len(self.obstacles[i].triangles)
+                                                                for i in meshes])
+            model = fcl.BVHModel()
+            model.beginModel(len(verts), len(tris))
+            model.addSubModel(verts, tris)
+            model.endModel()
+            self._merged = model
+            in_merged = set(meshes)
+            managed = [ob for i, ob in enumerate(self.objects) if i not in in_merged]
+            managed.append(fcl.CollisionObject(model, fcl.Transform()))
         self.manager = fcl.DynamicAABBTreeCollisionManager()
-        if self.objects:
-            self.manager.registerObjects(self.objects)
+        if managed:
+            self.manager.registerObjects(managed)
         self.manager.setup()
         self._probe = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform())
         self._capsules: dict[float, tuple[fcl.Capsule, fcl.CollisionObject]] = {}
@@ -129,7 +150,10 @@ class ObstacleSet:
         data = fcl.DistanceData()
         self.manager.distance(self._probe, data, fcl.defaultDistanceCallback)
         res = data.result
-        k = self._index_of_geometry.get(id(res.o1), self._index_of_geometry.get(id(res.o2), -1))
+        if self._merged is not None and (res.o1 is self._merged or res.o2 is self._merged):
+            k = int(self._triangle_owner[res.b1 if res.o1 is self._merged else res.b2])
+        else:
+            k = self._index_of_geometry.get(id(res.o1), self._index_of_geometry.get(id(res.o2), -1))
         return k, max(0.0, float(res.min_distance))
 
     def building_containing(self, point) -> int:

@@ -33,7 +33,7 @@ from numba import njit
 
 from protocol.geometry import rpy_deg_to_matrix
 from protocol.obstacles import load_mesh_triangles, to_fcl
-from protocol.scenario import Box, MeshObstacle, Obstacle, OrientedBox, Scenario
+from protocol.scenario import Box, BuildingMesh, MeshObstacle, Obstacle, OrientedBox, Scenario
 from sitl.dynamics import IX_POS, IX_QUAT, IX_RATE, IX_VEL
 
 # Contact kernel return codes.
@@ -68,7 +68,9 @@ class CrashEvent:
 
     def describe(self) -> str:
         x, y, z = self.position_m
-        what = {"building": f"building #{self.obstacle_index}", "truck": "truck",
+        building = (f"building {self.obstacle.source_id}" if isinstance(self.obstacle, BuildingMesh)
+                    else f"building #{self.obstacle_index}")
+        what = {"building": building, "truck": "truck",
                 "ground": "ground (hard landing)"}.get(self.kind, self.kind)
         return f"CRASH into {what} at ({x:.1f}, {y:.1f}, {z:.1f}) m, {self.speed_mps:.1f} m/s"
 
@@ -83,6 +85,8 @@ def obstacle_aabb(o: Obstacle) -> np.ndarray:
         pts = corners @ rpy_deg_to_matrix(o.rpy_deg).T + np.asarray(o.center_m, dtype=float)
     elif isinstance(o, MeshObstacle):
         pts, _ = load_mesh_triangles(o)
+    elif isinstance(o, BuildingMesh):
+        pts = np.asarray(o.vertices_m, dtype=float)
     else:
         raise TypeError(f"unknown obstacle type {type(o).__name__}")
     return np.concatenate([pts.min(axis=0), pts.max(axis=0)])

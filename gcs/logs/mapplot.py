@@ -16,7 +16,7 @@ from matplotlib.figure import Figure
 
 from protocol.geometry import rpy_deg_to_matrix
 from protocol.obstacles import load_mesh_triangles
-from protocol.scenario import Box, MeshObstacle, Obstacle, OrientedBox
+from protocol.scenario import Box, BuildingMesh, MeshObstacle, Obstacle, OrientedBox
 
 
 def _corners(o: Obstacle) -> np.ndarray:
@@ -32,6 +32,8 @@ def _corners(o: Obstacle) -> np.ndarray:
     if isinstance(o, MeshObstacle):
         verts, _ = load_mesh_triangles(o)
         return verts
+    if isinstance(o, BuildingMesh):
+        return np.asarray(o.vertices_m)
     return np.zeros((0, 3))
 
 

@@ -13,9 +13,15 @@ end, no free path joins the two. The test is sound but not complete: a
 pocket whose doors are only slightly narrower than ``2 r`` may be left
 unproven; the planner then says it found no path, not that none exists.
 
-Only axis-aligned boxes block voxels (anything else is treated as free,
-which keeps the proof sound); the window around the point grows until the
-pocket is closed or ``max_voxels`` is reached.
+Axis-aligned boxes block voxels exactly as above. Closed building meshes of
+an imported city block them through their solid: the voxel centres inside a
+building are found by vertical-ray parity (:mod:`protocol.mesh_solid`), and a
+voxel is blocked when its centre is within ``r - h`` of such a centre (a
+Euclidean distance transform; ``h`` is half the voxel's diagonal), so every
+point of it is within ``r`` of a point of the solid: sound, a little less
+complete than for boxes. Anything else (oriented boxes, OBJ/STL meshes, open
+meshes) is treated as free, which keeps the proof sound; the window around
+the point grows until the pocket is closed or ``max_voxels`` is reached.
 """
 
 from __future__ import annotations
@@ -26,7 +32,9 @@ from dataclasses import dataclass
 import numpy as np
 from scipy import ndimage
 
-from protocol.scenario import Box
+from protocol.mesh_solid import voxel_centres_inside
+from protocol.obstacle_types import describe_obstacle
+from protocol.scenario import Box, BuildingMesh
 
 Point = tuple[float, float, float]
 
@@ -46,10 +54,7 @@ class Pocket:
 
     def describe(self, obstacles: Sequence) -> str:
         """One line for an error message: how big the pocket is and what closes it."""
-        names = []
-        for i in self.walls[:6]:
-            o = obstacles[i]
-            names.append(f"#{i} (min {_fmt(o.min_m)}, size {_fmt(o.size_m)})")
+        names = [describe_obstacle(obstacles[i], i) for i in self.walls[:6]]
         more = f" and {len(self.walls) - 6} more" if len(self.walls) > 6 else ""
         return (
             f"its free space is a closed pocket of at most {self.volume_m3:.0f} m^3 "
@@ -80,9 +85,13 @@ def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> 
     free_lo, free_hi = lo_b + r, np.array(world.bounds.max_m, float) - r
     if (free_hi <= free_lo).any():
         return None
-    boxes = [(i, o) for i, o in enumerate(world.obstacle_set.obstacles) if isinstance(o, Box)]
-    if not boxes:
+    obstacles = world.obstacle_set.obstacles
+    boxes = [(i, o) for i, o in enumerate(obstacles) if isinstance(o, Box)]
+    meshes = [(i, o) for i, o in enumerate(obstacles) if isinstance(o, BuildingMesh) and o.closed]
+    if not boxes and not meshes:
         return None
+    mesh_lo = np.array([o.vertices_m.min(axis=0) for _, o in meshes]).reshape(-1, 3)
+    mesh_hi = np.array([o.vertices_m.max(axis=0) for _, o in meshes]).reshape(-1, 3)
     half = 8.0 * r
     pa = np.array(p)
     while True:
@@ -95,6 +104,9 @@ def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> 
         if int(np.prod(shape)) > max_voxels:
             return None
         blocked = _blocked(boxes, wlo, v, shape, r)
+        near = ((mesh_hi + r >= wlo) & (mesh_lo - r <= whi)).all(axis=1)
+        if near.any():
+            blocked |= _blocked_by_meshes([meshes[j] for j in np.nonzero(near)[0]], wlo, v, shape, r)
         labels, _ = ndimage.label(~blocked)
         ip = tuple(np.clip(((pa - wlo) / v).astype(int), 0, shape - 1))
         lab = labels[ip]
@@ -118,7 +130,7 @@ def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> 
                     return None  # both ends in one component: nothing proven
             elif not (open_lo.any() or open_hi.any()):
                 return None  # the other end is outside the flyable volume: nothing to compare
-            return _describe(comp, wlo, v, r, boxes, p)
+            return _describe(comp, wlo, v, r, boxes + meshes, p)
         if not (open_lo.any() or open_hi.any()):
             return None
         half *= 2.0
@@ -149,6 +161,17 @@ def _blocked(boxes, wlo: np.ndarray, v: np.ndarray, shape: np.ndarray, r: float)
         inside = worst[0][:, None, None] + worst[1][None, :, None] + worst[2][None, None, :] <= r2
         blocked[i0[0] : i1[0], i0[1] : i1[1], i0[2] : i1[2]] |= inside
     return blocked
+
+
+def _blocked_by_meshes(meshes, wlo: np.ndarray, v: np.ndarray, shape: np.ndarray, r: float) -> np.ndarray:
+    """Voxels every point of which is within ``r`` of a closed building's solid (module docstring)."""
+    solid = np.zeros(tuple(int(s) for s in shape), dtype=bool)
+    for _, o in meshes:
+        solid |= voxel_centres_inside(o.vertices_m, o.triangles, wlo, v, shape)
+    if not solid.any():
+        return solid
+    d = ndimage.distance_transform_edt(~solid, sampling=v)
+    return d <= r - 0.5 * float(np.linalg.norm(v))
 
 
 def _describe(comp: np.ndarray, wlo: np.ndarray, v: np.ndarray, r: float, boxes, p: Point) -> Pocket:

@@ -75,6 +75,7 @@ from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.enclosure import Pocket, find_pocket
 from gcs.planning.shortcut import polish_path, simplify_path
 from protocol.geometry import polyline_length_m
+from protocol.obstacle_types import describe_obstacle
 from protocol.scenario import Box
 
 Point = tuple[float, float, float]
@@ -313,9 +314,11 @@ def check_endpoint(world: CollisionWorld, name: str, p: Sequence[float], radius_
             f"{name} {_fmt(q)}: outside the city bounds {_fmt(lo)}..{_fmt(hi)} "
             f"(or within {radius_m:.2f} m of them / of the ground)"
         )
-    if not world.point_free(q, radius_m):
-        c = world.obstacle_clearance_m(q)
-        where = "inside an obstacle" if c <= 0 else f"only {c:.2f} m from an obstacle"
+    inside = world.obstacle_set.building_containing(q)  # a mesh's solid, which FCL does not see
+    if inside >= 0 or not world.point_free(q, radius_m):
+        k, c = (inside, 0.0) if inside >= 0 else world.nearest_obstacle(q)
+        what = describe_obstacle(world.obstacle_set.obstacles[k], k) if k >= 0 else "an obstacle"
+        where = f"inside an obstacle ({what})" if c <= 0 else f"only {c:.2f} m from an obstacle ({what})"
         raise PlanningError(f"{name} {_fmt(q)}: {where} (needs {radius_m:.2f} m)")
     return q
 

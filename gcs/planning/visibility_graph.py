@@ -27,8 +27,10 @@ Method:
   point of a segment), vertices that see past each other are dropped, and the
   result is kept only where it stays free.
 
-Boxes only: an :class:`~protocol.scenario.OrientedBox` is replaced by its
-axis-aligned bounding box (conservative); a mesh obstacle makes the graph
+Boxes only: an :class:`~protocol.scenario.OrientedBox` and an imported
+city's :class:`~protocol.scenario.BuildingMesh` are replaced by their
+axis-aligned bounding boxes (conservative: the graph may miss a path between
+rotated buildings, never call a colliding one free); an OBJ/STL mesh makes the graph
 unavailable (:func:`box_obstacles` returns None). The planner re-verifies
 every path on the exact python-fcl world.
 """
@@ -46,7 +48,7 @@ import numpy as np
 from scipy.optimize import minimize
 
 from protocol.geometry import rpy_deg_to_matrix
-from protocol.scenario import Bounds, Box, OrientedBox
+from protocol.scenario import Bounds, Box, BuildingMesh, OrientedBox
 
 Point = tuple[float, float, float]
 
@@ -79,7 +81,7 @@ class VisibilityPath:
 
 
 def box_obstacles(obstacles: Sequence) -> tuple[np.ndarray, np.ndarray] | None:
-    """(mins, maxs) as m x 3 arrays of the obstacles' axis-aligned boxes; None for a mesh."""
+    """(mins, maxs) as m x 3 arrays of the obstacles' axis-aligned boxes; None for an OBJ/STL mesh."""
     lo, hi = [], []
     for o in obstacles:
         if isinstance(o, Box):
@@ -89,6 +91,9 @@ def box_obstacles(obstacles: Sequence) -> tuple[np.ndarray, np.ndarray] | None:
             half = np.abs(rpy_deg_to_matrix(o.rpy_deg)) @ (np.asarray(o.size_m, float) / 2)
             lo.append(np.asarray(o.center_m) - half)
             hi.append(np.asarray(o.center_m) + half)
+        elif isinstance(o, BuildingMesh):  # its bounding box contains it: conservative, as above
+            lo.append(o.vertices_m.min(axis=0))
+            hi.append(o.vertices_m.max(axis=0))
         else:
             return None
     return np.array(lo, float).reshape(-1, 3), np.array(hi, float).reshape(-1, 3)

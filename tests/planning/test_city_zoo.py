@@ -146,7 +146,7 @@ def test_no_approach_point_names_the_obstacle_in_the_way():
     with pytest.raises(
         PlanningError,
         match=r"no approach point 8\.0\.\.[0-9.]+ m away in any direction.*"
-        r"in the way: obstacle #\d Box \(min .*\), 1\.00 m from the balcony",
+        r"in the way: obstacle box #\d \(min .*\), 1\.00 m from the balcony",
     ):
         find_approach_point(world, (11.0, 0.0, 30.0), 8.0, 0.8)
 

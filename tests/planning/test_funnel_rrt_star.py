@@ -123,7 +123,7 @@ def test_enclosed_goal_fails_cleanly_within_bounded_time():
         FunnelRRTStar(world).plan(START, goal, seed=0)
     assert time.perf_counter() - t0 < 20.0
     assert e.value.which == "goal" and sorted(e.value.pocket.walls) == list(range(6))
-    assert "shut in by obstacles #0" in str(e.value)
+    assert "shut in by obstacles box #0 (min (80.0, -20.0, 30.0)" in str(e.value)
 
 
 @pytest.mark.timeout(20)

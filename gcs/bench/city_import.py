@@ -1,0 +1,138 @@
+"""``gcs bench city-import``: import a real city, then plan a five-balcony delivery as it grows.
+
+The real city (default: the OpenStreetMap extract of central Helsinki in
+``tests/city/data``, 435 buildings, about 25 000 triangles) is imported with
+``gcs city import`` (the truck and five balconies it proposes); larger
+cities are built by **tiling the real one** (copies side by side, a 30 m
+street between tiles, the same truck and balconies in the middle tile), cut
+to the requested number of buildings nearest the centre. For each size a
+fresh ``gcs plan`` process plans the delivery: its wall time and peak memory
+(the child's ``ru_maxrss``) are measured, with the route length so that
+speed is not bought with worse routes. Printed with ``uptime``: the machine is
+shared, compare on a quiet one.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import tempfile
+import time
+import tomllib
+from pathlib import Path
+
+import numpy as np
+import tomli_w
+
+DEFAULT_CITY = Path(__file__).resolve().parents[2] / "tests" / "city" / "data" / "helsinki.osm.pbf"
+DEFAULT_SIZES = (500, 2000, 5000)
+
+
+def register(bench_subparsers) -> None:
+    bp = bench_subparsers.add_parser("city-import", help="import a real city and plan a five-balcony "
+                                     "delivery at 500 / 2 000 / 5 000 buildings (time, memory)")
+    bp.add_argument("file", nargs="?", default=str(DEFAULT_CITY), metavar="FILE",
+                    help="city model (default: central Helsinki, OpenStreetMap, tests/city/data)")
+    bp.add_argument("--sizes", default=",".join(map(str, DEFAULT_SIZES)), metavar="N,N",
+                    help="building counts (the real city, or tiles of it; default 500,2000,5000)")
+    bp.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    bp.set_defaults(func=run)
+
+
+def _tile(buildings, n: int, gap_m: float = 30.0):
+    """``n`` buildings: the real ones, or tiled copies of them (nearest the centre first)."""
+    from protocol.obstacle_types import BuildingMesh
+
+    lo = np.min([b.vertices_m.min(axis=0) for b in buildings], axis=0)
+    hi = np.max([b.vertices_m.max(axis=0) for b in buildings], axis=0)
+    step = hi[:2] - lo[:2] + gap_m
+    k = int(np.ceil(np.sqrt(n / len(buildings))))
+    k += (k % 2 == 0)  # odd, so the real city stays in the middle
+    out = []
+    for i in range(-(k // 2), k // 2 + 1):
+        for j in range(-(k // 2), k // 2 + 1):
+            shift = np.array([i * step[0], j * step[1], 0.0])
+            tag = "" if i == j == 0 else f"@{i},{j}"
+            out += [BuildingMesh(b.source_id + tag, b.vertices_m + shift, b.triangles, b.closed)
+                    for b in buildings]
+    centre = (lo + hi) / 2
+    out.sort(key=lambda b: float(np.linalg.norm(b.vertices_m.mean(axis=0)[:2] - centre[:2])))
+    return out[:n]
+
+
+def _plan(scenario: Path, out: Path) -> dict:
+    cmd = [sys.executable, "-m", "gcs.cli", "plan", str(scenario), "--out", str(out)]
+    t0 = time.perf_counter()
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=os.environ.copy())
+    _, status, usage = os.wait4(proc.pid, 0)
+    wall = time.perf_counter() - t0
+    stdout, stderr = proc.stdout.read().decode(), proc.stderr.read().decode()
+    proc.stdout.close()
+    proc.stderr.close()
+    code = os.waitstatus_to_exitcode(status)
+    length = None
+    for line in stdout.splitlines():
+        if line.startswith("total"):
+            length = (length or 0.0) + float(line.split()[1])
+    return {"plan_wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024.0, "exit": code,
+            "route_length_m": length, "error": stderr.strip().splitlines()[-1] if code else None}
+
+
+def run(args: argparse.Namespace) -> int:
+    from gcs.city.sources import read_city_model
+    from gcs.commands import city as city_command
+    from protocol.city_file import read_city, write_city
+
+    sizes = [int(s) for s in args.sizes.split(",")]
+    rows = []
+    with tempfile.TemporaryDirectory(prefix="bench-city-") as tmp:
+        base = Path(tmp) / "real"
+        t0 = time.perf_counter()
+        read_city_model(args.file)  # parse alone
+        t_read = time.perf_counter() - t0
+        t0 = time.perf_counter()
+        parser = argparse.ArgumentParser(prog="gcs")
+        city_command.register(parser.add_subparsers(dest="command"))
+        imp = parser.parse_args(["city", "import", args.file, "--out", str(base)])
+        code = imp.func(imp)
+        t_import = time.perf_counter() - t0
+        if code:
+            return code
+        real = list(read_city(base / "city.npz"))
+        scenario = tomllib.loads((base / "scenario.toml").read_text())
+        for n in sizes:
+            d = Path(tmp) / f"n{n}"
+            d.mkdir()
+            buildings = real if n == len(real) else _tile(real, n)
+            write_city(d / "city.npz", buildings, {"tiled_from": Path(args.file).name, "buildings": n})
+            lo = np.min([b.vertices_m.min(axis=0) for b in buildings], axis=0)
+            hi = np.max([b.vertices_m.max(axis=0) for b in buildings], axis=0)
+            sc = dict(scenario, city={"bounds_min_m": [float(lo[0] - 30), float(lo[1] - 30), 0.0],
+                                      "bounds_max_m": [float(hi[0] + 30), float(hi[1] + 30),
+                                                       float(hi[2] + 60)],
+                                      "buildings": "city.npz"})
+            (d / "scenario.toml").write_text(tomli_w.dumps(sc))
+            r = _plan(d / "scenario.toml", d / "plan")
+            tris = int(sum(len(b.triangles) for b in buildings))
+            rows.append({"buildings": len(buildings), "triangles": tris, "tiled": len(buildings) > len(real),
+                         **r})
+    uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
+    res = {"file": args.file, "real_buildings": len(real), "read_s": t_read, "import_s": t_import,
+           "targets": [t["name"] for t in scenario["targets"]], "rows": rows, "uptime": uptime}
+    if args.json:
+        print(json.dumps(res, indent=2))
+        return 0
+    print(f"{Path(args.file).name}: {len(real)} real buildings; read {t_read:.2f} s, "
+          f"gcs city import (read, project, triangulate, truck, balconies, write) {t_import:.2f} s")
+    print(f"delivery: truck -> {' '.join(res['targets'])} -> truck (gcs plan, its own process)")
+    print(f"{'buildings':>9} {'triangles':>9} {'tiled':>5} {'plan s':>7} {'peak MB':>8} {'route m':>8}")
+    for r in rows:
+        route = f"{r['route_length_m']:.0f}" if r["route_length_m"] else "-"
+        print(f"{r['buildings']:>9} {r['triangles']:>9} {'yes' if r['tiled'] else 'no':>5} "
+              f"{r['plan_wall_s']:>7.2f} {r['peak_rss_mb']:>8.0f} {route:>8}"
+              + (f"  error: {r['error']}" if r["error"] else ""))
+    print(f"uptime: {uptime}")
+    return 0 if all(r["exit"] == 0 for r in rows) else 1
