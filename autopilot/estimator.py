@@ -472,7 +472,7 @@ class Estimator:
         self._last_baro: BaroSample | None = None
         self._last_mag: MagSample | None = None
         self._s[_MAG_REF] = self._mag_ref_heading
-        self._gps_rows: tuple[np.ndarray, float, bool] | None = None
+        self._gps_rows: tuple[np.ndarray, float, bool, np.ndarray] | None = None
         self._t_last_imu = -math.inf
         self._t_last_gps_fused = -math.inf
         self._converged = False
@@ -524,7 +524,15 @@ class Estimator:
         else:
             p_then, v_then = self._s[_P : _P + 3], self._s[_V : _V + 3]
         y = np.concatenate([sample.position_m - p_then, sample.velocity_mps - v_then])
-        self._gps_rows = (y, float(sample.t_s), compensate)
+        # As PX4 EKF2 does with the receiver's hAcc/vAcc: never trust a fix more than it says
+        # (a street canyon's fix says it is worse; an open-sky one is floored at the parameters).
+        r = self._r_gps
+        h2, v2 = float(sample.eph_m) ** 2, float(sample.epv_m) ** 2
+        if h2 > r[0] or v2 > r[2]:
+            r = r.copy()
+            r[0] = r[1] = max(r[0], h2)
+            r[2] = max(r[2], v2)
+        self._gps_rows = (y, float(sample.t_s), compensate, r)
 
     def update_baro(self, sample: BaroSample) -> None:
         if not math.isfinite(sample.altitude_m):
@@ -713,14 +721,14 @@ class Estimator:
         y, H, r = self._rows_y, self._rows_h, self._rows_r
         m = 0
         if self._gps_rows is not None:
-            yg, t_fix, compensate = self._gps_rows
+            yg, t_fix, compensate, r_fix = self._gps_rows
             # d p(fix time) = d p(now) - d v * lag: the error is fused where it was measured
             lag = max(self._t_last_imu - t_fix, 0.0) if compensate else 0.0
             H[:_NZ_GPS] = self._h_gps
             for i in range(3):
                 H[_ZP + i, _EV + i] = -lag
             y[:_NZ_GPS] = yg
-            r[:_NZ_GPS] = self._r_gps
+            r[:_NZ_GPS] = r_fix
             m = _NZ_GPS
             self._gps_rows = None
             self._t_last_gps_fused = t_fix

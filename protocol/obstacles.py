@@ -54,6 +54,14 @@ def fcl_geometry(o: Obstacle) -> tuple[fcl.CollisionGeometry, fcl.Transform]:
     raise TypeError(f"unknown obstacle type {type(o).__name__}")
 
 
+def _bvh(verts: np.ndarray, tris: np.ndarray) -> fcl.BVHModel:
+    model = fcl.BVHModel()
+    model.beginModel(len(verts), len(tris))
+    model.addSubModel(verts, tris)
+    model.endModel()
+    return model
+
+
 def to_fcl(o: Obstacle) -> fcl.CollisionObject:
     """One obstacle -> an FCL collision object in ENU metres."""
     return fcl.CollisionObject(*fcl_geometry(o))
@@ -90,7 +98,12 @@ class ObstacleSet:
 
     def __init__(self, obstacles: Iterable[Obstacle]):
         self.obstacles = tuple(obstacles)
-        placed = [fcl_geometry(o) for o in self.obstacles]
+        # Mesh triangles read once (an OBJ file is parsed here, not again for the merged BVH).
+        tri_data = {i: (load_mesh_triangles(o) if isinstance(o, MeshObstacle) else
+                        (np.asarray(o.vertices_m, float), np.asarray(o.triangles, np.int32)))
+                    for i, o in enumerate(self.obstacles) if isinstance(o, MeshObstacle | BuildingMesh)}
+        placed = [(_bvh(*tri_data[i]), fcl.Transform()) if i in tri_data else fcl_geometry(o)
+                  for i, o in enumerate(self.obstacles)]
         self.objects = [fcl.CollisionObject(g, t) for g, t in placed]
         # python-fcl's distance result names the nearest geometry: map it back to the obstacle.
         self._geometries = [g for g, _ in placed]
@@ -103,20 +116,15 @@ class ObstacleSet:
         # Every building mesh in one BVH for the queries: a long capsule overlaps the boxes of
         # dozens of buildings, and each overlap is a Python callback through the broad phase;
         # inside one BVH the whole descent is FCL's C++. Triangle -> building for naming.
-        meshes = [i for i, o in enumerate(self.obstacles) if isinstance(o, BuildingMesh)]
+        meshes = sorted(tri_data)
         self._merged = None
         managed = self.objects
         if len(meshes) >= 2:
-            verts = np.concatenate([self.obstacles[i].vertices_m for i in meshes]).astype(float)
-            offs = np.cumsum([0] + [len(self.obstacles[i].vertices_m) for i in meshes])
-            tris = np.concatenate([np.asarray(self.obstacles[i].triangles) + o
-                                   for i, o in zip(meshes, offs, strict=False)]).astype(np.int32)
-            self._triangle_owner = np.repeat(np.array(meshes), [len(self.obstacles[i].triangles)
-                                                                for i in meshes])
-            model = fcl.BVHModel()
-            model.beginModel(len(verts), len(tris))
-            model.addSubModel(verts, tris)
-            model.endModel()
+            verts = np.concatenate([tri_data[i][0] for i in meshes]).astype(float)
+            offs = np.cumsum([0] + [len(tri_data[i][0]) for i in meshes])
+            tris = np.concatenate([tri_data[i][1] + o for i, o in zip(meshes, offs, strict=False)])
+            self._triangle_owner = np.repeat(np.array(meshes), [len(tri_data[i][1]) for i in meshes])
+            model = _bvh(verts, tris.astype(np.int32))
             self._merged = model
             in_merged = set(meshes)
             managed = [ob for i, ob in enumerate(self.objects) if i not in in_merged]

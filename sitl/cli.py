@@ -7,6 +7,7 @@
                        [--wind-speed MPS] [--wind-from DEG] [--turbulence MPS]
                        [--turbulence-length M] [--wind-seed N]
     sitl bench [--json] ...                     (see sitl/bench.py)
+    sitl gps-sky SCENARIO [--duration S]        (see sitl/gps_sky.py)
 
 The air is the scenario's ``[wind]``; each wind flag replaces one of its
 fields (steady speed, the direction it blows from, rms gust per horizontal
@@ -211,6 +212,10 @@ def main(argv: list[str] | None = None) -> int:
         from sitl.bench import main as bench_main
 
         return bench_main(argv[1:])
+    if argv and argv[0] == "gps-sky":
+        from sitl.gps_sky import main as gps_sky_main
+
+        return gps_sky_main(argv[1:])
     parser = build_parser()
     args = parser.parse_args(argv)
     try:

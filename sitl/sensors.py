@@ -30,6 +30,13 @@ Fault injection (tests, failsafes): ``gps_outage(start_s, end_s)`` and
 position and velocity (check ``fix_type >= 3`` before using a position);
 ``set_noise_scale(k)`` multiplies every white noise.
 
+City shading (``sky``, a :class:`sitl.gnss.CitySky`; on for a scenario's
+``[gps] city_shading``): each fix asks the sky at the true position which
+satellites clear the buildings; with too few the fix is lost (fix_type 1),
+otherwise the white noise is UERE x DOP, a multipath error grows with the
+hidden sky, and ``satellites``, ``eph_m``, ``epv_m`` say so (GPS_RAW_INT
+carries them). Scripted outages still apply on top.
+
 The IMU, barometer and magnetometer are sampled by numba functions
 (:func:`sample_imu`, :func:`sample_baro`, :func:`sample_mag`) that a compiled
 loop (``sitl.fast_loop``) calls at every step; :meth:`SensorSuite.sample_slow`
@@ -55,6 +62,8 @@ import numpy as np
 from numba import njit
 
 from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
+from autopilot.node import GPS_UERE_M
+from sitl.gnss import MULTIPATH_M_AT_HIDDEN_SKY, MULTIPATH_TIME_CONSTANT_S, CitySky, SkyView
 
 NYC_DECLINATION_DEG = -13.0
 """Magnetic declination at Times Square (west of true north), approx. WMM 2025."""
@@ -284,12 +293,20 @@ class _Normals:
 class SensorSuite:
     """All sensors of the vehicle. ``sample(state, t_s)`` each physics step returns the samples due."""
 
-    def __init__(self, params: SensorParams | None = None, seed: int = 0, home_alt_amsl_m: float = 0.0):
+    def __init__(self, params: SensorParams | None = None, seed: int = 0, home_alt_amsl_m: float = 0.0,
+                 sky: CitySky | None = None):
         self.params = p = params if params is not None else SensorParams()
         self.home_alt_amsl_m = float(home_alt_amsl_m)
-        imu_rng, gps_rng, baro_rng, mag_rng, bias_rng = (
-            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(5)
+        # The sixth stream (multipath) leaves the first five as they were without a city sky.
+        imu_rng, gps_rng, baro_rng, mag_rng, bias_rng, multipath_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(6)
         )
+        self.sky = sky
+        """The city's GPS sky (``[gps] city_shading``): satellites in view, DOP, multipath."""
+        self.sky_view: SkyView | None = None
+        """The sky of the latest fix (None without a city sky)."""
+        self._multipath_rng = multipath_rng
+        self.gps_multipath_m = np.zeros(3)
         # IMU noise rows: accel, gyro, accel bias walk, gyro bias walk (used by the numba kernel)
         self._imu_rng = imu_rng
         self._imu_block = imu_rng.standard_normal((_NOISE_BLOCK, IMU_NOISE_WIDTH))
@@ -493,6 +510,16 @@ class SensorSuite:
         a = math.exp(-1.0 / (p.gps_rate_hz * p.gps_wander_time_constant_s))
         self.gps_wander_m = a * self.gps_wander_m + math.sqrt(1.0 - a * a) * p.gps_wander_m * n[_GPS_N_WANDER]
         fix = self._gps_fix_type(t_s)
+        view = None
+        if self.sky is not None:
+            view = self.sky_view = self.sky.view(state.position_m, t_s)
+            # Multipath wanders whether or not there is a fix; its size follows the hidden sky.
+            a_mp = math.exp(-1.0 / (p.gps_rate_hz * MULTIPATH_TIME_CONSTANT_S))
+            sig = MULTIPATH_M_AT_HIDDEN_SKY * view.hidden_fraction * np.array([1.0, 1.0, 0.5])
+            step = math.sqrt(1.0 - a_mp * a_mp) * sig * self._multipath_rng.standard_normal(3)
+            self.gps_multipath_m = a_mp * self.gps_multipath_m + step
+            if fix == 3 and not view.has_fix:
+                fix = 1  # too few satellites in view (or too poor a geometry) for a 3-D fix
         if fix < 3:
             nan3 = np.full(3, np.nan)
             sample = GpsSample(
@@ -500,9 +527,25 @@ class SensorSuite:
                 position_m=nan3,
                 velocity_mps=nan3.copy(),
                 fix_type=fix,
-                satellites=0 if fix == 0 else 3,
+                satellites=0 if fix == 0 else (view.in_view if view is not None else 3),
                 eph_m=99.99,
                 epv_m=99.99,
+            )
+        elif view is not None:
+            k = self._noise_scale
+            h_axis = GPS_UERE_M * view.hdop / math.sqrt(2.0)  # DRMS = UERE x HDOP, per axis / sqrt 2
+            sigma_p = np.array([h_axis, h_axis, GPS_UERE_M * view.vdop])
+            mp_h = MULTIPATH_M_AT_HIDDEN_SKY * view.hidden_fraction
+            sample = GpsSample(
+                t_s=t_s,
+                position_m=state.position_m + self.gps_wander_m + self.gps_multipath_m
+                + n[_GPS_N_POS] * sigma_p * k,
+                velocity_mps=state.velocity_mps + n[_GPS_N_VEL] * (p.gps_velocity_noise_mps * k
+                                                                  * max(1.0, view.hdop)),
+                fix_type=3,
+                satellites=view.in_view,
+                eph_m=math.sqrt((h_axis * k) ** 2 + p.gps_wander_m**2 + mp_h**2),
+                epv_m=math.sqrt((sigma_p[2] * k) ** 2 + p.gps_wander_m**2 + (0.5 * mp_h) ** 2),
             )
         else:
             k = self._noise_scale

@@ -208,7 +208,13 @@ class Simulation:
         # A live view of the truth for the sensors: arrays are views into self.x.
         self._live = _LiveState(self)
         if sensors is True:
-            self.sensors = SensorSuite(seed=seed, home_alt_amsl_m=scenario.home.alt_amsl_m)
+            sky = None
+            if scenario.gps.city_shading and scenario.obstacles:
+                from sitl.gnss import CitySky
+
+                sky = CitySky(scenario.obstacle_set(include_truck_pad=False),
+                              scenario.home.lat_deg, scenario.home.lon_deg)
+            self.sensors = SensorSuite(seed=seed, home_alt_amsl_m=scenario.home.alt_amsl_m, sky=sky)
         else:
             self.sensors = sensors or None
         self.samples: list = []

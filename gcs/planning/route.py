@@ -176,7 +176,32 @@ def find_approach_point(
     if bounds_hits:
         parts.append("the ground or the city bounds")
     way = "; in the way: " + ", ".join(parts) if parts else ""
+    way += _street_width_note(world, b, distances[0])
     return _raise_no_approach(b, distances, world.radius_m, balcony_radius_m, way)
+
+
+def _street_width_note(world: CollisionWorld, b: Point, reach_m: float) -> str:
+    """How wide the free space is at the balcony's height, against the clearance rule (on failure only).
+
+    The widest free circle centred within ``reach_m`` of the balcony, level with
+    it, has radius c (the largest clearance found on a 0.25 m grid): the street
+    there is about 2 c wide. The rule needs the full margin on both sides,
+    2 x (vehicle radius + safety margin) (missions/README.md, "Narrow streets").
+    """
+    best = 0.0
+    for x in np.arange(-reach_m, reach_m + 1e-9, 0.25):
+        for y in np.arange(-reach_m, reach_m + 1e-9, 0.25):
+            if x * x + y * y <= reach_m * reach_m:
+                p = (b[0] + float(x), b[1] + float(y), b[2])
+                if world.obstacle_set.building_containing(p) < 0:
+                    best = max(best, min(world.obstacle_clearance_m(p), world.boundary_clearance_m(p)))
+    r = world.radius_m
+    if best >= r:
+        return ""
+    return (f"; the street here is about {2 * best:.1f} m wide at {b[2]:.1f} m (the widest free circle "
+            f"within {reach_m:.0f} m of the balcony has radius {best:.1f} m), narrower than the "
+            f"{2 * r:.1f} m the clearance rule needs (vehicle radius + safety margin on each side, "
+            f"missions/README.md 'Narrow streets'): refused under that rule")
 
 
 def _raise_no_approach(b: Point, distances: list[float], r: float, balcony_r: float, way: str) -> Point:
