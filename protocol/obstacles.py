@@ -96,10 +96,11 @@ def _first_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, h: _FirstHit) -
 class ObstacleSet:
     """Exact clearance, sphere-contact and swept-sphere queries against a set of obstacles."""
 
-    def __init__(self, obstacles: Iterable[Obstacle]):
+    def __init__(self, obstacles: Iterable[Obstacle], mesh_triangles=load_mesh_triangles):
+        """``mesh_triangles`` reads an OBJ/STL obstacle (:class:`ObstacleCache` passes a memo)."""
         self.obstacles = tuple(obstacles)
         # Mesh triangles read once (an OBJ file is parsed here, not again for the merged BVH).
-        tri_data = {i: (load_mesh_triangles(o) if isinstance(o, MeshObstacle) else
+        tri_data = {i: (mesh_triangles(o) if isinstance(o, MeshObstacle) else
                         (np.asarray(o.vertices_m, float), np.asarray(o.triangles, np.int32)))
                     for i, o in enumerate(self.obstacles) if isinstance(o, MeshObstacle | BuildingMesh)}
         placed = [(_bvh(*tri_data[i]), fcl.Transform()) if i in tri_data else fcl_geometry(o)
@@ -243,11 +244,18 @@ class ObstacleCache:
     def __init__(self, max_entries: int = 4):
         self._entries: list[tuple[tuple, tuple, ObstacleSet]] = []
         self._max = max_entries
+        self._mesh_files: dict[MeshObstacle, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _triangles(self, m: MeshObstacle) -> tuple[np.ndarray, np.ndarray]:
+        """An OBJ/STL obstacle read once (the sets with and without the truck pad share it)."""
+        if m not in self._mesh_files:
+            self._mesh_files[m] = load_mesh_triangles(m)
+        return self._mesh_files[m]
 
     def get(self, obstacles: tuple, extra: tuple = ()) -> ObstacleSet:
         for base, ext, oset in self._entries:
             if base is obstacles and ext == extra:
                 return oset
-        oset = ObstacleSet((*obstacles, *extra))
+        oset = ObstacleSet((*obstacles, *extra), mesh_triangles=self._triangles)
         self._entries = [(obstacles, extra, oset), *self._entries][: self._max]
         return oset
