@@ -29,6 +29,14 @@ class ImuSample:
     gyro_radps: np.ndarray
 
 
+GPS_UERE_M = 0.4
+"""User-equivalent range error (1 sigma, m) of the simulated receiver: the one assumption
+behind GPS_RAW_INT's HDOP/VDOP. A receiver's 1-sigma error is DOP x UERE (horizontal: the
+radial DRMS), so HDOP = DRMS / UERE. The simulated receiver's 0.2 m per-axis noise is that
+of a dual-frequency, corrected receiver (UERE ~0.4 m), which makes the HDOP ~0.8 that 14
+satellites in open sky give; a single-frequency receiver (UERE 1-2 m) would be ~5x noisier."""
+
+
 @dataclass(frozen=True)
 class GpsSample:
     """A GPS fix already in local ENU metres (the receiver's lat/lon through geodesy)."""

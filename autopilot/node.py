@@ -30,7 +30,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.ardupilot_storage import home_item, stored_as_arducopter
 from autopilot.commander import Commander
-from autopilot.messages import BatterySample, Estimate, GpsSample, GuidedTarget
+from autopilot.messages import GPS_UERE_M, BatterySample, Estimate, GpsSample, GuidedTarget
 from autopilot.mission import validate_item
 from autopilot.notices import CurrentChanged, ItemReached, Notice, StatusText
 from autopilot.params import ParamServer, ParamStore
@@ -130,14 +130,6 @@ _SENSORS = (
 )
 
 FORCE_DISARM_MAGIC = 21196
-
-GPS_UERE_M = 0.4
-"""User-equivalent range error (1 sigma, m) of the simulated receiver: the one assumption
-behind GPS_RAW_INT's HDOP/VDOP. A receiver's 1-sigma error is DOP x UERE (horizontal: the
-radial DRMS), so HDOP = DRMS / UERE. The simulated receiver's 0.2 m per-axis noise is that
-of a dual-frequency, corrected receiver (UERE ~0.4 m), which makes the HDOP ~0.8 that 14
-satellites in open sky give; a single-frequency receiver (UERE 1-2 m) would be ~5x noisier."""
-
 
 def gps_accuracy_m(g: GpsSample) -> tuple[float, float]:
     """(horizontal DRMS, vertical 1 sigma) accuracy of a fix, m: GPS_RAW_INT h_acc / v_acc.

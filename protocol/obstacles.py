@@ -103,32 +103,36 @@ class ObstacleSet:
         tri_data = {i: (mesh_triangles(o) if isinstance(o, MeshObstacle) else
                         (np.asarray(o.vertices_m, float), np.asarray(o.triangles, np.int32)))
                     for i, o in enumerate(self.obstacles) if isinstance(o, MeshObstacle | BuildingMesh)}
-        placed = [(_bvh(*tri_data[i]), fcl.Transform()) if i in tri_data else fcl_geometry(o)
+        # Every mesh in one BVH for the queries: a long capsule overlaps the boxes of dozens of
+        # buildings, and each overlap is a Python callback through the broad phase; inside one
+        # BVH the whole descent is FCL's C++. Triangle -> obstacle for naming. The meshes' own
+        # FCL objects are then built only when asked for (:meth:`object_at`).
+        meshes = sorted(tri_data)
+        merge = len(meshes) >= 2
+        self._tri_data = tri_data
+        placed = [None if (merge and i in tri_data) else
+                  ((_bvh(*tri_data[i]), fcl.Transform()) if i in tri_data else fcl_geometry(o))
                   for i, o in enumerate(self.obstacles)]
-        self.objects = [fcl.CollisionObject(g, t) for g, t in placed]
+        self.objects: list[fcl.CollisionObject | None] = [
+            None if pg is None else fcl.CollisionObject(*pg) for pg in placed]
+        """One FCL object per obstacle (None until :meth:`object_at` for merged meshes)."""
         # python-fcl's distance result names the nearest geometry: map it back to the obstacle.
-        self._geometries = [g for g, _ in placed]
-        self._index_of_geometry = {id(g): i for i, g in enumerate(self._geometries)}
+        self._geometries = [pg[0] for pg in placed if pg is not None]  # alive while their ids are keys
+        self._index_of_geometry = {id(pg[0]): i for i, pg in enumerate(placed) if pg is not None}
         self._buildings = [(i, o) for i, o in enumerate(self.obstacles)
                            if isinstance(o, BuildingMesh) and o.closed]
         self._building_boxes = (np.array([o.vertices_m.min(axis=0) for _, o in self._buildings]),
                                 np.array([o.vertices_m.max(axis=0) for _, o in self._buildings])
                                 ) if self._buildings else None
-        # Every building mesh in one BVH for the queries: a long capsule overlaps the boxes of
-        # dozens of buildings, and each overlap is a Python callback through the broad phase;
-        # inside one BVH the whole descent is FCL's C++. Triangle -> building for naming.
-        meshes = sorted(tri_data)
         self._merged = None
-        managed = self.objects
-        if len(meshes) >= 2:
+        managed = [ob for ob in self.objects if ob is not None]
+        if merge:
             verts = np.concatenate([tri_data[i][0] for i in meshes]).astype(float)
             offs = np.cumsum([0] + [len(tri_data[i][0]) for i in meshes])
             tris = np.concatenate([tri_data[i][1] + o for i, o in zip(meshes, offs, strict=False)])
             self._triangle_owner = np.repeat(np.array(meshes), [len(tri_data[i][1]) for i in meshes])
             model = _bvh(verts, tris.astype(np.int32))
             self._merged = model
-            in_merged = set(meshes)
-            managed = [ob for i, ob in enumerate(self.objects) if i not in in_merged]
             managed.append(fcl.CollisionObject(model, fcl.Transform()))
         self.manager = fcl.DynamicAABBTreeCollisionManager()
         if managed:
@@ -137,6 +141,13 @@ class ObstacleSet:
         self._probe = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform())
         self._capsules: dict[float, tuple[fcl.Capsule, fcl.CollisionObject]] = {}
         self._hit = _FirstHit()
+
+    def object_at(self, index: int) -> fcl.CollisionObject:
+        """The FCL object of obstacle ``index`` alone (built on first use for a merged mesh)."""
+        ob = self.objects[index]
+        if ob is None:
+            ob = self.objects[index] = fcl.CollisionObject(_bvh(*self._tri_data[index]), fcl.Transform())
+        return ob
 
     def clearance_m(self, point) -> float:
         """Distance from a point to the nearest obstacle; 0 when inside or touching."""

@@ -18,7 +18,7 @@ Q = (G^T G)^-1, HDOP = sqrt(Q_ee + Q_nn), VDOP = sqrt(Q_uu). No 3-D fix with
 fewer than :data:`MIN_SATELLITES` in view or PDOP over :data:`MAX_PDOP`.
 
 The receiver's error (what :class:`sitl.sensors.SensorSuite` adds): white
-noise UERE x DOP (UERE = ``autopilot.node.GPS_UERE_M``, so GPS_RAW_INT's HDOP
+noise UERE x DOP (UERE = ``autopilot.messages.GPS_UERE_M``, so GPS_RAW_INT's HDOP
 is this HDOP in open sky), plus a multipath error - reflections off the walls
 that hide the sky - modelled as a slow Gauss-Markov error (time constant
 :data:`MULTIPATH_TIME_CONSTANT_S`) whose 1 sigma per horizontal axis is

@@ -61,8 +61,7 @@ from dataclasses import dataclass, fields
 import numpy as np
 from numba import njit
 
-from autopilot.messages import BaroSample, GpsSample, ImuSample, MagSample
-from autopilot.node import GPS_UERE_M
+from autopilot.messages import GPS_UERE_M, BaroSample, GpsSample, ImuSample, MagSample
 from sitl.gnss import MULTIPATH_M_AT_HIDDEN_SKY, MULTIPATH_TIME_CONSTANT_S, CitySky, SkyView
 
 NYC_DECLINATION_DEG = -13.0

@@ -105,7 +105,7 @@ class CollisionWorld:
         """Distance from ``p`` to obstacle ``index`` alone (0 when inside it); for error messages."""
         probe = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform(np.asarray(p, dtype=float)))
         res = fcl.DistanceResult()
-        d = fcl.distance(probe, self.obstacle_set.objects[index], fcl.DistanceRequest(), res)
+        d = fcl.distance(probe, self.obstacle_set.object_at(index), fcl.DistanceRequest(), res)
         return max(0.0, float(d) + 1e-6)
 
     def nearest_obstacle(self, p: Sequence[float]) -> tuple[int, float]:
