@@ -8,6 +8,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import tomli_w
 
 from gcs.city.importer import Cut, import_city
 from gcs.city.sources import read_city_model, read_cityjson
@@ -151,3 +152,36 @@ def test_cli_bad_inputs_name_what_is_wrong(tmp_path, capsys):
     assert "no such file" in capsys.readouterr().err
     with pytest.raises(SystemExit):
         main(["city", "import", str(BAG), "--out", str(tmp_path / "o"), "--bbox", "1,2,3"])
+
+
+def test_cli_balconies_proposes_again_and_writes_the_targets(tmp_path, capsys):
+    out = tmp_path / "delft"
+    assert main(["city", "import", str(BAG), "--out", str(out), "--balconies", "2"]) == 0
+    capsys.readouterr()
+    sc_path = out / "scenario.toml"
+    assert main(["city", "balconies", str(sc_path), "--storeys", "1", "--count", "3", "--write"]) == 0
+    text = capsys.readouterr().out
+    assert text.count("storey 1 at 4.0 m") == 3 and "wrote 3 targets" in text
+    sc = load_scenario(sc_path)
+    assert [t.name for t in sc.targets] == ["B1", "B2", "B3"]
+    assert all(abs(t.position_m[2] - 4.0) < 1e-9 for t in sc.targets)
+    assert main(["city", "balconies", str(sc_path), "--storeys", "60"]) == 2  # no building that tall
+    assert "no facade at storeys [60]" in capsys.readouterr().err
+
+
+def test_gps_table_is_validated(tmp_path):
+    out = tmp_path / "delft"
+    assert main(["city", "import", str(BAG), "--out", str(out)]) == 0
+    p = out / "scenario.toml"
+    data = tomllib.loads(p.read_text())
+    data["gps"] = {"city_shading": "yes"}
+    p.write_text(tomli_w.dumps(data))
+    with pytest.raises(ScenarioError, match=r"gps.city_shading = 'yes': must be true or false"):
+        load_scenario(p)
+    data["gps"] = {"shading": True}
+    p.write_text(tomli_w.dumps(data))
+    with pytest.raises(ScenarioError, match=r"gps.shading: unknown field"):
+        load_scenario(p)
+    data["gps"] = {"city_shading": False}
+    p.write_text(tomli_w.dumps(data))
+    assert load_scenario(p).gps.city_shading is False

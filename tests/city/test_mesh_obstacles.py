@@ -117,3 +117,11 @@ def test_a_goal_shut_in_a_mesh_building_is_proven_unreachable_naming_it():
     world = CollisionWorld([hall], Bounds((-100, -100, 0), (100, 100, 60)), radius_m=1.0)
     with pytest.raises(UnreachableError, match=r"shut in .*building NL\.IMBAG\.Pand\.hall"):
         plan_leg(world, (60.0, 0.0, 10.0), (0.0, 0.0, 8.0), PlannerConfig(time_limit_s=20))
+
+
+def test_a_crash_into_a_building_names_it_by_source_id():
+    from sitl.world import CrashEvent
+
+    hall = _hall("NL.IMBAG.Pand.hall")
+    e = CrashEvent(1.0, (20.0, 0.0, 5.0), 3.0, "building", 0, hall)
+    assert "CRASH into building NL.IMBAG.Pand.hall at (20.0, 0.0, 5.0) m" in e.describe()
