@@ -28,7 +28,7 @@ import numpy as np
 import tomli_w
 
 DEFAULT_CITY = Path(__file__).resolve().parents[2] / "tests" / "city" / "data" / "helsinki.osm.pbf"
-DEFAULT_SIZES = (500, 2000, 5000)
+DEFAULT_SIZES = ("real", "500", "2000", "5000")
 
 
 def register(bench_subparsers) -> None:
@@ -36,8 +36,9 @@ def register(bench_subparsers) -> None:
                                      "delivery at 500 / 2 000 / 5 000 buildings (time, memory)")
     bp.add_argument("file", nargs="?", default=str(DEFAULT_CITY), metavar="FILE",
                     help="city model (default: central Helsinki, OpenStreetMap, tests/city/data)")
-    bp.add_argument("--sizes", default=",".join(map(str, DEFAULT_SIZES)), metavar="N,N",
-                    help="building counts (the real city, or tiles of it; default 500,2000,5000)")
+    bp.add_argument("--sizes", default=",".join(DEFAULT_SIZES), metavar="N,N",
+                    help="building counts: 'real' (the file's own city) or N (the real city tiled and "
+                    "cut to N nearest the centre); default real,500,2000,5000")
     bp.add_argument("--json", action="store_true", help="print JSON instead of the table")
     bp.set_defaults(func=run)
 
@@ -77,7 +78,8 @@ def _plan(scenario: Path, out: Path) -> dict:
     for line in stdout.splitlines():
         if line.startswith("total"):
             length = (length or 0.0) + float(line.split()[1])
-    return {"plan_wall_s": wall, "peak_rss_mb": usage.ru_maxrss / 1024.0, "exit": code,
+    return {"plan_wall_s": wall, "plan_cpu_s": usage.ru_utime + usage.ru_stime,
+            "peak_rss_mb": usage.ru_maxrss / 1024.0, "exit": code,
             "route_length_m": length, "error": stderr.strip().splitlines()[-1] if code else None}
 
 
@@ -86,7 +88,11 @@ def run(args: argparse.Namespace) -> int:
     from gcs.commands import city as city_command
     from protocol.city_file import read_city, write_city
 
-    sizes = [int(s) for s in args.sizes.split(",")]
+    try:
+        sizes = [s if s == "real" else int(s) for s in args.sizes.split(",")]
+    except ValueError:
+        print(f"gcs bench city-import: --sizes {args.sizes!r}: 'real' or building counts", file=sys.stderr)
+        return 2
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-city-") as tmp:
         base = Path(tmp) / "real"
@@ -106,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         for n in sizes:
             d = Path(tmp) / f"n{n}"
             d.mkdir()
-            buildings = real if n == len(real) else _tile(real, n)
+            buildings = real if n == "real" else _tile(real, n)
             write_city(d / "city.npz", buildings, {"tiled_from": Path(args.file).name, "buildings": n})
             lo = np.min([b.vertices_m.min(axis=0) for b in buildings], axis=0)
             hi = np.max([b.vertices_m.max(axis=0) for b in buildings], axis=0)
@@ -117,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
             (d / "scenario.toml").write_text(tomli_w.dumps(sc))
             r = _plan(d / "scenario.toml", d / "plan")
             tris = int(sum(len(b.triangles) for b in buildings))
-            rows.append({"buildings": len(buildings), "triangles": tris, "tiled": len(buildings) > len(real),
+            rows.append({"buildings": len(buildings), "triangles": tris, "tiled": n != "real",
                          **r})
     uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     res = {"file": args.file, "real_buildings": len(real), "read_s": t_read, "import_s": t_import,
@@ -128,11 +134,12 @@ def run(args: argparse.Namespace) -> int:
     print(f"{Path(args.file).name}: {len(real)} real buildings; read {t_read:.2f} s, "
           f"gcs city import (read, project, triangulate, truck, balconies, write) {t_import:.2f} s")
     print(f"delivery: truck -> {' '.join(res['targets'])} -> truck (gcs plan, its own process)")
-    print(f"{'buildings':>9} {'triangles':>9} {'tiled':>5} {'plan s':>7} {'peak MB':>8} {'route m':>8}")
+    print(f"{'buildings':>9} {'triangles':>9} {'tiled':>5} {'plan s':>7} {'cpu s':>6} {'peak MB':>8} "
+          f"{'route m':>8}")
     for r in rows:
         route = f"{r['route_length_m']:.0f}" if r["route_length_m"] else "-"
         print(f"{r['buildings']:>9} {r['triangles']:>9} {'yes' if r['tiled'] else 'no':>5} "
-              f"{r['plan_wall_s']:>7.2f} {r['peak_rss_mb']:>8.0f} {route:>8}"
+              f"{r['plan_wall_s']:>7.2f} {r['plan_cpu_s']:>6.2f} {r['peak_rss_mb']:>8.0f} {route:>8}"
               + (f"  error: {r['error']}" if r["error"] else ""))
     print(f"uptime: {uptime}")
     return 0 if all(r["exit"] == 0 for r in rows) else 1
