@@ -61,6 +61,28 @@ def points_inside(vertices: np.ndarray, triangles: np.ndarray, points) -> np.nda
     return (above.sum(axis=1) % 2) == 1
 
 
+def is_closed_surface(vertices: np.ndarray, triangles: np.ndarray, rays: int = 256, seed: int = 0) -> bool:
+    """True when every sampled vertical line crosses the surface an even number of times.
+
+    A closed surface is entered as often as it is left; a mesh with a missing
+    face is not. This is the geometric closedness the parity test needs, and
+    it holds for LoD2 models whose polygons meet in T-junctions (an edge of one
+    surface split at another's corner), which are closed but not watertight in
+    trimesh's topological sense. It is closedness as the vertical-ray test
+    sees it: a missing wall, which no vertical line crosses, does not change
+    which points are inside; a missing roof or floor does, and fails this.
+    Columns are drawn (seeded) over the mesh's footprint box.
+    """
+    tri, area2 = _footprints(vertices, triangles)
+    if len(tri) == 0:
+        return False
+    lo = tri.reshape(-1, 3).min(axis=0)
+    hi = tri.reshape(-1, 3).max(axis=0)
+    xy = np.random.default_rng(seed).uniform(lo[:2], hi[:2], size=(rays, 2))
+    hit, _ = _crossings(tri, area2, xy)
+    return bool((hit.sum(axis=1) % 2 == 0).all())
+
+
 def voxel_centres_inside(
     vertices: np.ndarray, triangles: np.ndarray, lo: np.ndarray, v: np.ndarray, shape
 ) -> np.ndarray:
@@ -95,4 +117,4 @@ def voxel_centres_inside(
     return out
 
 
-__all__ = ["points_inside", "voxel_centres_inside"]
+__all__ = ["is_closed_surface", "points_inside", "voxel_centres_inside"]

@@ -3,13 +3,17 @@
 A planar polygon is triangulated in its own plane (the axis of the largest
 normal component dropped) with earcut (mapbox-earcut, the library trimesh
 itself uses), holes included; a footprint is extruded with
-``trimesh.creation.extrude_polygon``. The building's vertices are merged and
-trimesh says whether the result is watertight (a closed solid with an inside).
+``trimesh.creation.extrude_polygon``. The building's vertices are merged; it
+is closed (a solid with an inside) when trimesh finds it watertight or, for
+LoD2 polygons that meet in T-junctions, when every vertical line crosses it
+an even number of times (:func:`protocol.mesh_solid.is_closed_surface`).
 """
 
 from __future__ import annotations
 
 import numpy as np
+
+from protocol.mesh_solid import is_closed_surface
 
 
 def triangulate_polygon(rings: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
@@ -55,7 +59,8 @@ def mesh_from_polygons(polygons: list[list[np.ndarray]]) -> tuple[np.ndarray, np
     m.merge_vertices(digits_vertex=4)  # 0.1 mm: rings of neighbouring surfaces share their corners
     m.update_faces(m.nondegenerate_faces())
     m.remove_unreferenced_vertices()
-    return np.asarray(m.vertices, float), np.asarray(m.faces, np.int32), bool(m.is_watertight)
+    v, f = np.asarray(m.vertices, float), np.asarray(m.faces, np.int32)
+    return v, f, bool(m.is_watertight) or is_closed_surface(v, f)
 
 
 def extrude_footprint(rings_en: list[np.ndarray], height_m: float) -> tuple[np.ndarray, np.ndarray, bool]:

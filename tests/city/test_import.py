@@ -90,6 +90,7 @@ def test_citygml_lod1_lod2_and_cityjson_of_one_hamburg_building(name, lod_top):
     city = import_city(src)
     (b,) = city.buildings
     assert b.source_id == HAMBURG_ID
+    assert b.closed  # LoD2 polygons meet in T-junctions: closed, though not watertight
     assert abs(float(b.vertices_m[:, 2].max()) - lod_top) < 0.1
     assert abs(city.origin.lat_deg - 53.5515) < 0.001 and abs(city.origin.lon_deg - 9.9777) < 0.001
     footprint = b.vertices_m.max(axis=0)[:2] - b.vertices_m.min(axis=0)[:2]

@@ -15,7 +15,7 @@ import trimesh
 from gcs.cli import main
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.funnel_rrt_star import PlannerConfig, PlanningError, UnreachableError, plan_leg
-from protocol.mesh_solid import points_inside, voxel_centres_inside
+from protocol.mesh_solid import is_closed_surface, points_inside, voxel_centres_inside
 from protocol.obstacles import ObstacleSet, to_fcl
 from protocol.scenario import Bounds, BuildingMesh, ScenarioError, load_scenario
 
@@ -125,3 +125,26 @@ def test_a_crash_into_a_building_names_it_by_source_id():
     hall = _hall("NL.IMBAG.Pand.hall")
     e = CrashEvent(1.0, (20.0, 0.0, 5.0), 3.0, "building", 0, hall)
     assert "CRASH into building NL.IMBAG.Pand.hall at (20.0, 0.0, 5.0) m" in e.describe()
+
+
+def test_closed_surface_with_t_junctions_is_closed_and_a_missing_roof_is_not():
+    box = trimesh.creation.box((10.0, 10.0, 10.0))
+    roof = [i for i, n in enumerate(box.face_normals) if n[2] > 0.9]
+    assert is_closed_surface(box.vertices, box.faces)
+    assert not is_closed_surface(box.vertices, np.delete(box.faces, roof, axis=0))
+    # the roof split into four triangles around a new centre vertex: a T-junction-free fan, but the
+    # walls' top edges are now shared with the fan only through the corners -> not watertight
+    v = np.vstack([box.vertices, [[0.0, 0.0, 5.0], [5.0, 0.0, 5.0]]])  # centre and a mid-edge vertex
+    top = [i for i in range(len(box.vertices)) if box.vertices[i][2] > 0]
+    corners = sorted(top, key=lambda i: np.arctan2(box.vertices[i][1], box.vertices[i][0]))
+    ring = []
+    for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+        ring.append(a)
+        if box.vertices[a][0] > 0 and box.vertices[b][0] > 0:
+            ring.append(len(box.vertices) + 1)  # the mid-edge vertex: a T-junction with the wall
+    fan = [[len(box.vertices), ring[k], ring[(k + 1) % len(ring)]] for k in range(len(ring))]
+    faces = np.vstack([np.delete(box.faces, roof, axis=0), fan])
+    m = trimesh.Trimesh(v, faces, process=False)
+    assert not m.is_watertight
+    assert is_closed_surface(v, faces)
+    assert points_inside(v, faces, [(1.0, 1.0, 1.0)])[0] and not points_inside(v, faces, [(1, 1, 6)])[0]
