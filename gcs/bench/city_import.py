@@ -14,8 +14,6 @@ shared, compare on a quiet one.
 
 from __future__ import annotations
 
-import argparse
-import json
 import os
 import subprocess
 import sys
@@ -29,18 +27,6 @@ import tomli_w
 
 DEFAULT_CITY = Path(__file__).resolve().parents[2] / "tests" / "city" / "data" / "helsinki.osm.pbf"
 DEFAULT_SIZES = ("real", "500", "2000", "5000")
-
-
-def register(bench_subparsers) -> None:
-    bp = bench_subparsers.add_parser("city-import", help="import a real city and plan a five-balcony "
-                                     "delivery at 500 / 2 000 / 5 000 buildings (time, memory)")
-    bp.add_argument("file", nargs="?", default=str(DEFAULT_CITY), metavar="FILE",
-                    help="city model (default: central Helsinki, OpenStreetMap, tests/city/data)")
-    bp.add_argument("--sizes", default=",".join(DEFAULT_SIZES), metavar="N,N",
-                    help="building counts: 'real' (the file's own city) or N (the real city tiled and "
-                    "cut to N nearest the centre); default real,500,2000,5000")
-    bp.add_argument("--json", action="store_true", help="print JSON instead of the table")
-    bp.set_defaults(func=run)
 
 
 def _tile(buildings, n: int, gap_m: float = 30.0):
@@ -83,37 +69,29 @@ def _plan(scenario: Path, out: Path) -> dict:
             "route_length_m": length, "error": stderr.strip().splitlines()[-1] if code else None}
 
 
-def run(args: argparse.Namespace) -> int:
-    from gcs.city.sources import read_city_model
-    from gcs.commands import city as city_command
+def run_bench(file: str | Path, sizes: list, say=print) -> dict:
+    """Import ``file`` once, then plan the delivery at each size (module docstring); the results."""
+    from gcs.city.pipeline import import_to_directory
     from protocol.city_file import read_city, write_city
 
-    try:
-        sizes = [s if s == "real" else int(s) for s in args.sizes.split(",")]
-    except ValueError:
-        print(f"gcs bench city-import: --sizes {args.sizes!r}: 'real' or building counts", file=sys.stderr)
-        return 2
     rows = []
     with tempfile.TemporaryDirectory(prefix="bench-city-") as tmp:
         base = Path(tmp) / "real"
         t0 = time.perf_counter()
-        read_city_model(args.file)  # parse alone
+        from gcs.city.sources import read_city_model
+
+        read_city_model(file)  # parse alone
         t_read = time.perf_counter() - t0
-        t0 = time.perf_counter()
-        parser = argparse.ArgumentParser(prog="gcs")
-        city_command.register(parser.add_subparsers(dest="command"))
-        imp = parser.parse_args(["city", "import", args.file, "--out", str(base)])
-        code = imp.func(imp)
-        t_import = time.perf_counter() - t0
-        if code:
-            return code
+        imported = import_to_directory(file, base, say=say)
+        t_import = imported.time_s
         real = list(read_city(base / "city.npz"))
         scenario = tomllib.loads((base / "scenario.toml").read_text())
         for n in sizes:
             d = Path(tmp) / f"n{n}"
             d.mkdir()
             buildings = real if n == "real" else _tile(real, n)
-            write_city(d / "city.npz", buildings, {"tiled_from": Path(args.file).name, "buildings": n})
+            meta = {"tiled_from": Path(file).name, "buildings": len(buildings)}
+            write_city(d / "city.npz", buildings, meta)
             lo = np.min([b.vertices_m.min(axis=0) for b in buildings], axis=0)
             hi = np.max([b.vertices_m.max(axis=0) for b in buildings], axis=0)
             sc = dict(scenario, city={"bounds_min_m": [float(lo[0] - 30), float(lo[1] - 30), 0.0],
@@ -123,23 +101,22 @@ def run(args: argparse.Namespace) -> int:
             (d / "scenario.toml").write_text(tomli_w.dumps(sc))
             r = _plan(d / "scenario.toml", d / "plan")
             tris = int(sum(len(b.triangles) for b in buildings))
-            rows.append({"buildings": len(buildings), "triangles": tris, "tiled": n != "real",
-                         **r})
+            rows.append({"buildings": len(buildings), "triangles": tris, "tiled": n != "real", **r})
     uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
-    res = {"file": args.file, "real_buildings": len(real), "read_s": t_read, "import_s": t_import,
-           "targets": [t["name"] for t in scenario["targets"]], "rows": rows, "uptime": uptime}
-    if args.json:
-        print(json.dumps(res, indent=2))
-        return 0
-    print(f"{Path(args.file).name}: {len(real)} real buildings; read {t_read:.2f} s, "
-          f"gcs city import (read, project, triangulate, truck, balconies, write) {t_import:.2f} s")
-    print(f"delivery: truck -> {' '.join(res['targets'])} -> truck (gcs plan, its own process)")
-    print(f"{'buildings':>9} {'triangles':>9} {'tiled':>5} {'plan s':>7} {'cpu s':>6} {'peak MB':>8} "
-          f"{'route m':>8}")
-    for r in rows:
+    return {"file": str(file), "real_buildings": len(real), "read_s": t_read, "import_s": t_import,
+            "targets": [t["name"] for t in scenario["targets"]], "rows": rows, "uptime": uptime}
+
+
+def format_table(res: dict) -> str:
+    lines = [f"{Path(res['file']).name}: {res['real_buildings']} real buildings; read {res['read_s']:.2f} s, "
+             f"gcs city import (read, project, triangulate, truck, balconies, write) {res['import_s']:.2f} s",
+             f"delivery: truck -> {' '.join(res['targets'])} -> truck (gcs plan, its own process)",
+             f"{'buildings':>9} {'triangles':>9} {'tiled':>5} {'plan s':>7} {'cpu s':>6} {'peak MB':>8} "
+             f"{'route m':>8}"]
+    for r in res["rows"]:
         route = f"{r['route_length_m']:.0f}" if r["route_length_m"] else "-"
-        print(f"{r['buildings']:>9} {r['triangles']:>9} {'yes' if r['tiled'] else 'no':>5} "
-              f"{r['plan_wall_s']:>7.2f} {r['plan_cpu_s']:>6.2f} {r['peak_rss_mb']:>8.0f} {route:>8}"
-              + (f"  error: {r['error']}" if r["error"] else ""))
-    print(f"uptime: {uptime}")
-    return 0 if all(r["exit"] == 0 for r in rows) else 1
+        lines.append(f"{r['buildings']:>9} {r['triangles']:>9} {'yes' if r['tiled'] else 'no':>5} "
+                     f"{r['plan_wall_s']:>7.2f} {r['plan_cpu_s']:>6.2f} {r['peak_rss_mb']:>8.0f} {route:>8}"
+                     + (f"  error: {r['error']}" if r["error"] else ""))
+    lines.append(f"uptime: {res['uptime']}")
+    return "\n".join(lines)

@@ -1,1 +1,1 @@
-"""``gcs`` subcommands, one module each with ``register(subparsers)``."""
+"""The ``gcs`` command modules: each registers its own parser and runs the library's use cases."""

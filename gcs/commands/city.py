@@ -15,10 +15,9 @@ from __future__ import annotations
 
 import argparse
 import math
-import sys
-import time
 from pathlib import Path
 
+from gcs.commands.common import EXIT_FAILED, CliError, info
 from protocol.scenario_error import ScenarioError
 
 STOREYS_DEFAULT = "2,3,4"
@@ -92,84 +91,21 @@ def register(subparsers) -> None:
     bp.set_defaults(func=cmd_balconies)
 
 
-def _say(text: str) -> None:
-    print(text, file=sys.stderr)
-
-
 def cmd_import(args) -> int:
-    import numpy as np
-    import tomli_w
+    from gcs.city.importer import Cut
+    from gcs.city.pipeline import import_to_directory
 
-    from gcs.city.importer import Cut, import_city
-    from gcs.city.placement import propose_balconies, propose_truck
-    from gcs.city.sources import read_city_model
-    from protocol.city_file import write_city
-    from protocol.obstacles import ObstacleSet
-    from protocol.scenario import FlightLimits, load_scenario
-
-    t0 = time.perf_counter()
-    centre = args.centre
-    cut = Cut(bbox_deg=args.bbox, centre_deg=centre, radius_m=args.radius)
-    src = read_city_model(args.file, args.crs)
-    city = import_city(src, cut)
-    out = Path(args.out)
-    out.mkdir(parents=True, exist_ok=True)
-    lo = np.min([b.vertices_m.min(axis=0) for b in city.buildings], axis=0)
-    hi = np.max([b.vertices_m.max(axis=0) for b in city.buildings], axis=0)
-    _say(f"{args.file}: {src.format}, {src.crs}: {len(src.buildings)} buildings in the file, "
-         f"{len(city.buildings)} imported ({city.triangles} triangles, {city.open_meshes} not watertight: "
-         f"kept as surfaces without an inside), extent {hi[0] - lo[0]:.0f} x {hi[1] - lo[1]:.0f} m, "
-         f"tallest {hi[2]:.1f} m; home {city.origin.lat_deg:.6f} N, {city.origin.lon_deg:.6f} E")
-    if city.skipped:
-        _say("  not imported: " + ", ".join(f"{k}: {v}" for k, v in sorted(city.skipped.items())))
-    if city.heights_from:
-        how = ", ".join(f"{k}: {v}" for k, v in sorted(city.heights_from.items()))
-        _say(f"  OpenStreetMap heights from: {how}"
-             + " (levels x 3 m; default 3 storeys)")
-    _say("  terrain flattened: every building stands on z = 0 with its own height kept")
-    limits = FlightLimits()
-    if args.truck == "auto":
+    truck = None
+    if args.truck != "auto":
         try:
-            truck = propose_truck(city.buildings, limits)
-        except ValueError as e:
-            raise ScenarioError(str(e)) from None
-        truck_m = truck.position_m
-        _say(f"truck at ({truck_m[0]:.1f}, {truck_m[1]:.1f}, {truck_m[2]:.1f}): {truck.why}")
-    else:
-        x, y = _floats(2, "auto or X,Y metres")(args.truck)
-        truck_m = (x, y, 2.0)
-        _say(f"truck at ({x:.1f}, {y:.1f}, 2.0): given")
-    world = ObstacleSet(city.buildings)
-    balconies, rejected = propose_balconies(city.buildings, world, args.storeys, args.balconies, limits,
-                                            near_m=truck_m[:2])
-    for b in balconies:
-        _say(f"{b.name} at ({b.position_m[0]:.1f}, {b.position_m[1]:.1f}, {b.position_m[2]:.1f}): {b.why}")
-    if rejected:
-        _say("  facades not used: " + "; ".join(f"{k}: {v}" for k, v in sorted(rejected.items())))
-    if not balconies:
-        raise ScenarioError(f"no facade at storeys {args.storeys} has room for a balcony under the "
-                            "clearance rule; try other --storeys")
-    meta = {"source_file": Path(args.file).name, "source_format": src.format, "crs": src.crs,
-            "origin_lat_deg": city.origin.lat_deg, "origin_lon_deg": city.origin.lon_deg,
-            "buildings": len(city.buildings), "triangles": city.triangles,
-            "cut": {"bbox_deg": args.bbox, "centre_deg": centre, "radius_m": args.radius}}
-    write_city(out / "city.npz", city.buildings, meta)
-    name = args.name or Path(args.file).name.split(".")[0]
-    scenario = {
-        "name": name,
-        "home": {"lat_deg": city.origin.lat_deg, "lon_deg": city.origin.lon_deg, "alt_amsl_m": 0.0},
-        "truck": {"position_m": list(truck_m)},
-        "city": {"bounds_min_m": [float(lo[0] - 30), float(lo[1] - 30), 0.0],
-                 "bounds_max_m": [float(hi[0] + 30), float(hi[1] + 30), float(hi[2] + 60)],
-                 "buildings": "city.npz"},
-        "gps": {"city_shading": True},
-        "targets": [{"name": b.name, "position_m": [round(v, 3) for v in b.position_m]} for b in balconies],
-    }
-    path = out / "scenario.toml"
-    path.write_text(f"# Imported by gcs city import from {Path(args.file).name} ({src.format}, {src.crs})\n"
-                    + tomli_w.dumps(scenario), encoding="utf-8")
-    load_scenario(path)  # what we wrote must load (every target and the truck checked)
-    print(f"wrote {out / 'city.npz'} and {path} ({time.perf_counter() - t0:.1f} s)")
+            truck = _floats(2, "auto or X,Y metres")(args.truck)
+        except argparse.ArgumentTypeError as e:
+            raise CliError(f"--truck {e}") from None
+    r = import_to_directory(args.file, args.out, crs=args.crs,
+                            cut=Cut(bbox_deg=args.bbox, centre_deg=args.centre, radius_m=args.radius),
+                            truck_xy_m=truck, storeys=args.storeys, balconies=args.balconies,
+                            name=args.name, say=info)
+    print(f"wrote {r.city_file} and {r.scenario_file} ({r.time_s:.1f} s)")
     return 0
 
 
@@ -178,6 +114,7 @@ def cmd_balconies(args) -> int:
 
     import tomli_w
 
+    from gcs.city.pipeline import balcony_lines
     from gcs.city.placement import propose_balconies
     from protocol.obstacle_types import BuildingMesh
     from protocol.scenario import load_scenario
@@ -189,10 +126,8 @@ def cmd_balconies(args) -> int:
     world = sc.obstacle_set(include_truck_pad=True)
     balconies, rejected = propose_balconies(buildings, world, args.storeys, args.count, sc.limits,
                                             near_m=sc.truck.position_m[:2], max_distance_m=args.within)
-    for b in balconies:
-        print(f"{b.name} at ({b.position_m[0]:.1f}, {b.position_m[1]:.1f}, {b.position_m[2]:.1f}): {b.why}")
-    if rejected:
-        print("facades not used: " + "; ".join(f"{k}: {v}" for k, v in sorted(rejected.items())))
+    for line in balcony_lines(balconies, rejected):
+        print(line)
     if not balconies:
         raise ScenarioError(
             f"no facade at storeys {args.storeys} has room for a balcony under the clearance rule")
@@ -205,3 +140,34 @@ def cmd_balconies(args) -> int:
         load_scenario(path)
         print(f"wrote {len(balconies)} targets to {path}")
     return 0
+
+
+def register_bench(bench_subparsers) -> None:
+    """``gcs bench city-import`` (hooked in by :mod:`gcs.commands.bench`)."""
+    from gcs.bench.city_import import DEFAULT_CITY, DEFAULT_SIZES
+
+    bp = bench_subparsers.add_parser("city-import", help="import a real city and plan a five-balcony "
+                                     "delivery at 500 / 2 000 / 5 000 buildings (time, memory)")
+    bp.add_argument("file", nargs="?", default=str(DEFAULT_CITY), metavar="FILE",
+                    help="city model (default: central Helsinki, OpenStreetMap, tests/city/data)")
+    bp.add_argument("--sizes", default=",".join(DEFAULT_SIZES), metavar="N,N",
+                    help="building counts: 'real' (the file's own city) or N (the real city tiled and "
+                    "cut to N nearest the centre); default real,500,2000,5000")
+    bp.add_argument("--json", action="store_true", help="print JSON instead of the table")
+    bp.set_defaults(func=cmd_bench_city_import)
+
+
+def cmd_bench_city_import(args) -> int:
+    import json
+
+    from gcs.bench.city_import import format_table, run_bench
+
+    try:
+        sizes = [s if s == "real" else int(s) for s in args.sizes.split(",")]
+    except ValueError:
+        raise CliError(f"--sizes {args.sizes!r}: 'real' or building counts, comma-separated") from None
+    if any(s != "real" and s < 1 for s in sizes):
+        raise CliError(f"--sizes {args.sizes!r}: building counts must be positive")
+    res = run_bench(args.file, sizes, say=info)
+    print(json.dumps(res, indent=2) if args.json else format_table(res))
+    return 0 if all(r["exit"] == 0 for r in res["rows"]) else EXIT_FAILED
