@@ -186,3 +186,18 @@ def test_gps_table_is_validated(tmp_path):
     data["gps"] = {"city_shading": False}
     p.write_text(tomli_w.dumps(data))
     assert load_scenario(p).gps.city_shading is False
+
+
+def test_a_file_without_its_crs_needs_crs_and_then_lands_in_the_same_place():
+    from gcs.city.sources import read_citygml
+
+    text = (DATA / "hamburg_DEHHALKAJ0000ytX_lod2.gml").read_text()
+    bare = text.replace('srsName="epsg:25832"', "")
+    assert "srsName" not in bare
+    with pytest.raises(ScenarioError, match="no srsName in the file: give the CRS with --crs EPSG:n"):
+        read_citygml(bare, "bare.gml")
+    a = import_city(read_citygml(bare, "bare.gml", crs="EPSG:25832"))
+    b = import_city(read_city_model(DATA / "hamburg_DEHHALKAJ0000ytX_lod2.gml"))
+    assert (a.origin.lat_deg, a.origin.lon_deg) == (b.origin.lat_deg, b.origin.lon_deg)
+    with pytest.raises(ScenarioError, match="coordinate system 'EPSG:999999'"):
+        import_city(read_citygml(bare, "bare.gml", crs="EPSG:999999"))
