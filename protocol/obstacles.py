@@ -249,7 +249,10 @@ class ObstacleCache:
     planner about 20 times on the same buildings (sortie groupings x route
     candidates). The key is the obstacle tuple itself (by identity, held
     here so it stays alive) plus any extra obstacles (the truck pad, by value),
-    so a scenario copied with other obstacles never gets a stale set.
+    so a scenario copied with other obstacles never gets a stale set. An
+    :class:`ObstacleSet` reuses its probe objects, so a shared set serves one
+    thread at a time (``gcs plan`` plans on one thread; a caller planning on
+    several gives each its own scenario from :func:`load_scenario`).
     """
 
     def __init__(self, max_entries: int = 4):
