@@ -96,6 +96,11 @@ def measure(scenario, position_m, duration_s: float, seed: int = 1) -> dict:
             "sky_computations": sky.computations}
 
 
+def _num(v: float, width: int) -> str:
+    """A figure, or '-' where there was no fix to measure it on."""
+    return f"{v:>{width}.2f}" if math.isfinite(v) else f"{'-':>{width}}"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(prog="sitl gps-sky", description=__doc__.splitlines()[0])
     ap.add_argument("scenario", help="a scenario with [city] buildings (gcs city import)")
@@ -119,8 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     for name, r in rows.items():
         pos = "(" + ", ".join(f"{v:.0f}" for v in r["position_m"]) + ")"
         print(f"{name:<15} {pos:<20} {r['satellites_above_mask']:>5.1f} {r['satellites_in_view']:>7.1f} "
-              f"{r['hdop_mean']:>5.2f} {100 * r['fix_availability']:>6.1f} "
-              f"{r['horizontal_error_rms_m']:>9.2f} "
-              f"{r['horizontal_error_95_m']:>9.2f}")
+              f"{_num(r['hdop_mean'], 5)} {100 * r['fix_availability']:>6.1f} "
+              f"{_num(r['horizontal_error_rms_m'], 9)} {_num(r['horizontal_error_95_m'], 9)}")
     print(f"uptime: {uptime}")
     return 0
