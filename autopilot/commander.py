@@ -40,7 +40,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import Estimate, GuidedTarget, Setpoint
 from autopilot.mission import ExecutorConfig, MissionExecutor, MissionState
-from autopilot.notices import LandedAndDisarm, Notice, StatusText
+from autopilot.notices import LandedAndDisarm, Notice, ParcelReleased, StatusText
 from autopilot.requests import (
     ArmRequest,
     ChangeSpeed,
@@ -76,6 +76,14 @@ from autopilot.tasks import (
 )
 from protocol.flight_model import FlightModel
 from protocol.geometry import yaw_from_quaternion
+from protocol.vehicle_texts import (
+    battery_failsafe_text,
+    crash_text,
+    fence_breach_text,
+    fence_failsafe_return_text,
+    gcs_failsafe_hold_text,
+    gcs_failsafe_return_text,
+)
 
 
 class Motors(IntEnum):
@@ -291,9 +299,12 @@ class Commander:
 
     def _release_parcel(self, req: ReleaseParcel) -> Verdict:
         """MAV_CMD_DO_GRIPPER release outside the mission: only armed and flying."""
-        if not self._armed or self._landed:
+        if not self._armed or self._landed or self._estimate is None:
             return Verdict(False, "Gripper: release refused on the ground")
-        return Verdict(True, f"Parcel {self._executor.release_parcel()} released (command)")
+        count = self._executor.release_parcel()
+        here = tuple(round(float(v), 2) for v in self._estimate.position_m)
+        self._notices.append(ParcelReleased(None, count, here))  # the node says it, with where
+        return Verdict(True, f"Parcel {count} released (command)")
 
     def _change_speed(self, req: ChangeSpeed) -> Verdict:
         """MAV_CMD_DO_CHANGE_SPEED: a new cruise (air/ground), climb or descent speed, 0 < speed <= 30 m/s."""
@@ -566,7 +577,7 @@ class Commander:
         self._estimate = estimate
         if crashed and not self._crashed:
             self._crashed = True
-            self._say(mavlink.MAV_SEVERITY_EMERGENCY, f"CRASH: {crash_reason or 'collision'}; motors off")
+            self._say(mavlink.MAV_SEVERITY_EMERGENCY, crash_text(crash_reason))
             if self._armed:
                 self._disarm("Disarmed: crash")
             self._executor.pause()
@@ -653,7 +664,7 @@ class Commander:
             self._battery_fs_done = True
             self._failsafe = "battery"
             self._say(mavlink.MAV_SEVERITY_CRITICAL,
-                      f"Battery failsafe: {battery_pct:.1f}% < {cfg.battery_reserve_pct:.1f}%: RTL")
+                      battery_failsafe_text(battery_pct, cfg.battery_reserve_pct))
             if not settled:
                 self._enter(Mode.RTL)
             return
@@ -663,12 +674,12 @@ class Commander:
                 self._gcs_lost = True
                 if not settled:
                     self._failsafe = "gcs"
-                    self._say(mavlink.MAV_SEVERITY_CRITICAL, "GCS failsafe: link lost, holding")
+                    self._say(mavlink.MAV_SEVERITY_CRITICAL, gcs_failsafe_hold_text())
                     self._enter(Mode.BRAKE)
                     self._fs_rtl_at_wall = wall_s + cfg.gcs_hold_s
         if self._fs_rtl_at_wall is not None and wall_s >= self._fs_rtl_at_wall:
             self._fs_rtl_at_wall = None
-            self._say(mavlink.MAV_SEVERITY_CRITICAL, "GCS failsafe: returning to the truck")
+            self._say(mavlink.MAV_SEVERITY_CRITICAL, gcs_failsafe_return_text())
             self._enter(Mode.RTL)
             self._failsafe = "gcs"
             return
@@ -676,14 +687,12 @@ class Commander:
         if cfg.fence_enabled and not settled and self._failsafe != "fence":
             if not self.bounds.contains(est.position_m):
                 self._failsafe = "fence"
-                p = est.position_m
-                self._say(mavlink.MAV_SEVERITY_CRITICAL,
-                          f"Fence breach at ({p[0]:.0f}, {p[1]:.0f}, {p[2]:.0f}) m: holding")
+                self._say(mavlink.MAV_SEVERITY_CRITICAL, fence_breach_text(est.position_m))
                 self._enter(Mode.BRAKE)
                 self._fs_rtl_at_t = t_s + cfg.fence_hold_s
         if self._fs_rtl_at_t is not None and t_s >= self._fs_rtl_at_t:
             self._fs_rtl_at_t = None
-            self._say(mavlink.MAV_SEVERITY_CRITICAL, "Fence failsafe: returning to the truck")
+            self._say(mavlink.MAV_SEVERITY_CRITICAL, fence_failsafe_return_text())
             self._enter(Mode.RTL)
             self._failsafe = "fence"
 

@@ -47,6 +47,7 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import Estimate, Setpoint
+from autopilot.mission_validation import NAV_COMMANDS
 from autopilot.notices import CurrentChanged, ItemReached, LandedAndDisarm, Notice, ParcelReleased, StatusText
 from autopilot.site import Site
 from autopilot.smart_rtl import ReturnPlan, plan_return
@@ -93,70 +94,6 @@ class ExecutorConfig:
     takeoff_tolerance_m: float = 0.5
     touchdown_time_s: float = 1.0
     """Descent stalled this long (while commanding descent) = touchdown."""
-
-
-# --------------------------------------------------------------------------
-# Validation at upload
-
-_NAV = {
-    mavlink.MAV_CMD_NAV_WAYPOINT, mavlink.MAV_CMD_NAV_TAKEOFF, mavlink.MAV_CMD_NAV_LAND,
-    mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH,
-}
-_DO = {mavlink.MAV_CMD_DO_GRIPPER, mavlink.MAV_CMD_DO_CHANGE_SPEED}
-SUPPORTED_COMMANDS = frozenset(_NAV | _DO)
-_POSITION_FRAMES = {
-    mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT, mavlink.MAV_FRAME_GLOBAL_RELATIVE_ALT,
-    mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL,
-}
-_ANY_FRAME = {*_POSITION_FRAMES, mavlink.MAV_FRAME_MISSION}
-
-
-def validate_item(item: MissionItem) -> int:
-    """MAV_MISSION_ACCEPTED or the MAV_MISSION_RESULT that names what is wrong with one item."""
-    if item.mission_type != mavlink.MAV_MISSION_TYPE_MISSION:
-        return mavlink.MAV_MISSION_UNSUPPORTED
-    if item.seq == 0:
-        return mavlink.MAV_MISSION_ACCEPTED  # home: stored, never flown
-    if item.command not in SUPPORTED_COMMANDS:
-        return mavlink.MAV_MISSION_UNSUPPORTED
-    params = (item.param1, item.param2, item.param3, item.param4, item.z)
-    if not all(math.isfinite(v) for v in params):
-        bad = next(i for i, v in enumerate(params) if not math.isfinite(v))
-        return (mavlink.MAV_MISSION_INVALID_PARAM1, mavlink.MAV_MISSION_INVALID_PARAM2,
-                mavlink.MAV_MISSION_INVALID_PARAM3, mavlink.MAV_MISSION_INVALID_PARAM4,
-                mavlink.MAV_MISSION_INVALID_PARAM7)[bad]
-    if item.command in _NAV:
-        if item.frame not in _POSITION_FRAMES:
-            return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
-        if not -900_000_000 <= item.x <= 900_000_000:
-            return mavlink.MAV_MISSION_INVALID_PARAM5_X
-        if not -1_800_000_000 <= item.y <= 1_800_000_000:
-            return mavlink.MAV_MISSION_INVALID_PARAM6_Y
-    elif item.frame not in _ANY_FRAME:
-        return mavlink.MAV_MISSION_UNSUPPORTED_FRAME
-    if item.command == mavlink.MAV_CMD_NAV_WAYPOINT:
-        if item.param1 < 0:
-            return mavlink.MAV_MISSION_INVALID_PARAM1
-        if item.param2 < 0:
-            return mavlink.MAV_MISSION_INVALID_PARAM2
-    if item.command == mavlink.MAV_CMD_DO_GRIPPER and item.param2 not in (
-        mavlink.GRIPPER_ACTION_RELEASE, mavlink.GRIPPER_ACTION_GRAB
-    ):
-        return mavlink.MAV_MISSION_INVALID_PARAM2
-    if item.command == mavlink.MAV_CMD_DO_CHANGE_SPEED and not (item.param2 == -1 or 0 < item.param2 <= 30):
-        return mavlink.MAV_MISSION_INVALID_PARAM2
-    return mavlink.MAV_MISSION_ACCEPTED
-
-
-def validate_mission(items: Sequence[MissionItem]) -> int:
-    """Every item valid and seqs 0..n-1 in order."""
-    for i, it in enumerate(items):
-        if it.seq != i:
-            return mavlink.MAV_MISSION_INVALID_SEQUENCE
-        r = validate_item(it)
-        if r != mavlink.MAV_MISSION_ACCEPTED:
-            return r
-    return mavlink.MAV_MISSION_ACCEPTED
 
 
 # --------------------------------------------------------------------------
@@ -324,7 +261,7 @@ class MissionExecutor:
         return max(0, len(self.items) - 1)
 
     def _position(self, it: MissionItem) -> np.ndarray | None:
-        if it.command not in _NAV or (it.x == 0 and it.y == 0):
+        if it.command not in NAV_COMMANDS or (it.x == 0 and it.y == 0):
             return None
         p = self.origin.from_int(it.x, it.y, it.z)
         if it.frame in (mavlink.MAV_FRAME_GLOBAL_INT, mavlink.MAV_FRAME_GLOBAL):
@@ -424,7 +361,7 @@ class MissionExecutor:
         for k in range(seq + 1, len(self.items)):
             if self.items[k].command == mavlink.MAV_CMD_NAV_WAYPOINT:
                 return self.positions[k]
-            if self.items[k].command in _NAV:
+            if self.items[k].command in NAV_COMMANDS:
                 return None
         return None
 
@@ -476,11 +413,9 @@ class MissionExecutor:
             if it.param2 == mavlink.GRIPPER_ACTION_RELEASE:
                 self.parcels_delivered += 1
                 p = tuple(round(float(v), 2) for v in here)
+                # the node says it (protocol.vehicle_texts), with where it happened
                 self._notices.append(ParcelReleased(self.seq, self.parcels_delivered, p,
                                                     max(0.0, float(it.param3))))
-                self._notices.append(StatusText(
-                    mavlink.MAV_SEVERITY_INFO,
-                    f"Parcel {self.parcels_delivered} released (cmd #{self.seq})"))
             return None
         if cmd == mavlink.MAV_CMD_DO_CHANGE_SPEED:
             self.change_speed(it.param2, int(it.param1))
@@ -545,7 +480,7 @@ class MissionExecutor:
     def _complete_item(self, t_s: float, est: Estimate) -> list[Notice]:
         it = self.items[self.seq]
         notices: list[Notice] = [ItemReached(self.seq)]
-        if it.command in _NAV:
+        if it.command in NAV_COMMANDS:
             notices.append(StatusText(mavlink.MAV_SEVERITY_INFO, f"Reached command #{self.seq}"))
         if it.command in (mavlink.MAV_CMD_NAV_LAND, mavlink.MAV_CMD_NAV_RETURN_TO_LAUNCH):
             notices.append(LandedAndDisarm())

@@ -24,7 +24,8 @@ class CurrentChanged:
 
 @dataclass(frozen=True)
 class ParcelReleased:
-    seq: int
+    seq: int | None
+    """The DO_GRIPPER mission item (None: a MAV_CMD_DO_GRIPPER command outside the mission)."""
     count: int
     position_m: tuple[float, float, float]
     mass_kg: float = 0.0

@@ -353,7 +353,8 @@ class Autopilot:
         if self._arrays is not None:
             self._arrays.set_command(_MOTOR_CODES[out.motors], out.setpoint)
         if out.notices:
-            self._outbox += self._node.notices(out.notices)
+            # the vehicle as the notices were raised: a release goes out with its position
+            self._outbox += self._node.notices(out.notices, self.snapshot(t_s))
 
     def compiled_inner_loop(self) -> InnerLoopArrays:
         """The fast part as arrays, for a caller that runs it in its own compiled loop.

@@ -48,4 +48,46 @@ class StatusTextSender:
                 for k, c in enumerate(_chunks(data))]
 
 
-__all__ = ["MAX_CHUNKS", "StatusTextSender", "TEXT_BYTES"]
+def _text_bytes(m) -> bytes:
+    t = m.text
+    data = t.encode("utf-8") if isinstance(t, str) else bytes(t)
+    return data.split(b"\x00", 1)[0]
+
+
+class StatusTextReceiver:
+    """Reassembles chunked STATUSTEXTs (the receiving side of :class:`StatusTextSender`).
+
+    ``add(msg)`` returns the whole text (severity, text) when ``msg`` completes
+    one, else None. A chunk lost on the way loses its text (it never completes:
+    the next chunk after a gap discards what was gathered), as MAVProxy does.
+    Texts from different senders (system, component) never mix.
+    """
+
+    def __init__(self) -> None:
+        self._open: dict[tuple[int, int, int], tuple[int, int, list[bytes]]] = {}
+        """(sysid, compid, id) -> (severity, next chunk_seq, chunks so far)."""
+
+    def add(self, m) -> tuple[int, str] | None:
+        data = _text_bytes(m)
+        text_id = getattr(m, "id", 0) or 0
+        if text_id == 0:
+            return m.severity, data.decode("utf-8", "replace")
+        key = (m.get_srcSystem(), m.get_srcComponent(), text_id)
+        seq = getattr(m, "chunk_seq", 0)
+        if seq == 0:
+            got = (m.severity, 0, [])
+        else:
+            got = self._open.get(key)
+            if got is None or got[1] != seq:
+                self._open.pop(key, None)  # a chunk went missing: the text is lost
+                return None
+        severity, _, chunks = got
+        chunks.append(data)
+        if len(data) < TEXT_BYTES or seq + 1 >= MAX_CHUNKS:
+            self._open.pop(key, None)
+            return severity, b"".join(chunks).decode("utf-8", "replace")
+        self._open[key] = (severity, seq + 1, chunks)
+        return None
+
+
+__all__ = ["MAX_CHUNKS", "StatusTextReceiver", "StatusTextSender", "TEXT_BYTES"]

@@ -7,7 +7,8 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.commander import CommanderConfig, FlightPhase, Mode, Motors
-from autopilot.mission import MissionState, validate_item, validate_mission
+from autopilot.mission import MissionState
+from autopilot.mission_validation import validate_item, validate_mission
 from autopilot.notices import CurrentChanged, ItemReached, ParcelReleased
 from autopilot.requests import (
     ArmRequest,
@@ -41,9 +42,9 @@ def test_delivery_mission_runs_every_item_in_order_and_lands_on_the_truck():
     texts = f.texts()
     for n in (1, 2, 3, 5, 6):
         assert f"Reached command #{n}" in texts
-    assert "Parcel 1 released (cmd #4)" in texts
     parcels = [n for n in f.notices if isinstance(n, ParcelReleased)]
     assert len(parcels) == 1 and f.c.mission_status.parcels_delivered == 1
+    assert (parcels[0].seq, parcels[0].count) == (4, 1)  # the node says it (protocol.vehicle_texts)
     # Released at the balcony: within 0.3 m of it.
     it = delivery_mission()[3]
     balcony = ORIGIN.from_int(it.x, it.y, it.z)

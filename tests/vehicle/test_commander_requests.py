@@ -3,7 +3,9 @@
 from __future__ import annotations
 
 import ast
+import importlib
 import inspect
+import pkgutil
 from dataclasses import replace
 
 import numpy as np
@@ -289,9 +291,9 @@ NODE_MAY_USE = {"request", "status", "take_notices", "arm_checks"}
 def _commander_uses(source: str) -> set[str]:
     """Every attribute a module's code reads or calls on ``self.commander`` (or a local bound to it)."""
 
-    def is_commander(v) -> bool:
+    def is_commander(v) -> bool:  # self.commander in a method, node.commander in a command handler
         return (isinstance(v, ast.Attribute) and v.attr == "commander"
-                and isinstance(v.value, ast.Name) and v.value.id == "self")
+                and isinstance(v.value, ast.Name) and v.value.id in ("self", "node"))
 
     used: set[str] = set()
     for fn in ast.walk(ast.parse(source)):
@@ -305,6 +307,10 @@ def _commander_uses(source: str) -> set[str]:
 
 
 def test_the_node_uses_only_the_commanders_request_surface():
-    assert _commander_uses(inspect.getsource(autopilot.node)) <= NODE_MAY_USE
+    modules = [importlib.import_module(f"autopilot.node.{m.name}")
+               for m in pkgutil.iter_modules(autopilot.node.__path__)]
+    assert {m.__name__.rsplit(".", 1)[1] for m in modules} >= {"node", "commands", "builders"}
+    for module in modules:
+        assert _commander_uses(inspect.getsource(module)) <= NODE_MAY_USE, module.__name__
     planted = "def f(self):\n    c = self.commander\n    c.set_mode(3)\n    return self.commander.mode\n"
     assert _commander_uses(planted) == {"set_mode", "mode"}

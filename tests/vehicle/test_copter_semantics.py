@@ -223,7 +223,7 @@ def test_pause_stays_in_auto_holds_and_continue_resumes_the_same_item():
     held = v.p.copy()
     v.run(3)
     assert np.linalg.norm(v.p - held) < 0.05 and v.f.c.mission_status.seq == 2
-    assert v.node.mission_current().mission_state == M.MISSION_STATE_PAUSED
+    assert v.node.messages.mission_current().mission_state == M.MISSION_STATE_PAUSED
     assert v.command(P, 1) == M.MAV_RESULT_ACCEPTED
     assert v.run(30, until=lambda v: v.f.c.mission_status.seq >= 3)
 
@@ -256,14 +256,14 @@ def test_mission_set_current_0_restarts_at_1_and_a_current_set_before_arming_is_
     out = v.send(M.MAVLink_mission_set_current_message(1, 1, 0))
     assert [m.seq for m in out] == [1]
     v.tick()
-    assert v.node.mission_current().seq == 1
+    assert v.node.messages.mission_current().seq == 1
     out = v.send(M.MAVLink_mission_set_current_message(1, 1, 3))
     assert [m.seq for m in out] == [3]
     v.f.c.request(SetModeRequest(Mode.AUTO))
     assert v.command(M.MAV_CMD_COMPONENT_ARM_DISARM, 1) == M.MAV_RESULT_ACCEPTED
     v.run(0.5)
     assert v.f.c.mission_status.state == MissionState.ACTIVE and v.f.c.mission_status.seq == 3
-    assert v.node.mission_current().seq == 3
+    assert v.node.messages.mission_current().seq == 3
 
 
 def test_do_change_speed_honours_the_speed_type():
@@ -297,16 +297,16 @@ def test_do_set_home_moves_home_position_and_relative_altitudes():
     # COMMAND_INT in frame GLOBAL: the altitude is AMSL.
     assert v.command(H, 0, 0, 0, 0, lat, lon, ORIGIN.alt_amsl_m + 5.0, use_int=True,
                      frame=M.MAV_FRAME_GLOBAL_INT) == M.MAV_RESULT_ACCEPTED
-    hp = v.node.home_position()
+    hp = v.node.messages.home_position()
     assert (hp.latitude, hp.longitude, hp.altitude) == (lat, lon, round((ORIGIN.alt_amsl_m + 5.0) * 1000))
-    assert v.node.global_position_int(v.snapshot()).relative_alt == round((v.p[2] - 5.0) * 1000)
+    assert v.node.messages.global_position_int(v.snapshot()).relative_alt == round((v.p[2] - 5.0) * 1000)
     far_lat, far_lon, _ = ORIGIN.to_int((900.0, 0.0, 0.0))
     assert v.command(H, 0, 0, 0, 0, far_lat, far_lon, 0, use_int=True) == M.MAV_RESULT_FAILED
     assert v.command(H, 1) == M.MAV_RESULT_ACCEPTED  # here
-    assert v.node.home_position().altitude == round(ORIGIN.amsl_m(v.p) * 1000)
+    assert v.node.messages.home_position().altitude == round(ORIGIN.amsl_m(v.p) * 1000)
     # COMMAND_LONG: degrees as float32 (about 1 m), altitude AMSL.
     assert v.command(H, 0, 0, 0, 0, lat * 1e-7, lon * 1e-7, ORIGIN.alt_amsl_m + 2.0) == M.MAV_RESULT_ACCEPTED
-    hp = v.node.home_position()
+    hp = v.node.messages.home_position()
     assert abs(hp.latitude - lat) < 200 and abs(hp.longitude - lon) < 200 and hp.altitude == 2000
 
 
@@ -335,16 +335,16 @@ def test_timesync_answers_a_request_with_the_vehicles_clock():
 def test_system_time_is_the_gps_clock_and_boot_time():
     v = Vehicle(unix_t0=1.7e9)
     v.run(1.0)
-    st = v.node.system_time(v.snapshot())
+    st = v.node.messages.system_time(v.snapshot())
     assert st.time_unix_usec == pytest.approx((1.7e9 + v.f.v.t) * 1e6, abs=1e3)
     assert st.time_boot_ms == pytest.approx(1000, abs=25)
     no_clock = VehicleNode(v.f.c, ParamStore(VEHICLE_PARAMS), ORIGIN)
-    assert no_clock.system_time(v.snapshot()).time_unix_usec == 0
+    assert no_clock.messages.system_time(v.snapshot()).time_unix_usec == 0
 
 
 def test_gps_raw_int_eph_is_hdop_and_the_accuracies_travel_in_h_acc_v_acc():
     v = Vehicle()
-    m = v.node.gps_raw_int(v.snapshot())
+    m = v.node.messages.gps_raw_int(v.snapshot())
     drms = math.sqrt(2) * 0.22
     assert m.eph == round(100 * drms / GPS_UERE_M) and m.epv == round(100 * 0.36 / GPS_UERE_M)
     assert 50 <= m.eph <= 120  # the HDOP of a good sky, not metres x 100

@@ -53,15 +53,15 @@ def test_telemetry_is_the_estimate_in_ned_frd_and_wgs84():
     node, _ = _node()
     s = _snap(yaw=0.0)  # facing east
     node.tick(s, 0.0)
-    g = node.global_position_int(s)
+    g = node.messages.global_position_int(s)
     assert (g.vx, g.vy, g.vz) == (200, 100, -300)  # north, east, down in cm/s
     assert g.relative_alt == 30000 and g.hdg == 9000
     p = ORIGIN.from_int(g.lat, g.lon, 30.0)
     assert np.allclose(p, [100, 200, 30], atol=0.01)
-    a = node.attitude(s)
+    a = node.messages.attitude(s)
     assert a.yaw == pytest.approx(math.pi / 2) and a.roll == pytest.approx(0) and a.pitch == pytest.approx(0)
     assert (a.rollspeed, a.pitchspeed, a.yawspeed) == pytest.approx((0.1, -0.2, -0.3))
-    lp = node.local_position_ned(s)
+    lp = node.messages.local_position_ned(s)
     assert (lp.x, lp.y, lp.z, lp.vz) == pytest.approx((200, 100, -30, -3))
 
 
@@ -163,7 +163,7 @@ def test_gps_raw_int_without_a_fix_reports_the_fix_type_and_no_position():
     node, _ = _node()
     s = _snap()
     nofix = GpsSample(s.t_s, np.full(3, np.nan), np.full(3, np.nan), fix_type=1, eph_m=99.99, epv_m=99.99)
-    m = node.gps_raw_int(Snapshot(s.t_s, s.estimate, nofix, s.battery))
+    m = node.messages.gps_raw_int(Snapshot(s.t_s, s.estimate, nofix, s.battery))
     assert m.fix_type == 1 and m.lat == 0 and m.lon == 0 and m.eph == 65535
 
 
