@@ -77,6 +77,7 @@ from autopilot.tasks import (
 from protocol.flight_model import FlightModel
 from protocol.geometry import yaw_from_quaternion
 from protocol.vehicle_texts import (
+    arming_text,
     battery_failsafe_text,
     crash_text,
     fence_breach_text,
@@ -357,7 +358,7 @@ class Commander:
         self._battery_fs_done = False
         self._trail.clear()
         self._task = None
-        self._say(mavlink.MAV_SEVERITY_INFO, "Arming motors")
+        self._say(mavlink.MAV_SEVERITY_INFO, arming_text())
         if self._mode == Mode.AUTO:
             self._notices += self._executor.start_or_resume()
         return Verdict(True)

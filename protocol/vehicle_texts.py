@@ -63,7 +63,12 @@ class FailsafeText:
     returning: bool
 
 
-VehicleText = ParcelReleasedText | CrashText | FailsafeText
+@dataclass(frozen=True)
+class ArmingText:
+    """The vehicle armed (it says so at once; its HEARTBEAT may come up to a second later)."""
+
+
+VehicleText = ParcelReleasedText | CrashText | FailsafeText | ArmingText
 
 
 # --------------------------------------------------------------------------
@@ -73,6 +78,10 @@ VehicleText = ParcelReleasedText | CrashText | FailsafeText
 def parcel_released_text(count: int, seq: int | None, lat_deg: float, lon_deg: float, alt_m: float) -> str:
     where = f"cmd #{seq}" if seq is not None else "command"
     return f"Parcel {count} released ({where}) at {lat_deg:.7f},{lon_deg:.7f},{alt_m:.1f}"
+
+
+def arming_text() -> str:
+    return "Arming motors"
 
 
 def crash_text(reason: str) -> str:
@@ -118,6 +127,8 @@ def parse(text: str) -> VehicleText | None:
     if m:
         return ParcelReleasedText(int(m.group(1)), int(m.group(2)) if m.group(2) else None,
                                   float(m.group(3)), float(m.group(4)), float(m.group(5)))
+    if text == arming_text():
+        return ArmingText()
     m = _CRASH_RE.match(text)
     if m:
         return CrashText(m.group(1))
@@ -158,8 +169,8 @@ def parse_console_line(line: str) -> tuple[float, int, str] | None:
 
 
 __all__ = [
-    "FAILSAFE_KINDS", "CrashText", "FailsafeText", "ParcelReleasedText", "VehicleText",
-    "battery_failsafe_text", "console_line", "crash_text", "failsafes_in", "fence_breach_text",
+    "FAILSAFE_KINDS", "ArmingText", "CrashText", "FailsafeText", "ParcelReleasedText", "VehicleText",
+    "arming_text", "battery_failsafe_text", "console_line", "crash_text", "failsafes_in", "fence_breach_text",
     "fence_failsafe_return_text", "gcs_failsafe_hold_text", "gcs_failsafe_return_text",
     "parcel_released_text", "parse", "parse_console_line",
 ]

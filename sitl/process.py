@@ -31,13 +31,13 @@ from collections.abc import Callable
 from dataclasses import dataclass, replace
 
 import numpy as np
-from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import BatterySample, CrashReport
 from autopilot.vehicle import NAVIGATION_EVERY_STEPS, Autopilot, AutopilotConfig, ParamError
 from protocol.airframe import DEFAULT_PARCEL_KG
 from protocol.link import MavLink, SigningConfig
 from protocol.scenario import Scenario, Wind
+from protocol.vehicle_texts import console_line
 from sitl.clock import PacedClock
 from sitl.dynamics import POS
 from sitl.fast_loop import FastLoop
@@ -260,10 +260,9 @@ class SitlProcess:
         log = self.cfg.log
         texts = self.vehicle.autopilot.statustext_log
         if log is not None:
-            sev = mavlink.enums["MAV_SEVERITY"]
             t = self.vehicle.sim.t_s
             for s, text in texts[self._logged:]:
-                log(f"[t={t:9.2f}s] {sev[s].name.removeprefix('MAV_SEVERITY_')}: {text}")
+                log(console_line(t, s, text))
         self._logged = len(texts)
 
     def run(self, on_step: Callable[[Vehicle], None] | None = None,

@@ -38,17 +38,20 @@ Figures and how they are measured:
   at its physics rate);
 * the wind flown is the mean of the vehicle's own estimate (WIND, the
   ardupilotmega message ArduPilot sends) while airborne;
-* a parcel is delivered when the vehicle was within ``delivery_tolerance_m``
-  of the balcony at the first report of its release: the leg's DO_GRIPPER
-  reached (ITEM_REACHED, MISSION_CURRENT past it) or a STATUSTEXT "Parcel N
-  released", whichever came first (a lossy link loses some of them).
+* a parcel is delivered when the vehicle released it within
+  ``delivery_tolerance_m`` of the balcony. Where it released is what the
+  vehicle says: its release STATUSTEXT carries the position
+  (:mod:`protocol.vehicle_texts`, read by :attr:`FlightRecorder.releases`).
+  Only when that text was lost on the way is the position the track sample
+  nearest the leg's DO_GRIPPER reached (ITEM_REACHED, MISSION_CURRENT past
+  it); the vehicle sends a GLOBAL_POSITION_INT at the instant of the release,
+  so that sample is the release itself unless it was lost too.
 """
 
 from __future__ import annotations
 
 import json
 import math
-import re
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
@@ -66,6 +69,8 @@ from protocol.geometry import polyline_length_m
 from protocol.mission_items import MissionItem
 from protocol.mission_server import item_from_msg
 from protocol.scenario import FlightLimits
+from protocol.statustext import StatusTextReceiver
+from protocol.vehicle_texts import ArmingText, CrashText, ParcelReleasedText, parse
 
 SCENARIO_TEXT_PREFIX = "gcs scenario "
 """The GCS announces its scenario file in a STATUSTEXT so a tlog names its city."""
@@ -73,30 +78,32 @@ SCENARIO_TEXT_PREFIX = "gcs scenario "
 COPTER_MODE_NAMES: dict[int, str] = mavutil.mode_mapping_acm
 """ArduCopter custom_mode number -> name, pymavlink's table (what MAVProxy prints)."""
 
-# The vehicle's words (autopilot/commander.py, autopilot/mission.py): "CRASH: <reason>; motors off",
-# "Parcel N released (cmd #S)". "Disarmed: crash" follows a crash and is not a second one.
 LANDED_ALT_M = 0.3
 """Height above home (GLOBAL_POSITION_INT.relative_alt) below which a slow vehicle is on the ground."""
 LANDED_SPEED_MPS = 0.3
 AIRBORNE_ALT_M = 1.0
 """Armed and this high above home: in the air (when the vehicle does not say so itself)."""
 
-_CRASH_RE = re.compile(r"^\s*crash\b", re.IGNORECASE)
-_RELEASE_RE = re.compile(r"\bparcel\s+\d+\s+released", re.IGNORECASE)
-_RELEASE_CMD_RE = re.compile(r"\bcmd\s*#(\d+)", re.IGNORECASE)
-"""The item a release text names ("Parcel 2 released (cmd #10)"), when it names one."""
-
-
-def _release_seq(text: str) -> int | None:
-    m = _RELEASE_CMD_RE.search(text)
-    return int(m.group(1)) if m else None
-
-
 @dataclass
 class TrackSample:
     t_s: float
     position_m: np.ndarray
     speed_mps: float
+
+
+@dataclass(frozen=True)
+class Release:
+    """A parcel release as the vehicle reported it (its STATUSTEXT, :mod:`protocol.vehicle_texts`)."""
+
+    t_s: float
+    """The vehicle's clock when the report arrived (the release's own instant, as the vehicle
+    sends it at once, stamped with the time of the position it sends with it)."""
+    seq: int | None
+    """The DO_GRIPPER mission item (None: a MAV_CMD_DO_GRIPPER command outside the mission)."""
+    count: int
+    """The flight's n-th release."""
+    position_m: np.ndarray | None
+    """Where the vehicle says it released, local ENU metres (None while the recorder has no origin)."""
 
 
 @dataclass
@@ -132,6 +139,8 @@ class FlightRecorder:
     wind: list[tuple[float, float, float]] = field(default_factory=list)
     """(t_s, east m/s, north m/s): the vehicle's wind estimate (WIND) while airborne."""
     messages: int = 0
+    _released: list[tuple[float, ParcelReleasedText]] = field(default_factory=list)
+    _texts: StatusTextReceiver = field(default_factory=StatusTextReceiver)
     _items: tuple[MissionItem, ...] | None = None
     _transfers: dict[int, tuple[int, dict[int, MissionItem]]] = field(default_factory=dict)
     _t_s: float = 0.0
@@ -189,13 +198,18 @@ class FlightRecorder:
                     del self._transfers[src]
             return
         if t == "STATUSTEXT":
-            text = m.text if isinstance(m.text, str) else bytes(m.text).decode("utf-8", "replace")
-            text = text.rstrip("\x00")
+            whole = self._texts.add(m)  # a long text comes in MAVLink 2 chunks
+            if whole is None:
+                return
+            severity, text = whole
             if text.startswith(SCENARIO_TEXT_PREFIX):
                 self.scenario_path = text[len(SCENARIO_TEXT_PREFIX):].strip()
                 self.gcs_sysid = src
                 return
-            self.statustext.append((self._t_s, src, m.severity, text))
+            self.statustext.append((self._t_s, src, severity, text))
+            said = parse(text) if src != self.gcs_sysid else None
+            if isinstance(said, ParcelReleasedText):
+                self._released.append((self._t_s, said))
             return
         if self.gcs_sysid is not None and src == self.gcs_sysid:
             return  # everything below is the vehicle's telemetry
@@ -272,6 +286,7 @@ class FlightRecorder:
                 # sortie's items, the same seq numbers) is not this mission's.
                 self.reached.clear()
                 self.current_changes.clear()
+                self._released.clear()
 
     def _landing_from_position(self, height_m: float, speed_mps: float) -> None:
         if self.armed and height_m >= AIRBORNE_ALT_M:
@@ -295,7 +310,7 @@ class FlightRecorder:
 
     def item_done_t_s(self, seq: int) -> float | None:
         """When the vehicle finished item ``seq``: ITEM_REACHED, or MISSION_CURRENT moving past it."""
-        ts = []
+        ts = [r.t_s for r in self.releases if r.seq == seq][:1]
         if seq in self.reached:
             ts.append(self.reached[seq])
         for t, cur, state in self.current_changes:
@@ -304,13 +319,24 @@ class FlightRecorder:
                 break
         return min(ts) if ts else None
 
-    def release_texts(self) -> list[tuple[float, str]]:
-        return [(t, s) for t, src, _sev, s in self.statustext
-                if src != self.gcs_sysid and _RELEASE_RE.search(s)]
+    @property
+    def releases(self) -> list[Release]:
+        """Every parcel release the vehicle reported for the mission it holds, in order: when,
+        which item, where (its own position, ENU)."""
+        out = []
+        for t, r in self._released:
+            pos = self.origin.to_enu(r.lat_deg, r.lon_deg, r.alt_m) if self.origin is not None else None
+            out.append(Release(t, r.seq, r.count, pos))
+        return out
+
+    def release_for(self, seq: int) -> Release | None:
+        """The vehicle's report of the release at mission item ``seq`` (None: none arrived)."""
+        return next((r for r in self.releases if r.seq == seq), None)
 
     def crash_texts(self) -> list[tuple[float, str]]:
+        """The vehicle's crash reports (time, text). "Disarmed: crash" that follows one is not another."""
         return [(t, s) for t, src, _sev, s in self.statustext
-                if src != self.gcs_sysid and _CRASH_RE.search(s)]
+                if src != self.gcs_sysid and isinstance(parse(s), CrashText)]
 
 
 # --------------------------------------------------------------------------
@@ -469,9 +495,9 @@ def _energy_used_wh(rec: FlightRecorder, t0_s: float | None, t1_s: float) -> flo
 
 
 def _arming_t_s(rec: FlightRecorder) -> float | None:
-    """When the vehicle armed: its "Arming motors" STATUSTEXT (sent at once), else the HEARTBEAT."""
+    """When the vehicle armed: its arming STATUSTEXT (sent at once), else the HEARTBEAT."""
     said = next((t for t, src, _sev, s in rec.statustext
-                 if src != rec.gcs_sysid and s.startswith("Arming motors")), None)
+                 if src != rec.gcs_sysid and isinstance(parse(s), ArmingText)), None)
     armed_t = next((t for t, a in rec.armed_changes if a), None)
     known = [t for t in (said, armed_t) if t is not None]
     return min(known) if known else None
@@ -523,7 +549,6 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
     start_t = _liftoff_t_s(rec, times, pos)
     end_of_log = times[-1] if len(times) else None
 
-    releases = rec.release_texts()
     legs: list[LegReport] = []
     leg_start = start_t
     clear_samples = (np.array([obstacles.clearance_m(p) for p in pos])
@@ -559,16 +584,14 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
         delivered = release_err = None
         if leg.is_delivery:
             delivered = False
-            # The earliest report of the release: over a lossy link the DO_GRIPPER's
-            # ITEM_REACHED and the MISSION_CURRENT that moves past it can both be lost, and the
-            # next MISSION_CURRENT of the stream comes seconds later, away from the balcony.
-            said = [t for t, text in releases if leg_start is not None and t >= leg_start
-                    and (end_t is None or t <= end_t)
-                    and _release_seq(text) in (None, leg.gripper_seq)]
-            rel_t = min([t for t in (end_t, *said[:1]) if t is not None], default=None)
-            if rel_t is not None and len(times):
-                i = int(np.argmin(np.abs(times - rel_t)))
-                release_err = float(np.linalg.norm(pos[i] - leg.target_m))
+            said = rec.release_for(leg.gripper_seq)
+            where = said.position_m if said is not None else None
+            if where is None and end_t is not None and len(times):
+                # the release text was lost: the track sample nearest the DO_GRIPPER reached (the
+                # vehicle sends one at the instant of the release; a guess when that was lost too)
+                where = pos[int(np.argmin(np.abs(times - end_t)))]
+            if where is not None:
+                release_err = float(np.linalg.norm(where - leg.target_m))
                 delivered = release_err <= config.delivery_tolerance_m
         legs.append(LegReport(
             name=leg.name, planned_length_m=pred.length_m, flown_length_m=flown_len,

@@ -13,6 +13,8 @@ from gcs.logs.report import FlightRecorder, build_report, format_report
 from gcs.logs.tlog import TlogWriter, read_tlog
 from gcs.mission.builder import build_mission
 from protocol.obstacles import ObstacleSet
+from protocol.statustext import StatusTextSender
+from protocol.vehicle_texts import parcel_released_text
 
 from .conftest import straight_route
 from .synthetic import flight_packets
@@ -173,8 +175,13 @@ def test_a_release_is_dated_by_the_vehicle_clock_of_any_message_not_only_positio
     lat, lon, alt = (int(v) for v in manhattan.home.to_int(manhattan.truck.position_m))
     rec.add(heard(mavlink.MAVLink_global_position_int_message(242120, lat, lon, alt, 0, 0, 0, 0, 0)))
     rec.add(heard(mavlink.MAVLink_attitude_message(248160, 0, 0, 0, 0, 0, 0)))
-    rec.add(heard(mavlink.MAVLink_statustext_message(6, b"Parcel 2 released (cmd #10)")))
+    balcony = np.array(manhattan.targets[0].position_m, dtype=float)
+    g = manhattan.home.to_geodetic(balcony)
+    for m in StatusTextSender().messages(6, parcel_released_text(2, 10, g.lat_deg, g.lon_deg, g.alt_m)):
+        rec.add(heard(m))  # the vehicle's words (protocol.vehicle_texts), in MAVLink 2 chunks
     rec.add(heard(mavlink.MAVLink_attitude_message(247000, 0, 0, 0, 0, 0, 0)))  # reordered: older news
     rec.add(heard(mavlink.MAVLink_statustext_message(6, b"Reached command #11")))
-    assert rec.release_texts() == [(248.16, "Parcel 2 released (cmd #10)")]
+    (r,) = rec.releases
+    assert (r.t_s, r.seq, r.count) == (248.16, 10, 2)
+    assert np.linalg.norm(r.position_m - balcony) < 0.06  # 0.1 m altitude, 1e-7 degree quanta
     assert [t for t, *_ in rec.statustext] == [248.16, 248.16]
