@@ -7,6 +7,7 @@
                        [--wind-speed MPS] [--wind-from DEG] [--turbulence MPS]
                        [--turbulence-length M] [--wind-seed N]
     sitl bench [--json] ...                     (see sitl/bench.py)
+    sitl --list-faults                          (the fault flags, JSON: protocol/sitl_faults.py)
 
 The air is the scenario's ``[wind]``; each wind flag replaces one of its
 fields (steady speed, the direction it blows from, rms gust per horizontal
@@ -43,6 +44,7 @@ import signal
 import sys
 
 from protocol.scenario import ScenarioError, load_scenario
+from protocol.sitl_faults import LIST_FAULTS_FLAG, fault_list_json
 
 SIGNING_KEY_ENV = "SITL_SIGNING_KEY"
 """``--signing-key env`` reads the passphrase from this environment variable."""
@@ -212,6 +214,9 @@ def main(argv: list[str] | None = None) -> int:
 
         return bench_main(argv[1:])
     parser = build_parser()
+    if argv == [LIST_FAULTS_FLAG]:  # what a campaign asks (protocol.sitl_faults): no scenario needed
+        print(fault_list_json(parser._option_string_actions))
+        return 0
     args = parser.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario)

@@ -26,7 +26,6 @@ import ctypes
 import functools
 import json
 import os
-import re
 import resource
 import shutil
 import signal
@@ -39,6 +38,8 @@ from pathlib import Path
 import numpy as np
 
 from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
+from protocol.sitl_faults import LIST_FAULTS_FLAG, parse_fault_list
+from protocol.vehicle_texts import ParcelReleasedText, parse, parse_console_line
 
 PR_SET_PDEATHSIG = 1
 LINK_LOSS_POLL_S = 0.05
@@ -60,13 +61,16 @@ def have_relay() -> bool:
 
 
 def sitl_flags() -> set[str]:
-    """The flags this installation's ``sitl`` accepts (which faults it can inject), from its --help.
+    """The fault flags this installation's ``sitl`` accepts: its ``--list-faults`` answer
+    (:mod:`protocol.sitl_faults`). An older sitl without that query injects nothing we know of.
 
     Asked of the program, as of any vehicle: the ground station never imports the simulator.
     """
-    r = subprocess.run([sys.executable, "-m", "sitl.cli", "--help"], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", LIST_FAULTS_FLAG], capture_output=True, text=True,
                        timeout=60, stdin=subprocess.DEVNULL)
-    return set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", r.stdout))
+    if r.returncode != 0:
+        return set()
+    return set(parse_fault_list(r.stdout))
 
 
 def sitl_fault_args(spec: FlightSpec) -> list[str]:
@@ -140,7 +144,7 @@ class _LinkLoss:
     def __init__(self, spec: FlightSpec, sitl_log: Path, relay=None, gcs_pid: int | None = None):
         self.relay, self.gcs_pid = relay, gcs_pid
         self.how = "relay uplink dropped" if relay is not None else "ground station frozen (SIGSTOP)"
-        self.trigger = f"Parcel {spec.fault.after_parcel} released"
+        self.after_parcel = spec.fault.after_parcel
         self.duration_s = float(spec.fault.duration_s)
         self.watch = _LogWatch(sitl_log)
         self.started_wall: float | None = None
@@ -155,9 +159,15 @@ class _LinkLoss:
             with contextlib.suppress(ProcessLookupError):
                 os.kill(self.gcs_pid, signal.SIGSTOP if lost else signal.SIGCONT)
 
+    def _released_enough(self, line: str) -> bool:
+        """A console line of the vehicle saying it released the trigger's parcel (or a later one)."""
+        said = parse_console_line(line)
+        release = parse(said[2]) if said is not None else None
+        return isinstance(release, ParcelReleasedText) and release.count >= self.after_parcel
+
     def poll(self, now: float) -> None:
         if self.started_wall is None:
-            if any(self.trigger in line for line in self.watch.new_lines()):
+            if any(self._released_enough(line) for line in self.watch.new_lines()):
                 self._set(True)
                 self.started_wall = now
         elif not self.ended and now - self.started_wall >= self.duration_s:
@@ -349,7 +359,9 @@ def _judge_flight(spec: FlightSpec, scenario, out: Path, code: int | None, notes
     except OSError:
         sitl_lines = []
     warnings = [w for r in sorties for w in r.get("vehicle_warnings") or []]
-    failsafes = failsafes_in([*warnings, *sitl_lines])
+    # the sitl's console lines are read by the contract (protocol.vehicle_texts)
+    console = [said[2] for said in map(parse_console_line, sitl_lines) if said is not None]
+    failsafes = failsafes_in([*warnings, *console])
     verdict, reason = judge(spec.fault.kind, parcels_planned=parcels_planned,
                             parcels_delivered=rep["parcels_delivered"], mission_completed=completed,
                             collisions=rep["collisions"], landed_at_truck=bool(landed_at_truck),

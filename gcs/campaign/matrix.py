@@ -69,11 +69,15 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 import statistics
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
+
+from protocol.vehicle_texts import FAILSAFE_KINDS
+from protocol.vehicle_texts import failsafes_in as vehicle_failsafes
 
 FAULT_KINDS = ("none", "gps_outage", "link_loss", "lossy_link", "low_battery", "turbulence")
 LINK_FAULTS = ("link_loss", "lossy_link")
@@ -266,12 +270,14 @@ def unavailable_faults(flights: Iterable[FlightSpec], have_relay: bool, sitl_fla
 # One flight's verdict
 
 
-FAILSAFE_WORDS = {"battery": "Battery failsafe", "gcs": "GCS failsafe", "fence": "Fence failsafe"}
+_REPORT_WARNING = re.compile(r"^t=\S+ s ")
+"""How a delivery report dates a vehicle warning ("t=80.1 s <the vehicle's text>")."""
 
 
 def failsafes_in(warnings: Sequence[str]) -> list[str]:
-    """Which failsafes the vehicle announced (its STATUSTEXTs), in a fixed order."""
-    return [k for k, word in FAILSAFE_WORDS.items() if any(word in w for w in warnings)]
+    """Which failsafes the vehicle announced (its STATUSTEXTs, as a report lists them: dated or not),
+    in :data:`protocol.vehicle_texts.FAILSAFE_KINDS` order, read by the contract."""
+    return vehicle_failsafes([_REPORT_WARNING.sub("", w, count=1) for w in warnings])
 
 
 def judge(fault_kind: str, *, parcels_planned: int, parcels_delivered: int, mission_completed: bool,
@@ -326,7 +332,7 @@ def summarize(results: Sequence[dict], wall_time_s: float) -> dict:
         "collisions": sum(r.get("collisions") or 0 for r in results),
         "landed_at_truck": sum(bool(r.get("landed_at_truck")) for r in results),
         "failed": failed,
-        "failsafes": {k: sum(k in (r.get("failsafes") or []) for r in results) for k in FAILSAFE_WORDS},
+        "failsafes": {k: sum(k in (r.get("failsafes") or []) for r in results) for k in FAILSAFE_KINDS},
         "min_clearance_m": _quantiles(vals("min_clearance_m")),
         "energy_error_pct": _quantiles(vals("energy_error_pct")),
         "landing_offset_m": _quantiles(vals("landing_offset_m")),

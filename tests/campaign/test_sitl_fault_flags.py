@@ -44,3 +44,21 @@ def test_bad_fault_flags_are_named(flag):
     r = subprocess.run([sys.executable, "-m", "sitl.cli", str(FIVE_BALCONIES), *flag], capture_output=True,
                        text=True, timeout=60)
     assert r.returncode == 2 and f"argument {flag[0]}" in r.stderr, r.stderr
+
+
+def test_the_sitl_lists_its_fault_flags_for_a_campaign():
+    """``sitl --list-faults`` (protocol.sitl_faults), on the real program: every fault flag it has."""
+    import subprocess
+    import sys
+
+    from gcs.campaign.flight import sitl_flags
+    from protocol.sitl_faults import FAULT_FLAGS, LIST_FAULTS_FLAG, parse_fault_list
+
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", LIST_FAULTS_FLAG], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    listed = parse_fault_list(r.stdout)
+    assert listed == {f.flag: f.fault for f in FAULT_FLAGS}
+    assert sitl_flags() == set(listed)
+    with pytest.raises(ValueError, match="--list-faults: not a fault list"):
+        parse_fault_list("usage: sitl [-h] ...")
