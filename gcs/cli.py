@@ -816,7 +816,7 @@ def cmd_fly(args) -> int:
 
 
 def cmd_demo(args) -> int:
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
 
     signing_config(args)  # a bad key fails before anything starts
     scenario = apply_wind(args, load_city_scenario(args.scenario, targets=args.targets))
@@ -833,7 +833,7 @@ def cmd_demo(args) -> int:
     w = scenario.wind  # the sitl flies in the air the demo forecasts
     extra += ["--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
               "--turbulence", f"{w.turbulence_mps:g}"]
-    sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
+    sitl = SitlLauncher(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
                        extra_args=tuple(extra))
     sitl.launch()
     try:

@@ -17,8 +17,9 @@ signing, the battery monitor's reset).
 
 What the vehicle says that others rely on (a parcel released, with where; a
 crash; a failsafe) is worded by :mod:`protocol.vehicle_texts`; a release also
-sends GLOBAL_POSITION_INT of that instant, so the ground station holds the
-release position twice over.
+sends GLOBAL_POSITION_INT of that instant, and the text is said again
+(``RELEASE_REPEATS``), so a ground station behind a lossy radio still hears
+where the vehicle released.
 """
 
 from __future__ import annotations
@@ -58,6 +59,13 @@ from protocol.statustext import StatusTextSender
 from protocol.vehicle_texts import parcel_released_text
 
 M = mavlink
+
+RELEASE_REPEATS = 2
+RELEASE_REPEAT_S = 1.0
+"""A release text is said again this many times, this many simulated seconds apart: STATUSTEXT is
+never acknowledged, and a ground station that lost it (a lossy radio loses a two-chunk text about
+twice as often as a datagram) would otherwise judge the delivery from its track. Receivers keep the
+first copy (the text names the release: its count and item)."""
 
 
 @dataclass(frozen=True)
@@ -110,6 +118,8 @@ class VehicleNode:
         self._last_mission_key: tuple[int, int, int] | None = None
         self._last_state_key: tuple | None = None
         """(armed, mode, MAV_STATE, landed state) last sent: a change goes out at once."""
+        self._repeats: list[tuple[float, str]] = []
+        """(simulated time, text): release texts to say again (RELEASE_REPEATS)."""
         self.statustext_log: list[tuple[int, str]] = []
         """Every STATUSTEXT sent (severity, text), for the process's console and tests."""
         self.on_setup_signing: Callable[[bytes | None, int], None] | None = None
@@ -325,11 +335,21 @@ class VehicleNode:
 
     def _released(self, n: ParcelReleased, snap: Snapshot | None) -> list:
         g = self.origin.to_geodetic(n.position_m)
+        text = parcel_released_text(n.count, n.seq, g.lat_deg, g.lon_deg, g.alt_m)
         out = []
         if snap is not None:
             out.append(self.messages.global_position_int(snap))
-        return out + self.text(M.MAV_SEVERITY_INFO,
-                               parcel_released_text(n.count, n.seq, g.lat_deg, g.lon_deg, g.alt_m))
+            t = snap.t_s
+            self._repeats += [(t + k * RELEASE_REPEAT_S, text) for k in range(1, RELEASE_REPEATS + 1)]
+        return out + self.text(M.MAV_SEVERITY_INFO, text)
+
+    def _repeats_due(self, t_s: float) -> list:
+        """The release texts said again now (not logged again: the console shows each release once)."""
+        due = [text for at, text in self._repeats if at <= t_s]
+        if not due:
+            return []
+        self._repeats = [(at, text) for at, text in self._repeats if at > t_s]
+        return [m for text in due for m in self._texts.messages(M.MAV_SEVERITY_INFO, text)]
 
     def one_message(self, mid: int) -> list:
         """One message by id, now (REQUEST_MESSAGE, a change sent at once); [] for one we do not build."""
@@ -349,6 +369,8 @@ class VehicleNode:
         self.snapshot = snap
         self.messages.seen(snap)
         out = self.notices(self.commander.take_notices())
+        if self._repeats:
+            out += self._repeats_due(snap.t_s)
         st = self.commander.status
         ms = st.mission
         streams = self.streams

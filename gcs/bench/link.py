@@ -136,7 +136,7 @@ def add_arguments(p: argparse.ArgumentParser) -> None:
 
 def run(args) -> int:
     from gcs.flight.fly import GroundStation, LinkConfig, VehicleError
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
     from gcs.mission.readback import compare_readback
     from protocol.mission_client import MissionTransferError, TransferParams, download_mission, upload_mission
     from protocol.relay import UdpRelay
@@ -157,7 +157,7 @@ def run(args) -> int:
         if not args.json:
             print(text, file=sys.stderr, flush=True)
 
-    with SitlProcess(args.scenario, out / "sitl.log", speedup="1", seed=args.seed) as sitl, \
+    with SitlLauncher(args.scenario, out / "sitl.log", speedup="1", seed=args.seed) as sitl, \
             UdpRelay(("127.0.0.1", sitl.port), faults, seed=args.seed) as relay, \
             GroundStation(LinkConfig(f"udpout:127.0.0.1:{relay.port}", heartbeat_timeout_s=30.0)) as gs:
         v = gs.wait_vehicle()

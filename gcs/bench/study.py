@@ -156,7 +156,7 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
     study leg comes from the sortie that flew it. Fills ``flight_times_s``.
     """
     from gcs.flight.fly import GroundStation, LinkConfig, VehicleError, fly_mission
-    from gcs.flight.sitl_launcher import SitlError, SitlProcess
+    from gcs.flight.sitl_launcher import SitlError, SitlLauncher
     from gcs.logs.report import FlightRecorder, build_report
     from gcs.mission.builder import build_mission, usable_energy_wh
     from protocol.obstacles import ObstacleSet
@@ -200,7 +200,7 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
                 notes.append(f"sortie {k + 1} ({span}) predicts {need:.1f} Wh, over the usable "
                              f"{usable:.1f} Wh: flown until the battery failsafe")
             log = out_dir / f"sitl_{run.sampler}_{run.run}_{k}.log"
-            sitl = SitlProcess(scenario_path, log, speedup="max", seed=seed + run.run, start_timeout_s=300.0)
+            sitl = SitlLauncher(scenario_path, log, speedup="max", seed=seed + run.run, start_timeout_s=300.0)
             try:
                 port = sitl.start()
             except SitlError as e:  # a busy machine: note it, keep the other runs

@@ -237,11 +237,11 @@ def _failed(reason: str) -> dict:
 
 def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
     """Run sitl (+ relay) + gcs fly to the end; (gcs fly's exit code or None on timeout, notes)."""
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
 
     notes: dict = {}
     # a generous start: on a fresh install every worker's first sitl compiles its numba kernels at once
-    sitl = SitlProcess(spec.scenario, out / "sitl.log", speedup=sitl_speedup(spec), seed=spec.seed,
+    sitl = SitlLauncher(spec.scenario, out / "sitl.log", speedup=sitl_speedup(spec), seed=spec.seed,
                        start_timeout_s=300.0,
                        extra_args=("--wait-gcs", "--telemetry-wall-hz", "100", *sitl_fault_args(spec)),
                        preexec_fn=die_with_parent)

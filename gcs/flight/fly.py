@@ -24,6 +24,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.logs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
@@ -38,8 +39,10 @@ from protocol.mission_items import MissionItem
 from protocol.retransmit import RetransmitTimer
 from protocol.timesync import TimeSync
 
-MODE_AUTO, MODE_LOITER, MODE_RTL = 3, 5, 6  # ArduCopter custom modes
-ARMABLE_MODES = frozenset({0, 2, 4, 5, 16})
+_ACM = {name: number for number, name in mavutil.mode_mapping_acm.items()}
+"""ArduCopter mode name -> custom_mode number, pymavlink's table (MAVProxy's)."""
+MODE_AUTO, MODE_LOITER, MODE_RTL = _ACM["AUTO"], _ACM["LOITER"], _ACM["RTL"]
+ARMABLE_MODES = frozenset(_ACM[m] for m in ("STABILIZE", "ALT_HOLD", "GUIDED", "LOITER", "POSHOLD"))
 """STABILIZE, ALT_HOLD, GUIDED, LOITER, POSHOLD: ArduCopter refuses to arm in RTL, LAND or
 BRAKE, where a failsafe that ended the previous sortie leaves the vehicle."""
 
@@ -86,7 +89,10 @@ class LinkConfig:
 
 
 @dataclass(frozen=True)
-class Vehicle:
+class VehicleIdentity:
+    """Who answered on the link: its MAVLink ids and how it signs (the vehicle itself is
+    ``autopilot.vehicle``; this is what a ground station knows of it)."""
+
     system_id: int
     component_id: int
     signs: bool = False
@@ -117,7 +123,7 @@ class GroundStation:
         self.sub = self.link.subscribe()
         self.rtt = RetransmitTimer()
         """The link's round trip as the mission transfers measure it (shared by all of them)."""
-        self.vehicle: Vehicle | None = None
+        self.vehicle: VehicleIdentity | None = None
         self.notify: Callable[[str], None] | None = None
         """Where re-sends of commands are told (stderr in the CLI): a slow link is never silent."""
         self.timesync = TimeSync()
@@ -153,7 +159,7 @@ class GroundStation:
         self.close()
 
     # -- connection -------------------------------------------------------
-    def wait_vehicle(self) -> Vehicle:
+    def wait_vehicle(self) -> VehicleIdentity:
         """Wait (bounded) for a vehicle HEARTBEAT; our own heartbeat goes out first."""
         deadline = time.monotonic() + self.config.heartbeat_timeout_s
         while time.monotonic() < deadline:
@@ -165,7 +171,7 @@ class GroundStation:
                     and m.type != mavlink.MAV_TYPE_GCS):
                 signed = bool(m.get_header().incompat_flags & mavlink.MAVLINK_IFLAG_SIGNED)
                 ok = bool(getattr(m, "_signed", False)) if self.config.signing is not None else None
-                self.vehicle = Vehicle(m.get_srcSystem(), m.get_srcComponent(), signed, ok)
+                self.vehicle = VehicleIdentity(m.get_srcSystem(), m.get_srcComponent(), signed, ok)
                 self.last_rx_wall = time.monotonic()
                 return self.vehicle
         raise VehicleError(f"no vehicle HEARTBEAT on {self.config.connect} within "
@@ -318,7 +324,7 @@ class GroundStation:
         self.command(mavlink.MAV_CMD_MISSION_START, 0.0, 0.0, what="MISSION_START")
 
     # -- monitoring -------------------------------------------------------
-    def _need_vehicle(self) -> Vehicle:
+    def _need_vehicle(self) -> VehicleIdentity:
         if self.vehicle is None:
             self.wait_vehicle()
         assert self.vehicle is not None

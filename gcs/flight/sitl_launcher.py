@@ -23,7 +23,7 @@ class SitlError(RuntimeError):
     """The vehicle process did not start or did not say where it listens."""
 
 
-class SitlProcess:
+class SitlLauncher:
     """A ``sitl`` subprocess; ``port`` is where it listens once started."""
 
     def __init__(self, scenario: str | Path, log_path: str | Path, *, speedup: str = "max",
@@ -111,7 +111,7 @@ class SitlProcess:
         self._log.close()
         return self.proc.returncode
 
-    def __enter__(self) -> SitlProcess:
+    def __enter__(self) -> SitlLauncher:
         self.start()
         return self
 

@@ -208,8 +208,9 @@ class FlightRecorder:
                 return
             self.statustext.append((self._t_s, src, severity, text))
             said = parse(text) if src != self.gcs_sysid else None
-            if isinstance(said, ParcelReleasedText):
-                self._released.append((self._t_s, said))
+            if isinstance(said, ParcelReleasedText) and not any(
+                    (r.count, r.seq) == (said.count, said.seq) for _, r in self._released):
+                self._released.append((self._t_s, said))  # the vehicle says it again: keep the first
             return
         if self.gcs_sysid is not None and src == self.gcs_sysid:
             return  # everything below is the vehicle's telemetry

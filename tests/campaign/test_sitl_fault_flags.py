@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from gcs.flight.sitl_launcher import SitlProcess
+from gcs.flight.sitl_launcher import SitlLauncher
 from protocol.link import GCS_HEARTBEAT, MavLink
 
 from ..gcs.conftest import FIVE_BALCONIES
@@ -24,7 +24,7 @@ def first(link: MavLink, kind: str, timeout_s: float = 20.0):
 @pytest.mark.timeout(90)
 def test_wait_gcs_holds_the_clock_and_battery_pct_sets_the_pack(tmp_path):
     # real time, so simulated time since boot is wall time since the clock started
-    with SitlProcess(FIVE_BALCONIES, tmp_path / "sitl.log", speedup="1", seed=2,
+    with SitlLauncher(FIVE_BALCONIES, tmp_path / "sitl.log", speedup="1", seed=2,
                      extra_args=("--wait-gcs", "--battery-pct", "37.5")) as sitl:
         time.sleep(3.0)
         with MavLink.connect("127.0.0.1", sitl.port, heartbeat=GCS_HEARTBEAT) as link:

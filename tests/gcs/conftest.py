@@ -10,7 +10,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from gcs.flight.sitl_launcher import SitlProcess
+from gcs.flight.sitl_launcher import SitlLauncher
 from protocol.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -55,13 +55,13 @@ def manhattan():
 
 @contextlib.contextmanager
 def running_sitl(log_path: Path, *extra_args: str, scenario: Path = FIVE_BALCONIES,
-                 speedup: str = "1") -> Iterator[SitlProcess]:
+                 speedup: str = "1") -> Iterator[SitlLauncher]:
     """A real ``sitl`` process on 127.0.0.1 (OS-chosen port), stopped on exit.
 
     Real time (speed-up 1) unless asked: the upload tests fly nothing, and a
     real-time vehicle leaves the two cores to the tests.
     """
-    with SitlProcess(scenario, log_path, speedup=speedup, seed=1, extra_args=extra_args) as sitl:
+    with SitlLauncher(scenario, log_path, speedup=speedup, seed=1, extra_args=extra_args) as sitl:
         yield sitl
 
 

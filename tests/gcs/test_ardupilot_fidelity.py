@@ -10,7 +10,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.cli import main
 from gcs.flight.fly import GroundStation, LinkConfig
-from gcs.flight.sitl_launcher import SitlProcess
+from gcs.flight.sitl_launcher import SitlLauncher
 from protocol.command import send_command
 from protocol.link import GCS_HEARTBEAT, MavLink
 from protocol.wpl import read_wpl
@@ -72,7 +72,7 @@ def test_read_back_is_arducopter_s_and_the_gcs_accepts_it_naming_the_changes(fiv
 @pytest.mark.timeout(180)
 def test_gcs_fly_delivers_five_parcels_against_the_fidelity_sitl(tmp_path, capsys):
     extra = (FIDELITY, "--telemetry-wall-hz", "100")
-    with SitlProcess(FIVE_BALCONIES, tmp_path / "sitl.log", speedup="max", seed=1, extra_args=extra) as sitl:
+    with SitlLauncher(FIVE_BALCONIES, tmp_path / "sitl.log", speedup="max", seed=1, extra_args=extra) as sitl:
         code = main(["fly", str(FIVE_BALCONIES), "--connect", f"udpout:127.0.0.1:{sitl.port}",
                      "--out", str(tmp_path / "fly"), "--json", "--flight-timeout", "150"])
     out, err = capsys.readouterr()

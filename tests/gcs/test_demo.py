@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.flight.sitl_launcher import SitlProcess
+from gcs.flight.sitl_launcher import SitlLauncher
 from protocol.wpl import read_wpl
 
 from .conftest import FIVE_BALCONIES, FIVE_BALCONIES_REL, MANHATTAN, ROOT
@@ -116,7 +116,7 @@ def test_replay_reproduces_the_report(demo, tmp_path):
 
 @pytest.mark.timeout(120)
 def test_ctrl_c_sends_the_vehicle_home_and_waits_for_landing(tmp_path):
-    with SitlProcess(MANHATTAN, tmp_path / "sitl.log", speedup="20", seed=3) as sitl:
+    with SitlLauncher(MANHATTAN, tmp_path / "sitl.log", speedup="20", seed=3) as sitl:
         p = subprocess.Popen([PY, "-m", "gcs.cli", "fly", str(MANHATTAN), "--targets", "1", "--connect",
                               f"udpout:127.0.0.1:{sitl.port}", "--out", str(tmp_path), "--json"],
                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, cwd=ROOT)
@@ -175,7 +175,7 @@ def test_replay_streams_the_vehicle_telemetry_to_another_station(demo, tmp_path)
 
 @pytest.mark.timeout(120)
 def test_vehicle_lost_in_flight_is_a_clear_error(tmp_path):
-    sitl = SitlProcess(FIVE_BALCONIES, tmp_path / "sitl.log", speedup="20", seed=4)
+    sitl = SitlLauncher(FIVE_BALCONIES, tmp_path / "sitl.log", speedup="20", seed=4)
     sitl.start()
     try:
         p = subprocess.Popen([PY, "-m", "gcs.cli", "fly", str(FIVE_BALCONIES_REL), "--connect",
