@@ -25,11 +25,11 @@ from ..gcs.conftest import FIVE_BALCONIES
 
 @pytest.mark.slow
 @pytest.mark.timeout(900)
-@pytest.mark.parametrize("seed", [21])
+@pytest.mark.parametrize("seed", [21, 22])
 def test_verdict_through_10_percent_loss_in_wind_is_the_vehicles_own_release(tmp_path, seed):
     spec = FlightSpec(index=1, scenario=str(Path(FIVE_BALCONIES).resolve()), seed=seed, wind_mps=5.0,
                       wind_from_deg=250.0, fault=Fault("lossy_link", drop=0.1, duplicate=0.0, reorder=0.0),
-                      targets=3, candidates=1, flight_timeout_s=600.0)
+                      targets=5, candidates=1, flight_timeout_s=600.0)
     result = run_flight(spec.to_dict(), str(tmp_path))
     out = tmp_path / spec.name
     assert result["relay"]["down"]["dropped"] > 0 and result["relay"]["up"]["dropped"] > 0
@@ -43,7 +43,7 @@ def test_verdict_through_10_percent_loss_in_wind_is_the_vehicles_own_release(tmp
             own[r.count] = scenario.home.to_enu(r.lat_deg, r.lon_deg, r.alt_m)
     rep = json.loads((out / "report.json").read_text(encoding="utf-8"))
     legs = [leg for r in (rep.get("reports") or [rep]) for leg in r["legs"] if leg["delivery"]]
-    assert len(own) == len(legs) == 3, (own, result)
+    assert len(own) == len(legs) == 5, (own, result)
     targets = {t.name: np.array(t.position_m, dtype=float) for t in scenario.targets}
     tolerance = ReportConfig().delivery_tolerance_m
     for k, leg in enumerate(legs, start=1):
