@@ -613,14 +613,6 @@ class Estimator:
             "baro_bias_m": d[_EBB : _EBB + 1].copy(),
         }
 
-    def biases(self) -> dict[str, np.ndarray]:
-        s = self._s
-        return {
-            "accel_bias_mps2": s[_BA : _BA + 3].copy(),
-            "gyro_bias_radps": s[_BG : _BG + 3].copy(),
-            "baro_bias_m": s[_BB : _BB + 1].copy(),
-        }
-
     def geodetic(self) -> GeoPoint:
         """The estimated position as WGS-84 (needs ``origin``)."""
         if self.origin is None:

@@ -903,10 +903,10 @@ def scenario_facts(paths, targets: int | None, seed: int, candidates: int = 1) -
 
 def check_injectable(flights) -> None:
     """Refuse, naming what is missing, a campaign whose faults this installation cannot inject."""
-    from gcs.campaign.flight import have_relay, sitl_flags
+    from gcs.campaign.flight import sitl_flags
     from gcs.campaign.matrix import unavailable_faults
 
-    missing = unavailable_faults(flights, have_relay(), sitl_flags())
+    missing = unavailable_faults(flights, sitl_flags())
     if missing:
         raise CliError("this installation cannot inject every fault asked for: " + "; ".join(missing))
 

@@ -238,7 +238,7 @@ class UdpRelay:
     def __enter__(self) -> UdpRelay:
         return self
 
-    def __exit__(self, *exc: object) -> None:
+    def __exit__(self, *_exc: object) -> None:
         self.close()
 
     # -- the thread ---------------------------------------------------------

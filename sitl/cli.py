@@ -264,7 +264,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sitl: cannot listen on udpin:{host}:{port}: {e}", file=sys.stderr)
         return 2
 
-    def _stop(signum, frame):
+    def _stop(_signum, _frame):
         proc.stop()
 
     signal.signal(signal.SIGINT, _stop)

@@ -38,6 +38,7 @@ from pathlib import Path
 import numpy as np
 
 from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
+from protocol.relay import LinkFaults, UdpRelay
 from protocol.sitl_faults import LIST_FAULTS_FLAG, parse_fault_list
 from protocol.vehicle_texts import ParcelReleasedText, parse, parse_console_line
 
@@ -50,14 +51,6 @@ def die_with_parent() -> None:
     if sys.platform.startswith("linux"):
         with contextlib.suppress(OSError, AttributeError):
             ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
-
-
-def have_relay() -> bool:
-    try:
-        from protocol.relay import LinkFaults, UdpRelay  # noqa: F401
-    except ImportError:
-        return False
-    return True
 
 
 def sitl_flags() -> set[str]:
@@ -136,14 +129,12 @@ class _LinkLoss:
     """A link_loss fault: the link goes when its parcel is released and comes back in wall time.
 
     Through the relay the uplink (ground station -> vehicle) drops every
-    datagram; without a relay the ground station process is frozen (SIGSTOP,
-    then SIGCONT): it neither sends its heartbeat nor reads, as a ground
-    station laptop that hangs. Either way the vehicle hears no GCS heartbeat.
+    datagram, so the vehicle hears no GCS heartbeat.
     """
 
-    def __init__(self, spec: FlightSpec, sitl_log: Path, relay=None, gcs_pid: int | None = None):
-        self.relay, self.gcs_pid = relay, gcs_pid
-        self.how = "relay uplink dropped" if relay is not None else "ground station frozen (SIGSTOP)"
+    def __init__(self, spec: FlightSpec, sitl_log: Path, relay: UdpRelay):
+        self.relay = relay
+        self.how = "relay uplink dropped"
         self.after_parcel = spec.fault.after_parcel
         self.duration_s = float(spec.fault.duration_s)
         self.watch = _LogWatch(sitl_log)
@@ -151,13 +142,7 @@ class _LinkLoss:
         self.ended = False
 
     def _set(self, lost: bool) -> None:
-        if self.relay is not None:
-            from protocol.relay import LinkFaults
-
-            self.relay.set_faults(LinkFaults(drop=1.0) if lost else LinkFaults(), direction="up")
-        else:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(self.gcs_pid, signal.SIGSTOP if lost else signal.SIGCONT)
+        self.relay.set_faults(LinkFaults(drop=1.0) if lost else LinkFaults(), direction="up")
 
     def _released_enough(self, line: str) -> bool:
         """A console line of the vehicle saying it released the trigger's parcel (or a later one)."""
@@ -175,7 +160,7 @@ class _LinkLoss:
             self.ended = True
 
     def end(self) -> None:
-        """Give the link back (a flight that ends during the blackout must not leave a frozen process)."""
+        """Give the link back (a flight that ends during the blackout)."""
         if self.started_wall is not None and not self.ended:
             self._set(False)
             self.ended = True
@@ -249,9 +234,7 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
     relay = loss = None
     try:
         f = spec.fault
-        if f.kind == "lossy_link" or (f.kind == "link_loss" and have_relay()):
-            from protocol.relay import LinkFaults, UdpRelay
-
+        if f.kind in ("lossy_link", "link_loss"):
             faults = (LinkFaults(drop=f.drop, duplicate=f.duplicate, reorder=f.reorder)
                       if f.kind == "lossy_link" else LinkFaults())
             relay = UdpRelay(("127.0.0.1", port), faults, seed=spec.seed)
@@ -263,7 +246,7 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
             gcs = subprocess.Popen(gcs_fly_command(spec, connect, out), stdout=so, stderr=se,
                                    stdin=subprocess.DEVNULL, preexec_fn=die_with_parent)
             if f.kind == "link_loss":
-                loss = _LinkLoss(spec, out / "sitl.log", relay=relay, gcs_pid=gcs.pid)
+                loss = _LinkLoss(spec, out / "sitl.log", relay)
             end = time.monotonic() + limit_s
             code = None
             while time.monotonic() < end:

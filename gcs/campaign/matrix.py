@@ -24,8 +24,7 @@ gps_outage      the receiver reports no fix for 5-20 s, after 10-60 % of the pre
                 flight time (simulated, from arming; ``sitl --gps-outage``); the
                 estimator dead-reckons on IMU and barometer: deliver every parcel
 link_loss       after parcel k (1..3) is released, the vehicle hears nothing from the
-                ground station for 18-24 wall seconds (the relay drops the uplink; without
-                the relay the ``gcs fly`` process is frozen, SIGSTOP/SIGCONT), longer than
+                ground station for 18-24 wall seconds (the relay drops the uplink), longer than
                 the vehicle's GCS failsafe (no heartbeat for 5 s: BRAKE; 10 s more: RTL):
                 the vehicle returns and lands on the truck on its own (or finishes first);
                 the sitl runs at 20x in these flights so the wall-clock failsafe has flight
@@ -249,12 +248,11 @@ def make_flights(cfg: MatrixConfig) -> list[FlightSpec]:
     return out
 
 
-def unavailable_faults(flights: Iterable[FlightSpec], have_relay: bool, sitl_flags: set[str]) -> list[str]:
-    """What the flights need that this installation lacks, one line per missing piece."""
+def unavailable_faults(flights: Iterable[FlightSpec], sitl_flags: set[str]) -> list[str]:
+    """What the flights need that this installation's sitl lacks (its ``--list-faults``), one line
+    per missing piece. The lossy relay is ours (protocol.relay): always there."""
     missing = set()
     for f in flights:
-        if f.fault.kind == "lossy_link" and not have_relay:
-            missing.add(f"{f.fault.kind}: needs the lossy UDP relay (protocol.relay.UdpRelay)")
         if f.wind_mps is not None and "--wind-speed" not in sitl_flags:
             missing.add("wind: needs the sitl's --wind-speed/--wind-from flags (wind model)")
         if f.fault.kind == "turbulence" and "--turbulence" not in sitl_flags:

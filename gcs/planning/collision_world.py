@@ -70,10 +70,6 @@ class CollisionWorld:
         obstacles = scenario.all_obstacles if include_truck_pad else scenario.obstacles
         return cls(obstacles, scenario.bounds, scenario.limits.vehicle_radius_m + margin)
 
-    def with_radius(self, radius_m: float) -> CollisionWorld:
-        """The same obstacles (shared FCL objects) with another default radius."""
-        return CollisionWorld(self.obstacle_set, self.bounds, radius_m)
-
     # ------------------------------------------------------------------
     # Point queries
 

@@ -74,12 +74,12 @@ def test_sitl_offers_the_fault_flags_the_campaign_passes():
 
 def test_missing_pieces_are_named():
     flights = make_flights(matrix(flights=12))
-    missing = unavailable_faults(flights, have_relay=False, sitl_flags=set())
-    assert any(m.startswith("lossy_link: needs the lossy UDP relay") for m in missing)
+    missing = unavailable_faults(flights, sitl_flags=set())
+    assert not any(m.startswith("lossy_link") for m in missing)  # the relay is ours, always there
     assert not any(m.startswith("link_loss") for m in missing)  # it freezes the ground station instead
     assert any(m.startswith("wind: needs the sitl's --wind-speed") for m in missing)
     every = {"--wind-speed", "--turbulence", "--gps-outage", "--battery-pct"}
-    assert unavailable_faults(flights, True, every) == []
+    assert unavailable_faults(flights, every) == []
 
 
 @pytest.mark.parametrize("text", ["", "none,bogus", "gps"])
