@@ -12,12 +12,16 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import Protocol
 
+import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.commander import Commander
 from autopilot.messages import GuidedTarget
+from autopilot.node.builders import MessageBuilder, Snapshot
 from autopilot.node.guided import Location, global_enu
+from autopilot.node.streams import StreamScheduler
 from autopilot.requests import (
     ArmRequest,
     ChangeSpeed,
@@ -31,17 +35,33 @@ from autopilot.requests import (
     TakeoffRequest,
     Verdict,
 )
-
-if TYPE_CHECKING:
-    from autopilot.node.node import VehicleNode
+from protocol.geodesy import GeoOrigin
 
 M = mavlink
+
+
+class NodeServices(Protocol):
+    """What a command handler may use of the node (``autopilot.node.node.VehicleNode`` is one)."""
+
+    commander: Commander
+    messages: MessageBuilder
+    streams: StreamScheduler
+    snapshot: Snapshot | None
+    origin: GeoOrigin
+    on_battery_reset: Callable[[float], None] | None
+
+    def text(self, severity: int, text: str) -> list: ...
+    def notices(self, notices, snap: Snapshot | None = None) -> list: ...
+    def one_message(self, mid: int) -> list: ...
+    def mission_set_current(self, seq: int) -> list: ...
+    def here(self) -> np.ndarray | None: ...
+
 
 FORCE_DISARM_MAGIC = 21196
 """COMPONENT_ARM_DISARM param2 that disarms in flight (ArduPilot's magic number)."""
 
 Result = tuple[int, list]
-Handler = Callable[["VehicleNode", list, Location], Result]
+Handler = Callable[[NodeServices, list, Location], Result]
 
 
 def location(msg) -> Location:
@@ -68,7 +88,7 @@ def _ok(v: Verdict) -> Result:
     return (M.MAV_RESULT_ACCEPTED if v.ok else M.MAV_RESULT_FAILED), []
 
 
-def arm_disarm(node: VehicleNode, p: list, loc: Location) -> Result:
+def arm_disarm(node: NodeServices, p: list, loc: Location) -> Result:
     snap = node.snapshot
     if p[0] == 1:
         return _ok(node.commander.request(ArmRequest(
@@ -79,37 +99,37 @@ def arm_disarm(node: VehicleNode, p: list, loc: Location) -> Result:
     return M.MAV_RESULT_DENIED, node.text(M.MAV_SEVERITY_WARNING, f"ARM_DISARM param1={p[0]:g}")
 
 
-def set_mode(node: VehicleNode, p: list, loc: Location) -> Result:
+def set_mode(node: NodeServices, p: list, loc: Location) -> Result:
     if not int(p[0]) & M.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED:
         return M.MAV_RESULT_DENIED, node.text(M.MAV_SEVERITY_WARNING, "DO_SET_MODE needs custom mode")
     return _ok(node.commander.request(SetModeRequest(int(p[1]))))
 
 
-def mission_start(node: VehicleNode, p: list, loc: Location) -> Result:
+def mission_start(node: NodeServices, p: list, loc: Location) -> Result:
     if p[0] != 0 or p[1] != 0:
         return M.MAV_RESULT_DENIED, []  # first/last item: ArduCopter does not support them
     return _ok(node.commander.request(MissionStart()))
 
 
-def takeoff(node: VehicleNode, p: list, loc: Location) -> Result:
+def takeoff(node: NodeServices, p: list, loc: Location) -> Result:
     return _ok(node.commander.request(TakeoffRequest(float(p[6]))))
 
 
-def return_to_launch(node: VehicleNode, p: list, loc: Location) -> Result:
+def return_to_launch(node: NodeServices, p: list, loc: Location) -> Result:
     return _ok(node.commander.request(SetModeRequest(Mode.RTL)))
 
 
-def land(node: VehicleNode, p: list, loc: Location) -> Result:
+def land(node: NodeServices, p: list, loc: Location) -> Result:
     return _ok(node.commander.request(SetModeRequest(Mode.LAND)))
 
 
-def pause_continue(node: VehicleNode, p: list, loc: Location) -> Result:
+def pause_continue(node: NodeServices, p: list, loc: Location) -> Result:
     if int(p[0]) not in (0, 1):
         return M.MAV_RESULT_DENIED, []
     return _ok(node.commander.request(PauseContinue(resume=int(p[0]) == 1)))
 
 
-def reposition(node: VehicleNode, p: list, loc: Location) -> Result:
+def reposition(node: NodeServices, p: list, loc: Location) -> Result:
     """MAV_CMD_DO_REPOSITION (QGC's "Go to location"), as ArduCopter: GUIDED to the point.
 
     Outside GUIDED only with MAV_DO_REPOSITION_FLAGS_CHANGE_MODE; lat/lon 0
@@ -127,7 +147,7 @@ def reposition(node: VehicleNode, p: list, loc: Location) -> Result:
     return _ok(c.request(GuidedRequest(GuidedTarget(position_m=pos, speed_mps=speed), switch_mode=True)))
 
 
-def set_home(node: VehicleNode, p: list, loc: Location) -> Result:
+def set_home(node: NodeServices, p: list, loc: Location) -> Result:
     """MAV_CMD_DO_SET_HOME: param1 = 1 (or lat/lon 0) here, else the given point (AMSL for COMMAND_LONG).
 
     Home is where relative altitudes are measured from: HOME_POSITION,
@@ -145,37 +165,37 @@ def set_home(node: VehicleNode, p: list, loc: Location) -> Result:
     return M.MAV_RESULT_ACCEPTED, [node.messages.home_position()]
 
 
-def get_home_position(node: VehicleNode, p: list, loc: Location) -> Result:
+def get_home_position(node: NodeServices, p: list, loc: Location) -> Result:
     return M.MAV_RESULT_ACCEPTED, node.one_message(M.MAVLINK_MSG_ID_HOME_POSITION)
 
 
-def request_capabilities(node: VehicleNode, p: list, loc: Location) -> Result:
+def request_capabilities(node: NodeServices, p: list, loc: Location) -> Result:
     return M.MAV_RESULT_ACCEPTED, [node.messages.autopilot_version()]
 
 
-def request_message(node: VehicleNode, p: list, loc: Location) -> Result:
+def request_message(node: NodeServices, p: list, loc: Location) -> Result:
     out = node.one_message(int(p[0]))
     return (M.MAV_RESULT_ACCEPTED, out) if out else (M.MAV_RESULT_FAILED, [])
 
 
-def set_message_interval(node: VehicleNode, p: list, loc: Location) -> Result:
+def set_message_interval(node: NodeServices, p: list, loc: Location) -> Result:
     ok = node.streams.set_message_interval(int(p[0]), float(p[1]))
     return (M.MAV_RESULT_ACCEPTED if ok else M.MAV_RESULT_FAILED), []
 
 
-def get_message_interval(node: VehicleNode, p: list, loc: Location) -> Result:
+def get_message_interval(node: NodeServices, p: list, loc: Location) -> Result:
     mid = int(p[0])
     iv = node.streams.interval_s(mid)
     us = 0 if iv is None else (-1 if math.isinf(iv) else round(iv * 1e6))
     return M.MAV_RESULT_ACCEPTED, [M.MAVLink_message_interval_message(mid, us)]
 
 
-def set_mission_current(node: VehicleNode, p: list, loc: Location) -> Result:
+def set_mission_current(node: NodeServices, p: list, loc: Location) -> Result:
     out = node.mission_set_current(int(p[0]))
     return (M.MAV_RESULT_ACCEPTED, out) if out else (M.MAV_RESULT_FAILED, [])
 
 
-def gripper(node: VehicleNode, p: list, loc: Location) -> Result:
+def gripper(node: NodeServices, p: list, loc: Location) -> Result:
     """DO_GRIPPER release outside the mission: the release is announced as a mission's is
     (protocol.vehicle_texts, with where it happened); a grab changes nothing."""
     if int(p[1]) != M.GRIPPER_ACTION_RELEASE:
@@ -187,7 +207,7 @@ def gripper(node: VehicleNode, p: list, loc: Location) -> Result:
     return M.MAV_RESULT_ACCEPTED, node.notices(c.take_notices())
 
 
-def battery_reset(node: VehicleNode, p: list, loc: Location) -> Result:
+def battery_reset(node: NodeServices, p: list, loc: Location) -> Result:
     """MAV_CMD_BATTERY_RESET on the ground: param1 the instance mask (ours is 0), param2 the percentage."""
     if not int(p[0]) & 1:
         return M.MAV_RESULT_FAILED, node.text(M.MAV_SEVERITY_WARNING, "Battery reset: no battery 0 in mask")
@@ -203,7 +223,7 @@ def battery_reset(node: VehicleNode, p: list, loc: Location) -> Result:
     return M.MAV_RESULT_ACCEPTED, node.text(M.MAV_SEVERITY_INFO, f"Battery reset to {p[1]:.0f}%")
 
 
-def change_speed(node: VehicleNode, p: list, loc: Location) -> Result:
+def change_speed(node: NodeServices, p: list, loc: Location) -> Result:
     # ArduCopter: param1 > 2.9 descent, > 1.9 climb, else horizontal; param2 m/s, positive.
     kind = (M.SPEED_TYPE_DESCENT_SPEED if p[0] > 2.9 else M.SPEED_TYPE_CLIMB_SPEED if p[0] > 1.9
             else M.SPEED_TYPE_GROUNDSPEED)

@@ -9,13 +9,18 @@ import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.node.node import RELEASE_REPEATS
 from protocol.scenario import scenario_from_dict
 from protocol.statustext import StatusTextReceiver
-from protocol.vehicle_texts import ArmingText, ParcelReleasedText, parse
+from protocol.vehicle_texts import ArmingText, ParcelReleasedText, parcel_released_text, parse
 
 from .conftest import HOME, TRUCK, arm_in_auto, short_delivery, small_city
 
 M = mavlink
+
+
+def parcel_text(r: ParcelReleasedText) -> str:
+    return parcel_released_text(r.count, r.seq, r.lat_deg, r.lon_deg, r.alt_m)
 
 
 def _wire(msgs):
@@ -45,7 +50,9 @@ def test_a_release_is_said_in_the_contracts_words_with_the_vehicles_own_position
             said.append((i, parse(whole[1])))
     assert any(isinstance(p, ArmingText) for _, p in said)
     releases = [(i, p) for i, p in said if isinstance(p, ParcelReleasedText)]
-    assert len(releases) == 1
+    # said once, then again RELEASE_REPEATS times (STATUSTEXT is never acknowledged), the same words
+    assert len(releases) == 1 + RELEASE_REPEATS and len({p for _, p in releases}) == 1
+    assert [text for _, text in v.autopilot.statustext_log].count(parcel_text(releases[0][1])) == 1
     i, r = releases[0]
     assert (r.count, r.seq) == (1, 4)
     where = HOME.to_enu(r.lat_deg, r.lon_deg, r.alt_m)
