@@ -3,7 +3,7 @@
 Frames: world is local ENU metres about home (x east, y north, z up); body is
 FLU (x forward, y left, z up). Quaternions are ``[w, x, y, z]`` and rotate
 body vectors into the world frame. MAVLink's NED/FRD appears only in
-``autopilot/node.py`` and ``protocol/geodesy.py``.
+``autopilot/node/`` and ``protocol/geodesy.py``.
 
 The SITL produces the sensor samples; everything here is what the vehicle
 would see on real hardware.

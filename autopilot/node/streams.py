@@ -87,10 +87,14 @@ class StreamScheduler:
 
     # -- rates ---------------------------------------------------------------
 
-    def set_interval(self, mid: int, interval_s: float) -> None:
-        """The one place a rate changes (inf: off); the next tick looks at every stream again."""
-        self._intervals_s[mid] = interval_s
+    def _reopen(self) -> None:
+        """The one place the wall gate is reset: the next tick looks at every stream again."""
         self._wall_gate = -math.inf
+
+    def set_interval(self, mid: int, interval_s: float) -> None:
+        """The one place a rate changes (inf: off)."""
+        self._intervals_s[mid] = interval_s
+        self._reopen()
 
     def interval_s(self, mid: int) -> float | None:
         """A stream's interval (inf: off; None: not a stream of this vehicle)."""
@@ -118,7 +122,7 @@ class StreamScheduler:
         """The estimate converged: the position streams may start."""
         if not self._position_known:
             self._position_known = True
-            self._wall_gate = -math.inf
+            self._reopen()
 
     def sent(self, mid: int, t_s: float, wall_s: float) -> None:
         """A stream's message went out of schedule (a change sent at once): its interval counts from here."""
