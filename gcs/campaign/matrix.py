@@ -81,7 +81,7 @@ from protocol.vehicle_texts import failsafes_in as vehicle_failsafes
 FAULT_KINDS = ("none", "gps_outage", "link_loss", "lossy_link", "low_battery", "turbulence")
 LINK_FAULTS = ("link_loss", "lossy_link")
 RETURN_FAULTS = {"link_loss": "gcs", "low_battery": "battery"}
-"""Faults whose answer is a failsafe return, and the failsafe (the vehicle's STATUSTEXT word)."""
+"""Faults whose answer is a failsafe return, and that failsafe (protocol.vehicle_texts.FAILSAFE_KINDS)."""
 
 DETERMINISTIC_FIELDS = ("flight", "seed", "scenario", "fault", "wind_mps", "wind_from_deg", "verdict",
                         "parcels_planned", "parcels_delivered", "collisions", "landed_at_truck",
