@@ -139,6 +139,10 @@ class FlightRecorder:
     wind: list[tuple[float, float, float]] = field(default_factory=list)
     """(t_s, east m/s, north m/s): the vehicle's wind estimate (WIND) while airborne."""
     messages: int = 0
+    velocity_mps: tuple[float, float, float] | None = None
+    """ENU m/s of the last GLOBAL_POSITION_INT."""
+    heading_deg: float | None = None
+    """Compass heading of the last GLOBAL_POSITION_INT (None: the vehicle did not know)."""
     _released: list[tuple[float, ParcelReleasedText]] = field(default_factory=list)
     _texts: StatusTextReceiver = field(default_factory=StatusTextReceiver)
     _items: tuple[MissionItem, ...] | None = None
@@ -233,6 +237,8 @@ class FlightRecorder:
             if self.track and t_fix <= self.track[-1].t_s:
                 return  # out-of-order or duplicated sample
             self.track.append(TrackSample(t_fix, p, v))
+            self.velocity_mps = (m.vy / 100.0, m.vx / 100.0, -m.vz / 100.0)  # NED cm/s -> ENU m/s
+            self.heading_deg = m.hdg / 100.0 if m.hdg != 65535 else None
             if not self.landed_state_seen:
                 self._landing_from_position(m.relative_alt / 1000.0, v)
         elif t == "HEARTBEAT":
@@ -525,6 +531,30 @@ def _liftoff_t_s(rec: FlightRecorder, times: np.ndarray, pos: np.ndarray, moved_
     return armed_t
 
 
+@dataclass(frozen=True)
+class LegRelease:
+    """When and where a leg's parcel was released, as the report and the live monitor both judge it."""
+
+    t_s: float
+    position_m: np.ndarray
+    said: bool
+    """True: the vehicle's own report (its release text); False: that text was lost, and this is
+    the track sample nearest the leg's DO_GRIPPER reached."""
+
+
+def leg_release(rec: FlightRecorder, leg, end_t_s: float | None) -> LegRelease | None:
+    """The release of ``leg``'s parcel (module docstring): the vehicle's own report of it, or, when
+    that never arrived, the track sample nearest ``end_t_s`` (when the leg's last item was reported
+    done; the vehicle sends a position at the instant of the release). None: not released yet."""
+    said = rec.release_for(leg.gripper_seq)
+    if said is not None and said.position_m is not None:
+        return LegRelease(said.t_s, said.position_m, True)
+    if end_t_s is None or not rec.track:
+        return None
+    times = np.array([s.t_s for s in rec.track])
+    return LegRelease(end_t_s, rec.track[int(np.argmin(np.abs(times - end_t_s)))].position_m, False)
+
+
 def wind_text(east_mps: float, north_mps: float) -> str:
     """A wind vector as a forecast says it: speed and the direction it blows from."""
     speed = math.hypot(east_mps, north_mps)
@@ -585,14 +615,9 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
         delivered = release_err = None
         if leg.is_delivery:
             delivered = False
-            said = rec.release_for(leg.gripper_seq)
-            where = said.position_m if said is not None else None
-            if where is None and end_t is not None and len(times):
-                # the release text was lost: the track sample nearest the DO_GRIPPER reached (the
-                # vehicle sends one at the instant of the release; a guess when that was lost too)
-                where = pos[int(np.argmin(np.abs(times - end_t)))]
-            if where is not None:
-                release_err = float(np.linalg.norm(where - leg.target_m))
+            rel = leg_release(rec, leg, end_t)
+            if rel is not None:
+                release_err = float(np.linalg.norm(rel.position_m - leg.target_m))
                 delivered = release_err <= config.delivery_tolerance_m
         legs.append(LegReport(
             name=leg.name, planned_length_m=pred.length_m, flown_length_m=flown_len,
