@@ -33,6 +33,14 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 FAILSAFE_KINDS = ("battery", "gcs", "fence")
 """The failsafes the vehicle announces, in the order reports list them."""
 
+RELEASE_REPEATS = 2
+RELEASE_REPEAT_S = 1.0
+"""A release text is said again this many times, this many simulated seconds apart: STATUSTEXT is
+never acknowledged, and a ground station that lost it (a lossy radio loses a two-chunk text about
+twice as often as a datagram) would otherwise judge the delivery from its track. Receivers keep the
+first copy (the text names the release: its count and item); one that has heard none by
+``RELEASE_REPEATS * RELEASE_REPEAT_S`` after the release will hear none."""
+
 
 @dataclass(frozen=True)
 class ParcelReleasedText:
@@ -169,7 +177,8 @@ def parse_console_line(line: str) -> tuple[float, int, str] | None:
 
 
 __all__ = [
-    "FAILSAFE_KINDS", "ArmingText", "CrashText", "FailsafeText", "ParcelReleasedText", "VehicleText",
+    "FAILSAFE_KINDS", "RELEASE_REPEATS", "RELEASE_REPEAT_S", "ArmingText", "CrashText", "FailsafeText",
+    "ParcelReleasedText", "VehicleText",
     "arming_text", "battery_failsafe_text", "console_line", "crash_text", "failsafes_in", "fence_breach_text",
     "fence_failsafe_return_text", "gcs_failsafe_hold_text", "gcs_failsafe_return_text",
     "parcel_released_text", "parse", "parse_console_line",

@@ -18,7 +18,7 @@ signing, the battery monitor's reset).
 What the vehicle says that others rely on (a parcel released, with where; a
 crash; a failsafe) is worded by :mod:`protocol.vehicle_texts`; a release also
 sends GLOBAL_POSITION_INT of that instant, and the text is said again
-(``RELEASE_REPEATS``), so a ground station behind a lossy radio still hears
+(``protocol.vehicle_texts.RELEASE_REPEATS``), so a ground station behind a lossy radio still hears
 where the vehicle released.
 """
 
@@ -56,16 +56,10 @@ from protocol.mission_items import MissionItem
 from protocol.mission_server import MissionServer, MissionServerParams
 from protocol.retransmit import RtoParams
 from protocol.statustext import StatusTextSender
-from protocol.vehicle_texts import parcel_released_text
+from protocol.vehicle_texts import RELEASE_REPEAT_S, RELEASE_REPEATS, parcel_released_text
 
 M = mavlink
 
-RELEASE_REPEATS = 2
-RELEASE_REPEAT_S = 1.0
-"""A release text is said again this many times, this many simulated seconds apart: STATUSTEXT is
-never acknowledged, and a ground station that lost it (a lossy radio loses a two-chunk text about
-twice as often as a datagram) would otherwise judge the delivery from its track. Receivers keep the
-first copy (the text names the release: its count and item)."""
 
 
 @dataclass(frozen=True)

@@ -28,7 +28,7 @@ from gcs.events import (
 from gcs.logs.report import COPTER_MODE_NAMES, FlightRecorder, LegRelease, ReportConfig, leg_release
 from gcs.mission.builder import Mission
 from protocol.geometry import polyline_length_m
-from protocol.vehicle_texts import FailsafeText, parse
+from protocol.vehicle_texts import RELEASE_REPEAT_S, RELEASE_REPEATS, FailsafeText, parse
 
 STATUS_EVERY_S = 0.2
 """How often the flight monitor makes a status line and a VehicleState (a terminal shows each)."""
@@ -137,10 +137,11 @@ class SortieWatcher:
             end_t = rec.item_done_t_s(leg.last_seq)
             if leg.is_delivery and leg.index not in self._released:
                 rel = leg_release(rec, leg, end_t)
-                # the vehicle's own report at once; a guess from the track (its text lost) once a
-                # position after the release is in (the nearest sample is then the report's too),
-                # or when the flight is over
-                if rel is not None and (rel.said or final or rec.track[-1].t_s >= rel.t_s):
+                # the vehicle's own report at once; a guess from the track (every copy of its text
+                # lost) once the last copy would have come and a position after it is in (the
+                # nearest sample is then the report's too), or when the flight is over
+                if rel is not None and (rel.said or final
+                                        or rec.track[-1].t_s >= rel.t_s + RELEASE_REPEATS * RELEASE_REPEAT_S):
                     self._released.add(leg.index)
                     self._publish_release(leg, rel)
             start = end_t
