@@ -15,8 +15,9 @@ route (takeoff point, balcony approaches, the pad as an obstacle).
 This runs the product planner (``PlannerConfig()``: reach fixed at L, the
 straight segment first, candidate trees, shortcutting), which is what plans
 best, and most of whose tuning helps both samplers alike, so funnel and
-uniform come out close here. ``--study`` runs the study's experiment as the
-study describes it instead, with flight time flown in a sitl as the fourth
+uniform come out close here. ``--study`` reruns the study's experiment with
+the study's own planner as its published code runs it (a port,
+:mod:`gcs.bench.study_rrt`), with flight time flown in a sitl as the fourth
 metric (:mod:`gcs.bench.study`).
 
 Timings are wall time on one core (the planner is single-threaded); the
@@ -58,12 +59,18 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=30.0, metavar="S",
                         help="planner wall-time limit per leg in seconds (default 30)")
     parser.add_argument("--study", action="store_true",
-                        help="the study's experiment as it describes it (eq. (8) l, r, alpha uniform, reach "
-                        "from 0.2 L, bounded eq. (9) cube, one tree, no straight segment or shortcutting) "
-                        "and its fourth metric, flight time per leg flown in a sitl (gcs/bench/study.py)")
+                        help="the study's Fig. 4 experiment rerun with the study's own planner as its "
+                        "published code runs it (steer 150 m in 5 m steps, first solution, its funnel and "
+                        "its uniform cube, boxes as given; gcs/bench/study_rrt.py), beside the product "
+                        "planner, and its fourth metric, flight time per leg flown in a sitl")
     parser.add_argument("--no-fly", action="store_true", help="with --study: skip the sitl flights")
     parser.add_argument("--fly-runs", type=int, default=None, metavar="N",
                         help="with --study: fly only the first N runs per sampler (default: every run)")
+    parser.add_argument("--study-code", metavar="DIR",
+                        help="with --study: the study's Code/ folder (a copy of sion559/PDM-python-RRT); "
+                        "its code is timed here to measure the machine factor for its planning times")
+    parser.add_argument("--no-product", action="store_true",
+                        help="with --study: skip the product planner's comparison runs")
     parser.add_argument("--out", default="out/bench_study",
                         help="with --study: folder for the flown scenario and the sitl logs "
                         "(default out/bench_study)")
@@ -300,7 +307,8 @@ def _run_study(args: argparse.Namespace, samplers: tuple[str, ...]) -> int:
     try:
         fly_runs = 0 if args.no_fly else (args.runs if args.fly_runs is None else args.fly_runs)
         res = bench_study.run_study(args.scenario, args.runs, args.seed, samplers, fly_runs,
-                                    Path(args.out), bench_study.progress_to_stderr)
+                                    Path(args.out), bench_study.progress_to_stderr,
+                                    study_code=args.study_code, product=not args.no_product)
     except (PlanningError, ValueError, OSError, RuntimeError) as e:
         print(f"gcs bench planner --study: {e}", file=sys.stderr)
         return 1

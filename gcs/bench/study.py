@@ -1,26 +1,21 @@
-"""``gcs bench planner --study``: the study's experiment as it describes it, and its flight-time metric.
+"""``gcs bench planner --study``: the study's Fig. 4 experiment rerun as its code ran it, and flight time.
 
-The product planner (``gcs bench planner`` without ``--study``) is tuned to
-plan the reference route fast and short: reach fixed at L, the straight
-segment first, up to three candidate trees (one mirrored to the other side),
-shortcutting, and a complete search behind the funnel. Most of that helps the
-funnel and uniform sampling alike, so the product benchmark cannot show what
-the funnel itself is worth. This mode runs the study's experiment instead
-(:data:`STUDY_CONFIG`, the same for both samplers but the sampler):
+The planner here is the study's own (:mod:`gcs.bench.study_rrt`, a port of its
+published code that grows the same tree as that code for the same seed), on
+the boxes as its code used them (as given: 44 of the 68 float above the
+ground; no clearance), in its 1:100 model units (x100 for metres), with both
+of its samplers: its funnel and uniform sampling in the cube [-15, 15]^3.
+``--runs`` seeded runs per sampler (run k: ``random.Random(seed + k)``, one
+planner object for the five legs, as the study's one object per run).
 
-- eq. (8) as written: l, r and alpha drawn uniformly (``funnel_density =
-  "study"``), the reach growing from l_min = 0.2 L to l_max = 1.2 L;
-- eq. (9): the cube's half-edge bounded by the steer step (250 m), so on a
-  long leg it stays a neighbourhood of the start, not the whole city;
-- one tree per leg, no straight-segment shortcut, no path shortcutting (the
-  study's paths were about 1.7 x the straight line), no visibility graph or
-  other rescue: a run that fails is counted as failed;
-- ``--runs`` (default 10, like the study's uniform runs) seeded runs per
-  sampler per leg.
-
-Flying is the slow part (a whole unshortened route is about 10 km, 15-20
-simulated minutes); ``--fly-runs N`` flies only the first N runs of each
-sampler.
+Printed per leg beside the study's means (``gcs/bench/study_results.csv``):
+planning time (ours, the study's, and the study's divided by the measured
+machine factor, :mod:`gcs.bench.study_code_timing`), iterations, tree nodes,
+path length, success rate, retries; where the study's code differs from its
+text, the difference (:data:`gcs.bench.study_rrt.CODE_VS_TEXT`). The product
+planner (``PlannerConfig()``, funnel; buildings solid to the ground and the
+scenario's safety margin, so a harder problem) is run on the same legs for
+comparison; it is not changed here.
 
 The fourth metric is flight time: every run whose five legs were all planned
 is flown in the simulator, a ``sitl`` process started here at
@@ -32,38 +27,78 @@ per leg is the report's (takeoff included on S->G1). The scenario's own
 battery flies: an unshortened study route is longer than its range, so the
 legs are packed into as few sorties as the predicted energy allows, each
 starting with a product-planned leg from the truck to the sortie's first
-balcony (not compared).
+balcony (not compared). The sitl's city has its buildings solid to the ground;
+a study path that passes under a floating box or grazes a wall is reported
+as a collision and its flight time is not counted. ``--fly-runs N`` flies
+only the first N runs of each sampler; ``--no-fly`` none.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import math
+import random
 import statistics
 import sys
 import time
+import tomllib
 from pathlib import Path
 
 import numpy as np
 
+from gcs.bench.study_code_timing import MACHINE_FACTOR, measure_machine_factor
 from gcs.bench.study_data import LEGS, load_study_results
-from gcs.planning.collision_world import CollisionWorld
-from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlannerConfig, PlanningError
-
-STUDY_CONFIG = PlannerConfig(
-    funnel_density="study",
-    reach_min_frac=0.2,
-    reach_max_frac=1.2,
-    cube_half_edge_max_m=250.0,
-    candidates=1,
-    other_side=False,
-    try_straight_first=False,
-    shortcut=False,
-    complete=False,
-    max_attempts=6,
-    time_limit_s=120.0,
+from gcs.bench.study_rrt import (
+    CODE_VS_TEXT,
+    StudyRRTConfig,
+    StudyRRTStar,
+    funnel_axis_error_deg,
+    path_length_u,
 )
-"""The study's planner as it describes it (the sampler is set per run)."""
+from gcs.planning.collision_world import CollisionWorld
+from gcs.planning.funnel_rrt_star import FunnelRRTStar, PlanningError
+
 SAMPLERS = ("funnel", "uniform")
+TARGET_FACTOR = 3.0
+"""Iterations and nodes per leg should be within this factor of the study's means."""
+
+
+@dataclasses.dataclass(frozen=True)
+class StudyCity:
+    """The study's planning problem from a scenario: boxes as given, in model units."""
+
+    boxes_u: np.ndarray
+    """(n, 6): min_x, min_y, min_z, len_x, len_y, len_z."""
+    points_u: tuple
+    """The truck (pad top) and the five targets."""
+    scale_m: float
+    floating: int
+    """Boxes whose bottom is above the ground (the study's code plans under them)."""
+
+
+def load_study_city(scenario_path: str | Path, scale_m: float = 100.0) -> StudyCity:
+    """The scenario's boxes as given (``extend_to_ground`` off), truck and targets, in model units."""
+    from protocol.scenario import Box, ScenarioError, scenario_from_dict
+
+    path = Path(scenario_path)
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except FileNotFoundError:
+        raise ScenarioError(f"{path}: no such file") from None
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError) as e:
+        raise ScenarioError(f"{path}: cannot read: {e}") from None
+    if isinstance(data.get("city"), dict):
+        data["city"] = {**data["city"], "extend_to_ground": False}
+    scenario = scenario_from_dict(data, src=str(path), base_dir=path.parent)
+    if len(scenario.targets) < len(LEGS):
+        raise PlanningError(f"{path}: needs {len(LEGS)} targets for the study's legs")
+    other = [type(o).__name__ for o in scenario.obstacles if not isinstance(o, Box)]
+    if other:
+        raise PlanningError(f"{path}: the study's planner knows axis-aligned boxes only, not {other[0]}")
+    boxes = np.array([[*o.min_m, *o.size_m] for o in scenario.obstacles], dtype=float).reshape(-1, 6)
+    points = [tuple(scenario.truck.position_m), *(tuple(t.position_m) for t in scenario.targets[:5])]
+    return StudyCity(boxes / scale_m, tuple(tuple(float(v) / scale_m for v in p) for p in points), scale_m,
+                     int((boxes[:, 2] > 1e-6).sum()))
 
 
 @dataclasses.dataclass
@@ -71,40 +106,54 @@ class _Run:
     sampler: str
     run: int
     legs: list = dataclasses.field(default_factory=list)
-    """Per leg: dict of planning figures, or None when the leg failed."""
+    """Per leg: dict of planning figures, or with "failed" when the leg failed."""
     paths: list = dataclasses.field(default_factory=list)
     flight_times_s: list | None = None
     flight_note: str | None = None
     sorties: int = 0
 
 
-def plan_study_runs(scenario, runs: int, seed: int, samplers=SAMPLERS, progress=None) -> list[_Run]:
-    """Plan the five legs ``runs`` times per sampler with :data:`STUDY_CONFIG`."""
-    world = CollisionWorld.from_scenario(scenario, include_truck_pad=False)
-    points = [tuple(scenario.truck.position_m), *(tuple(t.position_m) for t in scenario.targets[:5])]
+def plan_study_runs(city: StudyCity, runs: int, seed: int, samplers=SAMPLERS,
+                    config: StudyRRTConfig | None = None, progress=None) -> list[_Run]:
+    """The five legs ``runs`` times per sampler with the study's planner (paths in metres)."""
+    config = config or StudyRRTConfig()
     out = []
+    pts = city.points_u
     for sampler in samplers:
-        planner = FunnelRRTStar(world, dataclasses.replace(STUDY_CONFIG, sampler=sampler))
         for k in range(runs):
+            planner = StudyRRTStar(city.boxes_u, sampler == "funnel", random.Random(seed + k), config)
             run = _Run(sampler, k)
             for j, leg in enumerate(LEGS):
-                try:
-                    plan = planner.plan(points[j], points[j + 1], seed=np.random.default_rng((seed + k, j)))
-                except PlanningError as e:
-                    run.legs.append({"leg": leg, "failed": str(e)})
+                res = planner.plan_leg(pts[j], pts[j + 1])
+                straight = math.dist(pts[j], pts[j + 1]) * city.scale_m
+                if res.path_u is None:
+                    run.legs.append({"leg": leg, "failed": f"no path in {res.attempts} attempts "
+                                     f"({res.total_iterations} iterations)", "attempts": res.attempts})
                     run.paths.append(None)
                     continue
-                st = plan.stats
                 run.legs.append({
-                    "leg": leg, "planning_time_s": st.planning_time_s, "tree_nodes": st.tree_nodes,
-                    "iterations": st.iterations, "path_length_m": st.path_length_m,
-                    "straight_length_m": st.straight_length_m, "attempts": st.attempts,
+                    "leg": leg, "planning_time_s": res.planning_time_s, "tree_nodes": res.tree_nodes,
+                    "iterations": res.iterations, "path_length_m": path_length_u(res.path_u) * city.scale_m,
+                    "straight_length_m": straight, "attempts": res.attempts,
+                    "total_iterations": res.total_iterations, "total_time_s": res.total_time_s,
                 })
-                run.paths.append(plan.waypoints)
+                run.paths.append(np.asarray(res.path_u) * city.scale_m)
             out.append(run)
             if progress is not None:
                 progress(f"planned {sampler} run {k + 1}/{runs}")
     return out
+
+
+def plan_product(scenario_path: str, runs: int, seed: int) -> dict:
+    """The product planner (funnel, defaults) on the same legs: per-leg medians."""
+    from gcs.bench.planner import run_benchmark
+
+    res = run_benchmark(scenario_path, runs, seed, ("funnel",))
+    keys = ("planning_time_s_median", "iterations_median", "tree_nodes_median", "path_length_m_median",
+            "length_over_straight")
+    legs = res["samplers"]["funnel"]["legs"]
+    return {"runs": runs, "safety_margin_m": res["safety_margin_m"],
+            "legs": {leg: {k: legs[leg][k] for k in keys} for leg in LEGS}}
 
 
 @dataclasses.dataclass(frozen=True)
@@ -239,15 +288,24 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
             progress(f"flew {run.sampler} run {run.run + 1} in {len(sorties)} sorties: {note}")
 
 
+def _mean(xs) -> float | None:
+    xs = [x for x in xs if x is not None]
+    return float(statistics.fmean(xs)) if xs else None
+
+
 def _med(xs) -> float | None:
     xs = [x for x in xs if x is not None]
     return float(statistics.median(xs)) if xs else None
 
 
-def summarise(runs: list[_Run], samplers=SAMPLERS) -> dict:
+def _ratio(a, b) -> float | None:
+    return None if a is None or not b else a / b
+
+
+def summarise(runs: list[_Run], samplers=SAMPLERS, factor: float = MACHINE_FACTOR) -> dict:
+    """Per sampler and leg: our means and medians beside the study's means; targets; verdict."""
     study = load_study_results()
-    out: dict = {"config": {k: v for k, v in dataclasses.asdict(STUDY_CONFIG).items() if k != "sampler"},
-                 "samplers": {}, "verdict": []}
+    out: dict = {"samplers": {}, "verdict": [], "targets": {}}
     for sampler in samplers:
         rs = [r for r in runs if r.sampler == sampler]
         legs = {}
@@ -255,63 +313,112 @@ def summarise(runs: list[_Run], samplers=SAMPLERS) -> dict:
             ok = [r.legs[j] for r in rs if "failed" not in r.legs[j]]
             flown = [r.flight_times_s[j] for r in rs if r.flight_times_s is not None]
             sr = study[sampler][leg]
-            legs[leg] = {
-                "runs": len(rs),
-                "planned": len(ok),
-                "planning_time_s_median": _med(d["planning_time_s"] for d in ok),
-                "tree_nodes_median": _med(d["tree_nodes"] for d in ok),
-                "iterations_median": _med(d["iterations"] for d in ok),
-                "path_length_m_median": _med(d["path_length_m"] for d in ok),
-                "length_over_straight": _med(d["path_length_m"] / d["straight_length_m"] for d in ok),
-                "flight_time_s_median": _med(flown),
-                "flown": len(flown),
-                "study": {
-                    "runs": len(sr),
-                    "planning_time_s_mean": statistics.fmean(r["planning_time_s"] for r in sr),
-                    "planning_time_s_median": statistics.median(r["planning_time_s"] for r in sr),
-                    "tree_nodes_mean": statistics.fmean(r["tree_nodes"] for r in sr),
-                    "iterations_mean": statistics.fmean(r["iterations"] for r in sr),
-                },
-            }
-        runs_out = [
-            {"run": r.run, "legs": r.legs, "flight_times_s": r.flight_times_s, "flight_note": r.flight_note,
-             "sorties": r.sorties}
-            for r in rs
-        ]
+            d = {"runs": len(rs), "planned": len(ok),
+                 "retried": sum(1 for r in rs if r.legs[j].get("attempts", 1) > 1),
+                 "attempts_max": max((r.legs[j].get("attempts", 1) for r in rs), default=0)}
+            for key in ("planning_time_s", "tree_nodes", "iterations", "path_length_m", "total_iterations"):
+                d[f"{key}_mean"] = _mean(x[key] for x in ok)
+                d[f"{key}_median"] = _med(x[key] for x in ok)
+            d["length_over_straight"] = _mean(x["path_length_m"] / x["straight_length_m"] for x in ok)
+            d["flight_time_s_mean"] = _mean(flown)
+            d["flight_time_s_median"] = _med(flown)
+            d["flown"] = len(flown)
+            s = {"runs": len(sr),
+                 "planning_time_s_mean": statistics.fmean(r["planning_time_s"] for r in sr),
+                 "tree_nodes_mean": statistics.fmean(r["tree_nodes"] for r in sr),
+                 "iterations_mean": statistics.fmean(r["iterations"] for r in sr)}
+            s["planning_time_s_mean_here"] = s["planning_time_s_mean"] / factor
+            d["study"] = s
+            d["iterations_over_study"] = _ratio(d["iterations_mean"], s["iterations_mean"])
+            d["tree_nodes_over_study"] = _ratio(d["tree_nodes_mean"], s["tree_nodes_mean"])
+            d["within_target"] = all(
+                x is not None and 1 / TARGET_FACTOR <= x <= TARGET_FACTOR
+                for x in (d["iterations_over_study"], d["tree_nodes_over_study"]))
+            legs[leg] = d
+        runs_out = [{"run": r.run, "legs": r.legs, "flight_times_s": r.flight_times_s,
+                     "flight_note": r.flight_note, "sorties": r.sorties} for r in rs]
         out["samplers"][sampler] = {"legs": legs, "runs": runs_out}
+        out["targets"][sampler] = {
+            "legs_within_factor": sum(1 for d in legs.values() if d["within_target"]),
+            "all_solved": all(d["planned"] == d["runs"] for d in legs.values()),
+            "outside": [_outside_reason(leg, d) for leg, d in legs.items() if not d["within_target"]],
+        }
     if set(SAMPLERS) <= set(samplers):
         out["verdict"] = verdict(out["samplers"]["funnel"]["legs"], out["samplers"]["uniform"]["legs"])
     return out
 
 
+def _outside_reason(leg: str, d: dict) -> str:
+    parts = []
+    for key, label in (("iterations", "iterations"), ("tree_nodes", "nodes")):
+        r = d[f"{key}_over_study"]
+        if r is None:
+            parts.append(f"{label}: none solved")
+        elif not 1 / TARGET_FACTOR <= r <= TARGET_FACTOR:
+            ours, theirs, med = d[f"{key}_mean"], d["study"][f"{key}_mean"], d[f"{key}_median"]
+            parts.append(f"{label} mean {ours:.0f} vs the study's {theirs:.0f} ({r:.2f}x; median {med:.0f})")
+    return (f"{leg}: " + "; ".join(parts) + ". The port grows the study's code's tree for the same seed, "
+            "so the gap is the spread of a heavy-tailed mean over few runs, or the study ran other code "
+            "than it published")
+
+
 METRICS = (
-    ("planning_time_s_median", "planning time"),
-    ("iterations_median", "iterations"),
-    ("tree_nodes_median", "tree nodes"),
-    ("path_length_m_median", "path length"),
-    ("flight_time_s_median", "flight time"),
+    ("planning_time_s_mean", "planning time"),
+    ("iterations_mean", "iterations"),
+    ("tree_nodes_mean", "tree nodes"),
+    ("path_length_m_mean", "path length"),
+    ("flight_time_s_mean", "flight time"),
 )
 
 
+def _compare(pairs) -> str:
+    wins, losses, ties = [], [], []
+    for leg, f, u in pairs:
+        if f is None or u is None:
+            continue
+        ratio = f / u if u else 1.0
+        (wins if ratio < 0.95 else losses if ratio > 1.05 else ties).append(f"{leg} {ratio:.2f}x")
+    parts = []
+    if wins:
+        parts.append("funnel wins on " + ", ".join(wins))
+    if losses:
+        parts.append("funnel loses on " + ", ".join(losses))
+    if ties:
+        parts.append("within 5 % on " + ", ".join(ties))
+    return "; ".join(parts) if parts else "not measured"
+
+
 def verdict(funnel: dict, uniform: dict) -> list[str]:
-    """Plain sentences: on which legs and metrics the funnel beats uniform sampling (medians; lower wins)."""
-    lines = []
-    for key, label in METRICS:
-        wins, losses, ties = [], [], []
-        for leg in LEGS:
-            f, u = funnel[leg][key], uniform[leg][key]
-            if f is None or u is None:
-                continue
-            ratio = f / u if u else 1.0
-            (wins if ratio < 0.95 else losses if ratio > 1.05 else ties).append(f"{leg} {ratio:.2f}x")
-        parts = []
-        if wins:
-            parts.append("funnel wins on " + ", ".join(wins))
-        if losses:
-            parts.append("funnel loses on " + ", ".join(losses))
-        if ties:
-            parts.append("within 5 % on " + ", ".join(ties))
-        lines.append(f"{label} (funnel / uniform): " + ("; ".join(parts) if parts else "not measured"))
+    """Plain sentences: on which legs and metrics the funnel beats uniform sampling (means; lower wins)."""
+    lines = [f"{label} (funnel / uniform): " + _compare((leg, funnel[leg][key], uniform[leg][key])
+                                                         for leg in LEGS)
+             for key, label in METRICS]
+    for key, label in (("planning_time_s_mean", "planning time"), ("iterations_mean", "iterations")):
+        lines.append(f"the study's own figures, {label}: " + _compare(
+            (leg, funnel[leg]["study"][key], uniform[leg]["study"][key]) for leg in LEGS))
+    return lines
+
+
+def product_verdict(res: dict) -> list[str]:
+    """How the product planner compares with the study's planner rerun and with the study's figures."""
+    p = res["product"]["legs"]
+    f, u = res["samplers"]["funnel"]["legs"], res["samplers"]["uniform"]["legs"]
+
+    def row(key_p, other, key_o) -> str:
+        return ", ".join(f"{leg} {_f(_ratio(p[leg][key_p], other[leg][key_o]), '.2g')}x" for leg in LEGS)
+
+    margin = res["product"]["safety_margin_m"]
+    lines = [
+        f"product planner (funnel, solid buildings, {margin:g} m margin, straight segment first, shortcut; "
+        "medians) over the study's planner rerun (medians):",
+        "  planning time vs its funnel: " + row("planning_time_s_median", f, "planning_time_s_median"),
+        "  planning time vs its uniform: " + row("planning_time_s_median", u, "planning_time_s_median"),
+        "  path length vs its funnel: " + row("path_length_m_median", f, "path_length_m_median"),
+        "  path length vs its uniform: " + row("path_length_m_median", u, "path_length_m_median"),
+    ]
+    study_here = {leg: {"t": f[leg]["study"]["planning_time_s_mean_here"]} for leg in LEGS}
+    lines.append("  planning time vs the study's funnel figures (its mean / machine factor): "
+                 + row("planning_time_s_median", study_here, "t"))
     return lines
 
 
@@ -320,30 +427,57 @@ def _f(v, fmt: str) -> str:
 
 
 def format_table(res: dict) -> str:
+    mf = res["machine_factor"]
+    city = res["city"]
     lines = [
-        f"study mode: {res['runs']} runs per sampler from seed {res['seed']}, the study's planner as it "
-        "describes it (eq. (8) l, r, alpha uniform, reach from 0.2 L; eq. (9) cube half-edge <= 250 m; one "
-        "tree; no straight segment, shortcutting or rescue); flight time from the sitl (lockstep, max).",
-        "ours: medians over successful runs; study: means of its runs (its machine, Python).",
+        f"study mode: the study's planner as its code runs it (gcs/bench/study_rrt.py: steer 150 m in 5 m "
+        f"steps, goal within 150 m, first solution, uniform cube +-1500 m, its funnel), {res['runs']} runs "
+        f"per sampler from seed {res['seed']}; {city['boxes']} boxes as given ({city['floating']} float "
+        f"above the ground, as in the study's code), model units x{city['scale_m']:g} = metres.",
+        "ours: means over solved runs (time = the successful attempt, as the study timed it); study: means "
+        f"of its runs on its machine; 'here' = study / {mf['k']:.2f} ({mf['how']}).",
     ]
     for sampler, data in res["samplers"].items():
-        head = (f"{'leg':<7} {'ok':>5} {'time ms':>8} {'study ms':>9} {'iter':>6} {'study':>7} {'nodes':>6} "
-                f"{'study':>6} {'len m':>7} {'/line':>6} {'flight s':>8} {'flown':>5}")
+        head = (f"{'leg':<7} {'ok':>5} {'ms':>7} {'study':>7} {'here':>7} {'iter':>6} {'study':>6} {'x':>5} "
+                f"{'nodes':>6} {'study':>6} {'x':>5} {'len m':>7} {'/line':>5} {'retry':>5} "
+                f"{'flight s':>8} {'flown':>5}")
         lines += ["", f"[{sampler}]", head, "-" * len(head)]
         for leg, d in data["legs"].items():
             s = d["study"]
-            t = d["planning_time_s_median"]
+            t = d["planning_time_s_mean"]
             lines.append(
-                f"{leg:<7} {d['planned']:>2}/{d['runs']:<2} {_f(t and t * 1e3, '8.1f'):>8} "
-                f"{s['planning_time_s_mean'] * 1e3:9.1f} {_f(d['iterations_median'], '6.0f'):>6} "
-                f"{s['iterations_mean']:7.1f} {_f(d['tree_nodes_median'], '6.0f'):>6} "
-                f"{s['tree_nodes_mean']:6.1f} "
-                f"{_f(d['path_length_m_median'], '7.1f'):>7} {_f(d['length_over_straight'], '6.2f'):>6} "
-                f"{_f(d['flight_time_s_median'], '8.1f'):>8} {d['flown']:>5}"
+                f"{leg:<7} {d['planned']:>2}/{d['runs']:<2} {_f(t and t * 1e3, '7.1f'):>7} "
+                f"{s['planning_time_s_mean'] * 1e3:7.1f} {s['planning_time_s_mean_here'] * 1e3:7.1f} "
+                f"{_f(d['iterations_mean'], '6.0f'):>6} {s['iterations_mean']:6.0f} "
+                f"{_f(d['iterations_over_study'], '5.2f'):>5} {_f(d['tree_nodes_mean'], '6.0f'):>6} "
+                f"{s['tree_nodes_mean']:6.0f} {_f(d['tree_nodes_over_study'], '5.2f'):>5} "
+                f"{_f(d['path_length_m_mean'], '7.0f'):>7} {_f(d['length_over_straight'], '5.2f'):>5} "
+                f"{d['retried']:>5} {_f(d['flight_time_s_mean'], '8.1f'):>8} {d['flown']:>5}"
             )
+        tg = res["targets"][sampler]
+        lines.append(f"target: {tg['legs_within_factor']}/5 legs with iterations and nodes within "
+                     f"{TARGET_FACTOR:g}x of the study's means; "
+                     + ("every leg solved in every run" if tg["all_solved"] else "NOT every leg solved"))
+        lines += [f"  outside: {o}" for o in tg["outside"]]
+    if res.get("product"):
+        p = res["product"]
+        head = f"{'leg':<7} {'ms':>7} {'iter':>6} {'nodes':>6} {'len m':>7} {'/line':>5}"
+        lines += ["", f"[product planner, funnel, {p['runs']} runs, medians]", head, "-" * len(head)]
+        for leg, d in p["legs"].items():
+            lines.append(f"{leg:<7} {d['planning_time_s_median'] * 1e3:7.1f} {d['iterations_median']:6.0f} "
+                         f"{d['tree_nodes_median']:6.0f} {d['path_length_m_median']:7.0f} "
+                         f"{d['length_over_straight']:5.2f}")
     if res.get("verdict"):
-        lines += ["", "where the funnel wins and where it does not (medians, < 0.95x a win, > 1.05x a loss):"]
+        lines += ["", "the study's planner rerun: where the funnel wins and where it does not (means, "
+                  "< 0.95x a win, > 1.05x a loss):"]
         lines += [f"  {v}" for v in res["verdict"]]
+    if res.get("product"):
+        lines += [""] + product_verdict(res)
+    lines += ["", "where the study's code differs from its text (the code is followed):"]
+    lines += [f"  - {c}" for c in res["code_vs_text"]]
+    lines.append("  - funnel axis off the start-goal line by: " + ", ".join(
+        f"{leg} {a['axis_error_deg']:.0f} deg (tan(az/2) {a['tan_half_azimuth']:+.2f})"
+        for leg, a in res["funnel_frame"].items()))
     if res.get("flight_skipped"):
         lines.append("flight time: not measured (--no-fly)")
     elif res.get("fly_runs", res["runs"]) < res["runs"]:
@@ -353,23 +487,23 @@ def format_table(res: dict) -> str:
 
 
 def write_plot(res: dict, path: str) -> None:
-    """Fig. 4 beside ours: planning time, iterations, nodes (study and ours), flight time (ours)."""
+    """Fig. 4 beside ours: planning time, iterations, nodes (study and ours, means), flight time (ours)."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    panels = (("planning_time_s", "planning time (s)"), ("iterations", "iterations"),
+    panels = (("planning_time_s", "planning time (s); study / machine factor"), ("iterations", "iterations"),
               ("tree_nodes", "tree nodes"), ("flight_time_s", "flight time (s), sitl"))
     fig, axes = plt.subplots(1, 4, figsize=(19, 4.6))
     x = np.arange(len(LEGS))
     for ax, (key, label) in zip(axes, panels, strict=True):
         series = []
         for sampler, data in res["samplers"].items():
-            series.append((f"ours {sampler} (median)", [data["legs"][leg][f"{key}_median"] for leg in LEGS]))
+            series.append((f"rerun {sampler}", [data["legs"][leg][f"{key}_mean"] for leg in LEGS]))
             if key != "flight_time_s":
-                series.append((f"study {sampler} (mean)",
-                               [data["legs"][leg]["study"][f"{key}_mean"] for leg in LEGS]))
+                skey = "planning_time_s_mean_here" if key == "planning_time_s" else f"{key}_mean"
+                series.append((f"study {sampler}", [data["legs"][leg]["study"][skey] for leg in LEGS]))
         width = 0.8 / max(1, len(series))
         for n, (name, vals) in enumerate(series):
             vals = [np.nan if v is None else v for v in vals]
@@ -379,27 +513,54 @@ def write_plot(res: dict, path: str) -> None:
         ax.set_xticks(x, LEGS)
         ax.set_title(label)
         ax.legend(fontsize=7)
-    fig.suptitle(f"study mode: the study's planner, {res['runs']} runs per sampler, beside its Fig. 4")
+    fig.suptitle(f"study mode: the study's code rerun, {res['runs']} runs per sampler (means), "
+                 "beside its Fig. 4")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
 def run_study(scenario_path: str, runs: int, seed: int, samplers, fly_runs: int, out_dir: Path,
-              progress=None) -> dict:
-    """Plan ``runs`` runs per sampler and fly the first ``fly_runs`` of each; JSON-ready results."""
-    from protocol.scenario import load_scenario
+              progress=None, study_code: str | None = None, product: bool = True) -> dict:
+    """Plan ``runs`` runs per sampler, fly the first ``fly_runs`` of each; JSON-ready results.
 
-    scenario = load_scenario(scenario_path)
-    if len(scenario.targets) < len(LEGS):
-        raise PlanningError(f"{scenario_path}: needs {len(LEGS)} targets for the study's legs")
+    ``study_code``: a fetched copy of the study's ``Code/`` folder; its code is
+    timed here to measure the machine factor (otherwise :data:`MACHINE_FACTOR`).
+    """
     t0 = time.perf_counter()
-    planned = plan_study_runs(scenario, runs, seed, samplers, progress)
+    config = StudyRRTConfig()
+    city = load_study_city(scenario_path, config.model_scale_m)
+    if study_code:
+        if progress is not None:
+            progress(f"timing the study's code in {study_code} (about a minute)")
+        mf = measure_machine_factor(study_code, load_study_results())
+        mf["how"] = (f"its code timed here on {mf['here_legs']} seeded legs, fitted t = a I + b I N "
+                     f"(a {mf['a_s'] * 1e3:.2f} ms, b {mf['b_s'] * 1e6:.2f} us), its {mf['study_legs']} "
+                     "published legs / that fit")
+    else:
+        mf = {"k": MACHINE_FACTOR, "how": "measured by timing its code here, see "
+              "gcs/bench/study_code_timing.py; --study-code DIR re-measures"}
+    planned = plan_study_runs(city, runs, seed, samplers, config, progress)
     if fly_runs > 0:
         fly_planned(Path(scenario_path), [r for r in planned if r.run < fly_runs], out_dir, seed, progress)
-    res = summarise(planned, samplers)
-    res.update(scenario=str(scenario_path), runs=runs, seed=seed, flight_skipped=fly_runs == 0,
-               fly_runs=min(fly_runs, runs), wall_time_s=time.perf_counter() - t0)
+    res = summarise(planned, samplers, mf["k"])
+    pts = city.points_u
+    res.update(
+        scenario=str(scenario_path), runs=runs, seed=seed, flight_skipped=fly_runs == 0,
+        fly_runs=min(fly_runs, runs), machine_factor=mf, config=dataclasses.asdict(config),
+        city={"boxes": len(city.boxes_u), "floating": city.floating, "scale_m": city.scale_m,
+              "as_given": True},
+        code_vs_text=list(CODE_VS_TEXT),
+        funnel_frame={leg: {"axis_error_deg": funnel_axis_error_deg(pts[j], pts[j + 1]),
+                            "tan_half_azimuth": math.tan(0.5 * math.atan2(pts[j + 1][1] - pts[j][1],
+                                                                           pts[j + 1][0] - pts[j][0]))}
+                      for j, leg in enumerate(LEGS)},
+    )
+    if product:
+        if progress is not None:
+            progress("planning the legs with the product planner")
+        res["product"] = plan_product(scenario_path, runs, seed)
+    res["wall_time_s"] = time.perf_counter() - t0
     return res
 
 
