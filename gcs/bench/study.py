@@ -63,6 +63,11 @@ TARGET_FACTOR = 3.0
 """Iterations and nodes per leg should be within this factor of the study's means."""
 
 
+STUDY_POINTS_M = ((277.5, -550.0, 52.502), (275.0, -262.5, 362.5), (60.0, -257.5, 400.0),
+                  (752.5, 927.5, 40.0), (-882.5, -900.0, 40.0), (-752.5, 1075.0, 395.0))
+"""The study's start (the truck's pad top) and targets G1..G5 (its pose.csv, targets.csv x 100)."""
+
+
 @dataclasses.dataclass(frozen=True)
 class StudyCity:
     """The study's planning problem from a scenario: boxes as given, in model units."""
@@ -74,6 +79,8 @@ class StudyCity:
     scale_m: float
     floating: int
     """Boxes whose bottom is above the ground (the study's code plans under them)."""
+    is_study_city: bool
+    """The study's 68 boxes, start and targets (its figures compare only here)."""
 
 
 def load_study_city(scenario_path: str | Path, scale_m: float = 100.0) -> StudyCity:
@@ -97,8 +104,10 @@ def load_study_city(scenario_path: str | Path, scale_m: float = 100.0) -> StudyC
         raise PlanningError(f"{path}: the study's planner knows axis-aligned boxes only, not {other[0]}")
     boxes = np.array([[*o.min_m, *o.size_m] for o in scenario.obstacles], dtype=float).reshape(-1, 6)
     points = [tuple(scenario.truck.position_m), *(tuple(t.position_m) for t in scenario.targets[:5])]
+    pts = np.asarray(points, dtype=float)
+    is_study = len(boxes) == 68 and bool(np.allclose(pts, STUDY_POINTS_M, atol=0.05))
     return StudyCity(boxes / scale_m, tuple(tuple(float(v) / scale_m for v in p) for p in points), scale_m,
-                     int((boxes[:, 2] > 1e-6).sum()))
+                     int((boxes[:, 2] > 1e-6).sum()), is_study)
 
 
 @dataclasses.dataclass
@@ -302,7 +311,8 @@ def _ratio(a, b) -> float | None:
     return None if a is None or not b else a / b
 
 
-def summarise(runs: list[_Run], samplers=SAMPLERS, factor: float = MACHINE_FACTOR) -> dict:
+def summarise(runs: list[_Run], samplers=SAMPLERS, factor: float = MACHINE_FACTOR,
+              study_city: bool = True) -> dict:
     """Per sampler and leg: our means and medians beside the study's means; targets; verdict."""
     study = load_study_results()
     out: dict = {"samplers": {}, "verdict": [], "targets": {}}
@@ -341,25 +351,31 @@ def summarise(runs: list[_Run], samplers=SAMPLERS, factor: float = MACHINE_FACTO
         out["targets"][sampler] = {
             "legs_within_factor": sum(1 for d in legs.values() if d["within_target"]),
             "all_solved": all(d["planned"] == d["runs"] for d in legs.values()),
-            "outside": [_outside_reason(leg, d) for leg, d in legs.items() if not d["within_target"]],
+            "outside": [_outside_reason(leg, d, study_city) for leg, d in legs.items()
+                        if not d["within_target"]],
         }
     if set(SAMPLERS) <= set(samplers):
         out["verdict"] = verdict(out["samplers"]["funnel"]["legs"], out["samplers"]["uniform"]["legs"])
     return out
 
 
-def _outside_reason(leg: str, d: dict) -> str:
-    parts = []
+def _outside_reason(leg: str, d: dict, study_city: bool) -> str:
+    if not study_city:
+        return f"{leg}: not the study's city (its figures are for its Manhattan legs)"
+    parts, medians_within = [], True
     for key, label in (("iterations", "iterations"), ("tree_nodes", "nodes")):
         r = d[f"{key}_over_study"]
         if r is None:
             parts.append(f"{label}: none solved")
         elif not 1 / TARGET_FACTOR <= r <= TARGET_FACTOR:
             ours, theirs, med = d[f"{key}_mean"], d["study"][f"{key}_mean"], d[f"{key}_median"]
+            medians_within &= 1 / TARGET_FACTOR <= med / theirs <= TARGET_FACTOR
             parts.append(f"{label} mean {ours:.0f} vs the study's {theirs:.0f} ({r:.2f}x; median {med:.0f})")
-    return (f"{leg}: " + "; ".join(parts) + ". The port grows the study's code's tree for the same seed, "
-            "so the gap is the spread of a heavy-tailed mean over few runs, or the study ran other code "
-            "than it published")
+    why = ("our median is within: a few long runs pull the mean" if medians_within else
+           "the port grows the same tree as the study's published code for the same seed, so the study's "
+           "runs came from code or settings other than those published, or from its runs' spread")
+    return f"{leg}: " + "; ".join(parts) + f" ({why})"
+
 
 
 METRICS = (
@@ -543,13 +559,13 @@ def run_study(scenario_path: str, runs: int, seed: int, samplers, fly_runs: int,
     planned = plan_study_runs(city, runs, seed, samplers, config, progress)
     if fly_runs > 0:
         fly_planned(Path(scenario_path), [r for r in planned if r.run < fly_runs], out_dir, seed, progress)
-    res = summarise(planned, samplers, mf["k"])
+    res = summarise(planned, samplers, mf["k"], city.is_study_city)
     pts = city.points_u
     res.update(
         scenario=str(scenario_path), runs=runs, seed=seed, flight_skipped=fly_runs == 0,
         fly_runs=min(fly_runs, runs), machine_factor=mf, config=dataclasses.asdict(config),
         city={"boxes": len(city.boxes_u), "floating": city.floating, "scale_m": city.scale_m,
-              "as_given": True},
+              "as_given": True, "study_city": city.is_study_city},
         code_vs_text=list(CODE_VS_TEXT),
         funnel_frame={leg: {"axis_error_deg": funnel_axis_error_deg(pts[j], pts[j + 1]),
                             "tan_half_azimuth": math.tan(0.5 * math.atan2(pts[j + 1][1] - pts[j][1],

@@ -60,6 +60,7 @@ def test_study_planner_widens_its_budget_by_1000_per_failed_attempt():
 def test_study_city_keeps_the_boxes_as_given_in_model_units():
     city = load_study_city(MANHATTAN)
     assert city.boxes_u.shape == (68, 6) and city.floating == 44 and city.scale_m == 100.0
+    assert city.is_study_city
     assert city.points_u[0] == pytest.approx((2.775, -5.5, 0.525), abs=1e-4)
     assert city.boxes_u[:, 2].max() > 0.2  # a box floating 25 m above the ground stays there
 
@@ -69,7 +70,8 @@ def test_study_mode_reruns_the_study_planner_on_manhattan(capsys):
     code = bench_planner.main(["--study", "--runs", "2", "--no-fly", "--json"])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
-    assert out["city"] == {"boxes": 68, "floating": 44, "scale_m": 100.0, "as_given": True}
+    assert out["city"] == {"boxes": 68, "floating": 44, "scale_m": 100.0, "as_given": True,
+                           "study_city": True}
     assert out["machine_factor"]["k"] > 0 and len(out["code_vs_text"]) >= 5
     for sampler in ("funnel", "uniform"):
         legs = out["samplers"][sampler]["legs"]
@@ -91,7 +93,11 @@ def test_study_mode_reruns_the_study_planner_on_manhattan(capsys):
 def _study_city(path):
     """A small city with five balconies in the open (the study's legs end at the balcony itself).
 
-    A 4 Wh pack: a route the battery cannot fly at once is flown in sorties.
+    Every leg is shorter than the study's 150 m steer and its straight line is
+    free, so the study's planner answers each with the straight segment (its
+    paths elsewhere roam up to 150 m from the tree and down to the ground,
+    which a small city's bounds cannot hold). A 4 Wh pack: a route the battery
+    cannot fly at once is flown in sorties.
     """
     data = {
         "name": "study-test",
@@ -106,7 +112,7 @@ def _study_city(path):
             "bounds_min_m": [-80.0, -80.0, 0.0],
             "bounds_max_m": [80.0, 80.0, 60.0],
             "boxes": [
-                {"min_m": [15.0, -15.0, 0.0], "size_m": [15.0, 30.0, 40.0]},
+                {"min_m": [15.0, 10.0, 0.0], "size_m": [15.0, 20.0, 40.0]},
                 {"min_m": [-10.0, 15.0, 0.0], "size_m": [20.0, 10.0, 30.0]},
             ],
         },
@@ -131,9 +137,12 @@ def test_study_mode_plans_flies_and_says_where_the_funnel_wins(tmp_path, capsys)
         assert list(legs) == list(bench_planner.LEGS)
         for leg in legs.values():
             assert leg["planned"] == 1
-    flown = [leg["flown"] for sm in out["samplers"].values() for leg in sm["legs"].values()]
     notes = [r["flight_note"] for sm in out["samplers"].values() for r in sm["runs"]]
-    assert sum(flown) > 0, notes
+    for sm in out["samplers"].values():
+        for leg in sm["legs"].values():
+            assert leg["flown"] == 1 and leg["flight_time_s_mean"] > 0, notes
+            assert not leg["within_target"]  # straight segments: nothing like the study's trees
+    assert all("not the study's city" in o for o in out["targets"]["funnel"]["outside"])
     sorties = [r["sorties"] for sm in out["samplers"].values() for r in sm["runs"]]
     assert min(sorties) >= 1
     assert len(out["verdict"]) == 7 and any("flight time" in v for v in out["verdict"])
