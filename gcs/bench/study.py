@@ -141,7 +141,8 @@ def plan_study_runs(city: StudyCity, runs: int, seed: int, samplers=SAMPLERS,
                     run.paths.append(None)
                     continue
                 run.legs.append({
-                    "leg": leg, "planning_time_s": res.planning_time_s, "tree_nodes": res.tree_nodes,
+                    "leg": leg, "planning_time_s": res.planning_time_s, "planning_cpu_s": res.planning_cpu_s,
+                    "tree_nodes": res.tree_nodes,
                     "iterations": res.iterations, "path_length_m": path_length_u(res.path_u) * city.scale_m,
                     "straight_length_m": straight, "attempts": res.attempts,
                     "total_iterations": res.total_iterations, "total_time_s": res.total_time_s,
@@ -158,8 +159,8 @@ def plan_product(scenario_path: str, runs: int, seed: int) -> dict:
     from gcs.bench.planner import run_benchmark
 
     res = run_benchmark(scenario_path, runs, seed, ("funnel",))
-    keys = ("planning_time_s_median", "iterations_median", "tree_nodes_median", "path_length_m_median",
-            "length_over_straight")
+    keys = ("planning_time_s_median", "planning_cpu_s_median", "iterations_median", "tree_nodes_median",
+            "path_length_m_median", "length_over_straight")
     legs = res["samplers"]["funnel"]["legs"]
     return {"runs": runs, "safety_margin_m": res["safety_margin_m"],
             "legs": {leg: {k: legs[leg][k] for k in keys} for leg in LEGS}}
@@ -326,9 +327,11 @@ def summarise(runs: list[_Run], samplers=SAMPLERS, factor: float = MACHINE_FACTO
             d = {"runs": len(rs), "planned": len(ok),
                  "retried": sum(1 for r in rs if r.legs[j].get("attempts", 1) > 1),
                  "attempts_max": max((r.legs[j].get("attempts", 1) for r in rs), default=0)}
-            for key in ("planning_time_s", "tree_nodes", "iterations", "path_length_m", "total_iterations"):
+            for key in ("planning_time_s", "planning_cpu_s", "tree_nodes", "iterations", "path_length_m",
+                        "total_iterations"):
                 d[f"{key}_mean"] = _mean(x[key] for x in ok)
                 d[f"{key}_median"] = _med(x[key] for x in ok)
+            d["straight_length_m"] = ok[0]["straight_length_m"] if ok else None
             d["length_over_straight"] = _mean(x["path_length_m"] / x["straight_length_m"] for x in ok)
             d["flight_time_s_mean"] = _mean(flown)
             d["flight_time_s_median"] = _med(flown)
@@ -379,7 +382,7 @@ def _outside_reason(leg: str, d: dict, study_city: bool) -> str:
 
 
 METRICS = (
-    ("planning_time_s_mean", "planning time"),
+    ("planning_cpu_s_mean", "planning time"),
     ("iterations_mean", "iterations"),
     ("tree_nodes_mean", "tree nodes"),
     ("path_length_m_mean", "path length"),
@@ -427,14 +430,14 @@ def product_verdict(res: dict) -> list[str]:
     lines = [
         f"product planner (funnel, solid buildings, {margin:g} m margin, straight segment first, shortcut; "
         "medians) over the study's planner rerun (medians):",
-        "  planning time vs its funnel: " + row("planning_time_s_median", f, "planning_time_s_median"),
-        "  planning time vs its uniform: " + row("planning_time_s_median", u, "planning_time_s_median"),
+        "  planning time (cpu) vs its funnel: " + row("planning_cpu_s_median", f, "planning_cpu_s_median"),
+        "  planning time (cpu) vs its uniform: " + row("planning_cpu_s_median", u, "planning_cpu_s_median"),
         "  path length vs its funnel: " + row("path_length_m_median", f, "path_length_m_median"),
         "  path length vs its uniform: " + row("path_length_m_median", u, "path_length_m_median"),
     ]
     study_here = {leg: {"t": f[leg]["study"]["planning_time_s_mean_here"]} for leg in LEGS}
-    lines.append("  planning time vs the study's funnel figures (its mean / machine factor): "
-                 + row("planning_time_s_median", study_here, "t"))
+    lines.append("  planning time (cpu) vs the study's funnel figures (its mean / machine factor): "
+                 + row("planning_cpu_s_median", study_here, "t"))
     return lines
 
 
@@ -450,17 +453,18 @@ def format_table(res: dict) -> str:
         f"steps, goal within 150 m, first solution, uniform cube +-1500 m, its funnel), {res['runs']} runs "
         f"per sampler from seed {res['seed']}; {city['boxes']} boxes as given ({city['floating']} float "
         f"above the ground, as in the study's code), model units x{city['scale_m']:g} = metres.",
-        "ours: means over solved runs (time = the successful attempt, as the study timed it); study: means "
-        f"of its runs on its machine; 'here' = study / {mf['k']:.2f} ({mf['how']}).",
+        "ours: means over solved runs (cpu time of the successful attempt, which the study timed by the "
+        "wall clock; the machine here is shared); study: means of its runs on its machine; 'here' = study "
+        f"/ {mf['k']:.2f}, what its code takes here ({mf['how']}).",
     ]
     for sampler, data in res["samplers"].items():
-        head = (f"{'leg':<7} {'ok':>5} {'ms':>7} {'study':>7} {'here':>7} {'iter':>6} {'study':>6} {'x':>5} "
-                f"{'nodes':>6} {'study':>6} {'x':>5} {'len m':>7} {'/line':>5} {'retry':>5} "
+        head = (f"{'leg':<7} {'ok':>5} {'cpu ms':>7} {'study':>7} {'here':>7} {'iter':>6} {'study':>6} "
+                f"{'x':>5} {'nodes':>6} {'study':>6} {'x':>5} {'len m':>7} {'/line':>5} {'retry':>5} "
                 f"{'flight s':>8} {'flown':>5}")
         lines += ["", f"[{sampler}]", head, "-" * len(head)]
         for leg, d in data["legs"].items():
             s = d["study"]
-            t = d["planning_time_s_mean"]
+            t = d["planning_cpu_s_mean"]
             lines.append(
                 f"{leg:<7} {d['planned']:>2}/{d['runs']:<2} {_f(t and t * 1e3, '7.1f'):>7} "
                 f"{s['planning_time_s_mean'] * 1e3:7.1f} {s['planning_time_s_mean_here'] * 1e3:7.1f} "
@@ -470,6 +474,12 @@ def format_table(res: dict) -> str:
                 f"{_f(d['path_length_m_mean'], '7.0f'):>7} {_f(d['length_over_straight'], '5.2f'):>5} "
                 f"{d['retried']:>5} {_f(d['flight_time_s_mean'], '8.1f'):>8} {d['flown']:>5}"
             )
+        route = [d["path_length_m_mean"] for d in data["legs"].values()]
+        line = [d["straight_length_m"] for d in data["legs"].values()]
+        if all(x is not None for x in route + line):
+            line = sum(line)
+            lines.append(f"route: {sum(route):.0f} m, {sum(route) / line:.2f} x the straight line (the study "
+                         "data's README: about 1.7 for its planner)")
         tg = res["targets"][sampler]
         lines.append(f"target: {tg['legs_within_factor']}/5 legs with iterations and nodes within "
                      f"{TARGET_FACTOR:g}x of the study's means; "
@@ -477,10 +487,10 @@ def format_table(res: dict) -> str:
         lines += [f"  outside: {o}" for o in tg["outside"]]
     if res.get("product"):
         p = res["product"]
-        head = f"{'leg':<7} {'ms':>7} {'iter':>6} {'nodes':>6} {'len m':>7} {'/line':>5}"
+        head = f"{'leg':<7} {'cpu ms':>7} {'iter':>6} {'nodes':>6} {'len m':>7} {'/line':>5}"
         lines += ["", f"[product planner, funnel, {p['runs']} runs, medians]", head, "-" * len(head)]
         for leg, d in p["legs"].items():
-            lines.append(f"{leg:<7} {d['planning_time_s_median'] * 1e3:7.1f} {d['iterations_median']:6.0f} "
+            lines.append(f"{leg:<7} {d['planning_cpu_s_median'] * 1e3:7.1f} {d['iterations_median']:6.0f} "
                          f"{d['tree_nodes_median']:6.0f} {d['path_length_m_median']:7.0f} "
                          f"{d['length_over_straight']:5.2f}")
     if res.get("verdict"):
@@ -516,7 +526,8 @@ def write_plot(res: dict, path: str) -> None:
     for ax, (key, label) in zip(axes, panels, strict=True):
         series = []
         for sampler, data in res["samplers"].items():
-            series.append((f"rerun {sampler}", [data["legs"][leg][f"{key}_mean"] for leg in LEGS]))
+            ours = "planning_cpu_s" if key == "planning_time_s" else key
+            series.append((f"rerun {sampler}", [data["legs"][leg][f"{ours}_mean"] for leg in LEGS]))
             if key != "flight_time_s":
                 skey = "planning_time_s_mean_here" if key == "planning_time_s" else f"{key}_mean"
                 series.append((f"study {sampler}", [data["legs"][leg]["study"][skey] for leg in LEGS]))

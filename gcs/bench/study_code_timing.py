@@ -46,7 +46,10 @@ def _sim_stand_in() -> types.ModuleType:
 
 
 def time_study_code(code_dir: str | Path, use_funnel: bool, seeds, legs=range(5)) -> list[tuple]:
-    """Run the study's own ``RRTStar`` here: [(seconds, nodes, iterations)] of first-attempt legs.
+    """Run the study's own ``RRTStar`` here: [(CPU seconds, nodes, iterations)] of first-attempt legs.
+
+    CPU time, not wall: the machine here is shared, the study's was not (its
+    times are wall times of a single-threaded program).
 
     One planner object per seed, legs in order, the failure retry of
     ``quad_sim.plan`` (a leg that needed a retry is left out of the fit: the
@@ -78,11 +81,11 @@ def time_study_code(code_dir: str | Path, use_funnel: bool, seeds, legs=range(5)
                 path, attempts = None, 0
                 while path is None and attempts < 6:
                     attempts += 1
-                    t0 = time.perf_counter()
+                    t0 = time.process_time()
                     planner.prePlan(points[j], points[j + 1])
                     with contextlib.redirect_stdout(io.StringIO()):
                         path = planner.planning(0)
-                    dt = time.perf_counter() - t0
+                    dt = time.process_time() - t0
                     if path is None:
                         planner.searchTheta += 0.3
                         planner.max_iter += 1000

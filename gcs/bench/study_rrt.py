@@ -91,6 +91,8 @@ class StudyLeg:
     path_u: list[Vec] | None
     planning_time_s: float
     """Wall time of the successful attempt (the study's figure)."""
+    planning_cpu_s: float
+    """This process's CPU time for it (on a shared machine, closer to a quiet machine's wall time)."""
     tree_nodes: int
     iterations: int
     """The study's ``nr_iterations``: the zero-based index of the solving iteration."""
@@ -346,16 +348,16 @@ class StudyRRTStar:
         """``quadsim_P2P.plan`` for one leg: plan, and on failure widen and plan again."""
         total_t, total_it = 0.0, 0
         for attempt in range(1, self.cfg.max_attempts + 1):
-            t0 = time.perf_counter()
+            t0, c0 = time.perf_counter(), time.process_time()
             path, it, nodes = self._planning(start, goal)
-            dt = time.perf_counter() - t0
+            dt, dc = time.perf_counter() - t0, time.process_time() - c0
             total_t += dt
             total_it += it + 1
             if path is not None:
-                return StudyLeg(path, dt, nodes, it, attempt, total_t, total_it, self.max_iter)
+                return StudyLeg(path, dt, dc, nodes, it, attempt, total_t, total_it, self.max_iter)
             self.search_theta += self.cfg.theta_growth_rad
             self.max_iter += self.cfg.budget_growth
-        return StudyLeg(None, 0.0, nodes, it, self.cfg.max_attempts, total_t, total_it, self.max_iter)
+        return StudyLeg(None, 0.0, 0.0, nodes, it, self.cfg.max_attempts, total_t, total_it, self.max_iter)
 
 
 def path_length_u(path: list[Vec]) -> float:
