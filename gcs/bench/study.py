@@ -561,11 +561,11 @@ def run_study(scenario_path: str, runs: int, seed: int, samplers, fly_runs: int,
         if progress is not None:
             progress(f"timing the study's code in {study_code} (about a minute)")
         mf = measure_machine_factor(study_code, load_study_results())
-        mf["how"] = (f"its code timed here on {mf['here_legs']} seeded legs, fitted t = a I + b I N "
-                     f"(a {mf['a_s'] * 1e3:.2f} ms, b {mf['b_s'] * 1e6:.2f} us), its {mf['study_legs']} "
-                     "published legs / that fit")
+        mf["how"] = (f"its code timed here on {mf['here_legs']} seeded legs, cpu time fitted t = a I + "
+                     f"b I N (a {mf['a_s'] * 1e3:.2f} ms, b {mf['b_s'] * 1e6:.2f} us), its "
+                     f"{mf['study_legs']} published legs / that fit")
     else:
-        mf = {"k": MACHINE_FACTOR, "how": "measured by timing its code here, see "
+        mf = {"k": MACHINE_FACTOR, "how": "its code's cpu time here fitted against its published runs, "
               "gcs/bench/study_code_timing.py; --study-code DIR re-measures"}
     planned = plan_study_runs(city, runs, seed, samplers, config, progress)
     if fly_runs > 0:

@@ -3,7 +3,7 @@
 The study's planning times were measured on its machine with its pure-Python
 code. To set them beside ours, the study's code (a fetched copy of
 ``sion559/PDM-python-RRT``, ``Code/``) is run here on seeded legs and its time
-fitted as ``t = a I + b I N`` (I iterations, N tree nodes: each iteration
+fitted as ``t = a I + b I N`` (CPU time) (I iterations, N tree nodes: each iteration
 steers and checks the 68 boxes in Python, and scans every node for the
 nearest, the near set and the goal). The study's published runs are then
 fitted by ``k (a I + b I N)``; ``k`` (time over predicted, summed over all its
@@ -29,11 +29,14 @@ from pathlib import Path
 
 import numpy as np
 
-MACHINE_FACTOR = 3.1
+MACHINE_FACTOR = 4.0
 """The study's machine over this one, measured with :func:`measure_machine_factor` on
-2026-12-24 (load average 3 on 2 shared cores): funnel seeds 0, 1 on the five legs and
-uniform seed 0 on the five legs, a = 0.51 ms, b = 0.33 us; k = 3.11 (3.25 funnel runs,
-3.09 uniform runs; the median run 3.08)."""
+2026-12-24 08:49 UTC (load average 7-10 on 2 shared cores): the study's code on funnel
+seeds 0, 1 and uniform seed 0, five legs each (15 legs, 5-9310 iterations), CPU time
+fitted a = 0.31 ms, b = 0.29 us; its 150 published legs over that fit: k = 3.98 (the
+median leg 4.46). Wall-clock fits on this shared machine gave 3.1 (load 3) and 1.2
+(load 10), which is why CPU time is used; on a quiet machine re-measure with
+``gcs bench planner --study --study-code DIR``."""
 
 
 def _sim_stand_in() -> types.ModuleType:
