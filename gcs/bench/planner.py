@@ -308,7 +308,11 @@ def _run_study(args: argparse.Namespace, samplers: tuple[str, ...]) -> int:
         fly_runs = 0 if args.no_fly else (args.runs if args.fly_runs is None else args.fly_runs)
         res = bench_study.run_study(args.scenario, args.runs, args.seed, samplers, fly_runs,
                                     Path(args.out), bench_study.progress_to_stderr,
-                                    study_code=args.study_code, product=not args.no_product)
+                                    study_code=args.study_code)
+        if not args.no_product:  # the product planner on the same legs, for the comparison
+            bench_study.progress_to_stderr("planning the legs with the product planner")
+            product = run_benchmark(args.scenario, args.runs, args.seed, ("funnel",), args.time_limit)
+            res["product"] = bench_study.product_summary(product)
     except (PlanningError, ValueError, OSError, RuntimeError) as e:
         print(f"gcs bench planner --study: {e}", file=sys.stderr)
         return 1

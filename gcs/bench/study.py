@@ -154,15 +154,12 @@ def plan_study_runs(city: StudyCity, runs: int, seed: int, samplers=SAMPLERS,
     return out
 
 
-def plan_product(scenario_path: str, runs: int, seed: int) -> dict:
-    """The product planner (funnel, defaults) on the same legs: per-leg medians."""
-    from gcs.bench.planner import run_benchmark
-
-    res = run_benchmark(scenario_path, runs, seed, ("funnel",))
+def product_summary(bench: dict) -> dict:
+    """The product planner's figures from ``gcs bench planner``'s results (funnel): per-leg medians."""
     keys = ("planning_time_s_median", "planning_cpu_s_median", "iterations_median", "tree_nodes_median",
             "path_length_m_median", "length_over_straight")
-    legs = res["samplers"]["funnel"]["legs"]
-    return {"runs": runs, "safety_margin_m": res["safety_margin_m"],
+    legs = bench["samplers"]["funnel"]["legs"]
+    return {"runs": bench["runs"], "safety_margin_m": bench["safety_margin_m"],
             "legs": {leg: {k: legs[leg][k] for k in keys} for leg in LEGS}}
 
 
@@ -548,7 +545,7 @@ def write_plot(res: dict, path: str) -> None:
 
 
 def run_study(scenario_path: str, runs: int, seed: int, samplers, fly_runs: int, out_dir: Path,
-              progress=None, study_code: str | None = None, product: bool = True) -> dict:
+              progress=None, study_code: str | None = None) -> dict:
     """Plan ``runs`` runs per sampler, fly the first ``fly_runs`` of each; JSON-ready results.
 
     ``study_code``: a fetched copy of the study's ``Code/`` folder; its code is
@@ -583,10 +580,6 @@ def run_study(scenario_path: str, runs: int, seed: int, samplers, fly_runs: int,
                                                                            pts[j + 1][0] - pts[j][0]))}
                       for j, leg in enumerate(LEGS)},
     )
-    if product:
-        if progress is not None:
-            progress("planning the legs with the product planner")
-        res["product"] = plan_product(scenario_path, runs, seed)
     res["wall_time_s"] = time.perf_counter() - t0
     return res
 
