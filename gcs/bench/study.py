@@ -449,7 +449,9 @@ def format_table(res: dict) -> str:
         f"study mode: the study's planner as its code runs it (gcs/bench/study_rrt.py: steer 150 m in 5 m "
         f"steps, goal within 150 m, first solution, uniform cube +-1500 m, its funnel), {res['runs']} runs "
         f"per sampler from seed {res['seed']}; {city['boxes']} boxes as given ({city['floating']} float "
-        f"above the ground, as in the study's code), model units x{city['scale_m']:g} = metres.",
+        f"above the ground, as in the study's code: its Code/boxes.csv, pose.csv, targets.csv are the city "
+        f"data's paper_*.csv byte for byte; the scenario holds them x100 to 1 mm), model units "
+        f"x{city['scale_m']:g} = metres.",
         "ours: means over solved runs (cpu time of the successful attempt, which the study timed by the "
         "wall clock; the machine here is shared); study: means of its runs on its machine; 'here' = study "
         f"/ {mf['k']:.2f}, what its code takes here ({mf['how']}).",

@@ -389,6 +389,8 @@ CODE_VS_TEXT = (
     "widening on failure: only max_iter += 1000 has an effect; the tree starts again from scratch",
     "iterations: the study records the index of the solving iteration (one less than run) and only "
     "the successful attempt's time, nodes and iterations",
+    "uniform sampling: the code's cube [-15, 15]^3 (1500 m round the model's origin, half of it below "
+    "ground, where no node can be), not the city's volume",
     "collision: edge points every 5 m inside a box (inclusive), no clearance; the boxes as the study's "
     "CSV gives them (44 of 68 float 2.5-27.5 m above the ground; nothing is extended down)",
 )
