@@ -49,7 +49,9 @@ def _sim_stand_in() -> types.ModuleType:
 
 
 def time_study_code(code_dir: str | Path, use_funnel: bool, seeds, legs=range(5)) -> list[tuple]:
-    """Run the study's own ``RRTStar`` here: [(CPU seconds, nodes, iterations)] of first-attempt legs.
+    """Run the study's own ``RRTStar`` here: [(CPU seconds, nodes, iterations, path, seed, leg)].
+
+    Only legs solved at the first attempt are kept.
 
     CPU time, not wall: the machine here is shared, the study's was not (its
     times are wall times of a single-threaded program).
@@ -93,7 +95,7 @@ def time_study_code(code_dir: str | Path, use_funnel: bool, seeds, legs=range(5)
                         planner.searchTheta += 0.3
                         planner.max_iter += 1000
                 if j in legs and path is not None and attempts == 1:
-                    rows.append((dt, planner.nodes, planner.nr_iterations))
+                    rows.append((dt, planner.nodes, planner.nr_iterations, path, seed, j))
         return rows
     finally:
         sys.path.remove(str(code_dir))
@@ -106,7 +108,7 @@ def time_study_code(code_dir: str | Path, use_funnel: bool, seeds, legs=range(5)
 
 def fit_work(rows) -> tuple[float, float]:
     """Least squares ``t = a I + b I N`` over [(t, N, I)]: (a, b) in seconds."""
-    r = np.asarray(rows, dtype=float)
+    r = np.asarray([row[:3] for row in rows], dtype=float)
     t, n, it = r[:, 0], r[:, 1], r[:, 2]
     (a, b), *_ = np.linalg.lstsq(np.stack([it, it * n], axis=1), t, rcond=None)
     return float(a), float(b)
@@ -121,9 +123,37 @@ def machine_factor(here_rows, study_rows) -> dict:
             "a_s": a, "b_s": b, "here_legs": len(here_rows), "study_legs": len(s)}
 
 
+def same_as_port(code_dir: str | Path, use_funnel: bool, rows) -> int:
+    """How many of the study code's legs (``rows`` of :func:`time_study_code`) the port repeats exactly.
+
+    The port (:class:`gcs.bench.study_rrt.StudyRRTStar`) on the study's own
+    CSV files with the same seed: same iteration, node count and path, float
+    for float.
+    """
+    from gcs.bench.study_rrt import StudyRRTStar
+
+    code_dir = Path(code_dir)
+    boxes = np.genfromtxt(code_dir / "boxes.csv", delimiter=",")
+    points = [tuple(float(v) for v in p) for p in [np.genfromtxt(code_dir / "pose.csv", delimiter=","),
+                                                     *np.genfromtxt(code_dir / "targets.csv", delimiter=",")]]
+    same = 0
+    for seed in sorted({r[4] for r in rows}):
+        port = StudyRRTStar(boxes, use_funnel, random.Random(seed))
+        legs = {r[5]: r for r in rows if r[4] == seed}
+        for j in range(max(legs) + 1):
+            leg = port.plan_leg(points[j], points[j + 1])
+            r = legs.get(j)
+            if r is not None and leg.path_u is not None and (leg.tree_nodes, leg.iterations) == r[1:3]:
+                same += int(np.array_equal(np.asarray(leg.path_u), np.asarray(r[3], dtype=float)))
+    return same
+
+
 def measure_machine_factor(code_dir: str | Path, study_results: dict) -> dict:
-    """Time the study's code here (funnel seeds 0, 1; uniform seed 0; five legs) and fit ``k``."""
-    here = time_study_code(code_dir, True, (0, 1)) + time_study_code(code_dir, False, (0,))
+    """Time the study's code here (funnel seeds 0, 1; uniform seed 0; five legs), fit k, check the port."""
+    funnel = time_study_code(code_dir, True, (0, 1))
+    uniform = time_study_code(code_dir, False, (0,))
     study_rows = [(r["planning_time_s"], r["tree_nodes"], r["iterations"])
                   for legs in study_results.values() for runs in legs.values() for r in runs]
-    return machine_factor(here, study_rows)
+    out = machine_factor(funnel + uniform, study_rows)
+    out["port_identical_legs"] = same_as_port(code_dir, True, funnel) + same_as_port(code_dir, False, uniform)
+    return out
