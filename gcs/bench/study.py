@@ -18,7 +18,8 @@ scenario's safety margin, so a harder problem) is run on the same legs for
 comparison; it is not changed here.
 
 The fourth metric is flight time: every run whose five legs were all planned
-is flown in the simulator, a ``sitl`` process started here at
+is flown in the simulator (a leg's flight time counts where its sortie
+completed it without a collision), a ``sitl`` process started here at
 ``--speedup max`` (lockstep) and driven over MAVLink like ``gcs demo``: the
 mission takes off from the truck, flies the planned legs S->G1..G4->G5 with a
 hover and release at each balcony and returns (the return leg is planned by
@@ -287,7 +288,8 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
                     times[first : last + 1] = [None] * (last + 1 - first)
             finally:
                 sitl.stop()
-        run.flight_times_s = times if all(t is not None for t in times) else None
+        # Per leg: a leg counts where its sortie completed it without a collision.
+        run.flight_times_s = times if any(t is not None for t in times) else None
         run.flight_note = "; ".join(notes) or None
         run.sorties = len(sorties)
         if progress is not None:
@@ -319,7 +321,8 @@ def summarise(runs: list[_Run], samplers=SAMPLERS, factor: float = MACHINE_FACTO
         legs = {}
         for j, leg in enumerate(LEGS):
             ok = [r.legs[j] for r in rs if "failed" not in r.legs[j]]
-            flown = [r.flight_times_s[j] for r in rs if r.flight_times_s is not None]
+            flown = [r.flight_times_s[j] for r in rs
+                     if r.flight_times_s is not None and r.flight_times_s[j] is not None]
             sr = study[sampler][leg]
             d = {"runs": len(rs), "planned": len(ok),
                  "retried": sum(1 for r in rs if r.legs[j].get("attempts", 1) > 1),
