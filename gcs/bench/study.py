@@ -566,7 +566,7 @@ def run_study(scenario_path: str, runs: int, seed: int, samplers, fly_runs: int,
         mf["how"] = (f"its code timed here on {mf['here_legs']} seeded legs, cpu time fitted t = a I + "
                      f"b I N (a {mf['a_s'] * 1e3:.2f} ms, b {mf['b_s'] * 1e6:.2f} us), its "
                      f"{mf['study_legs']} published legs / that fit; the port repeated "
-                     f"{mf['port_identical_legs']} of those {mf['here_legs']} legs exactly)")
+                     f"{mf['port_identical_legs']} of those {mf['here_legs']} legs exactly")
     else:
         mf = {"k": MACHINE_FACTOR, "how": "its code's cpu time here fitted against its published runs, "
               "gcs/bench/study_code_timing.py; --study-code DIR re-measures"}
