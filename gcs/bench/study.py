@@ -121,6 +121,8 @@ class _Run:
     flight_times_s: list | None = None
     flight_note: str | None = None
     sorties: int = 0
+    leg_flight_notes: list | None = None
+    """Per leg: why it has no flight time (None: flown, or not flown at all)."""
 
 
 def plan_study_runs(city: StudyCity, runs: int, seed: int, samplers=SAMPLERS,
@@ -247,12 +249,14 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
                 start = takeoff
             legs.append(_Leg(f"{names[j]}->{names[j + 1]}", start, tuple(wp[-1]), wp))
         times: list[float | None] = [None] * len(legs)
+        why: list[str | None] = [None] * len(legs)
         notes = []
         sorties = _sorties(scenario, legs, to_target, back, usable)
         for k, (first, last, mission_legs) in enumerate(sorties):
             mission, preds = build_mission(scenario, _Route(tuple(mission_legs)), check_budget=False)
             need = sum(p.energy_wh for p in preds)
-            if need > usable:  # one study leg alone is beyond the pack: the failsafe cuts it short
+            over = need > usable
+            if over:  # one study leg alone is beyond the pack: the failsafe cuts it short
                 span = f"{legs[first].name}..{legs[last].name}"
                 notes.append(f"sortie {k + 1} ({span}) predicts {need:.1f} Wh, over the usable "
                              f"{usable:.1f} Wh: flown until the battery failsafe")
@@ -263,6 +267,7 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
             except SitlError as e:  # a busy machine: note it, keep the other runs
                 notes.append(f"sortie {k + 1}: {e}")
                 times[first : last + 1] = [None] * (last + 1 - first)
+                why[first : last + 1] = ["sitl did not start"] * (last + 1 - first)
                 continue
             try:
                 rec = FlightRecorder(origin=scenario.home)
@@ -277,20 +282,25 @@ def fly_planned(scenario_path: Path, runs: list[_Run], out_dir: Path, seed: int,
                             notes.append(outcome.message)
                     except VehicleError as e:
                         notes.append(f"flight failed: {e}")
+                        why[first : last + 1] = ["flight failed"] * (last + 1 - first)
                     finally:
                         gs.finish(rec)
                 report = build_report(rec, mission, obstacles, lim)
                 offset = 0 if first == 0 else 1
                 for j in range(first, last + 1):
                     times[j] = report.legs[offset + j - first].flown_time_s
+                    if times[j] is None and why[j] is None:
+                        why[j] = "over the pack (not completed)" if over else "not completed"
                 if report.collisions:
                     notes.append(f"{report.collisions} collisions: {'; '.join(report.collision_notes)}")
                     times[first : last + 1] = [None] * (last + 1 - first)
+                    why[first : last + 1] = ["collision"] * (last + 1 - first)
             finally:
                 sitl.stop()
         # Per leg: a leg counts where its sortie completed it without a collision.
         run.flight_times_s = times if any(t is not None for t in times) else None
         run.flight_note = "; ".join(notes) or None
+        run.leg_flight_notes = [None if t is not None else w for t, w in zip(times, why, strict=True)]
         run.sorties = len(sorties)
         if progress is not None:
             note = run.flight_note or "ok"
@@ -336,6 +346,12 @@ def summarise(runs: list[_Run], samplers=SAMPLERS, factor: float = MACHINE_FACTO
             d["flight_time_s_mean"] = _mean(flown)
             d["flight_time_s_median"] = _med(flown)
             d["flown"] = len(flown)
+            reasons: dict[str, int] = {}
+            for r in rs:
+                w = r.leg_flight_notes[j] if r.leg_flight_notes else None
+                if w is not None:
+                    reasons[w] = reasons.get(w, 0) + 1
+            d["not_flown"] = reasons
             s = {"runs": len(sr),
                  "planning_time_s_mean": statistics.fmean(r["planning_time_s"] for r in sr),
                  "tree_nodes_mean": statistics.fmean(r["tree_nodes"] for r in sr),
@@ -349,7 +365,8 @@ def summarise(runs: list[_Run], samplers=SAMPLERS, factor: float = MACHINE_FACTO
                 for x in (d["iterations_over_study"], d["tree_nodes_over_study"]))
             legs[leg] = d
         runs_out = [{"run": r.run, "legs": r.legs, "flight_times_s": r.flight_times_s,
-                     "flight_note": r.flight_note, "sorties": r.sorties} for r in rs]
+                     "flight_note": r.flight_note, "leg_flight_notes": r.leg_flight_notes,
+                     "sorties": r.sorties} for r in rs]
         out["samplers"][sampler] = {"legs": legs, "runs": runs_out}
         out["targets"][sampler] = {
             "legs_within_factor": sum(1 for d in legs.values() if d["within_target"]),
@@ -482,6 +499,10 @@ def format_table(res: dict) -> str:
             line = sum(line)
             lines.append(f"route: {sum(route):.0f} m, {sum(route) / line:.2f} x the straight line (the study "
                          "data's README: about 1.7 for its planner)")
+        missing = [f"{leg} " + ", ".join(f"{n} {w}" for w, n in d["not_flown"].items())
+                   for leg, d in data["legs"].items() if d["not_flown"]]
+        if missing:
+            lines.append("no flight time: " + "; ".join(missing))
         tg = res["targets"][sampler]
         lines.append(f"target: {tg['legs_within_factor']}/5 legs with iterations and nodes within "
                      f"{TARGET_FACTOR:g}x of the study's means; "
