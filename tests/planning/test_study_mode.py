@@ -14,6 +14,7 @@ import tomli_w
 from gcs.bench import planner as bench_planner
 from gcs.bench.study import load_study_city
 from gcs.bench.study_rrt import StudyRRTConfig, StudyRRTStar
+from gcs.cli import main as gcs_main
 
 MANHATTAN = Path(__file__).resolve().parents[2] / "missions" / "manhattan.toml"
 WALL = np.array([[2.0, -3.0, 0.0, 1.0, 6.0, 4.0]])
@@ -67,7 +68,7 @@ def test_study_city_keeps_the_boxes_as_given_in_model_units():
 
 @pytest.mark.timeout(240)
 def test_study_mode_reruns_the_study_planner_on_manhattan(capsys):
-    code = bench_planner.main(["--study", "--runs", "2", "--no-fly", "--json"])
+    code = gcs_main(["bench", "planner", "--study", "--runs", "2", "--no-fly", "--json"])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert out["city"] == {"boxes": 68, "floating": 44, "scale_m": 100.0, "as_given": True,
@@ -128,7 +129,7 @@ def test_study_mode_plans_flies_and_says_where_the_funnel_wins(tmp_path, capsys)
     city = _study_city(tmp_path / "city.toml")
     png = tmp_path / "study.png"
     args = ["--study", "--runs", "1", "--scenario", str(city), "--json", "--plot", str(png), "--no-product"]
-    code = bench_planner.main([*args, "--out", str(tmp_path / "flights")])
+    code = gcs_main(["bench", "planner", *args, "--out", str(tmp_path / "flights")])
     assert code == 0
     out = json.loads(capsys.readouterr().out)
     assert set(out["samplers"]) == {"funnel", "uniform"} and out["runs"] == 1
