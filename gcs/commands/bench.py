@@ -95,12 +95,18 @@ def add_planner_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--time-limit", type=float, default=30.0, metavar="S",
                         help="planner wall-time limit per leg in seconds (default 30)")
     parser.add_argument("--study", action="store_true",
-                        help="the study's experiment as it describes it (eq. (8) l, r, alpha uniform, reach "
-                        "from 0.2 L, bounded eq. (9) cube, one tree, no straight segment or shortcutting) "
-                        "and its fourth metric, flight time per leg flown in a sitl (gcs/bench/study.py)")
+                        help="the study's Fig. 4 experiment rerun with the study's own planner as its "
+                        "published code runs it (steer 150 m in 5 m steps, first solution, its funnel and "
+                        "its uniform cube, boxes as given; gcs/bench/study_rrt.py), beside the product "
+                        "planner, and its fourth metric, flight time per leg flown in a sitl")
     parser.add_argument("--no-fly", action="store_true", help="with --study: skip the sitl flights")
     parser.add_argument("--fly-runs", type=int, default=None, metavar="N",
                         help="with --study: fly only the first N runs per sampler (default: every run)")
+    parser.add_argument("--study-code", metavar="DIR",
+                        help="with --study: the study's Code/ folder (a copy of sion559/PDM-python-RRT); "
+                        "its code is timed here to measure the machine factor for its planning times")
+    parser.add_argument("--no-product", action="store_true",
+                        help="with --study: skip the product planner's comparison runs")
     parser.add_argument("--out", default="out/bench_study",
                         help="with --study: folder for the flown scenario and the sitl logs "
                         "(default out/bench_study)")
