@@ -58,7 +58,7 @@ def bench_mission(n: int, lat0_e7: int, lon0_e7: int, rng: random.Random) -> lis
 def run(args, faults) -> int:
     """The benchmark of ``gcs bench link``'s arguments (gcs/commands/bench.py), relayed with ``faults``."""
     from gcs.flight.fly import GroundStation, LinkConfig, VehicleError
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
     from gcs.mission.readback import compare_readback
     from protocol.mission_client import MissionTransferError, TransferParams, download_mission, upload_mission
     from protocol.relay import UdpRelay
@@ -78,7 +78,7 @@ def run(args, faults) -> int:
         if not args.json:
             print(text, file=sys.stderr, flush=True)
 
-    with SitlProcess(args.scenario, out / "sitl.log", speedup="1", seed=args.seed) as sitl, \
+    with SitlLauncher(args.scenario, out / "sitl.log", speedup="1", seed=args.seed) as sitl, \
             UdpRelay(("127.0.0.1", sitl.port), faults, seed=args.seed) as relay, \
             GroundStation(LinkConfig(f"udpout:127.0.0.1:{relay.port}", heartbeat_timeout_s=30.0)) as gs:
         v = gs.wait_vehicle()
