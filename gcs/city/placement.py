@@ -130,6 +130,31 @@ def _facades_at(b: BuildingMesh, z: float):
     return out
 
 
+CANDIDATE_BUILDINGS_PER_BALCONY = 6
+"""Buildings with a usable facade examined per balcony wanted (in spread-out order), not all."""
+
+
+def _spread_order(buildings: list[BuildingMesh], near_m, max_distance_m: float) -> list[BuildingMesh]:
+    """Buildings within reach, farthest-point first (the first farthest from ``near_m``): spread out."""
+    centres = np.array([b.vertices_m.mean(axis=0)[:2] for b in buildings])
+    d0 = np.hypot(centres[:, 0] - near_m[0], centres[:, 1] - near_m[1])
+    idx = [int(i) for i in np.nonzero(d0 <= max_distance_m)[0]]
+    if not idx:
+        return []
+    order = [max(idx, key=lambda i: (d0[i], -i))]
+    dist = np.linalg.norm(centres[idx] - centres[order[0]], axis=1)
+    left = dict(zip(idx, dist, strict=True))
+    del left[order[0]]
+    while left:
+        k = max(left, key=lambda i: (left[i], -i))
+        order.append(k)
+        del left[k]
+        dk = np.linalg.norm(centres[list(left)] - centres[k], axis=1) if left else []
+        for i, d in zip(list(left), dk, strict=False):
+            left[i] = min(left[i], float(d))
+    return [buildings[i] for i in order]
+
+
 def propose_balconies(
     buildings: list[BuildingMesh],
     world: ObstacleSet,
@@ -140,16 +165,20 @@ def propose_balconies(
     near_m: tuple[float, float] = (0.0, 0.0),
     max_distance_m: float = math.inf,
 ) -> tuple[list[BalconyProposal], dict[str, int]]:
-    """Up to ``count`` balconies on distinct buildings, spread out; and the rejections by reason."""
+    """Up to ``count`` balconies on distinct buildings, spread out; and the rejections by reason.
+
+    Buildings are examined in farthest-point order (spread over the city) until
+    :data:`CANDIDATE_BUILDINGS_PER_BALCONY` x ``count`` have a usable facade;
+    the balconies are then picked from those, farthest from each other.
+    """
     limits = limits or FlightLimits()
     need_b = limits.vehicle_radius_m + limits.balcony_margin_m
     need_a = limits.vehicle_radius_m + limits.safety_margin_m
     rejected: dict[str, int] = {}
     cands: list[BalconyProposal] = []
-    for b in buildings:
-        centre = b.vertices_m.mean(axis=0)
-        if math.hypot(centre[0] - near_m[0], centre[1] - near_m[1]) > max_distance_m:
-            continue
+    for b in _spread_order(buildings, near_m, max_distance_m):
+        if len({c.source_id for c in cands}) >= CANDIDATE_BUILDINGS_PER_BALCONY * count:
+            break  # enough spread-out candidates to choose from
         top = float(b.vertices_m[:, 2].max())
         for s in storeys:
             z = storey_height_m(s)
