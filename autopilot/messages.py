@@ -3,7 +3,7 @@
 Frames: world is local ENU metres about home (x east, y north, z up); body is
 FLU (x forward, y left, z up). Quaternions are ``[w, x, y, z]`` and rotate
 body vectors into the world frame. MAVLink's NED/FRD appears only in
-``autopilot/node.py`` and ``protocol/geodesy.py``.
+``autopilot/node/`` and ``protocol/geodesy.py``.
 
 The SITL produces the sensor samples; everything here is what the vehicle
 would see on real hardware.
@@ -27,6 +27,14 @@ class ImuSample:
     t_s: float
     accel_mps2: np.ndarray
     gyro_radps: np.ndarray
+
+
+GPS_UERE_M = 0.4
+"""User-equivalent range error (1 sigma, m) of the simulated receiver: the one assumption
+behind GPS_RAW_INT's HDOP/VDOP. A receiver's 1-sigma error is DOP x UERE (horizontal: the
+radial DRMS), so HDOP = DRMS / UERE. The simulated receiver's 0.2 m per-axis noise is that
+of a dual-frequency, corrected receiver (UERE ~0.4 m), which makes the HDOP ~0.8 that 14
+satellites in open sky give; a single-frequency receiver (UERE 1-2 m) would be ~5x noisier."""
 
 
 @dataclass(frozen=True)

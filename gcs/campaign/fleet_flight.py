@@ -28,7 +28,6 @@ from gcs.campaign.flight import (
     _LinkLoss,
     _touchdown,
     die_with_parent,
-    have_relay,
     sitl_fault_args,
     warm_sitl,
 )
@@ -72,7 +71,7 @@ def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
         for p in sitls:
             p.launch()
         ports = [p.wait_port() for p in sitls]
-        if f.kind == "lossy_link" or (f.kind == "link_loss" and have_relay()):
+        if f.kind in ("lossy_link", "link_loss"):
             from protocol.relay import LinkFaults, UdpRelay
 
             faults = (LinkFaults(drop=f.drop, duplicate=f.duplicate, reorder=f.reorder)
@@ -93,7 +92,7 @@ def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
             gcs = subprocess.Popen(cmd, stdout=so, stderr=se, stdin=subprocess.DEVNULL,
                                    preexec_fn=die_with_parent)
             if f.kind == "link_loss":
-                loss = _LinkLoss(spec, out / "sitl1.log", relay=relay, gcs_pid=None if relay else gcs.pid)
+                loss = _LinkLoss(spec, out / "sitl1.log", relay)
             end = time.monotonic() + spec.flight_timeout_s + 600.0
             while time.monotonic() < end:
                 try:
