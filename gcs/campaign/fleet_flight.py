@@ -39,7 +39,7 @@ FLEET_SPEEDUP = 10
 
 def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
     """Fly one fleet flight; a plain dict (the campaign's fields plus the separation figures)."""
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
     from protocol.scenario import ScenarioError, load_scenario
 
     spec = FlightSpec.from_dict(spec_dict)
@@ -62,7 +62,7 @@ def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
         wind = sitl_fault_args(spec) if i == 0 else (
             ["--wind-speed", f"{spec.wind_mps:g}", "--wind-from", f"{spec.wind_from_deg:g}"]
             if spec.wind_mps is not None else [])
-        sitls.append(SitlProcess(spec.scenario, out / f"sitl{i + 1}.log", speedup=str(FLEET_SPEEDUP),
+        sitls.append(SitlLauncher(spec.scenario, out / f"sitl{i + 1}.log", speedup=str(FLEET_SPEEDUP),
                                  seed=spec.seed + i, start_timeout_s=300.0, extra_args=(*extra, *wind),
                                  preexec_fn=die_with_parent))
     relay = loss = None

@@ -254,7 +254,7 @@ def run_demo(args) -> int:
 
 def _run_fleet_demo(args, scenario) -> int:
     """``gcs demo --fleet N``: N sitl processes (sysid i+1, pad i, own port), one fleet flight."""
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
 
     _check_fleet(scenario, args.fleet, args.scenario)
     out = make_out_dir(Path(args.out))
@@ -269,7 +269,7 @@ def _run_fleet_demo(args, scenario) -> int:
         common.append("--ardupilot-fidelity")
     if args.signing_key is not None:
         common += ["--signing-key", sitl_signing_spec(args.signing_key)]
-    sitls = [SitlProcess(args.scenario, out / f"sitl{i + 1}.log", speedup=f"{speedup:g}", seed=args.seed + i,
+    sitls = [SitlLauncher(args.scenario, out / f"sitl{i + 1}.log", speedup=f"{speedup:g}", seed=args.seed + i,
                          start_timeout_s=180.0,
                          extra_args=tuple(common + ["--sysid", str(i + 1), "--pad", str(i)]))
              for i in range(args.fleet)]

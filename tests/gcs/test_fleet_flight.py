@@ -18,7 +18,7 @@ from pathlib import Path
 import pytest
 from pymavlink import mavutil
 
-from gcs.flight.sitl_launcher import SitlProcess
+from gcs.flight.sitl_launcher import SitlLauncher
 
 from .conftest import ROOT
 
@@ -88,9 +88,9 @@ def test_one_vehicle_on_a_low_pack_returns_and_the_other_flies_on(tmp_path):
     scen = tmp_path / "fleet.toml"
     scen.write_text(FLEET_CITY.read_text())
     common = ("--wait-gcs", "--telemetry-wall-hz", "50")
-    low = SitlProcess(scen, tmp_path / "sitl1.log", speedup="10", seed=1, start_timeout_s=180,
+    low = SitlLauncher(scen, tmp_path / "sitl1.log", speedup="10", seed=1, start_timeout_s=180,
                       extra_args=(*common, "--sysid", "1", "--pad", "0", "--battery-pct", "20.6"))
-    ok = SitlProcess(scen, tmp_path / "sitl2.log", speedup="10", seed=2, start_timeout_s=180,
+    ok = SitlLauncher(scen, tmp_path / "sitl2.log", speedup="10", seed=2, start_timeout_s=180,
                      extra_args=(*common, "--sysid", "2", "--pad", "1"))
     low.launch()
     ok.launch()
