@@ -11,7 +11,8 @@ under ``min_separation_m`` the **lower-priority** drone of the pair is held
 mission in MAVProxy or QGC: the vehicle brakes and hovers in AUTO); it is
 resumed (``DO_PAUSE_CONTINUE`` 1) once held for ``min_hold_s`` when, for every
 other drone, the distance and the predicted closest approach with the held
-drone standing still are at least ``min_separation_m + resume_margin_m``.
+drone standing still are at least ``min_separation_m + resume_margin_m``; for
+``rehold_after_s`` after a resume it is held again only if it is closer than that.
 
 Priority is the caller's ranking, given each update (the fleet's supervisor
 ranks a drone in the column first, then the drone released earlier, whose
@@ -76,7 +77,11 @@ class SeparationMonitor:
     events: list[SeparationEvent] = field(default_factory=list)
     least_m: float = math.inf
     """Least actual distance seen between two airborne drones outside the column."""
+    rehold_after_s: float = 4.0
+    """A drone just resumed is not held again for this long while it is at least the minimum plus the
+    margin away: its telemetry still shows the velocity from before it stopped (no hold/resume flapping)."""
     _in_loss: set = field(default_factory=set)
+    _resumed: dict = field(default_factory=dict)
 
     def update(self, fixes: Mapping[int, Fix], rank: Mapping[int, float], t_s: float
                ) -> list[SeparationEvent]:
@@ -100,7 +105,10 @@ class SeparationMonitor:
                 else:
                     self._in_loss.discard(pair)
                 d_pred, _ = closest_approach_m(a, b, rules.lookahead_s)
-                if d_pred < rules.min_separation_m and low not in self.held and high not in self.held:
+                cooling = (t_s - self._resumed.get(low, -math.inf) < self.rehold_after_s
+                           and d_now >= rules.min_separation_m + rules.resume_margin_m)
+                if (d_pred < rules.min_separation_m and low not in self.held and high not in self.held
+                        and not cooling):
                     self.held[low] = (t_s, high)
                     out.append(SeparationEvent("hold", low, high, t_s, d_now, d_pred))
         for v, (since, other) in list(self.held.items()):
@@ -121,6 +129,7 @@ class SeparationMonitor:
                     clear = False
             if clear:
                 del self.held[v]
+                self._resumed[v] = t_s
                 d = math.dist(fixes[v].position_m, fixes[other].position_m) if other in fixes else worst
                 out.append(SeparationEvent("resume", v, worst_id if other not in fixes else other, t_s, d))
         self.events.extend(out)

@@ -104,6 +104,9 @@ class _Fleet:
         self.results: dict[int, list[SortieResult]] = {i: [] for i in range(len(links))}
         self.errors: dict[int, str] = {}
         self.stop = threading.Event()
+        self.maps: list = []
+        """Map pictures, drawn after the flight: matplotlib in a vehicle's thread holds the interpreter for
+        seconds, long enough for the other vehicles' GCS failsafe (5 s without our heartbeat)."""
         self._losses_seen = 0
         bus.subscribe(self._on_event)
 
@@ -178,6 +181,7 @@ class _Fleet:
                 r = fly_sortie(self.scenario, sortie, link, self.bus, out_dir=out,
                                scenario_ref=self.options.scenario_ref, sorties_planned=max(2, len(flights)),
                                deadline=self.deadline, control=self.control(i), pack_swap=k > 0,
+                               defer_map=self.maps.append,
                                on_vehicle=lambda v, i=i: self._known(i, v.system_id))
             except VehicleError as e:
                 self.errors[i] = str(e)
@@ -242,6 +246,8 @@ def fly_fleet(scenario, sorties: Sequence, links: Sequence[LinkConfig], bus: Eve
     finally:
         fleet.stop.set()
         watcher.join(2.0)
+        for job in fleet.maps:  # every vehicle is down (or gone): now the pictures
+            job()
     result = _result(scenario, plan, fleet, sup, time.monotonic() - t0, options)
     (options.out_dir / "fleet.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
     (options.out_dir / "fleet.txt").write_text(result.text + "\n", encoding="utf-8")
