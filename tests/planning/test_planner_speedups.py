@@ -18,9 +18,9 @@ from gcs.planning.funnel_rrt_star import (
     InteriorGrid,
     PlannerConfig,
     SegmentMemo,
-    TreeSearch,
     side_normal,
 )
+from gcs.planning.sampling import FunnelSampler, SampleSpace
 from protocol.geometry import polyline_length_m
 from protocol.scenario import Bounds, Box, OrientedBox
 
@@ -62,26 +62,25 @@ def test_segment_memo_gives_the_worlds_answers_once():
         assert memo.segment_free(b, a) == free  # symmetric: one answer
         assert memo.segment_free(list(a), b, None) == free
         assert world.segment_queries - q0 == 1  # only the first call asked the world
-    assert memo.radius_m == world.radius_m and memo.bounds is world.bounds
+    assert memo.radius_m == world.radius_m
 
 
-def _search(cfg: PlannerConfig, mirror=None) -> TreeSearch:
-    world = CollisionWorld([], BOUNDS, 1.5)
-    s, g = (0.0, 0.0, 50.0), (100.0, 20.0, 60.0)
-    return TreeSearch(world, cfg, s, g, 1.5 + 1e-3, np.random.default_rng(2), None, mirror)
+def _sampler(cfg: PlannerConfig, theta: float, mirror=None) -> FunnelSampler:
+    space = SampleSpace.between((0.0, 0.0, 50.0), (100.0, 20.0, 60.0), BOUNDS, 1.5 + 1e-3)
+    return FunnelSampler.from_config(space, cfg, np.random.default_rng(2), theta, mirror=mirror)
 
 
 @pytest.mark.timeout(20)
 def test_funnel_samples_lie_in_the_cone_of_eq_8():
     cfg = PlannerConfig(cube_probability=0.0, goal_bias=0.0)
-    search = _search(cfg)
     theta, budget = 0.25 * math.pi, 400
-    q = search.samples(budget, theta)
-    v = q - np.array(search.s)
-    axis = np.array(search.g) - np.array(search.s)
+    sp = (sampler := _sampler(cfg, theta)).space
+    q = sampler.samples(budget)
+    v = q - np.array(sp.start)
+    axis = np.array(sp.goal) - np.array(sp.start)
     cos_angle = (v @ axis) / (np.linalg.norm(v, axis=1) * np.linalg.norm(axis))
     assert (cos_angle >= math.cos(0.5 * theta) - 1e-9).all()
-    reach = np.clip(search.length * np.arange(1, budget + 1) / budget, search.length, 1.2 * search.length)
+    reach = np.clip(sp.length_m * np.arange(1, budget + 1) / budget, sp.length_m, 1.2 * sp.length_m)
     assert (np.linalg.norm(v, axis=1) <= reach + 1e-9).all()
     # The reach fills the cone's volume: about half the samples lie beyond 0.79 of it.
     assert 0.4 < np.mean(np.linalg.norm(v, axis=1) > 0.79 * reach) < 0.6
@@ -91,16 +90,16 @@ def test_funnel_samples_lie_in_the_cone_of_eq_8():
 def test_study_funnel_draws_l_r_alpha_uniformly():
     # eq. (8) as written: distance along the axis and from it uniform, reach growing from 0.2 L.
     cfg = PlannerConfig(cube_probability=0.0, goal_bias=0.0, funnel_density="study", reach_min_frac=0.2)
-    search = _search(cfg)
     theta, budget = 0.25 * math.pi, 4000
-    q = search.samples(budget, theta)
-    v = q - np.array(search.s)
-    axis = (np.array(search.g) - np.array(search.s)) / search.length
+    sp = (sampler := _sampler(cfg, theta)).space
+    q = sampler.samples(budget)
+    v = q - np.array(sp.start)
+    axis = (np.array(sp.goal) - np.array(sp.start)) / sp.length_m
     along = v @ axis
     radial = np.linalg.norm(v - along[:, None] * axis, axis=1)
     assert (radial <= along * math.tan(0.5 * theta) + 1e-9).all()
     it = np.arange(1, budget + 1)
-    reach = np.clip(search.length * it / budget, 0.2 * search.length, 1.2 * search.length)
+    reach = np.clip(sp.length_m * it / budget, 0.2 * sp.length_m, 1.2 * sp.length_m)
     assert (along <= reach + 1e-9).all()
     # l uniform in [0, reach]: half the samples lie below half the reach (volume-uniform: 1/8).
     assert 0.45 < np.mean(along < 0.5 * reach) < 0.55
@@ -109,22 +108,23 @@ def test_study_funnel_draws_l_r_alpha_uniformly():
 
 @pytest.mark.timeout(20)
 def test_goal_and_cube_samples_of_eq_9():
-    search = _search(PlannerConfig(cube_probability=0.5, goal_bias=0.2))
-    q = search.samples(2000, 0.25 * math.pi)
-    goal = (q == np.array(search.g)).all(axis=1)
+    sampler = _sampler(PlannerConfig(cube_probability=0.5, goal_bias=0.2), 0.25 * math.pi)
+    sp = sampler.space
+    q = sampler.samples(2000)
+    goal = (q == np.array(sp.goal)).all(axis=1)
     assert 0.15 < goal.mean() < 0.25
-    lo, hi = np.array(search.lo), np.array(search.hi)
+    lo, hi = np.array(sp.lo), np.array(sp.hi)
     assert ((q >= lo - 1e-9) & (q <= hi + 1e-9)).all()
     # Cube samples reach behind the start, where the funnel never goes.
-    assert ((q - np.array(search.s)) @ (np.array(search.g) - np.array(search.s)) < 0).mean() > 0.15
+    assert ((q - np.array(sp.start)) @ (np.array(sp.goal) - np.array(sp.start)) < 0).mean() > 0.15
 
 
 @pytest.mark.timeout(20)
 def test_mirrored_samples_keep_to_the_other_side():
     w = np.array([-20.0, 100.0, 0.0]) / math.hypot(20.0, 100.0)  # horizontal, normal to s -> g
-    search = _search(PlannerConfig(cube_probability=0.3), mirror=w)
-    q = search.samples(1000, math.cos(0.5 * math.pi))
-    assert ((q - np.array(search.s)) @ w <= 1e-9).all()
+    sampler = _sampler(PlannerConfig(cube_probability=0.3), math.cos(0.5 * math.pi), mirror=w)
+    q = sampler.samples(1000)
+    assert ((q - np.array(sampler.space.start)) @ w <= 1e-9).all()
 
 
 def test_side_normal_points_to_the_side_the_path_goes_round():
