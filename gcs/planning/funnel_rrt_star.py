@@ -169,7 +169,6 @@ class _Leg:
     g: Point
     r: float
     """Clearance radius while planning (the requested one plus :data:`CLEARANCE_PAD_M`)."""
-    straight_m: float
     rng: np.random.Generator
     memo: SegmentMemo
     until: TerminationCondition
@@ -227,7 +226,7 @@ class FunnelRRTStar:
             path = [s, g]
             tree_len = straight
         else:
-            leg = _Leg(s, g, r, straight, rng, memo, until, SampleSpace.between(s, g, world.bounds, r))
+            leg = _Leg(s, g, r, rng, memo, until, SampleSpace.between(s, g, world.bounds, r))
             best: list[Point] | None = None
             nodes = 0
             for c in range(cfg.candidates):
