@@ -11,7 +11,8 @@ search, or a call with another sampler and budget. The pieces:
 - :mod:`gcs.planning.neighbours`: the KD-tree node index;
 - :mod:`gcs.planning.rrt_star` (:class:`TreeSearch`): the RRT* tree;
 - :mod:`gcs.planning.prerejection`: fewer FCL queries, same answers;
-- :mod:`gcs.planning.shortcut`: pulling a tree path taut.
+- :mod:`gcs.planning.shortcut`: pulling a tree path taut;
+- :mod:`gcs.planning.leg_plan`: the path and statistics returned, the errors raised.
 
 Per leg: the straight segment is tried first. Otherwise a tree is grown and
 its path shortcut; while the best path is longer than
@@ -46,6 +47,8 @@ import numpy as np
 
 from gcs.planning.collision_world import CollisionWorld
 from gcs.planning.enclosure import Pocket, find_pocket
+from gcs.planning.leg_plan import LegPlan, LegStats, PlanningError, UnreachableError, check_endpoint
+from gcs.planning.leg_plan import fmt_point as _fmt
 from gcs.planning.neighbours import NodeIndex
 from gcs.planning.planner_config import PlannerConfig
 from gcs.planning.prerejection import InteriorGrid, SegmentMemo
@@ -81,84 +84,6 @@ CLEARANCE_PAD_M = 1e-3
 Taut paths graze obstacles by construction; without the pad a segment that
 FCL's GJK placed 1e-7 m outside an obstacle during planning could land 1e-7 m
 inside it on re-verification. The final check uses the exact radius."""
-
-
-class PlanningError(ValueError):
-    """No path: bad start/goal (the message names the point) or none found within the budget."""
-
-
-class UnreachableError(PlanningError):
-    """No path exists: ``which`` end ("start" or "goal") is shut in a closed pocket of free space."""
-
-    def __init__(self, message: str, *, which: str, pocket):
-        super().__init__(message)
-        self.which = which
-        self.pocket = pocket
-        """The :class:`gcs.planning.enclosure.Pocket` that holds it."""
-
-
-@dataclass(frozen=True)
-class LegStats:
-    """What planning one leg cost and produced."""
-
-    iterations: int
-    """RRT* iterations over all attempts of all candidate trees (0: the straight segment was free)."""
-    tree_nodes: int
-    """Nodes (incl. start and goal) of all candidate trees grown for the leg."""
-    planning_time_s: float
-    """Wall time of planning incl. shortcutting and re-verification (not the clearance)."""
-    path_length_m: float
-    straight_length_m: float
-    min_clearance_m: float
-    """Smallest distance from the path to any obstacle, the ground or a bound."""
-    attempts: int
-    """Most attempts (funnel widenings + 1) any candidate tree needed (0: straight segment)."""
-    candidates: int = 0
-    """Candidate trees grown (0 when the straight segment was free)."""
-    segment_queries: int = 0
-    """Exact swept-sphere queries made."""
-    planning_cpu_s: float = 0.0
-    """CPU time of this process for the same span (less sensitive to a busy machine)."""
-    tree_path_length_m: float = 0.0
-    """Length of the winning tree's path before shortcutting."""
-    method: str = "tree"
-    """What found the path: "straight" (the segment was free), "funnel" (the funnel
-    attempts), "widened" (reach grown to the whole volume), "visibility" (the graph over
-    box edges) or "city" (whole-city sampling)."""
-    timed_out: bool = False
-    """The time limit stopped the search (the path is the best found by then)."""
-
-
-@dataclass(frozen=True)
-class LegPlan:
-    waypoints: np.ndarray
-    """k x 3 ENU metres, start first, goal last."""
-    stats: LegStats
-
-
-def _fmt(p: Sequence[float]) -> str:
-    return "(" + ", ".join(f"{v:.2f}" for v in p) + ")"
-
-
-def check_endpoint(world: CollisionWorld, name: str, p: Sequence[float], radius_m: float) -> Point:
-    """A finite point in bounds and clear of obstacles by ``radius_m``, else PlanningError."""
-    try:
-        q = tuple(float(v) for v in p)
-    except (TypeError, ValueError):
-        raise PlanningError(f"{name} {p!r}: not three numbers") from None
-    if len(q) != 3 or not all(math.isfinite(v) for v in q):
-        raise PlanningError(f"{name} {p!r}: not three finite numbers")
-    if not world.in_bounds(q, radius_m):
-        lo, hi = world.bounds.min_m, world.bounds.max_m
-        raise PlanningError(
-            f"{name} {_fmt(q)}: outside the city bounds {_fmt(lo)}..{_fmt(hi)} "
-            f"(or within {radius_m:.2f} m of them / of the ground)"
-        )
-    if not world.point_free(q, radius_m):
-        c = world.obstacle_clearance_m(q)
-        where = "inside an obstacle" if c <= 0 else f"only {c:.2f} m from an obstacle"
-        raise PlanningError(f"{name} {_fmt(q)}: {where} (needs {radius_m:.2f} m)")
-    return q
 
 
 @dataclass(frozen=True, eq=False)
