@@ -226,7 +226,7 @@ class FunnelRRTStar:
     def _new_search(self, leg: _Leg) -> TreeSearch:
         """An empty tree at the leg's start."""
         cfg = self.config
-        gamma = cfg.rewire_gamma_m if cfg.rewire_gamma_m is not None else rewire_gamma_m(leg.space.volume_m3)
+        gamma = rewire_gamma_m(leg.space.volume_m3)  # for the flyable volume
         index = NodeIndex(cfg.max_iterations + 2)
         return TreeSearch(
             leg.memo, index, leg.s, leg.g, leg.r, step_m=cfg.step_m, gamma_m=gamma, interior=self._interior

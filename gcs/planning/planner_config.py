@@ -34,9 +34,7 @@ class PlannerConfig:
     reach_max_frac: float = 1.2
     """l_max of eq. (8) as a fraction of L."""
     cube_probability: float = 0.2
-    """Share of samples drawn from the eq. (9) cube around the start."""
-    cube_half_edge_m: float | None = None
-    """Half-edge of the eq. (9) cube; None: the reach l of eq. (8)."""
+    """Share of samples drawn from the eq. (9) cube around the start (half-edge: the reach l)."""
     goal_bias: float = 0.1
     """Share of samples that are the goal itself."""
     step_m: float = 250.0
@@ -48,9 +46,6 @@ class PlannerConfig:
     """Attempts in all; each widens theta and grows the budget."""
     theta_growth: float = 2.0
     budget_growth: float = 2.0
-    rewire_gamma_m: float | None = None
-    """gamma of the rewire radius; None: the RRT* bound 2 (1 + 1/3)^(1/3) (V / unit ball)^(1/3)
-    for the city volume V."""
     goal_connect_radius_m: float = 500.0
     """Try the edge to the goal from every new node this close to it (inf: always; metres).
     Connecting only from nearby nodes makes the tree explore the goal's

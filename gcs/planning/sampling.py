@@ -111,10 +111,8 @@ class FunnelSampler:
     """l_min and l_max of eq. (8) as fractions of L."""
     cube_probability: float
     goal_bias: float
-    cube_half_edge_m: float | None = None
-    """Half-edge of the eq. (9) cube; None: the reach l."""
     cube_half_edge_max_m: float | None = None
-    """Bound of the cube's half-edge (None: unbounded)."""
+    """Bound of the eq. (9) cube's half-edge, the reach l (None: unbounded)."""
     density: str = "volume"
     """"volume" (uniform in the cone) or "study" (eq. (8)'s l, r, alpha each uniform)."""
     mirror: np.ndarray | None = None
@@ -139,7 +137,6 @@ class FunnelSampler:
             config.reach_max_frac if reach_max_frac is None else reach_max_frac,
             config.cube_probability,
             config.goal_bias,
-            config.cube_half_edge_m,
             config.cube_half_edge_max_m,
             config.funnel_density,
             mirror,
@@ -157,7 +154,7 @@ class FunnelSampler:
         q = np.empty((budget, 3))
         cube = u0 < self.goal_bias + self.cube_probability
         if cube.any():  # the cube clipped to the bounds is a box: sample it directly
-            h = reach[cube] if self.cube_half_edge_m is None else np.full(cube.sum(), self.cube_half_edge_m)
+            h = reach[cube]
             if self.cube_half_edge_max_m is not None:
                 h = np.minimum(h, self.cube_half_edge_max_m)
             sa = np.array(sp.start)
