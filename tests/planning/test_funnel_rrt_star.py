@@ -20,6 +20,7 @@ from gcs.planning.funnel_rrt_star import (
 from gcs.planning.shortcut import shortcut_path
 from protocol.geometry import polyline_length_m
 from protocol.scenario import Bounds, Box, load_scenario
+from tests.planning.worlds import closed_room
 
 ROOT = Path(__file__).resolve().parents[2]
 R = 1.5
@@ -104,16 +105,7 @@ def test_goal_behind_a_wall_is_reached_by_widening_the_funnel():
 
 @pytest.mark.timeout(30)
 def test_enclosed_goal_fails_cleanly_within_bounded_time():
-    # A closed 40 m room (1 m walls) around the goal.
-    lo, size, t = np.array([80.0, -20.0, 30.0]), 40.0, 1.0
-    walls = []
-    for axis in range(3):
-        for side in (0.0, size - t):
-            mn = lo.copy()
-            mn[axis] += side
-            sz = np.full(3, size)
-            sz[axis] = t
-            walls.append(Box(tuple(mn), tuple(sz)))
+    walls = closed_room()  # 40 m, 1 m walls, round the goal
     world = CollisionWorld(walls, Bounds((-200.0, -200.0, 0.0), (300.0, 200.0, 300.0)), R)
     goal = (100.0, 0.0, 50.0)
     assert world.point_free(goal)

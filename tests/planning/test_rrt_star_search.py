@@ -15,24 +15,11 @@ from gcs.planning.sampling import FunnelSampler, SampleSpace, UniformSampler
 from gcs.planning.termination import TerminationCondition
 from protocol.geometry import polyline_length_m
 from protocol.scenario import Bounds, Box
+from tests.planning.worlds import closed_room
 
 BOUNDS = Bounds((-200.0, -200.0, 0.0), (300.0, 200.0, 300.0))
 R = 1.5
 S, G = (0.0, 0.0, 50.0), (100.0, 0.0, 50.0)
-
-
-def _room() -> list[Box]:
-    """A closed 40 m room (1 m walls) around G: no tree can reach it."""
-    lo, size, t = np.array([80.0, -20.0, 30.0]), 40.0, 1.0
-    walls = []
-    for axis in range(3):
-        for side in (0.0, size - t):
-            mn = lo.copy()
-            mn[axis] += side
-            sz = np.full(3, size)
-            sz[axis] = t
-            walls.append(Box(tuple(mn), tuple(sz)))
-    return walls
 
 
 def _search(world: CollisionWorld, seed: int = 0):
@@ -57,7 +44,7 @@ def test_search_stops_at_the_goal_with_a_free_tree_path():
 
 @pytest.mark.timeout(20)
 def test_search_spends_its_iteration_budget_and_the_next_call_grows_the_same_tree():
-    world = CollisionWorld(_room(), BOUNDS, R)
+    world = CollisionWorld(closed_room(), BOUNDS, R)  # a closed room round G: no tree reaches it
     search, sampler = _search(world)
     res = search.grow(sampler, TerminationCondition(max_iterations=50), connect_m=math.inf)
     assert (res.path, res.iterations, res.stopped_by) == (None, 50, "iterations")
@@ -69,7 +56,7 @@ def test_search_spends_its_iteration_budget_and_the_next_call_grows_the_same_tre
 
 @pytest.mark.timeout(20)
 def test_search_stops_at_its_node_budget():
-    world = CollisionWorld(_room(), BOUNDS, R)
+    world = CollisionWorld(closed_room(), BOUNDS, R)  # a closed room round G: no tree reaches it
     search, sampler = _search(world)
     res = search.grow(sampler, TerminationCondition(max_iterations=5000, max_nodes=12), connect_m=math.inf)
     assert res.stopped_by == "nodes" and search.node_count == 12 and res.iterations < 5000
@@ -82,7 +69,7 @@ def test_search_stops_at_its_node_budget():
 
 @pytest.mark.timeout(20)
 def test_search_checks_the_deadline_every_64_iterations():
-    world = CollisionWorld(_room(), BOUNDS, R)
+    world = CollisionWorld(closed_room(), BOUNDS, R)  # a closed room round G: no tree reaches it
     search, sampler = _search(world)
     reads = iter(range(10**6))
     clock = reads.__next__  # a clock that moves 1 s per reading: 0 at iteration 64, 1 at 128
