@@ -16,13 +16,13 @@ from __future__ import annotations
 import argparse
 import sys
 
-from gcs.commands import bench, campaign, fly, plan, relay, replay, upload
+from gcs.commands import bench, campaign, city, fly, plan, relay, replay, upload
 from gcs.commands.common import EXIT_FAILED, EXIT_INPUT, EXIT_INTERRUPTED, EXIT_VEHICLE, CliError
 
 __all__ = ["EXIT_FAILED", "EXIT_INPUT", "EXIT_INTERRUPTED", "EXIT_VEHICLE", "CliError", "build_parser",
            "entry", "main"]
 
-COMMANDS = (plan, upload, fly, campaign, replay, bench, relay)
+COMMANDS = (plan, upload, fly, campaign, replay, bench, relay, city)
 """In the order ``gcs --help`` lists them (``fly`` adds ``fly`` and ``demo``)."""
 
 

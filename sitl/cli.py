@@ -7,6 +7,8 @@
                        [--wind-speed MPS] [--wind-from DEG] [--turbulence MPS]
                        [--turbulence-length M] [--wind-seed N]
     sitl bench [--json] ...                     (see sitl/bench.py)
+    sitl gps-sky SCENARIO [--duration S]        (see sitl/gps_sky.py)
+    sitl --list-faults                          (the fault flags, JSON: protocol/sitl_faults.py)
 
 The air is the scenario's ``[wind]``; each wind flag replaces one of its
 fields (steady speed, the direction it blows from, rms gust per horizontal
@@ -43,6 +45,7 @@ import signal
 import sys
 
 from protocol.scenario import ScenarioError, load_scenario
+from protocol.sitl_faults import LIST_FAULTS_FLAG, fault_list_json
 
 SIGNING_KEY_ENV = "SITL_SIGNING_KEY"
 """``--signing-key env`` reads the passphrase from this environment variable."""
@@ -211,7 +214,14 @@ def main(argv: list[str] | None = None) -> int:
         from sitl.bench import main as bench_main
 
         return bench_main(argv[1:])
+    if argv and argv[0] == "gps-sky":
+        from sitl.gps_sky import main as gps_sky_main
+
+        return gps_sky_main(argv[1:])
     parser = build_parser()
+    if argv == [LIST_FAULTS_FLAG]:  # what a campaign asks (protocol.sitl_faults): no scenario needed
+        print(fault_list_json(parser._option_string_actions))
+        return 0
     args = parser.parse_args(argv)
     try:
         scenario = load_scenario(args.scenario)
@@ -259,7 +269,7 @@ def main(argv: list[str] | None = None) -> int:
         print(f"sitl: cannot listen on udpin:{host}:{port}: {e}", file=sys.stderr)
         return 2
 
-    def _stop(signum, frame):
+    def _stop(_signum, _frame):
         proc.stop()
 
     signal.signal(signal.SIGINT, _stop)

@@ -24,8 +24,7 @@ gps_outage      the receiver reports no fix for 5-20 s, after 10-60 % of the pre
                 flight time (simulated, from arming; ``sitl --gps-outage``); the
                 estimator dead-reckons on IMU and barometer: deliver every parcel
 link_loss       after parcel k (1..3) is released, the vehicle hears nothing from the
-                ground station for 18-24 wall seconds (the relay drops the uplink; without
-                the relay the ``gcs fly`` process is frozen, SIGSTOP/SIGCONT), longer than
+                ground station for 18-24 wall seconds (the relay drops the uplink), longer than
                 the vehicle's GCS failsafe (no heartbeat for 5 s: BRAKE; 10 s more: RTL):
                 the vehicle returns and lands on the truck on its own (or finishes first);
                 the sitl runs at 20x in these flights so the wall-clock failsafe has flight
@@ -69,16 +68,20 @@ from __future__ import annotations
 
 import itertools
 import math
+import re
 import statistics
 from collections.abc import Iterable, Sequence
 from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from protocol.vehicle_texts import FAILSAFE_KINDS
+from protocol.vehicle_texts import failsafes_in as vehicle_failsafes
+
 FAULT_KINDS = ("none", "gps_outage", "link_loss", "lossy_link", "low_battery", "turbulence")
 LINK_FAULTS = ("link_loss", "lossy_link")
 RETURN_FAULTS = {"link_loss": "gcs", "low_battery": "battery"}
-"""Faults whose answer is a failsafe return, and the failsafe (the vehicle's STATUSTEXT word)."""
+"""Faults whose answer is a failsafe return, and that failsafe (protocol.vehicle_texts.FAILSAFE_KINDS)."""
 
 DETERMINISTIC_FIELDS = ("flight", "seed", "scenario", "fault", "wind_mps", "wind_from_deg", "verdict",
                         "parcels_planned", "parcels_delivered", "collisions", "landed_at_truck",
@@ -245,12 +248,11 @@ def make_flights(cfg: MatrixConfig) -> list[FlightSpec]:
     return out
 
 
-def unavailable_faults(flights: Iterable[FlightSpec], have_relay: bool, sitl_flags: set[str]) -> list[str]:
-    """What the flights need that this installation lacks, one line per missing piece."""
+def unavailable_faults(flights: Iterable[FlightSpec], sitl_flags: set[str]) -> list[str]:
+    """What the flights need that this installation's sitl lacks (its ``--list-faults``), one line
+    per missing piece. The lossy relay is ours (protocol.relay): always there."""
     missing = set()
     for f in flights:
-        if f.fault.kind == "lossy_link" and not have_relay:
-            missing.add(f"{f.fault.kind}: needs the lossy UDP relay (protocol.relay.UdpRelay)")
         if f.wind_mps is not None and "--wind-speed" not in sitl_flags:
             missing.add("wind: needs the sitl's --wind-speed/--wind-from flags (wind model)")
         if f.fault.kind == "turbulence" and "--turbulence" not in sitl_flags:
@@ -266,12 +268,14 @@ def unavailable_faults(flights: Iterable[FlightSpec], have_relay: bool, sitl_fla
 # One flight's verdict
 
 
-FAILSAFE_WORDS = {"battery": "Battery failsafe", "gcs": "GCS failsafe", "fence": "Fence failsafe"}
+_REPORT_WARNING = re.compile(r"^t=\S+ s ")
+"""How a delivery report dates a vehicle warning ("t=80.1 s <the vehicle's text>")."""
 
 
 def failsafes_in(warnings: Sequence[str]) -> list[str]:
-    """Which failsafes the vehicle announced (its STATUSTEXTs), in a fixed order."""
-    return [k for k, word in FAILSAFE_WORDS.items() if any(word in w for w in warnings)]
+    """Which failsafes the vehicle announced (its STATUSTEXTs, as a report lists them: dated or not),
+    in :data:`protocol.vehicle_texts.FAILSAFE_KINDS` order, read by the contract."""
+    return vehicle_failsafes([_REPORT_WARNING.sub("", w, count=1) for w in warnings])
 
 
 def judge(fault_kind: str, *, parcels_planned: int, parcels_delivered: int, mission_completed: bool,
@@ -326,7 +330,7 @@ def summarize(results: Sequence[dict], wall_time_s: float) -> dict:
         "collisions": sum(r.get("collisions") or 0 for r in results),
         "landed_at_truck": sum(bool(r.get("landed_at_truck")) for r in results),
         "failed": failed,
-        "failsafes": {k: sum(k in (r.get("failsafes") or []) for r in results) for k in FAILSAFE_WORDS},
+        "failsafes": {k: sum(k in (r.get("failsafes") or []) for r in results) for k in FAILSAFE_KINDS},
         "min_clearance_m": _quantiles(vals("min_clearance_m")),
         "energy_error_pct": _quantiles(vals("energy_error_pct")),
         "landing_offset_m": _quantiles(vals("landing_offset_m")),

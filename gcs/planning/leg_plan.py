@@ -9,6 +9,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from gcs.planning.collision_world import CollisionWorld
+from protocol.obstacle_types import describe_obstacle
 
 Point = tuple[float, float, float]
 
@@ -85,8 +86,10 @@ def check_endpoint(world: CollisionWorld, name: str, p: Sequence[float], radius_
             f"{name} {fmt_point(q)}: outside the city bounds {fmt_point(lo)}..{fmt_point(hi)} "
             f"(or within {radius_m:.2f} m of them / of the ground)"
         )
-    if not world.point_free(q, radius_m):
-        c = world.obstacle_clearance_m(q)
-        where = "inside an obstacle" if c <= 0 else f"only {c:.2f} m from an obstacle"
+    inside = world.obstacle_set.building_containing(q)  # a mesh's solid, which FCL does not see
+    if inside >= 0 or not world.point_free(q, radius_m):
+        k, c = (inside, 0.0) if inside >= 0 else world.nearest_obstacle(q)
+        what = describe_obstacle(world.obstacle_set.obstacles[k], k) if k >= 0 else "an obstacle"
+        where = f"inside an obstacle ({what})" if c <= 0 else f"only {c:.2f} m from an obstacle ({what})"
         raise PlanningError(f"{name} {fmt_point(q)}: {where} (needs {radius_m:.2f} m)")
     return q

@@ -6,7 +6,7 @@ import time
 
 import pytest
 
-from gcs.flight.sitl_launcher import SitlProcess
+from gcs.flight.sitl_launcher import SitlLauncher
 from protocol.link import GCS_HEARTBEAT, MavLink
 
 from ..gcs.conftest import FIVE_BALCONIES
@@ -24,7 +24,7 @@ def first(link: MavLink, kind: str, timeout_s: float = 20.0):
 @pytest.mark.timeout(90)
 def test_wait_gcs_holds_the_clock_and_battery_pct_sets_the_pack(tmp_path):
     # real time, so simulated time since boot is wall time since the clock started
-    with SitlProcess(FIVE_BALCONIES, tmp_path / "sitl.log", speedup="1", seed=2,
+    with SitlLauncher(FIVE_BALCONIES, tmp_path / "sitl.log", speedup="1", seed=2,
                      extra_args=("--wait-gcs", "--battery-pct", "37.5")) as sitl:
         time.sleep(3.0)
         with MavLink.connect("127.0.0.1", sitl.port, heartbeat=GCS_HEARTBEAT) as link:
@@ -44,3 +44,21 @@ def test_bad_fault_flags_are_named(flag):
     r = subprocess.run([sys.executable, "-m", "sitl.cli", str(FIVE_BALCONIES), *flag], capture_output=True,
                        text=True, timeout=60)
     assert r.returncode == 2 and f"argument {flag[0]}" in r.stderr, r.stderr
+
+
+def test_the_sitl_lists_its_fault_flags_for_a_campaign():
+    """``sitl --list-faults`` (protocol.sitl_faults), on the real program: every fault flag it has."""
+    import subprocess
+    import sys
+
+    from gcs.campaign.flight import sitl_flags
+    from protocol.sitl_faults import FAULT_FLAGS, LIST_FAULTS_FLAG, parse_fault_list
+
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", LIST_FAULTS_FLAG], capture_output=True, text=True,
+                       timeout=60)
+    assert r.returncode == 0, r.stderr
+    listed = parse_fault_list(r.stdout)
+    assert listed == {f.flag: f.fault for f in FAULT_FLAGS}
+    assert sitl_flags() == set(listed)
+    with pytest.raises(ValueError, match="--list-faults: not a fault list"):
+        parse_fault_list("usage: sitl [-h] ...")
