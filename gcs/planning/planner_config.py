@@ -10,9 +10,11 @@ first tree often goes round the wrong side of a building (G1->G2: north
 1.10 x the best known path, south 1.05 x; the first tree goes north 60 % of
 the time, so the second tries the other side).
 
-The study's experiment (``gcs/bench/study.py``, ``STUDY_CONFIG``) sets a few
-fields the product never changes: ``funnel_density = "study"`` and
-``cube_half_edge_max_m`` exist only for it.
+The study's experiment used to run on this planner with a few fields the
+product never changes (``funnel_density = "study"``, ``cube_half_edge_max_m``,
+and ``try_straight_first``, ``shortcut``, ``other_side``, ``complete`` off);
+it is now a standalone port (``gcs/bench/study_rrt.py``), so outside the
+tests nothing sets them any more.
 """
 
 from __future__ import annotations
