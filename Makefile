@@ -5,7 +5,9 @@ VENV   := .venv
 BIN    := $(VENV)/bin
 STAMP  := $(VENV)/.installed
 
-.PHONY: demo test lint clean
+WEB_STAMP := web/node_modules/.installed
+
+.PHONY: demo test lint clean web
 
 $(STAMP): pyproject.toml
 	@command -v $(PYTHON) >/dev/null 2>&1 || { echo "error: $(PYTHON) not found (Python 3.11 or newer is required; set PYTHON=...)"; exit 1; }
@@ -14,14 +16,23 @@ $(STAMP): pyproject.toml
 	$(BIN)/python -m pip install --quiet -e '.[test]'
 	touch $(STAMP)
 
-demo: $(STAMP)
+# The live map's front end (three.js) and the tests' headless Chromium, from the npm registry
+# (web/package.json, versions pinned by web/package-lock.json). Without npm or the registry the
+# browser tests skip and say why; `--web` says what to install.
+$(WEB_STAMP): web/package.json web/package-lock.json
+	@command -v npm >/dev/null 2>&1 || { echo "warning: npm not found: the --web page and its browser tests need Node.js 20+ and npm"; exit 0; }
+	cd web && npm ci --no-audit --no-fund && touch node_modules/.installed || echo "warning: npm ci failed (no registry?): the --web page and its browser tests are not installed"
+
+web: $(WEB_STAMP)
+
+demo: $(STAMP) $(WEB_STAMP)
 	$(BIN)/gcs demo
 
-test: $(STAMP)
+test: $(STAMP) $(WEB_STAMP)
 	$(BIN)/python -m pytest -q
 
 lint: $(STAMP)
 	$(BIN)/ruff check .
 
 clean:
-	rm -rf $(VENV) out
+	rm -rf $(VENV) out web/node_modules
