@@ -160,6 +160,10 @@ class NodeConfig:
     re-requests every 1 s, INVALID_SEQUENCE for late duplicates."""
     unix_time_at_t0_s: float | None = None
     """Unix time at simulated t = 0: the GPS clock of SYSTEM_TIME (None: unknown, reported as 0)."""
+    position_floor_sim_hz: float = 5.0
+    """GLOBAL_POSITION_INT (when streamed) at least this often in *simulated* time, above the wall
+    cap: a log of a fast simulation still holds the track densely enough to replay and to judge
+    (0: off; never faster than the rate the ground station asked for)."""
 
 
 @dataclass(frozen=True)
@@ -227,6 +231,8 @@ class VehicleNode:
         self._last_sent: dict[int, tuple[float, float]] = {}
         self._wall_gate = -math.inf
         """No stream is due before this wall time (all wall-capped); -inf: look at every tick."""
+        self._floor_due_t_s = math.inf
+        """Simulated time the position floor (``position_floor_sim_hz``) next lets GLOBAL_POSITION_INT out."""
         self._heartbeat_at: tuple[float, float] = (-math.inf, -math.inf)
         """(simulated, wall) time of the last HEARTBEAT from :meth:`tick`."""
         self._snap: Snapshot | None = None
@@ -702,17 +708,22 @@ class VehicleNode:
         if not self._position_known and snap.estimate.converged:
             self._position_known = True
             self._wall_gate = -math.inf
-        if wall_s < self._wall_gate:
+        if wall_s < self._wall_gate and snap.t_s < self._floor_due_t_s:
             return out  # every stream waits for its wall cap (a fast lockstep run ticks thousands a second)
         gate = math.inf
+        floor_iv = 1.0 / self.cfg.position_floor_sim_hz if self.cfg.position_floor_sim_hz > 0 else math.inf
         for mid, iv in self.intervals_s.items():
             if math.isinf(iv):
+                if mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+                    self._floor_due_t_s = math.inf  # not streamed: no floor
                 continue
             if mid in _POSITION_STREAMS and not self._position_known:
                 continue
             last = self._last_sent.get(mid)
             wall_iv = max(min_wall, iv / k)
-            if last is not None and (snap.t_s - last[0] < iv - 1e-9 or wall_s - last[1] < wall_iv):
+            floored = mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT and math.isfinite(floor_iv)
+            if last is not None and (snap.t_s - last[0] < iv - 1e-9 or (
+                    wall_s - last[1] < wall_iv and not (floored and snap.t_s - last[0] >= floor_iv - 1e-9))):
                 gate = min(gate, last[1] + wall_iv)
                 continue
             # The stream's own schedule (the instant it was due), not when the tick happened to
@@ -722,6 +733,8 @@ class VehicleNode:
                 nominal = last[0] + iv
             self._last_sent[mid] = (nominal, wall_s)
             gate = min(gate, wall_s + wall_iv)
+            if floored:
+                self._floor_due_t_s = nominal + max(iv, floor_iv)
             out += self._one_message(mid)
         self._wall_gate = gate
         return out

@@ -81,6 +81,8 @@ class AutopilotConfig:
     system_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
     """Most messages per stream per wall second (a fast simulation must not flood the GCS)."""
+    position_floor_sim_hz: float = 5.0
+    """GLOBAL_POSITION_INT at least this often in simulated time, above the wall cap (NodeConfig)."""
     ardupilot_fidelity: bool = False
     """Streams and mission storage as an ArduCopter's (NodeConfig.ardupilot_fidelity)."""
     commander: CommanderConfig | None = None
@@ -200,7 +202,8 @@ class Autopilot:
                                  NodeConfig(system_id=cfg.system_id,
                                             telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz,
                                             ardupilot_fidelity=cfg.ardupilot_fidelity,
-                                            unix_time_at_t0_s=cfg.unix_time_at_t0_s))
+                                            unix_time_at_t0_s=cfg.unix_time_at_t0_s,
+                                            position_floor_sim_hz=cfg.position_floor_sim_hz))
         self._nav_every = cfg.navigation_every_steps
         self._dt_s = cfg.step_s
         self._idle_rpm = np.full(4, self._controller.airframe.rotor_min_rpm)

@@ -170,6 +170,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--telemetry-wall-hz", type=float, default=25.0,
                    help="most messages per stream per wall second; faster than real time the "
                    "streams are thinned keeping their ratios (docs/MAVLINK.md)")
+    p.add_argument("--position-floor-hz", type=float, default=5.0, metavar="HZ",
+                   help="GLOBAL_POSITION_INT at least HZ per simulated second whatever the wall cap, so the "
+                   "ground station's log holds the track densely at any speed-up (0: off; default 5)")
     p.add_argument("--ardupilot-fidelity", action="store_true",
                    help="behave as an ArduCopter where a ground station can tell: no telemetry until asked "
                    "(REQUEST_DATA_STREAM / SET_MESSAGE_INTERVAL), missions read back as ArduPilot stores "
@@ -220,6 +223,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration {args.duration}: must be > 0")
+    if not (args.position_floor_hz >= 0 and math.isfinite(args.position_floor_hz)):
+        parser.error(f"--position-floor-hz {args.position_floor_hz}: must be a number >= 0")
     if not args.telemetry_wall_hz > 0:
         parser.error(f"--telemetry-wall-hz {args.telemetry_wall_hz}: must be > 0")
     signing = None
@@ -249,7 +254,8 @@ def main(argv: list[str] | None = None) -> int:
     vehicle = Vehicle(scenario, VehicleConfig(seed=args.seed, system_id=args.sysid,
                                               telemetry_wall_cap_hz=args.telemetry_wall_hz, wind=wind,
                                               battery_start_pct=args.battery_pct,
-                                              ardupilot_fidelity=args.ardupilot_fidelity))
+                                              ardupilot_fidelity=args.ardupilot_fidelity,
+                                              position_floor_sim_hz=args.position_floor_hz))
     log = None if args.quiet else print_log
     try:
         proc = SitlProcess(vehicle, ProcessConfig(host=host, port=port, speedup=args.speedup, signing=signing,

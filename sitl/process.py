@@ -58,6 +58,8 @@ class VehicleConfig:
     seed: int = 0
     system_id: int = 1
     telemetry_wall_cap_hz: float = 25.0
+    position_floor_sim_hz: float = 5.0
+    """GLOBAL_POSITION_INT at least this often in simulated time (autopilot.node.NodeConfig)."""
     ardupilot_fidelity: bool = False
     """Streams and mission storage as an ArduCopter's (autopilot.node.NodeConfig.ardupilot_fidelity)."""
     battery_start_pct: float = 100.0
@@ -84,7 +86,8 @@ class Vehicle:
         ap_cfg = replace(cfg.autopilot or AutopilotConfig(), system_id=cfg.system_id,
                          telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz, step_s=self.sim.dt_s,
                          unix_time_at_t0_s=time.time() - self.sim.t_s,
-                         ardupilot_fidelity=cfg.ardupilot_fidelity)
+                         ardupilot_fidelity=cfg.ardupilot_fidelity,
+                         position_floor_sim_hz=cfg.position_floor_sim_hz)
         self.autopilot = Autopilot.for_scenario(scenario, ap_cfg)
         # The world's side of the autopilot's actions: the crew swaps packs and loads parcels,
         # the gripper drops them.

@@ -2,7 +2,9 @@
 
 Matplotlib with the Agg backend (no display needed). Buildings are drawn as
 their footprints (top view) and their east-up outlines (side view, looking
-north); oriented boxes and meshes by their corners / vertices' hull.
+north): boxes exactly, oriented boxes by their corners' hull (a box's projection
+is convex), meshes by the union of their triangles' projections (shapely), so a
+courtyard or a U-shaped block stays open.
 """
 
 from __future__ import annotations
@@ -11,8 +13,12 @@ from collections.abc import Sequence
 from pathlib import Path
 
 import numpy as np
-from matplotlib.collections import PolyCollection
+import shapely
+from matplotlib.collections import PatchCollection
 from matplotlib.figure import Figure
+from matplotlib.patches import PathPatch
+from matplotlib.path import Path as MplPath
+from shapely.geometry.polygon import orient
 
 from protocol.geometry import rpy_deg_to_matrix
 from protocol.obstacles import load_mesh_triangles
@@ -56,16 +62,60 @@ def _hull_2d(pts: np.ndarray) -> np.ndarray:
     return np.array(lower[:-1] + upper[:-1])
 
 
-def _outlines(o: Obstacle) -> tuple[np.ndarray, np.ndarray] | None:
-    """The obstacle's top-view footprint and side-view (east-up) outline, as polygons."""
+def _projected_union(verts: np.ndarray, tris: np.ndarray, axes: tuple[int, int]) -> list:
+    """The union of a mesh's triangles projected on two axes: polygons with their holes.
+
+    Triangles seen edge-on (zero area in the projection) are left out: the faces
+    around them cover the same ground."""
+    p = verts[:, list(axes)][tris]  # k x 3 x 2
+    area2 = np.abs((p[:, 1, 0] - p[:, 0, 0]) * (p[:, 2, 1] - p[:, 0, 1])
+                   - (p[:, 2, 0] - p[:, 0, 0]) * (p[:, 1, 1] - p[:, 0, 1]))
+    p = p[area2 > 1e-9]
+    if not len(p):
+        return []
+    u = shapely.union_all(shapely.polygons(p))
+    parts = getattr(u, "geoms", [u])
+    return [orient(g) for g in parts if g.geom_type == "Polygon" and not g.is_empty]
+
+
+def _ring_path(poly) -> MplPath:
+    """A polygon (shell counter-clockwise, holes clockwise) as one path: matplotlib leaves holes open."""
+    verts, codes = [], []
+    for ring in (poly.exterior, *poly.interiors):
+        xy = np.asarray(ring.coords)
+        verts.extend(xy)
+        codes += [MplPath.MOVETO] + [MplPath.LINETO] * (len(xy) - 2) + [MplPath.CLOSEPOLY]
+    return MplPath(np.asarray(verts), codes)
+
+
+def _outlines(o: Obstacle) -> tuple[list[MplPath], list[MplPath]] | None:
+    """The obstacle's top-view footprint and side-view (east-up) outline, as paths."""
     if isinstance(o, Box):
         (x0, y0, z0), (x1, y1, z1) = o.min_m, o.max_m
-        return (np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1)]),
-                np.array([(x0, z0), (x1, z0), (x1, z1), (x0, z1)]))
+        return ([MplPath(np.array([(x0, y0), (x1, y0), (x1, y1), (x0, y1), (x0, y0)]), closed=True)],
+                [MplPath(np.array([(x0, z0), (x1, z0), (x1, z1), (x0, z1), (x0, z0)]), closed=True)])
+    if isinstance(o, MeshObstacle):
+        verts, tris = load_mesh_triangles(o)
+        return ([_ring_path(g) for g in _projected_union(verts, tris, (0, 1))],
+                [_ring_path(g) for g in _projected_union(verts, tris, (0, 2))])
     c = _corners(o)
     if len(c) < 3:
         return None
-    return _hull_2d(c[:, :2]), _hull_2d(c[:, [0, 2]])
+    return ([MplPath(_hull_2d(c[:, :2]), closed=True)], [MplPath(_hull_2d(c[:, [0, 2]]), closed=True)])
+
+
+def footprints(obstacles: Sequence[Obstacle]) -> list:
+    """Every obstacle's top-view footprint as shapely polygons (what the map draws; tests read it)."""
+    out = []
+    for o in obstacles:
+        if isinstance(o, MeshObstacle):
+            verts, tris = load_mesh_triangles(o)
+            out += _projected_union(verts, tris, (0, 1))
+        else:
+            ol = _outlines(o)
+            if ol is not None:
+                out += [shapely.Polygon(p.vertices) for p in ol[0]]
+    return out
 
 
 def _draw_obstacles(ax_top, ax_side, obstacles: Sequence[Obstacle]) -> None:
@@ -74,8 +124,9 @@ def _draw_obstacles(ax_top, ax_side, obstacles: Sequence[Obstacle]) -> None:
     if not outlines:
         return
     style = dict(facecolors="0.82", edgecolors="0.45", linewidths=0.5, zorder=1)
-    ax_top.add_collection(PolyCollection([t for t, _ in outlines], **style))
-    ax_side.add_collection(PolyCollection([s for _, s in outlines], alpha=0.5, **style))
+    ax_top.add_collection(PatchCollection([PathPatch(p) for t, _ in outlines for p in t], **style))
+    ax_side.add_collection(PatchCollection([PathPatch(p) for _, s in outlines for p in s], alpha=0.5,
+                                           **style))
 
 
 def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, targets=(),

@@ -63,8 +63,11 @@ def test_slow_events_run_at_their_rates_in_simulated_time():
 def test_a_fast_simulation_thins_streams_by_their_ratios_and_sends_state_changes_at_once():
     """At 50x with a 25 Hz wall cap: position (10 Hz) at the cap, the 1 Hz battery at a tenth
     of it (not at the cap, not starved); the short delivery's take-off and touchdown go out the
-    moment they happen although the thinned EXTENDED_SYS_STATE comes every 20 simulated s."""
-    v = Vehicle(scenario_from_dict(small_city()), VehicleConfig(seed=3, telemetry_wall_cap_hz=25.0))
+    moment they happen although the thinned EXTENDED_SYS_STATE comes every 20 simulated s.
+    (The position floor of 5 Hz simulated is off here: it is what this thinning would leave
+    too sparse for a log, tested in tests/vehicle/test_node.py.)"""
+    v = Vehicle(scenario_from_dict(small_city()), VehicleConfig(seed=3, telemetry_wall_cap_hz=25.0,
+                                                                position_floor_sim_hz=0.0))
     v.autopilot.load_mission(short_delivery())
     arm_in_auto(v)
     v.take_outbox()
@@ -91,8 +94,10 @@ def test_a_fast_simulation_thins_streams_by_their_ratios_and_sends_state_changes
 @pytest.mark.timeout(120)
 def test_a_stream_asked_for_above_the_cap_is_capped_and_leaves_the_others_their_share():
     """ATTITUDE at 100 Hz with a 25 Hz cap: ATTITUDE gets the cap, and position (10 Hz) still
-    gets 25 Hz of wall time at 50x instead of falling back to its real-time 10 Hz."""
-    v = Vehicle(scenario_from_dict(small_city()), VehicleConfig(seed=3, telemetry_wall_cap_hz=25.0))
+    gets 25 Hz of wall time at 50x instead of falling back to its real-time 10 Hz (the 5 Hz
+    simulated position floor off, as above)."""
+    v = Vehicle(scenario_from_dict(small_city()), VehicleConfig(seed=3, telemetry_wall_cap_hz=25.0,
+                                                                position_floor_sim_hz=0.0))
     while not v.autopilot.estimate.converged:
         v.step(0.0)
     assert command(v, mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, mavlink.MAVLINK_MSG_ID_ATTITUDE,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import collections
 import dataclasses
 import math
 
@@ -10,7 +11,7 @@ import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from autopilot.messages import BatterySample, Estimate, GpsSample
-from autopilot.node import Snapshot, VehicleNode
+from autopilot.node import NodeConfig, Snapshot, VehicleNode
 from autopilot.params import VEHICLE_PARAMS, ParamError, ParamServer, ParamSpec, ParamStore
 from autopilot.requests import ArmRequest
 from protocol.scenario import scenario_from_dict
@@ -244,3 +245,21 @@ def test_a_stream_keeps_its_rate_when_the_ticks_do_not_divide_its_interval():
     n = sum(m.get_type() == "ATTITUDE" for k in range(250)
             for m in node.tick(_snap(t=0.04 * k), 0.04 * k))
     assert n == pytest.approx(100, abs=1)
+
+
+def test_position_keeps_five_hz_of_simulated_time_above_the_wall_cap():
+    """A 100x simulation under a 25 Hz wall cap: positions still every 0.2 s of flight (issue 21),
+    the other streams stay thinned, and with the floor off positions are thinned too."""
+    def count(node):
+        n = collections.Counter()
+        for k in range(2500):  # 100 s of simulated time in 1 s of wall time, ticks at 25 Hz simulated
+            t = 0.04 * k
+            n.update(m.get_type() for m in node.tick(_snap(t=t), 0.0004 * k))
+        return n
+
+    floored = count(_node()[0])
+    assert floored["GLOBAL_POSITION_INT"] == pytest.approx(500, abs=2)  # 5 Hz of 100 s
+    assert floored["ATTITUDE"] <= 30  # still under the 25 Hz wall cap
+    c = make_commander()
+    off = count(VehicleNode(c, ParamStore(VEHICLE_PARAMS), ORIGIN, NodeConfig(position_floor_sim_hz=0.0)))
+    assert off["GLOBAL_POSITION_INT"] <= 30
