@@ -330,6 +330,12 @@ def build_parser() -> argparse.ArgumentParser:
                          "hung, how fast")
     bench_link.add_arguments(bp)
     bp.set_defaults(func=bench_link.run)
+    from gcs.bench import web as bench_web
+
+    bw = bsub.add_parser("web", help="the live map: page load to the first city frame (reference and a "
+                         "500-mesh city), the page's lag behind the ground station, a demo with 0 vs 3 tabs")
+    bench_web.add_arguments(bw)
+    bw.set_defaults(func=bench_web.run)
     sp.set_defaults(func=lambda a: (sp.print_help(), 0)[1] if a.bench is None else a.func(a))
 
     sp = sub.add_parser("relay", help="a lossy UDP relay between ground stations and a vehicle "

@@ -57,7 +57,6 @@ async function run(c) {
       return true;
     }
     case 'logs': return logs.splice(0);
-    case 'quit': await browser.close(); process.exit(0);
     default: throw new Error(`unknown command ${c.cmd}`);
   }
 }
@@ -70,6 +69,11 @@ for await (const line of rl) {
   try { c = JSON.parse(line); } catch (e) {
     process.stdout.write(JSON.stringify({ id: null, ok: false, error: `bad JSON: ${e.message}` }) + '\n');
     continue;
+  }
+  if (c.cmd === 'quit') {
+    process.stdout.write(JSON.stringify({ id: c.id, ok: true, value: true }) + '\n');
+    await browser.close();
+    process.exit(0);
   }
   try {
     const value = await run(c);

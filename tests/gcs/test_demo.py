@@ -89,6 +89,21 @@ def test_demo_tlog_reads_with_mavlogdump(demo):
 
 
 @pytest.mark.timeout(150)
+def test_demo_log_holds_the_track_at_5_hz_of_flight_time(demo):
+    """At --speedup max the log still has a position every 0.2 s of the vehicle's clock (issue 21)."""
+    from gcs.logs.replay import replay_log
+
+    out, r, _ = demo
+    assert r.returncode == 0, r.stderr[-2000:]
+    rec = replay_log(out / "flight.tlog", signing_key=None).recorder
+    t = [s.t_s for s in rec.track]
+    armed_at = next(ts for ts, a in rec.armed_changes if a)
+    flying = [b - a for a, b in zip(t, t[1:], strict=False) if a >= armed_at and b <= rec.touchdown_t_s]
+    assert len(flying) > 100
+    assert max(flying) <= 0.25, f"a {max(flying):.2f} s gap between logged positions"
+
+
+@pytest.mark.timeout(150)
 def test_demo_picture_is_a_valid_png(demo):
     import matplotlib.image as mpimg
 
