@@ -84,7 +84,9 @@ def _sample(r, origin, sortie: int, vid: int, tr: dict[str, list]) -> list[dict]
             continue
         n_track = len(rec.track)
         s = rec.track[-1]
-        leg_i, _ = distance_to_go_m(r.mission, rec.mission_seq, s.position_m)
+        seq = rec.mission_seq
+        started = seq is not None and seq >= r.mission.legs[0].first_seq
+        leg_i, _ = distance_to_go_m(r.mission, seq, s.position_m) if started else (None, None)
         tr["t_s"].append(round(s.t_s, 3))
         tr["position"].append([round(float(c), 3) for c in s.position_m])
         tr["heading_deg"].append(heading)
@@ -92,7 +94,7 @@ def _sample(r, origin, sortie: int, vid: int, tr: dict[str, list]) -> list[dict]
         tr["armed"].append(rec.armed)
         tr["battery_pct"].append(rec.battery_pct)
         tr["speed_mps"].append(round(s.speed_mps, 2))
-        tr["leg_name"].append(r.mission.legs[leg_i].name)
+        tr["leg_name"].append(r.mission.legs[leg_i].name if leg_i is not None else "-")
         tr["sortie"].append(sortie)
     events: list[dict] = []
     base = {"vehicle_id": vid}

@@ -14,7 +14,7 @@ const STATUS_COLORS = { pending: 0xf0a030, delivered: 0x40d070, refused: 0xf0505
 const stats = window.__gcs = {
   mode: null, connected: false, connects: 0, sceneName: null, cityTriangles: 0,
   firstCityFrameMs: null, frames: 0, statesReceived: 0, vehicles: {}, balconies: {},
-  events: 0, lagsMs: [], replayT: null, replayRange: null,
+  events: 0, lagsMs: [], replayT: null, replayRange: null, trailPoints: {},
 };
 
 // --- three.js scene ---------------------------------------------------------------------
@@ -45,6 +45,7 @@ window.addEventListener('resize', resize);
 resize();
 
 let world = null;        // the static scene's group
+let markerScale = 1;     // markers grow with the city so they stay visible (span / 150 m)
 let cityPending = false; // a city was added: the next frame is its first
 const balconyMeshes = {};
 const vehicles = {};     // id -> {group, marker, trail, trailN, color, state}
@@ -88,10 +89,13 @@ function cityGeometry(obs) {
   return g;
 }
 
-function line(points, color, opacity = 1) {
+function line(points, color, opacity = 1, overlay = false) {
   const g = new THREE.BufferGeometry();
   g.setAttribute('position', new THREE.Float32BufferAttribute(points.flat(), 3));
-  return new THREE.Line(g, new THREE.LineBasicMaterial({ color, transparent: opacity < 1, opacity }));
+  const l = new THREE.Line(g, new THREE.LineBasicMaterial({ color, transparent: true, opacity,
+                                                             depthTest: !overlay }));
+  if (overlay) l.renderOrder = 2;  // drawn over the buildings: a route or trail behind a tower stays seen
+  return l;
 }
 
 function buildScene(sc) {
@@ -101,6 +105,7 @@ function buildScene(sc) {
   document.getElementById('title').textContent = sc.name + (stats.mode === 'replay' ? ' (replay)' : '');
   const lo = sc.bounds.min, hi = sc.bounds.max;
   const size = [hi[0] - lo[0], hi[1] - lo[1]], mid = [(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2];
+  const ms = Math.max(size[0], size[1], 100) / 150;
   const ground = new THREE.Mesh(new THREE.PlaneGeometry(size[0], size[1]),
                                 new THREE.MeshLambertMaterial({ color: 0x2c3440 }));
   ground.position.set(mid[0], mid[1], -0.05);
@@ -123,18 +128,25 @@ function buildScene(sc) {
                              new THREE.MeshLambertMaterial({ color: 0x2f9e55 }));
   pad.position.set(tx, ty, Math.max(tz, 0.05) / 2);
   world.add(pad);
+  const truck = new THREE.Mesh(new THREE.BoxGeometry(2.5 * ms, 1.2 * ms, 1.2 * ms),  // seen at any zoom
+                               new THREE.MeshLambertMaterial({ color: 0x2f9e55, transparent: true, opacity: 0.6 }));
+  truck.position.set(tx, ty, tz + 0.6 * ms);
+  world.add(truck);
   for (const b of sc.balconies) {
-    const m = new THREE.Mesh(new THREE.SphereGeometry(2.0, 16, 12),
-                             new THREE.MeshLambertMaterial({ color: STATUS_COLORS.pending }));
+    const m = new THREE.Mesh(new THREE.SphereGeometry(1.3 * ms, 16, 12),
+                             new THREE.MeshBasicMaterial({ color: STATUS_COLORS.pending, depthTest: false }));
+    m.renderOrder = 3;
     m.position.set(...b.position);
     world.add(m);
     balconyMeshes[b.name] = m;
     if (!(b.name in stats.balconies)) stats.balconies[b.name] = 'pending';
   }
-  for (const r of sc.routes) world.add(line(r.points, 0x4aa3ff, 0.75));
+  for (const r of sc.routes) world.add(line(r.points, 0x4aa3ff, 0.6, true));
   scene.add(world);
   // camera: the whole city from the south-west, above
   const span = Math.max(size[0], size[1], 100);
+  markerScale = span / 150;
+  for (const v of Object.values(vehicles)) v.body.scale.setScalar(markerScale);
   controls.target.set(mid[0], mid[1], 0);
   camera.position.set(mid[0] - 0.7 * span, mid[1] - 0.95 * span, 0.9 * span);
   controls.update();
@@ -147,21 +159,25 @@ function vehicle(id) {
   if (v) return v;
   const color = VEHICLE_COLORS[(Object.keys(vehicles).length) % VEHICLE_COLORS.length];
   const group = new THREE.Group();
-  const marker = new THREE.Mesh(new THREE.ConeGeometry(2.2, 7, 12), new THREE.MeshLambertMaterial({ color }));
+  const marker = new THREE.Mesh(new THREE.ConeGeometry(1.2, 3.6, 12),
+                                new THREE.MeshBasicMaterial({ color, depthTest: false }));
   marker.rotation.x = -Math.PI / 2;  // the cone's tip along +y (north) before the heading turns it
+  marker.renderOrder = 4;
   const body = new THREE.Group();
   body.add(marker);
+  body.scale.setScalar(markerScale);
   group.add(body);
   const drop = line([[0, 0, 0], [0, 0, -1]], color, 0.35);  // a plumb line to the ground
   group.add(drop);
   const tg = new THREE.BufferGeometry();
   tg.setAttribute('position', new THREE.BufferAttribute(new Float32Array(3 * TRAIL_MAX), 3));
   tg.setDrawRange(0, 0);
-  const trail = new THREE.Line(tg, new THREE.LineBasicMaterial({ color }));
+  const trail = new THREE.Line(tg, new THREE.LineBasicMaterial({ color, depthTest: false }));
   trail.frustumCulled = false;
+  trail.renderOrder = 2;
   scene.add(group, trail);
   group.visible = false;
-  v = vehicles[id] = { group, body, drop, trail, trailN: 0, color, state: null, dirty: false };
+  v = vehicles[id] = { id, group, body, drop, trail, trailN: 0, color, state: null, dirty: false };
   return v;
 }
 
@@ -170,6 +186,7 @@ function setTrail(v, points) {
   const n = Math.min(points.length, TRAIL_MAX);
   for (let i = 0; i < n; i++) a.setXYZ(i, points[i][0], points[i][1], points[i][2]);
   v.trailN = n;
+  stats.trailPoints[v.id] = n;
   a.needsUpdate = true;
   v.trail.geometry.setDrawRange(0, n);
 }
@@ -182,6 +199,7 @@ function pushTrail(v, p) {
   }
   if (v.trailN >= TRAIL_MAX) return;
   a.setXYZ(v.trailN++, p[0], p[1], p[2]);
+  stats.trailPoints[v.id] = v.trailN;
   a.needsUpdate = true;
   v.trail.geometry.setDrawRange(0, v.trailN);
 }
@@ -200,8 +218,8 @@ function placeVehicle(v, s) {
 // --- the side panel ------------------------------------------------------------------------
 const fmt = (x, d = 0) => (x === null || x === undefined) ? '-' : Number(x).toFixed(d);
 let panelDue = 0;
-function renderVehicles(now) {
-  if (now < panelDue) return;
+function renderVehicles(now, force = false) {
+  if (now < panelDue && !force) return;
   panelDue = now + 200;
   const rows = [];
   for (const [id, v] of Object.entries(vehicles)) {
@@ -354,6 +372,7 @@ function showReplay() {
     placeVehicle(v, s);
     v.trail.geometry.setDrawRange(0, i + 1);
   }
+  renderVehicles(performance.now(), true);
   const n = bisect(doc.events.map(e => e.t_s), t) + 1;
   if (n !== rep.shownEvents) {
     rep.shownEvents = n;
