@@ -10,7 +10,10 @@ import puppeteer from 'puppeteer-core';
 import readline from 'node:readline';
 
 const browser = await puppeteer.launch({
-  args: [...chromium.args, '--use-angle=swiftshader', '--enable-unsafe-swiftshader'],
+  // every tab keeps drawing and running its timers in the background (several tabs at once)
+  args: [...chromium.args, '--use-angle=swiftshader', '--enable-unsafe-swiftshader',
+         '--disable-background-timer-throttling', '--disable-renderer-backgrounding',
+         '--disable-backgrounding-occluded-windows'],
   executablePath: await chromium.executablePath(),
   headless: true,
   defaultViewport: { width: 1280, height: 800 },
@@ -34,6 +37,7 @@ async function run(c) {
   switch (c.cmd) {
     case 'open': {
       const p = await tab(i, c.width, c.height);
+      await p.bringToFront();
       await p.goto(c.url, { waitUntil: 'domcontentloaded', timeout: c.timeout_ms ?? 20000 });
       return true;
     }
@@ -45,6 +49,7 @@ async function run(c) {
     }
     case 'screenshot': {
       const p = await tab(i);
+      await p.bringToFront();
       await p.screenshot({ path: c.path });
       return c.path;
     }

@@ -25,6 +25,7 @@ import sys
 import tempfile
 import threading
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -32,16 +33,17 @@ import numpy as np
 REFERENCE_SCENARIO = Path(__file__).resolve().parents[2] / "missions" / "manhattan.toml"
 
 
-def add_arguments(p) -> None:
-    p.add_argument("--runs", type=int, default=3, metavar="N",
-                   help="page loads and demos per case (default 3)")
-    p.add_argument("--buildings", type=int, default=500, metavar="N",
-                   help="mesh buildings of the synthetic city (default 500)")
-    p.add_argument("--targets", type=int, default=2, metavar="N",
-                   help="balconies the demos deliver to (default 2)")
-    p.add_argument("--speedup", default="max", metavar="N|max", help="the demos' speed-up (default max)")
-    p.add_argument("--skip-demo", action="store_true", help="page loads only (no demo flights)")
-    p.add_argument("--json", action="store_true", help="machine-readable output")
+@dataclass(frozen=True)
+class WebBenchOptions:
+    runs: int = 3
+    """Page loads and demos per case."""
+    buildings: int = 500
+    """Mesh buildings of the synthetic city."""
+    targets: int = 2
+    """Balconies each demo delivers to."""
+    speedup: str = "max"
+    skip_demo: bool = False
+    json: bool = False
 
 
 def mesh_city(n: int, out_dir: Path, seed: int = 1) -> list:
@@ -134,7 +136,7 @@ def _demo(args, out: Path, tabs: int, browser) -> dict:
     return {"wall_s": float(report["wall_time_s"]), "lags_ms": lags}
 
 
-def run(args) -> int:
+def run(args: WebBenchOptions) -> int:
     from gcs.web.headless import BrowserError, HeadlessBrowser, install_web
     from gcs.web.scene import obstacles_dict, scene_dict
     from protocol.scenario import load_scenario

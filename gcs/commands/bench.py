@@ -11,6 +11,7 @@ from gcs.commands.args import (
     positive_float,
     positive_int,
     seed_int,
+    speedup_arg,
     worker_counts,
 )
 from gcs.commands.common import EXIT_FAILED, CliError, info, make_out_dir
@@ -74,6 +75,20 @@ def register(sub) -> None:
                     help="folder for the sitl's log (default out/bench_link)")
     bl.add_argument("--json", action="store_true", help="machine-readable output")
     bl.set_defaults(func=run_link)
+
+    bw = bsub.add_parser("web", help="the live map: page load to the first city frame (reference and a "
+                         "500-mesh city), the page's lag behind the ground station, a demo with 0 vs 3 tabs")
+    bw.add_argument("--runs", type=positive_int, default=3, metavar="N",
+                    help="page loads and demos per case (default 3)")
+    bw.add_argument("--buildings", type=positive_int, default=500, metavar="N",
+                    help="mesh buildings of the synthetic city (default 500)")
+    bw.add_argument("--targets", type=positive_int, default=2, metavar="N",
+                    help="balconies each demo delivers to (default 2)")
+    bw.add_argument("--speedup", type=speedup_arg, default="max", metavar="N|max",
+                    help="the demos' speed-up (default max)")
+    bw.add_argument("--skip-demo", action="store_true", help="page loads only (no demo flights)")
+    bw.add_argument("--json", action="store_true", help="machine-readable output")
+    bw.set_defaults(func=run_web)
     sp.set_defaults(func=lambda a: (sp.print_help(), 0)[1] if a.bench is None else a.func(a))
 
 
@@ -155,3 +170,10 @@ def run_campaign(args) -> int:
     if any(r.get("differences") for r in runs):
         raise CliError("the runs did not repeat each other's deterministic figures", EXIT_FAILED)
     return 0
+
+
+def run_web(args) -> int:
+    from gcs.bench.web import WebBenchOptions, run
+
+    return run(WebBenchOptions(runs=args.runs, buildings=args.buildings, targets=args.targets,
+                               speedup=args.speedup, skip_demo=args.skip_demo, json=args.json))

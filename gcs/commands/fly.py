@@ -43,6 +43,7 @@ def register(sub) -> None:
     add_signing_arg(sp)
     add_city_args(sp)
     add_wind_args(sp, "the forecast planned with")
+    add_web_arg(sp)
     sp.set_defaults(func=run)
 
     sp = sub.add_parser("demo", help="start a sitl vehicle and fly the reference route on it")
@@ -67,7 +68,28 @@ def register(sub) -> None:
                     help="give up after this many wall seconds (default 1800)")
     add_signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
     add_wind_args(sp, "the forecast planned with and the air the sitl flies in")
+    add_web_arg(sp)
     sp.set_defaults(func=run_demo)
+
+
+def add_web_arg(sp) -> None:
+    sp.add_argument("--web", nargs="?", const="", metavar="HOST:PORT",
+                    help="serve the live 3-D map of the flight at HOST:PORT (default 127.0.0.1 and a free "
+                    "port; the URL is printed on start); the terminal status line stays")
+
+
+def start_web(args, scenario, bus):
+    """The live map's server following ``bus`` (None without --web); the city is shown while planning."""
+    if getattr(args, "web", None) is None:
+        return None
+    from gcs.web.launch import start_live
+    from gcs.web.scene import scene_dict
+    from gcs.web.server import WebError
+
+    try:
+        return start_live(args.web, bus, scene=scene_dict(scenario))
+    except (WebError, ValueError) as e:
+        raise CliError(str(e)) from None
 
 
 class TerminalView:
@@ -89,11 +111,11 @@ class TerminalView:
             self.status.on_event(event)
 
 
-def plan_for_flight(args, scenario, out: Path):
-    """Plan the sorties, print their table, write their mission files; the sorties."""
+def plan_for_flight(args, scenario, out: Path, bus=None):
+    """Plan the sorties, print their table, write their mission files; the sorties (PlanReady on ``bus``)."""
     from gcs.mission.delivery_plan import plan_delivery, sorties_table, write_sortie_missions
 
-    sorties = plan_delivery(scenario, plan_options(args), log=info)
+    sorties = plan_delivery(scenario, plan_options(args), log=info, bus=bus)
     table, _ = sorties_table(sorties, scenario)
     info(table)
     make_out_dir(out)
@@ -102,15 +124,16 @@ def plan_for_flight(args, scenario, out: Path):
 
 
 def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out: Path,
-                  timeout_s: float) -> int:
-    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed."""
+                  timeout_s: float, bus=None) -> int:
+    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed
+    (on ``bus`` when given: the live map may follow it too)."""
     from gcs.events import EventBus
     from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
     from gcs.flight.fly import LinkConfig
 
     make_out_dir(out)
     config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
-    bus = EventBus()
+    bus = bus or EventBus()
     bus.subscribe(TerminalView())
     result = fly_delivery(scenario, sorties, config, bus,
                           FlyOptions(out, scenario_ref(scenario_path), timeout_s))
@@ -135,9 +158,17 @@ def run(args) -> int:
     signing_config(args)  # a bad key fails before planning
     make_out_dir(Path(args.out))
     scenario = load_scenario_of(args)
-    sorties = plan_for_flight(args, scenario, Path(args.out))
-    return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
-                         args.flight_timeout)
+    from gcs.events import EventBus
+
+    bus = EventBus()
+    web = start_web(args, scenario, bus)
+    try:
+        sorties = plan_for_flight(args, scenario, Path(args.out), bus)
+        return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+                             args.flight_timeout, bus)
+    finally:
+        if web is not None:
+            web.stop()
 
 
 def run_demo(args) -> int:
@@ -160,14 +191,21 @@ def run_demo(args) -> int:
               "--turbulence", f"{w.turbulence_mps:g}"]
     sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
                        extra_args=tuple(extra))
+    from gcs.events import EventBus
+
+    bus = EventBus()
+    web = None
     sitl.launch()
     try:
-        sorties = plan_for_flight(args, scenario, out)
+        web = start_web(args, scenario, bus)
+        sorties = plan_for_flight(args, scenario, out, bus)
         port = sitl.wait_port()
         info(f"sitl vehicle listening on udpin:127.0.0.1:{port} (pid {sitl.proc.pid})")
         code = fly_and_print(args, scenario, sorties, args.scenario, f"udpout:127.0.0.1:{port}", out,
-                             args.flight_timeout)
+                             args.flight_timeout, bus)
     finally:
+        if web is not None:
+            web.stop()
         rc = sitl.stop()
         info(f"sitl stopped (exit code {rc})")
     info(f"demo finished in {time.monotonic() - t0:.1f} s wall")

@@ -6,14 +6,17 @@ import json
 from pathlib import Path
 
 from gcs.commands.args import link_address, positive_float, signing_config
-from gcs.commands.common import EXIT_FAILED, info, make_out_dir
+from gcs.commands.common import EXIT_FAILED, CliError, info, make_out_dir
 
 
 def register(sub) -> None:
     from protocol.link import SIGNING_KEY_SPEC
 
     sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
-    sp.add_argument("log", help=".tlog file written by gcs fly/demo/upload")
+    sp.add_argument("log", nargs="+", help=".tlog file(s) written by gcs fly/demo/upload (several: --web)")
+    sp.add_argument("--web", nargs="?", const="", metavar="HOST:PORT",
+                    help="serve the 3-D replay page of the log(s) (play/pause, speed, time slider) at "
+                    "HOST:PORT (default 127.0.0.1 and a free port, printed) until Ctrl-C")
     sp.add_argument("--scenario", metavar="FILE", help="scenario file (default: the one named in the log)")
     sp.add_argument("--out", help="output folder (default: LOGDIR/replay)")
     sp.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -34,6 +37,18 @@ def run(args) -> int:
     from gcs.logs.report import format_report
 
     cfg = signing_config(args)
+    if args.web is not None:
+        from gcs.web.launch import serve_replay
+        from gcs.web.server import WebError
+
+        try:
+            return serve_replay(args.log, args.web, args.scenario, None if cfg is None else cfg.key)
+        except (WebError, ValueError) as e:
+            raise CliError(str(e)) from None
+    if len(args.log) > 1:
+        raise CliError(f"{len(args.log)} logs given: a report is made of one log; several are replayed "
+                       "together with --web")
+    args.log = args.log[0]
     r = replay_log(args.log, args.scenario, None if cfg is None else cfg.key)
     out = make_out_dir(Path(args.out) if args.out else Path(args.log).parent / "replay")
     paths = write_flight_outputs(out, r.report, r.mission, r.scenario, r.recorder)

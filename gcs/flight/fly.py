@@ -393,7 +393,10 @@ def status_line(mission: Mission, rec: FlightRecorder) -> str:
 
 
 STATUS_EVERY_S = 0.2
-"""How often the flight monitor makes a status line (a terminal shows each)."""
+"""How often a terminal's status line is rewritten."""
+STATE_EVERY_S = 0.05
+"""How often the flight monitor publishes the vehicle's state (the live map wants >= 10 Hz of wall
+time; the status line keeps its own rate, :data:`STATUS_EVERY_S`)."""
 
 
 class StatusPrinter:
@@ -448,7 +451,7 @@ class FlightOutcome:
 
 Watch = Callable[[FlightRecorder, bool], None]
 """Called by the monitor after every batch of messages (``tick`` False) and at the status
-rate, ``STATUS_EVERY_S`` (``tick`` True): where the events of a flight are made."""
+rate, ``STATE_EVERY_S`` (``tick`` True): where the events of a flight are made."""
 
 
 def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
@@ -559,9 +562,9 @@ def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, d
             # only as the touchdown
             return "vehicle reported a crash" if rec.crash_texts() else None
         if now >= look_at:
-            # The status line and the crash check at 5 Hz, not once per burst of telemetry
-            # (about 100 a second from a fast sitl): a terminal's status shows 5 a second.
-            look_at = now + STATUS_EVERY_S
+            # The vehicle's state and the crash check at 20 Hz, not once per burst of telemetry
+            # (about 100 a second from a fast sitl); the terminal's status line shows 5 a second.
+            look_at = now + STATE_EVERY_S
             status(status_line(mission, rec), False)
             watch(rec, True)
             if rec.crash_texts() and not rec.armed:

@@ -13,10 +13,11 @@ WEB_HELP = ("serve the live 3-D map at HOST:PORT (default 127.0.0.1 and a free p
             "on start)")
 
 
-def start_live(address: str, bus: EventBus, out=None) -> WebServer:
-    """Serve the page following ``bus``; prints its URL (stderr) and returns the running server."""
+def start_live(address: str, bus: EventBus, out=None, scene: dict | None = None) -> WebServer:
+    """Serve the page following ``bus`` (``scene``: shown until a plan comes); prints its URL (stderr)
+    and returns the running server."""
     host, port = parse_web_address(address)
-    server = WebServer(host, port)
+    server = WebServer(host, port, scene=scene)
     url = server.start()
     server.attach(bus)
     print(f"web page: {url}", file=out or sys.stderr, flush=True)

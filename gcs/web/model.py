@@ -26,7 +26,9 @@ EVENTS_KEPT = 500
 
 def state_json(s: VehicleState) -> dict:
     v = s.velocity_mps
-    speed = math.sqrt(sum(c * c for c in v)) if v is not None else None
+    speed = getattr(s, "speed_mps", None)  # the track's ground speed when the monitor gives it
+    if speed is None and v is not None:
+        speed = math.sqrt(sum(c * c for c in v))
     return {
         "kind": "vehicle_state", "vehicle_id": s.vehicle_id, "wall_s": s.wall_s, "t_s": s.t_s,
         "position": _rounded(s.position_m), "velocity": _rounded(s.velocity_mps),

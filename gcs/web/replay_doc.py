@@ -18,7 +18,7 @@ import re
 from collections.abc import Sequence
 from pathlib import Path
 
-from gcs.flight.fly import distance_to_go_m
+from gcs.flight.monitor import distance_to_go_m
 from gcs.logs.replay import ReplayError, replay_log
 from gcs.logs.report import COPTER_MODE_NAMES, FlightRecorder
 from gcs.web.scene import routes_from_missions, scene_dict

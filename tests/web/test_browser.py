@@ -1,6 +1,6 @@
-"""The live map in a real browser: a headless Chromium (SwiftShader WebGL) on ``gcs demo --web`` and a real sitl.
+"""The live map in a real browser: a headless Chromium (SwiftShader WebGL), ``gcs demo --web``, a real sitl.
 
-The demo flies one balcony of the reference city at 20x (about 18 s of flight in wall
+The demo flies one balcony of the reference city at 12x (about 30 s of flight in wall
 time) while the tests look at the page; then ``gcs replay --web`` plays its log. Each
 test keeps a screenshot (the folder is printed at the end of the session). Skipped,
 saying why, only when the front end cannot be installed from the npm registry.
@@ -88,7 +88,7 @@ class _Served:
 @pytest.fixture(scope="module")
 def demo(tmp_path_factory, browser):
     out = tmp_path_factory.mktemp("web-demo")
-    d = _Served(["demo", "--web", "127.0.0.1:0", "--targets", "1", "--speedup", "20", "--out", str(out),
+    d = _Served(["demo", "--web", "127.0.0.1:0", "--targets", "1", "--speedup", "12", "--out", str(out),
                  "--json"])
     d.out_dir = out
     yield d
@@ -123,11 +123,10 @@ def test_the_city_is_drawn_and_differs_without_it(browser, demo, shots):
 
 
 def test_the_vehicle_marker_moves_as_telemetry_comes(browser, demo, shots):
-    first = browser.wait("(window.__gcs.vehicles[1] && window.__gcs.vehicles[1].armed"
-                         " && window.__gcs.vehicles[1].position[2] > 60) ? window.__gcs.vehicles[1] : null", 40)
-    later = browser.wait(f"(v => v && Math.hypot(v.position[0] - {first['position'][0]}, "
-                         f"v.position[1] - {first['position'][1]}, v.position[2] - {first['position'][2]}) > 20"
-                         " ? v : null)(window.__gcs.vehicles[1])", 20)
+    first = browser.wait("(v => v && v.armed ? v : null)(window.__gcs.vehicles[1])", 40)
+    x, y, z = first["position"]
+    later = browser.wait(f"(v => v && Math.hypot(v.position[0] - {x}, v.position[1] - {y}, "
+                         f"v.position[2] - {z}) > 20 ? v : null)(window.__gcs.vehicles[1])", 20)
     assert later["t_s"] > first["t_s"]
     assert browser.eval("window.__gcs.statesReceived") > 10
     browser.screenshot(shots / "live_flying.png")
@@ -137,8 +136,7 @@ def test_a_reload_mid_flight_resumes_the_live_view(browser, demo, shots):
     before = _vehicle(browser)
     assert before is not None and before["armed"]
     browser.reload()
-    again = browser.wait("window.__gcs.connected && window.__gcs.vehicles[1] ? window.__gcs.vehicles[1] : null",
-                         15)
+    again = browser.wait("(v => window.__gcs.connected && v ? v : null)(window.__gcs.vehicles[1])", 15)
     assert again["t_s"] >= before["t_s"]
     assert browser.eval("window.__gcs.trailPoints[1]") > 5  # the trail so far came with the snapshot
     t = again["t_s"]

@@ -28,6 +28,13 @@ const camera = new THREE.PerspectiveCamera(50, 1, 0.5, 50000);
 camera.up.set(0, 0, 1);
 const controls = new OrbitControls(camera, renderer.domElement);
 controls.enableDamping = true;
+// Frames are drawn on demand (a new state, the camera moving, replay time), not 60 a second: an
+// idle tab costs nothing, and several tabs on a software renderer do not starve each other.
+let frameWanted = false;
+function wantFrame() {
+  if (!frameWanted) { frameWanted = true; requestAnimationFrame(frame); }
+}
+controls.addEventListener('change', wantFrame);
 scene.add(new THREE.HemisphereLight(0xdde6ff, 0x303030, 1.6));
 const sun = new THREE.DirectionalLight(0xffffff, 1.4);
 sun.position.set(-0.4, -0.7, 1.0);
@@ -40,6 +47,7 @@ function resize() {
   renderer.domElement.style.height = h + 'px';
   camera.aspect = w / Math.max(1, h);
   camera.updateProjectionMatrix();
+  wantFrame();
 }
 window.addEventListener('resize', resize);
 resize();
@@ -152,6 +160,7 @@ function buildScene(sc) {
   controls.update();
   cityPending = true;
   renderBalconies();
+  wantFrame();
 }
 
 function vehicle(id) {
@@ -241,6 +250,7 @@ function renderBalconies() {
   for (const [n, st] of Object.entries(stats.balconies)) {
     if (balconyMeshes[n]) balconyMeshes[n].material.color.setHex(STATUS_COLORS[st] || 0xffffff);
   }
+  wantFrame();
 }
 
 function eventText(e) {
@@ -259,12 +269,15 @@ function eventText(e) {
     case 'sortie_done': return `${v}sortie ${e.sortie} ${e.success ? 'done' : 'FAILED'}, ` +
                                `${e.parcels_delivered} delivered` + (e.message ? ` (${e.message})` : '');
     case 'leg_progress': return `${v}leg ${e.leg_name}`;
+    case 'notice': return `${v}${e.text}`;
     default: return `${v}${e.kind}`;
   }
 }
 
 const eventList = document.getElementById('events');
+const QUIET_EVENTS = new Set(['upload_progress']);  // the status line's business, not the list's
 function addEvent(e, t) {
+  if (QUIET_EVENTS.has(e.kind)) return;
   if (e.kind === 'parcel_released') {
     stats.balconies[e.target] = e.delivered ? 'delivered' : 'refused';
     renderBalconies();
@@ -280,11 +293,13 @@ function addEvent(e, t) {
 
 // --- live ------------------------------------------------------------------------------------
 let clockOffsetS = 0;
+let replaying = false;
 function applyState(s) {
   const v = vehicle(s.vehicle_id);
   v.state = s;
   v.dirty = true;
   stats.statesReceived += 1;
+  wantFrame();
 }
 
 function applySnapshot(snap) {
@@ -304,14 +319,21 @@ function connect() {
   ws.onopen = () => { stats.connected = true; stats.connects += 1; conn.textContent = 'live'; };
   ws.onclose = () => {
     stats.connected = false;
+    if (replaying) return;
     conn.textContent = 'disconnected: retrying';
     setTimeout(connect, 1000);  // the ground station flies on; this tab catches up on reconnect
   };
   ws.onmessage = (msg) => {
     const m = JSON.parse(msg.data);
     if (m.kind === 'hello') {
-      stats.mode = m.mode;
       clockOffsetS = m.clock_offset_s;
+      if (m.mode === 'replay') {  // a recorded flight: the page plays it by itself
+        replaying = true;
+        ws.close();
+        if (!rep) startReplay();
+        return;
+      }
+      stats.mode = m.mode;
       applySnapshot(m.snapshot);
     } else if (m.kind === 'batch') {
       for (const e of m.events) {
@@ -346,7 +368,12 @@ async function startReplay() {
   }
   const slider = document.getElementById('slider'), play = document.getElementById('play');
   slider.oninput = () => { rep.t = doc.t_min_s + (doc.t_max_s - doc.t_min_s) * slider.value / 1000; showReplay(); };
-  play.onclick = () => { rep.playing = !rep.playing; play.textContent = rep.playing ? 'pause' : 'play'; };
+  play.onclick = () => {
+    rep.playing = !rep.playing;
+    play.textContent = rep.playing ? 'pause' : 'play';
+    lastFrame = performance.now();
+    wantFrame();
+  };
   document.getElementById('speed').onchange = (e) => { rep.speed = Number(e.target.value); };
   showReplay();
 }
@@ -372,6 +399,7 @@ function showReplay() {
     placeVehicle(v, s);
     v.trail.geometry.setDrawRange(0, i + 1);
   }
+  wantFrame();
   renderVehicles(performance.now(), true);
   const n = bisect(doc.events.map(e => e.t_s), t) + 1;
   if (n !== rep.shownEvents) {
@@ -386,7 +414,8 @@ function showReplay() {
 // --- the frame loop ------------------------------------------------------------------------
 let lastFrame = performance.now();
 function frame(now) {
-  const dt = (now - lastFrame) / 1000;
+  frameWanted = false;
+  const dt = Math.max(0, (now - lastFrame) / 1000);
   lastFrame = now;
   if (rep && rep.playing) {
     rep.t = Math.min(rep.doc.t_max_s, rep.t + dt * rep.speed);
@@ -401,7 +430,7 @@ function frame(now) {
     if (v.state.position) pushTrail(v, v.state.position);
     drawn.push(v.state);
   }
-  controls.update();
+  const moving = controls.update();  // damping: the camera still glides
   renderer.render(scene, camera);
   stats.frames += 1;
   if (cityPending) {
@@ -418,9 +447,9 @@ function frame(now) {
     }
   }
   renderVehicles(now);
-  requestAnimationFrame(frame);
+  if (moving || (rep && rep.playing)) wantFrame();
 }
-requestAnimationFrame(frame);
+wantFrame();
 
-// Live unless the server holds a replay.
-fetch('/api/replay').then(r => (r.ok ? startReplay() : connect())).catch(() => connect());
+// The server's hello says whether it follows a live flight or holds a replay.
+connect();
