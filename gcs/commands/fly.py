@@ -72,8 +72,21 @@ def register(sub) -> None:
     sp.set_defaults(func=run_demo)
 
 
+def web_address(text: str) -> str:
+    """An argparse type: ``HOST:PORT``, ``:PORT``, ``PORT`` or ``HOST`` (checked, kept as text)."""
+    import argparse
+
+    from gcs.web.server import parse_web_address
+
+    try:
+        parse_web_address(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("--web ")) from None
+    return text
+
+
 def add_web_arg(sp) -> None:
-    sp.add_argument("--web", nargs="?", const="", metavar="HOST:PORT",
+    sp.add_argument("--web", nargs="?", const="", type=web_address, metavar="HOST:PORT",
                     help="serve the live 3-D map of the flight at HOST:PORT (default 127.0.0.1 and a free "
                     "port; the URL is printed on start); the terminal status line stays")
 

@@ -14,7 +14,9 @@ def register(sub) -> None:
 
     sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
     sp.add_argument("log", nargs="+", help=".tlog file(s) written by gcs fly/demo/upload (several: --web)")
-    sp.add_argument("--web", nargs="?", const="", metavar="HOST:PORT",
+    from gcs.commands.fly import web_address
+
+    sp.add_argument("--web", nargs="?", const="", type=web_address, metavar="HOST:PORT",
                     help="serve the 3-D replay page of the log(s) (play/pause, speed, time slider) at "
                     "HOST:PORT (default 127.0.0.1 and a free port, printed) until Ctrl-C")
     sp.add_argument("--scenario", metavar="FILE", help="scenario file (default: the one named in the log)")

@@ -167,3 +167,22 @@ def test_a_port_in_use_is_a_clear_error():
 
     with WebServer() as a, pytest.raises(WebError, match=f"127.0.0.1:{a.port}"):
         WebServer("127.0.0.1", a.port).start()
+
+
+def test_cli_names_bad_web_input(capsys, tmp_path):
+    from gcs.cli import main
+
+    a, b = tmp_path / "a.tlog", tmp_path / "b.tlog"
+    a.write_bytes(b"")
+    b.write_bytes(b"")
+    assert main(["replay", str(a), str(b)]) == 2
+    assert "several are replayed together with --web" in capsys.readouterr().err
+    assert main(["replay", str(a), "--web"]) == 2  # an empty log is bad input, with or without the page
+    assert "no MAVLink messages" in capsys.readouterr().err
+    for argv in (["replay", str(a), "--web", "localhost:notaport"], ["demo", "--web", "127.0.0.1:99999"]):
+        with pytest.raises(SystemExit) as e:
+            main(argv)
+        assert e.value.code == 2
+    err = capsys.readouterr().err
+    assert "argument --web: 'localhost:notaport': port 'notaport' is not a number" in err
+    assert "argument --web: '127.0.0.1:99999': port 99999 outside 0..65535" in err
