@@ -11,7 +11,9 @@ SwiftShader: WebGL on the CPU, so a desktop GPU is faster):
 - the vehicle state's lag on the page: the page's clock when it draws a state minus
   the ground station's clock when it published it (``VehicleState.wall_s``; same
   machine, same clock), during ``gcs demo --web``;
-- the demo's wall time with no tab and with three tabs open.
+- the demo's wall time with no tab and with three tabs open (the browser on the same
+  machine: its drawing takes CPU the flight would have), and the CPU time of the demo
+  process and its sitl (the ground station's own work, which the tabs must not grow).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import json
 import os
 import re
+import resource
 import statistics
 import subprocess
 import sys
@@ -102,6 +105,7 @@ def _demo(args, out: Path, tabs: int, browser) -> dict:
     """One ``gcs demo --web`` with ``tabs`` tabs open through the flight; its wall time and the lags."""
     cmd = [sys.executable, "-m", "gcs.cli", "demo", "--web", "127.0.0.1:0", "--out", str(out), "--json",
            "--speedup", str(args.speedup), "--targets", str(args.targets)]
+    cpu0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     url = None
     err_lines: list[str] = []
@@ -126,6 +130,8 @@ def _demo(args, out: Path, tabs: int, browser) -> dict:
     for k in range(tabs):
         browser.open(url, tab=k)
     stdout, _ = proc.communicate(timeout=900)
+    cpu1 = resource.getrusage(resource.RUSAGE_CHILDREN)  # the demo and its sitl (waited for by it)
+    cpu_s = (cpu1.ru_utime + cpu1.ru_stime) - (cpu0.ru_utime + cpu0.ru_stime)
     lags: list[float] = []
     for k in range(tabs):
         lags += browser.eval("window.__gcs.lagsMs", tab=k) or []
@@ -133,7 +139,7 @@ def _demo(args, out: Path, tabs: int, browser) -> dict:
     if proc.returncode not in (0,):
         raise RuntimeError(f"gcs demo --web exit {proc.returncode}: " + "".join(err_lines)[-1500:])
     report = json.loads(stdout[:stdout.rindex("}") + 1])
-    return {"wall_s": float(report["wall_time_s"]), "lags_ms": lags}
+    return {"wall_s": float(report["wall_time_s"]), "cpu_s": cpu_s, "lags_ms": lags}
 
 
 def run(args: WebBenchOptions) -> int:
@@ -168,12 +174,14 @@ def run(args: WebBenchOptions) -> int:
                      "target <= 5000 ms"))
         if not args.skip_demo:
             walls: dict[int, list[float]] = {0: [], 3: []}
+            cpus: dict[int, list[float]] = {0: [], 3: []}
             lags: list[float] = []
             try:
                 for k in range(args.runs):
                     for tabs in (0, 3):  # interleaved: the machine's load drifts alike for both
                         d = _demo(args, tmp / f"demo{tabs}_{k}", tabs, browser)
                         walls[tabs].append(d["wall_s"])
+                        cpus[tabs].append(d["cpu_s"])
                         lags += d["lags_ms"]
             except (RuntimeError, BrowserError, subprocess.TimeoutExpired) as e:
                 print(f"gcs bench web: demo: {e}", file=sys.stderr)
@@ -186,11 +194,15 @@ def run(args: WebBenchOptions) -> int:
                              f"p95 {np.percentile(a, 95):.0f} ms, max {a.max():.0f} ms over {len(a)} states; "
                              "target <= 200 ms"))
             result["demo_wall_s"] = {str(k): v for k, v in walls.items()}
+            result["demo_cpu_s"] = {str(k): v for k, v in cpus.items()}
             for tabs, w in walls.items():
                 rows.append((f"demo wall time, {tabs} tabs "
                              f"(--targets {args.targets}, --speedup {args.speedup})",
                              f"{statistics.median(w):.2f} s median",
                              "runs " + ", ".join(f"{x:.2f}" for x in w)))
+            for tabs, c in cpus.items():
+                rows.append((f"demo CPU time (gcs + its sitl), {tabs} tabs", f"{statistics.median(c):.2f} s median",
+                             "runs " + ", ".join(f"{x:.2f}" for x in c)))
     result["load_after"] = os.getloadavg()
     if args.json:
         print(json.dumps(result, indent=2))

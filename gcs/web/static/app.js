@@ -19,8 +19,19 @@ const stats = window.__gcs = {
 
 // --- three.js scene ---------------------------------------------------------------------
 const view = document.getElementById('view');
-const renderer = new THREE.WebGLRenderer({ antialias: true, preserveDrawingBuffer: true });
-renderer.setPixelRatio(window.devicePixelRatio || 1);
+// A software rasteriser (SwiftShader, llvmpipe: no GPU) draws without multisampling at one pixel per
+// pixel, several times cheaper: the page must not take the CPU the ground station flies on.
+function softwareGL() {
+  const gl = document.createElement('canvas').getContext('webgl');
+  if (!gl) return false;
+  const info = gl.getExtension('WEBGL_debug_renderer_info');
+  const name = info ? gl.getParameter(info.UNMASKED_RENDERER_WEBGL) : gl.getParameter(gl.RENDERER);
+  gl.getExtension('WEBGL_lose_context')?.loseContext();
+  return /swiftshader|llvmpipe|software/i.test(String(name));
+}
+stats.softwareGL = softwareGL();
+const renderer = new THREE.WebGLRenderer({ antialias: !stats.softwareGL, preserveDrawingBuffer: true });
+renderer.setPixelRatio(stats.softwareGL ? 1 : (window.devicePixelRatio || 1));
 view.appendChild(renderer.domElement);
 const scene = new THREE.Scene();
 scene.background = new THREE.Color(0x1b1f24);
@@ -30,9 +41,17 @@ const controls = new OrbitControls(camera, renderer.domElement);
 controls.enableDamping = true;
 // Frames are drawn on demand (a new state, the camera moving, replay time), not 60 a second: an
 // idle tab costs nothing, and several tabs on a software renderer do not starve each other.
-let frameWanted = false;
+// Telemetry alone redraws at most STATE_FPS times a second (the states come at 20 Hz); the camera
+// moving or a replay playing draws every display frame.
+const STATE_FPS = 15;
+let frameWanted = false, lastDrawn = 0, stateTimer = null;
 function wantFrame() {
   if (!frameWanted) { frameWanted = true; requestAnimationFrame(frame); }
+}
+function wantStateFrame() {
+  const wait = lastDrawn + 1000 / STATE_FPS - performance.now();
+  if (wait <= 0) { wantFrame(); return; }
+  if (stateTimer === null) stateTimer = setTimeout(() => { stateTimer = null; wantFrame(); }, wait);
 }
 controls.addEventListener('change', wantFrame);
 scene.add(new THREE.HemisphereLight(0xdde6ff, 0x303030, 1.6));
@@ -299,7 +318,7 @@ function applyState(s) {
   v.state = s;
   v.dirty = true;
   stats.statesReceived += 1;
-  wantFrame();
+  wantStateFrame();
 }
 
 function applySnapshot(snap) {
@@ -431,7 +450,10 @@ function frame(now) {
     drawn.push(v.state);
   }
   const moving = controls.update();  // damping: the camera still glides
+  const t0 = performance.now();
   renderer.render(scene, camera);
+  lastDrawn = now;
+  stats.renderMs = 0.9 * (stats.renderMs || 0) + 0.1 * (performance.now() - t0);
   stats.frames += 1;
   if (cityPending) {
     cityPending = false;
