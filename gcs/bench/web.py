@@ -201,7 +201,8 @@ def run(args: WebBenchOptions) -> int:
                              f"{statistics.median(w):.2f} s median",
                              "runs " + ", ".join(f"{x:.2f}" for x in w)))
             for tabs, c in cpus.items():
-                rows.append((f"demo CPU time (gcs + its sitl), {tabs} tabs", f"{statistics.median(c):.2f} s median",
+                rows.append((f"demo CPU time (gcs + its sitl), {tabs} tabs",
+                             f"{statistics.median(c):.2f} s median",
                              "runs " + ", ".join(f"{x:.2f}" for x in c)))
     result["load_after"] = os.getloadavg()
     if args.json:

@@ -15,8 +15,8 @@ pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
 @pytest.fixture(scope="module")
 def sorties(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo3")
-    r = subprocess.run([sys.executable, "-m", "gcs.cli", "demo", "--targets", "3", "--out", str(out), "--json"],
-                       capture_output=True, text=True, timeout=200)
+    r = subprocess.run([sys.executable, "-m", "gcs.cli", "demo", "--targets", "3", "--out", str(out),
+                        "--json"], capture_output=True, text=True, timeout=200)
     assert r.returncode == 0, r.stderr[-2000:]
     logs = sorted(out.glob("sortie*_flight.tlog"))
     assert len(logs) >= 2, "three parcels need more than one sortie on the stock pack"
