@@ -187,7 +187,7 @@ function vehicle(id) {
   if (v) return v;
   const color = VEHICLE_COLORS[(Object.keys(vehicles).length) % VEHICLE_COLORS.length];
   const group = new THREE.Group();
-  const marker = new THREE.Mesh(new THREE.ConeGeometry(1.2, 3.6, 12),
+  const marker = new THREE.Mesh(new THREE.ConeGeometry(1.6, 4.8, 12),
                                 new THREE.MeshBasicMaterial({ color, depthTest: false }));
   marker.rotation.x = -Math.PI / 2;  // the cone's tip along +y (north) before the heading turns it
   marker.renderOrder = 4;
