@@ -22,6 +22,8 @@ TRAIL_MAX_POINTS = 20000
 """Per vehicle; past it, every other point is dropped (a long flight keeps its whole shape)."""
 EVENTS_KEPT = 500
 """Recent non-state events a new tab is sent (the side list)."""
+QUIET_KINDS = frozenset({"upload_progress"})
+"""Events the page has no use for (the terminal's upload counter): neither kept nor sent."""
 
 
 def state_json(s: VehicleState) -> dict:
@@ -74,8 +76,10 @@ class LiveModel:
         self.balconies: dict[str, str] = {}
         self.events: collections.deque[dict] = collections.deque(maxlen=EVENTS_KEPT)
 
-    def apply(self, e: Event) -> dict:
-        """Take one event; returns its wire form (what the open tabs are sent)."""
+    def apply(self, e: Event) -> dict | None:
+        """Take one event; returns its wire form (what the open tabs are sent; None: nothing)."""
+        if e.kind in QUIET_KINDS:
+            return None
         j = event_json(e)
         if isinstance(e, VehicleState):
             self.vehicles[e.vehicle_id] = j

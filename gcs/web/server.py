@@ -177,8 +177,7 @@ class WebServer:
         await self._runner.setup()
         site = web.TCPSite(self._runner, self.host, self.port)
         await site.start()
-        sock = site._server.sockets[0]  # the OS-chosen port when port was 0
-        self.port = sock.getsockname()[1]
+        self.port = self._runner.addresses[0][1]  # the OS-chosen port when port was 0
         host = f"[{self.host}]" if ":" in self.host else self.host
         self.url = f"http://{host}:{self.port}/"
 
@@ -193,6 +192,8 @@ class WebServer:
     def _dispatch(self, events: list[Event], states: list[Event]) -> None:
         for e in events:
             j = self.model.apply(e)
+            if j is None:
+                continue
             for tab in self.tabs:
                 tab.put_event(j)
         for s in states:
