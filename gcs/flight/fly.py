@@ -27,7 +27,7 @@ import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.events import Event, UploadProgress, VehicleState
-from gcs.flight.monitor import format_state, vehicle_state
+from gcs.flight.monitor import STATE_EVERY_S, STATUS_EVERY_S, format_state, vehicle_state
 from gcs.logs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
 from gcs.logs.tlog import TlogWriter
 from gcs.mission.builder import Mission
@@ -392,13 +392,6 @@ def status_line(mission: Mission, rec: FlightRecorder) -> str:
     return format_state(vehicle_state(mission, rec, rec.vehicle_sysid or 0))
 
 
-STATUS_EVERY_S = 0.2
-"""How often a terminal's status line is rewritten."""
-STATE_EVERY_S = 0.05
-"""How often the flight monitor publishes the vehicle's state (the live map wants >= 10 Hz of wall
-time; the status line keeps its own rate, :data:`STATUS_EVERY_S`)."""
-
-
 class StatusPrinter:
     """Live status on stderr: one rewritten line on a terminal, a line every few seconds otherwise."""
 
@@ -408,6 +401,7 @@ class StatusPrinter:
         self.every_s = every_s if not self.tty else STATUS_EVERY_S
         self._last = 0.0
         self._armed: bool | None = None
+        self._open = False
 
     def __call__(self, text: str, force: bool = False) -> None:
         now = time.monotonic()
@@ -416,6 +410,7 @@ class StatusPrinter:
         self._last = now
         if self.tty:
             self.stream.write("\r" + text[:160].ljust(160))
+            self._open = True
         else:
             self.stream.write(text + "\n")
         self.stream.flush()
@@ -431,9 +426,11 @@ class StatusPrinter:
             self(f"upload {event.sent}/{event.total}", event.sent == event.total)
 
     def done(self) -> None:
-        if self.tty:
+        """End the rewritten line (once: a second call adds no empty line)."""
+        if self.tty and self._open:
             self.stream.write("\n")
             self.stream.flush()
+        self._open = False
 
 
 # --------------------------------------------------------------------------

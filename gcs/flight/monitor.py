@@ -30,6 +30,11 @@ from gcs.logs.report import COPTER_MODE_NAMES, FlightRecorder, ReportConfig, rel
 from gcs.mission.builder import Mission
 from protocol.geometry import polyline_length_m
 
+STATUS_EVERY_S = 0.2
+"""How often the terminal's status line is rewritten (and a replay's VehicleState, in log time)."""
+STATE_EVERY_S = 0.05
+"""How often the flight monitor publishes the vehicle's VehicleState, in wall time: the live map
+wants >= 10 Hz; the status line keeps :data:`STATUS_EVERY_S` (its printer throttles)."""
 LINK_QUIET_S = 1.5
 """Nothing heard from the vehicle for this long (wall): :class:`~gcs.events.LinkLost`."""
 _FAILSAFE_RE = re.compile(r"\bfailsafe\b|\bfence breach\b", re.IGNORECASE)
@@ -81,8 +86,10 @@ class SortieWatcher:
 
     ``last_rx_wall`` reads when the vehicle was last heard (the ground station's clock).
     Each delivery leg's :class:`~gcs.events.ParcelReleased` is published once, when the
-    vehicle first reports the release (its DO_GRIPPER reached, or its release text),
-    at the track sample nearest that moment.
+    vehicle first reports the release (its DO_GRIPPER reached, or its release text) and a
+    position from after that moment has arrived; position and offset are those of the
+    track sample nearest the release, as the report (:func:`gcs.logs.report.build_report`)
+    judges it.
     """
 
     def __init__(self, bus: EventBus, mission: Mission, vehicle_id: int, sortie: int = 1,
@@ -128,7 +135,7 @@ class SortieWatcher:
                 self.bus.publish(Alert(self.vehicle_id, text=text, severity=sev))
         self._seen_texts = len(rec.statustext)
 
-    def _releases(self, rec: FlightRecorder) -> None:
+    def _releases(self, rec: FlightRecorder, final: bool = False) -> None:
         releases = None
         start: float | None = 0.0
         for leg in self.mission.legs:
@@ -137,7 +144,9 @@ class SortieWatcher:
                 if releases is None:
                     releases = rec.release_texts()
                 rel_t = release_t_s(releases, leg, start, end_t)
-                if rel_t is not None:
+                # published once a position after the release is in (the nearest sample is then
+                # the report's too), or when the flight is over
+                if rel_t is not None and (final or (rec.track and rec.track[-1].t_s >= rel_t)):
                     self._released.add(leg.index)
                     self._publish_release(rec, leg, rel_t)
             start = end_t
@@ -169,5 +178,5 @@ class SortieWatcher:
         """After the link is closed: the events of the messages still queued, and a last state."""
         self._progress(rec)
         self._texts(rec)
-        self._releases(rec)
+        self._releases(rec, final=True)
         self.bus.publish(vehicle_state(self.mission, rec, self.vehicle_id, self.sortie))
