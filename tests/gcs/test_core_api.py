@@ -81,9 +81,12 @@ def test_flying_a_delivery_publishes_state_progress_and_a_release_per_balcony(tm
     assert {e.vehicle_id for e in got} == {7}  # every event names the vehicle by its sysid
     states = [e for e in got if isinstance(e, VehicleState)]
     assert len(states) >= 2 and any(s.armed and s.position_m is not None for s in states)
-    # at the status rate (5 Hz wall), plus the touchdown's and the last one, not per message
+    # at the state rate (STATE_EVERY_S, 20 Hz wall: the live map's), plus the touchdown's and the
+    # last one, not per message
+    from gcs.flight.monitor import STATE_EVERY_S
+
     span_s = states[-1].wall_s - states[0].wall_s
-    assert len(states) <= span_s / 0.2 + 3 * len(sorties), (len(states), span_s)
+    assert len(states) <= span_s / STATE_EVERY_S + 3 * len(sorties), (len(states), span_s)
     assert all(s.legs == len(sorties[0].mission.legs) for s in states if s.sortie == 1)
     assert [type(e) for e in got if isinstance(e, SortieStarted | SortieDone)] == \
         [SortieStarted, SortieDone] * len(sorties)
