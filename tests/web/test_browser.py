@@ -21,7 +21,7 @@ import pytest
 
 from gcs.web.headless import HeadlessBrowser, install_web
 
-pytestmark = [pytest.mark.slow, pytest.mark.timeout(120)]
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]  # the first may install the browser (npm ci)
 PY = sys.executable
 CANVAS_W = 940
 """The 3-D view's width in a 1280 px window (the side panel takes the rest)."""
@@ -39,7 +39,7 @@ def shots(tmp_path_factory, request):
 
 @pytest.fixture(scope="module")
 def browser():
-    why = install_web()
+    why = install_web(timeout_s=180.0)  # `make test` ran npm ci already; this is for a bare pytest
     if why is not None:
         pytest.skip(f"headless browser not available: {why}")
     with HeadlessBrowser() as b:
