@@ -23,6 +23,7 @@ import asyncio
 import collections
 import contextlib
 import json
+import re
 import threading
 import time
 from pathlib import Path
@@ -273,6 +274,9 @@ def parse_web_address(text: str) -> tuple[str, int]:
         host, port_s = text, "0"
     else:
         host, port_s = text, "0"
+    if text.lower().endswith(".tlog") or not re.fullmatch(r"[A-Za-z0-9.\-]+|[0-9A-Fa-f:]+", host):
+        raise ValueError(f"--web {text!r}: not a HOST:PORT (a log? give the logs first: "
+                         "gcs replay LOG... --web)")
     try:
         port = int(port_s)
     except ValueError:

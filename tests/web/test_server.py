@@ -157,7 +157,7 @@ def test_web_addresses():
     assert parse_web_address("0.0.0.0:9000") == ("0.0.0.0", 9000)
     assert parse_web_address(":9001") == ("127.0.0.1", 9001)
     assert parse_web_address("[::1]:9002") == ("::1", 9002)
-    for bad in ("host:port", "127.0.0.1:70000"):
+    for bad in ("host:port", "127.0.0.1:70000", "out/demo/flight.tlog", "flight.tlog"):
         with pytest.raises(ValueError, match="--web"):
             parse_web_address(bad)
 
