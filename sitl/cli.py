@@ -7,6 +7,7 @@
                        [--wind-speed MPS] [--wind-from DEG] [--turbulence MPS]
                        [--turbulence-length M] [--wind-seed N]
     sitl bench [--json] ...                     (see sitl/bench.py)
+    sitl gps-sky SCENARIO [--duration S]        (see sitl/gps_sky.py)
     sitl --list-faults                          (the fault flags, JSON: protocol/sitl_faults.py)
 
 The air is the scenario's ``[wind]``; each wind flag replaces one of its
@@ -216,6 +217,10 @@ def main(argv: list[str] | None = None) -> int:
         from sitl.bench import main as bench_main
 
         return bench_main(argv[1:])
+    if argv and argv[0] == "gps-sky":
+        from sitl.gps_sky import main as gps_sky_main
+
+        return gps_sky_main(argv[1:])
     parser = build_parser()
     if argv == [LIST_FAULTS_FLAG]:  # what a campaign asks (protocol.sitl_faults): no scenario needed
         print(fault_list_json(parser._option_string_actions))

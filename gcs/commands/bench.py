@@ -89,6 +89,10 @@ def register(sub) -> None:
     bw.add_argument("--skip-demo", action="store_true", help="page loads only (no demo flights)")
     bw.add_argument("--json", action="store_true", help="machine-readable output")
     bw.set_defaults(func=run_web)
+
+    from gcs.commands import city  # noqa: PLC0415 (the city command owns its benchmark's parser)
+
+    city.register_bench(bsub)
     sp.set_defaults(func=lambda a: (sp.print_help(), 0)[1] if a.bench is None else a.func(a))
 
 
