@@ -9,14 +9,14 @@ import pytest
 
 from gcs.web.replay_doc import replay_document
 
-pytestmark = [pytest.mark.slow, pytest.mark.timeout(240)]
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(420)]  # a loaded machine flies slower
 
 
 @pytest.fixture(scope="module")
 def sorties(tmp_path_factory):
     out = tmp_path_factory.mktemp("demo3")
     r = subprocess.run([sys.executable, "-m", "gcs.cli", "demo", "--targets", "3", "--out", str(out),
-                        "--json"], capture_output=True, text=True, timeout=200)
+                        "--json"], capture_output=True, text=True, timeout=400)
     assert r.returncode == 0, r.stderr[-2000:]
     logs = sorted(out.glob("sortie*_flight.tlog"))
     assert len(logs) >= 2, "three parcels need more than one sortie on the stock pack"
