@@ -26,9 +26,11 @@ from gcs.commands.args import (
     sitl_signing_spec,
     speedup_arg,
 )
-from gcs.commands.common import EXIT_FAILED, EXIT_VEHICLE, CliError, info, make_out_dir
+from gcs.commands.common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_VEHICLE, CliError, info, make_out_dir
+from gcs.commands.ctrl_c import CtrlC
 from gcs.commands.plan import load_scenario_of
 from missions import MANHATTAN
+from protocol.wind_flags import wind_flags
 
 
 def register(sub) -> None:
@@ -48,6 +50,7 @@ def register(sub) -> None:
     add_signing_arg(sp)
     add_city_args(sp)
     add_wind_args(sp, "the forecast planned with")
+    add_web_arg(sp)
     sp.set_defaults(func=run)
 
     sp = sub.add_parser("demo", help="start a sitl vehicle and fly the reference route on it")
@@ -77,7 +80,41 @@ def register(sub) -> None:
                     help="give up after this many wall seconds (default 1800)")
     add_signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
     add_wind_args(sp, "the forecast planned with and the air the sitl flies in")
+    add_web_arg(sp)
     sp.set_defaults(func=run_demo)
+
+
+def web_address(text: str) -> str:
+    """An argparse type: ``HOST:PORT``, ``:PORT``, ``PORT`` or ``HOST`` (checked, kept as text)."""
+    import argparse
+
+    from gcs.web.server import parse_web_address
+
+    try:
+        parse_web_address(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("--web ")) from None
+    return text
+
+
+def add_web_arg(sp) -> None:
+    sp.add_argument("--web", nargs="?", const="", type=web_address, metavar="HOST:PORT",
+                    help="serve the live 3-D map of the flight at HOST:PORT (default 127.0.0.1 and a free "
+                    "port; the URL is printed on start); the terminal status line stays")
+
+
+def start_web(args, scenario, bus):
+    """The live map's server following ``bus`` (None without --web); the city is shown while planning."""
+    if getattr(args, "web", None) is None:
+        return None
+    from gcs.web.launch import start_live
+    from gcs.web.scene import scene_dict
+    from gcs.web.server import WebError
+
+    try:
+        return start_live(args.web, bus, scene=scene_dict(scenario))
+    except (WebError, ValueError) as e:
+        raise CliError(str(e)) from None
 
 
 class TerminalView:
@@ -100,11 +137,12 @@ class TerminalView:
             self.status.on_event(event)
 
 
-def plan_for_flight(args, scenario, out: Path):
-    """Plan the sorties, print their table, write their mission files; the sorties."""
+def plan_for_flight(args, scenario, out: Path, bus=None):
+    """Plan the sorties, print their table, write their mission files; the sorties (PlanReady on ``bus``)."""
     from gcs.mission.delivery_plan import plan_delivery, sorties_table, write_sortie_missions
 
-    sorties = plan_delivery(scenario, plan_options(args), log=info)
+    info(f"planning the delivery to {len(scenario.targets)} balconies")
+    sorties = plan_delivery(scenario, plan_options(args), log=info, bus=bus)
     table, _ = sorties_table(sorties, scenario)
     info(table)
     make_out_dir(out)
@@ -113,25 +151,36 @@ def plan_for_flight(args, scenario, out: Path):
 
 
 def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out: Path,
-                  timeout_s: float) -> int:
-    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed."""
+                  timeout_s: float, ctrl_c: CtrlC, bus=None) -> int:
+    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed
+    (on ``bus`` when given: the live map may follow it too).
+
+    Exit code: 0 delivered; 1 failed, or brought home by Ctrl-C; 130 stopped by Ctrl-C where
+    no vehicle flew (before a take-off, between sorties, while the maps were drawn)."""
     from gcs.events import EventBus
     from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
     from gcs.flight.fly import LinkConfig
 
     make_out_dir(out)
     config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
-    bus = EventBus()
+    if bus is None:
+        bus = EventBus()
     view = TerminalView()
     bus.subscribe(view)
+    if ctrl_c.stop.is_set():  # a Ctrl-C during planning that Python dropped (see gcs.commands.ctrl_c)
+        raise KeyboardInterrupt
+    ctrl_c.flying = True
     try:
         result = fly_delivery(scenario, sorties, config, bus,
-                              FlyOptions(out, scenario_ref(scenario_path), timeout_s))
+                              FlyOptions(out, scenario_ref(scenario_path), timeout_s), stop=ctrl_c.stop)
     finally:
         view.status.done()  # an error line starts on a line of its own
     if args.json:
         files = [{k: str(v) for k, v in s.files.items()} for s in result.sorties]
-        extra = {"files": files[0] if len(sorties) == 1 else files, "wall_time_s": round(result.wall_s, 2)}
+        extra = {"files": files[0] if len(files) == 1 and len(sorties) == 1 else files,
+                 "wall_time_s": round(result.wall_s, 2)}
+        if result.stopped:
+            extra["stopped"] = result.stopped
         print(json.dumps(result.summary | extra, indent=2))
     else:
         print(result.text)
@@ -141,23 +190,53 @@ def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out
                        f"{result.sorties[-1].files['report_txt']})", EXIT_VEHICLE)
     if result.message:
         info(f"flight ended early: {result.message}")
-    if result.interrupted:
+    if result.brought_home:
         info("flight interrupted by Ctrl-C; the vehicle was sent home (RTL)")
-    return 0 if result.success and not result.interrupted else EXIT_FAILED
+        return EXIT_FAILED
+    if result.stopped:
+        info(f"interrupted by Ctrl-C: {result.stopped}")
+        return EXIT_INTERRUPTED
+    return 0 if result.success else EXIT_FAILED
 
 
 def run(args) -> int:
+    return _with_ctrl_c(_fly, args)
+
+
+def run_demo(args) -> int:
+    return _with_ctrl_c(_demo, args)
+
+
+def _with_ctrl_c(command, args) -> int:
+    """Run ``command(args, ctrl_c)`` under the flying commands' Ctrl-C (gcs.commands.ctrl_c)."""
+    with CtrlC() as ctrl_c:
+        code = command(args, ctrl_c)
+        if ctrl_c.stop.is_set() and code == 0:  # after the delivery: output printed, the sitl stopping
+            info("interrupted by Ctrl-C after the delivery")
+            return EXIT_INTERRUPTED
+        return code
+
+
+def _fly(args, ctrl_c: CtrlC) -> int:
     signing_config(args)  # a bad key fails before planning
     make_out_dir(Path(args.out))
     scenario = load_scenario_of(args)
-    if len(args.connect) > 1:
-        _check_fleet(scenario, len(args.connect), args.scenario)
-    sorties = plan_for_flight(args, scenario, Path(args.out))
-    if len(args.connect) > 1:
-        return fly_fleet_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
-                                   args.flight_timeout, args.speedup)
-    return fly_and_print(args, scenario, sorties, args.scenario, args.connect[0], Path(args.out),
-                         args.flight_timeout)
+    from gcs.events import EventBus
+
+    bus = EventBus()
+    web = start_web(args, scenario, bus)
+    try:
+        if len(args.connect) > 1:
+            _check_fleet(scenario, len(args.connect), args.scenario)
+        sorties = plan_for_flight(args, scenario, Path(args.out), bus)
+        if len(args.connect) > 1:
+            return fly_fleet_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+                                       args.flight_timeout, args.speedup, bus)
+        return fly_and_print(args, scenario, sorties, args.scenario, args.connect[0], Path(args.out),
+                             args.flight_timeout, ctrl_c, bus)
+    finally:
+        if web is not None:
+            web.stop()
 
 
 def _check_fleet(scenario, n: int, path: str) -> None:
@@ -192,7 +271,7 @@ class FleetView:
 
 
 def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, out: Path, timeout_s: float,
-                        speedup: float) -> int:
+                        speedup: float, bus=None) -> int:
     """Fly the delivery with a fleet (:func:`gcs.flight.fleet.fly_fleet`), the terminal subscribed."""
     from gcs.events import EventBus
     from gcs.flight.delivery import scenario_ref
@@ -201,7 +280,8 @@ def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, o
 
     make_out_dir(out)
     links = [LinkConfig(c, heartbeat_timeout_s=args.timeout, signing=signing_config(args)) for c in connects]
-    bus = EventBus()
+    if bus is None:
+        bus = EventBus()
     bus.subscribe(FleetView())
     result = fly_fleet(scenario, sorties, links, bus,
                        FleetOptions(out, scenario_ref(scenario_path), speedup=speedup,
@@ -215,8 +295,8 @@ def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, o
     return 0 if result.success else EXIT_FAILED
 
 
-def run_demo(args) -> int:
-    from gcs.flight.sitl_launcher import SitlLauncher
+def _demo(args, ctrl_c: CtrlC) -> int:
+    from gcs.flight.sitl_launcher import SitlLauncher, detach_from_ctrl_c
 
     signing_config(args)  # a bad key fails before anything starts
     scenario = load_scenario_of(args)
@@ -233,18 +313,26 @@ def run_demo(args) -> int:
     if args.signing_key is not None:
         extra += ["--signing-key", sitl_signing_spec(args.signing_key)]
     w = scenario.wind  # the sitl flies in the air the demo forecasts
-    extra += ["--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
-              "--turbulence", f"{w.turbulence_mps:g}"]
+    extra += wind_flags(w.speed_mps, w.from_deg, w.turbulence_mps)
+    # its own process group: a terminal's Ctrl-C reaches this ground station only, which brings
+    # the vehicle home before it stops the vehicle (gcs.commands.ctrl_c)
     sitl = SitlLauncher(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
-                       extra_args=tuple(extra))
+                        extra_args=tuple(extra), preexec_fn=detach_from_ctrl_c)
+    from gcs.events import EventBus
+
+    bus = EventBus()
+    web = None
     sitl.launch()
     try:
-        sorties = plan_for_flight(args, scenario, out)
+        web = start_web(args, scenario, bus)
+        sorties = plan_for_flight(args, scenario, out, bus)
         port = sitl.wait_port()
         info(f"sitl vehicle listening on udpin:127.0.0.1:{port} (pid {sitl.proc.pid})")
         code = fly_and_print(args, scenario, sorties, args.scenario, f"udpout:127.0.0.1:{port}", out,
-                             args.flight_timeout)
+                             args.flight_timeout, ctrl_c, bus)
     finally:
+        if web is not None:
+            web.stop()
         rc = sitl.stop()
         info(f"sitl stopped (exit code {rc})")
     info(f"demo finished in {time.monotonic() - t0:.1f} s wall")
@@ -254,7 +342,7 @@ def run_demo(args) -> int:
 
 def _run_fleet_demo(args, scenario) -> int:
     """``gcs demo --fleet N``: N sitl processes (sysid i+1, pad i, own port), one fleet flight."""
-    from gcs.flight.sitl_launcher import SitlLauncher
+    from gcs.flight.sitl_launcher import SitlLauncher, detach_from_ctrl_c
 
     _check_fleet(scenario, args.fleet, args.scenario)
     out = make_out_dir(Path(args.out))
@@ -263,14 +351,13 @@ def _run_fleet_demo(args, scenario) -> int:
     t0 = time.monotonic()
     w = scenario.wind
     common = ["--telemetry-wall-hz", f"{args.telemetry_hz or 25.0:g}", "--wait-gcs",
-              "--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
-              "--turbulence", f"{w.turbulence_mps:g}"]
+              *wind_flags(w.speed_mps, w.from_deg, w.turbulence_mps)]
     if args.ardupilot_fidelity:
         common.append("--ardupilot-fidelity")
     if args.signing_key is not None:
         common += ["--signing-key", sitl_signing_spec(args.signing_key)]
     sitls = [SitlLauncher(args.scenario, out / f"sitl{i + 1}.log", speedup=f"{speedup:g}", seed=args.seed + i,
-                         start_timeout_s=180.0,
+                         start_timeout_s=180.0, preexec_fn=detach_from_ctrl_c,
                          extra_args=tuple(common + ["--sysid", str(i + 1), "--pad", str(i)]))
              for i in range(args.fleet)]
     for p in sitls:

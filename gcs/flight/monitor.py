@@ -31,7 +31,10 @@ from protocol.geometry import polyline_length_m
 from protocol.vehicle_texts import RELEASE_REPEAT_S, RELEASE_REPEATS, FailsafeText, parse
 
 STATUS_EVERY_S = 0.2
-"""How often the flight monitor makes a status line and a VehicleState (a terminal shows each)."""
+"""How often the terminal's status line is rewritten (and a replay's VehicleState, in log time)."""
+STATE_EVERY_S = 0.05
+"""How often the flight monitor publishes the vehicle's VehicleState, in wall time: the live map
+wants >= 10 Hz; the status line keeps :data:`STATUS_EVERY_S` (its printer throttles)."""
 LINK_QUIET_S = 1.5
 """Nothing heard from the vehicle for this long (wall): :class:`~gcs.events.LinkLost`."""
 
