@@ -22,7 +22,6 @@ one thread per worker).
 from __future__ import annotations
 
 import contextlib
-import ctypes
 import functools
 import json
 import os
@@ -39,16 +38,9 @@ from pathlib import Path
 import numpy as np
 
 from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
+from gcs.flight.sitl_launcher import die_with_parent
 
-PR_SET_PDEATHSIG = 1
 LINK_LOSS_POLL_S = 0.05
-
-
-def die_with_parent() -> None:
-    """In a child before exec: SIGTERM when the parent goes (Linux; elsewhere nothing)."""
-    if sys.platform.startswith("linux"):
-        with contextlib.suppress(OSError, AttributeError):
-            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
 def have_relay() -> bool:

@@ -26,7 +26,8 @@ from gcs.commands.args import (
     sitl_signing_spec,
     speedup_arg,
 )
-from gcs.commands.common import EXIT_FAILED, EXIT_VEHICLE, CliError, info, make_out_dir
+from gcs.commands.common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_VEHICLE, CliError, info, make_out_dir
+from gcs.commands.ctrl_c import CtrlC
 from gcs.commands.plan import load_scenario_of
 from missions import MANHATTAN
 
@@ -94,6 +95,7 @@ def plan_for_flight(args, scenario, out: Path):
     """Plan the sorties, print their table, write their mission files; the sorties."""
     from gcs.mission.delivery_plan import plan_delivery, sorties_table, write_sortie_missions
 
+    info(f"planning the delivery to {len(scenario.targets)} balconies")
     sorties = plan_delivery(scenario, plan_options(args), log=info)
     table, _ = sorties_table(sorties, scenario)
     info(table)
@@ -103,8 +105,11 @@ def plan_for_flight(args, scenario, out: Path):
 
 
 def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out: Path,
-                  timeout_s: float) -> int:
-    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed."""
+                  timeout_s: float, ctrl_c: CtrlC) -> int:
+    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed.
+
+    Exit code: 0 delivered; 1 failed, or brought home by Ctrl-C; 130 stopped by Ctrl-C where
+    no vehicle flew (before a take-off, between sorties, while the maps were drawn)."""
     from gcs.events import EventBus
     from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
     from gcs.flight.fly import LinkConfig
@@ -114,14 +119,20 @@ def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out
     bus = EventBus()
     view = TerminalView()
     bus.subscribe(view)
+    if ctrl_c.stop.is_set():  # a Ctrl-C during planning that Python dropped (see gcs.commands.ctrl_c)
+        raise KeyboardInterrupt
+    ctrl_c.flying = True
     try:
         result = fly_delivery(scenario, sorties, config, bus,
-                              FlyOptions(out, scenario_ref(scenario_path), timeout_s))
+                              FlyOptions(out, scenario_ref(scenario_path), timeout_s), stop=ctrl_c.stop)
     finally:
         view.status.done()  # an error line starts on a line of its own
     if args.json:
         files = [{k: str(v) for k, v in s.files.items()} for s in result.sorties]
-        extra = {"files": files[0] if len(sorties) == 1 else files, "wall_time_s": round(result.wall_s, 2)}
+        extra = {"files": files[0] if len(files) == 1 and len(sorties) == 1 else files,
+                 "wall_time_s": round(result.wall_s, 2)}
+        if result.stopped:
+            extra["stopped"] = result.stopped
         print(json.dumps(result.summary | extra, indent=2))
     else:
         print(result.text)
@@ -131,22 +142,36 @@ def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out
                        f"{result.sorties[-1].files['report_txt']})", EXIT_VEHICLE)
     if result.message:
         info(f"flight ended early: {result.message}")
-    if result.interrupted:
+    if result.brought_home:
         info("flight interrupted by Ctrl-C; the vehicle was sent home (RTL)")
-    return 0 if result.success and not result.interrupted else EXIT_FAILED
+        return EXIT_FAILED
+    if result.stopped:
+        info(f"interrupted by Ctrl-C: {result.stopped}")
+        return EXIT_INTERRUPTED
+    return 0 if result.success else EXIT_FAILED
 
 
 def run(args) -> int:
-    signing_config(args)  # a bad key fails before planning
-    make_out_dir(Path(args.out))
-    scenario = load_scenario_of(args)
-    sorties = plan_for_flight(args, scenario, Path(args.out))
-    return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
-                         args.flight_timeout)
+    with CtrlC() as ctrl_c:
+        signing_config(args)  # a bad key fails before planning
+        make_out_dir(Path(args.out))
+        scenario = load_scenario_of(args)
+        sorties = plan_for_flight(args, scenario, Path(args.out))
+        return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+                             args.flight_timeout, ctrl_c)
 
 
 def run_demo(args) -> int:
-    from gcs.flight.sitl_launcher import SitlProcess
+    with CtrlC() as ctrl_c:
+        code = _demo(args, ctrl_c)
+        if ctrl_c.stop.is_set() and code == 0:  # Ctrl-C after the delivery, while the sitl stopped
+            info("interrupted by Ctrl-C after the delivery")
+            return EXIT_INTERRUPTED
+        return code
+
+
+def _demo(args, ctrl_c: CtrlC) -> int:
+    from gcs.flight.sitl_launcher import SitlProcess, detach_from_ctrl_c
 
     signing_config(args)  # a bad key fails before anything starts
     scenario = load_scenario_of(args)
@@ -163,15 +188,17 @@ def run_demo(args) -> int:
     w = scenario.wind  # the sitl flies in the air the demo forecasts
     extra += ["--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
               "--turbulence", f"{w.turbulence_mps:g}"]
+    # its own process group: a terminal's Ctrl-C reaches this ground station only, which brings
+    # the vehicle home before it stops the vehicle (gcs.commands.ctrl_c)
     sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
-                       extra_args=tuple(extra))
+                       extra_args=tuple(extra), preexec_fn=detach_from_ctrl_c)
     sitl.launch()
     try:
         sorties = plan_for_flight(args, scenario, out)
         port = sitl.wait_port()
         info(f"sitl vehicle listening on udpin:127.0.0.1:{port} (pid {sitl.proc.pid})")
         code = fly_and_print(args, scenario, sorties, args.scenario, f"udpout:127.0.0.1:{port}", out,
-                             args.flight_timeout)
+                             args.flight_timeout, ctrl_c)
     finally:
         rc = sitl.stop()
         info(f"sitl stopped (exit code {rc})")

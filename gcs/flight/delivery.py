@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import concurrent.futures
 import json
+import threading
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -41,6 +42,7 @@ from gcs.flight.fly import (
     FlightOutcome,
     GroundStation,
     LinkConfig,
+    StopRequested,
     VehicleError,
     fly_mission,
     vehicle_lines,
@@ -103,6 +105,9 @@ class DeliveryResult:
     text: str
     """The report as text."""
     wall_s: float
+    stopped: str | None = None
+    """A stop request (Ctrl-C) ended the delivery where no vehicle was in the air (before a
+    sortie took off, between sorties, while the maps were drawn): where, in words."""
 
     @property
     def reports(self) -> list[DeliveryReport]:
@@ -115,6 +120,12 @@ class DeliveryResult:
 
     @property
     def interrupted(self) -> bool:
+        """A stop request ended the delivery early (a vehicle in the air was brought home)."""
+        return self.stopped is not None or any(s.interrupted for s in self.sorties)
+
+    @property
+    def brought_home(self) -> bool:
+        """A stop came in flight: the vehicle was sent home (RTL) and landed."""
         return any(s.interrupted for s in self.sorties)
 
     @property
@@ -138,13 +149,15 @@ class FlyOptions:
 
 def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Path, scenario_ref: str,
                sorties_planned: int = 1, deadline: float | None = None,
-               defer_map: DeferMap | None = None) -> SortieResult:
+               defer_map: DeferMap | None = None, stop: threading.Event | None = None) -> SortieResult:
     """Connect, [pack swap], upload, arm, fly ``sortie`` to touchdown; report and write its files.
 
     A vehicle that does not answer or refuses before anything flew raises
     :class:`VehicleError`; a link lost in flight is the result's ``error`` beside
     the report of what was seen. ``deadline`` is ``time.monotonic()`` by which the
-    flight must end (default one hour from now).
+    flight must end (default one hour from now). ``stop`` set before take-off raises
+    :class:`~gcs.flight.fly.StopRequested` (the vehicle disarmed); in flight it brings the
+    vehicle home (see :func:`~gcs.flight.fly.fly_mission`).
     """
     from protocol.flight_model import FlightModel
     from protocol.obstacles import ObstacleSet
@@ -172,6 +185,9 @@ def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Pa
         bus.publish(SortieStarted(vid, sortie=sortie.index, targets=names, payload_kg=sortie.payload_kg))
         watch = SortieWatcher(bus, sortie.mission, vid, sortie.index, last_rx_wall=lambda: gs.last_rx_wall)
         try:
+            if stop is not None and stop.is_set():
+                raise StopRequested(f"stopped before sortie {sortie.index}: the vehicle is on the truck, "
+                                    "disarmed")
             if sortie.index > 1:
                 say(f"sortie {sortie.index}: pack swapped on the truck, parcels "
                     f"{' '.join(names)} loaded ({sortie.payload_kg:.2f} kg)")
@@ -182,7 +198,7 @@ def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Pa
                 gs, sortie.mission, rec, log=say, watch=watch,
                 upload_progress=lambda i, n: bus.publish(UploadProgress(vid, sortie=sortie.index, sent=i,
                                                                         total=n)),
-                flight_timeout_s=max(1.0, deadline - time.monotonic()))
+                flight_timeout_s=max(1.0, deadline - time.monotonic()), stop=stop)
         except VehicleError as e:
             if not rec.armed_changes:
                 raise  # nothing flew: no report to give
@@ -202,11 +218,14 @@ def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Pa
     return SortieResult(sortie.index, report, files, vid, outcome, lost)
 
 
-def fly_delivery(scenario, sorties: Sequence, link: LinkConfig, bus: EventBus, options: FlyOptions
-                 ) -> DeliveryResult:
+def fly_delivery(scenario, sorties: Sequence, link: LinkConfig, bus: EventBus, options: FlyOptions,
+                 *, stop: threading.Event | None = None) -> DeliveryResult:
     """Fly ``sorties`` in order (see the module docstring); stops after a sortie that ended badly.
 
     Each sortie's map is drawn while the next one flies; all are drawn before this returns.
+    ``stop`` (a Ctrl-C handler sets it; a web page or a dispatcher may): in flight the vehicle
+    is brought home and the delivery ends; before a take-off, between sorties or while the
+    maps are drawn the delivery ends there (``DeliveryResult.stopped`` says where).
     """
     t0 = time.monotonic()
     deadline = t0 + options.flight_timeout_s
@@ -214,24 +233,35 @@ def fly_delivery(scenario, sorties: Sequence, link: LinkConfig, bus: EventBus, o
     out.mkdir(parents=True, exist_ok=True)
     many = len(sorties) > 1
     done: list[SortieResult] = []
+    stopped: str | None = None
     with concurrent.futures.ThreadPoolExecutor(1, thread_name_prefix="map") as maps:
         jobs: list[concurrent.futures.Future] = []
         for s in sorties:
-            r = fly_sortie(scenario, s, link, bus, out_dir=out, scenario_ref=options.scenario_ref,
-                           sorties_planned=len(sorties), deadline=deadline,
-                           defer_map=lambda job: jobs.append(maps.submit(job)))
+            try:
+                r = fly_sortie(scenario, s, link, bus, out_dir=out, scenario_ref=options.scenario_ref,
+                               sorties_planned=len(sorties), deadline=deadline,
+                               defer_map=lambda job: jobs.append(maps.submit(job)), stop=stop)
+            except StopRequested as e:
+                stopped = str(e)
+                bus.publish(Notice(done[-1].vehicle_id if done else 0, text=stopped))
+                break
             done.append(r)
             if r.ended:
                 break
+        if jobs:
+            bus.publish(Notice(done[-1].vehicle_id, text="drawing the map pictures"))
         for job in jobs:
             job.result()  # a failed map is an error here, not a silent gap
+    if stop is not None and stop.is_set() and stopped is None and not any(r.interrupted for r in done):
+        stopped = "stopped after the last landing (the vehicle is on the truck, disarmed)"
     reports = [r.report for r in done]
-    if many:
+    if many or not reports:
         summary = sorties_summary(reports, len(sorties))
-        (out / "report.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
-        text = format_sorties(reports, len(sorties))
-        (out / "report.txt").write_text(text + "\n", encoding="utf-8")
+        text = format_sorties(reports, len(sorties)) if reports else f"no sortie flown: {stopped}"
+        if reports:
+            (out / "report.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
+            (out / "report.txt").write_text(text + "\n", encoding="utf-8")
     else:
         summary = json.loads(reports[0].to_json())
         text = format_report(reports[0])
-    return DeliveryResult(tuple(done), len(sorties), summary, text, time.monotonic() - t0)
+    return DeliveryResult(tuple(done), len(sorties), summary, text, time.monotonic() - t0, stopped)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -63,6 +64,18 @@ TIMESYNC_PERIOD_S = 5.0
 
 class VehicleError(RuntimeError):
     """The vehicle did not answer, refused, or the flight could not go on; the message says which."""
+
+
+class StopRequested(Exception):
+    """A stop came (Ctrl-C, a caller's ``stop`` event) before the vehicle took off: nothing flew.
+
+    The vehicle is left disarmed on the ground (disarmed again when it had just armed);
+    the message says at which step the flight stopped.
+    """
+
+
+class _GoHome(Exception):
+    """A stop came while the vehicle flew: bring it home (the monitor's way of saying so)."""
 
 
 @dataclass(frozen=True)
@@ -456,48 +469,75 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
                 log: Callable[[str], None] = lambda s: None,
                 flight_timeout_s: float = 3600.0, landed_timeout_s: float = 600.0,
                 armable_timeout_s: float = 30.0, watch: Watch | None = None,
-                upload_progress: Callable[[int, int], None] | None = None) -> FlightOutcome:
+                upload_progress: Callable[[int, int], None] | None = None,
+                stop: threading.Event | None = None) -> FlightOutcome:
     """Upload + verify, arm, AUTO + MISSION_START, then monitor to touchdown (bounded).
 
-    Ctrl-C during the flight sends RTL and keeps monitoring until the vehicle lands.
-    ``status`` gets the status line's text at the status rate; ``watch`` the recorder
-    (see :data:`Watch`); ``upload_progress`` (items sent, total) during the upload.
+    ``stop`` (set by a Ctrl-C handler, a web page's stop button, a fleet dispatcher) is
+    looked at before and between every step: set before take-off, the flight stops with
+    :class:`StopRequested` and the vehicle stays (or is put back) disarmed; set once the
+    mission started, RTL is sent and the monitor waits for the landing (the outcome is
+    ``interrupted``). A ``KeyboardInterrupt`` in flight does the same (a caller that kept
+    Python's default Ctrl-C). ``status`` gets the status line's text at the status rate;
+    ``watch`` the recorder (see :data:`Watch`); ``upload_progress`` (items sent, total).
     """
     status = status or (lambda s, f=False: None)
     watch = watch or (lambda r, tick: None)
+    stop = stop if stop is not None else threading.Event()
+
+    def check(step: str) -> None:
+        if stop.is_set():
+            raise StopRequested(f"stopped {step}: the vehicle did not take off and is disarmed")
 
     def progress(i: int, n: int) -> None:
+        check("during the upload")  # raised through the transfer: the vehicle keeps a partial mission
         status(f"upload {i}/{n}", i == n)
         if upload_progress is not None:
             upload_progress(i, n)
     if gs.notify is None:
         gs.notify = log
+    check("before the upload")
     gs.send_timesync()
     gs.request_streams(log)
     log(f"uploading {len(mission.items)} mission items")
-    check = gs.upload_and_verify(mission.items, progress=progress, notify=log)
-    log("mission uploaded and verified" + (": the vehicle stores it as ArduCopter does" if check.notes
-                                           else ""))
-    for note in check.notes:
+    check_result = gs.upload_and_verify(mission.items, progress=progress, notify=log)
+    log("mission uploaded and verified" + (": the vehicle stores it as ArduCopter does"
+                                           if check_result.notes else ""))
+    for note in check_result.notes:
         log(f"  read-back: {note}")
+    check("after the upload")
     _settle(gs, rec)
-    _wait_armable(gs, rec, armable_timeout_s, log)
+    _wait_armable(gs, rec, armable_timeout_s, log, stop)
+    check("before arming")
+    log("arming")
     arm_from_any_mode(gs, rec.mode, log)
+    for step in (functools.partial(gs.set_mode, MODE_AUTO), gs.mission_start):
+        if stop.is_set():  # armed on the truck, not started: disarm rather than fly anywhere
+            _disarm_on_ground(gs, rec)
+            check("after arming, before take-off")
+        step()
+    log("AUTO, mission started")
     interrupted = False
     deadline = time.monotonic() + flight_timeout_s
-    try:  # from here on, Ctrl-C brings the vehicle home
-        gs.set_mode(MODE_AUTO)
-        gs.mission_start()
-        log("AUTO, mission started")
-        msg = _monitor(gs, mission, rec, status, deadline, watch)
-    except KeyboardInterrupt:
+    try:  # from here on, a stop or a Ctrl-C brings the vehicle home
+        msg = _monitor(gs, mission, rec, status, deadline, watch, stop)
+    except (KeyboardInterrupt, _GoHome):
+        stop.set()
         interrupted = True
         status(status_line(mission, rec), True)
         log("interrupted: sending the vehicle home (RTL) and waiting for it to land")
         _send_rtl(gs)
-        msg = _monitor(gs, mission, rec, status, time.monotonic() + landed_timeout_s, watch)
+        msg = _monitor(gs, mission, rec, status, time.monotonic() + landed_timeout_s, watch, None)
     timed_out = msg is not None and msg.startswith("timeout")
     return FlightOutcome(rec, interrupted, timed_out, msg)
+
+
+def _disarm_on_ground(gs: GroundStation, rec: FlightRecorder, timeout_s: float = 5.0) -> None:
+    """Disarm a vehicle that armed but has not started its mission; wait (bounded) to hear it."""
+    gs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, what="disarming")
+    end = time.monotonic() + timeout_s
+    while rec.armed and time.monotonic() < end:
+        gs.pump(rec, 0.1)
 
 
 def arm_from_any_mode(gs: GroundStation, mode: int | None, log: Callable[[str], None]) -> None:
@@ -516,7 +556,8 @@ def _settle(gs: GroundStation, rec: FlightRecorder, wait_s: float = 0.3) -> None
     gs.pump(rec, wait_s)
 
 
-def _wait_armable(gs: GroundStation, rec: FlightRecorder, timeout_s: float, log) -> None:
+def _wait_armable(gs: GroundStation, rec: FlightRecorder, timeout_s: float, log,
+                  stop: threading.Event) -> None:
     """Wait (bounded) for the vehicle's pre-arm check bit, as MAVSDK's "armable" does.
 
     A vehicle that never sends SYS_STATUS, or stays unready, is asked to arm
@@ -524,7 +565,7 @@ def _wait_armable(gs: GroundStation, rec: FlightRecorder, timeout_s: float, log)
     """
     end = time.monotonic() + timeout_s
     said = False
-    while rec.prearm_ok is not True and time.monotonic() < end:
+    while rec.prearm_ok is not True and time.monotonic() < end and not stop.is_set():
         gs.pump(rec, 0.1)
         gs.keep_link()
         if rec.prearm_ok is False and not said:
@@ -543,11 +584,15 @@ def _send_rtl(gs: GroundStation) -> None:
 
 
 def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, deadline: float,
-             watch: Watch) -> str | None:
-    """Until touchdown after flight and disarmed (or mission complete on the ground)."""
+             watch: Watch, stop: threading.Event | None) -> str | None:
+    """Until touchdown after flight and disarmed (or mission complete on the ground).
+
+    ``stop`` set: raises :class:`_GoHome` (looked at on every pass, about 10 times a second)."""
     cfg = gs.config
     look_at = 0.0
     while True:
+        if stop is not None and stop.is_set():
+            raise _GoHome
         gs.pump(rec, 0.1)
         gs.keep_link()
         watch(rec, False)

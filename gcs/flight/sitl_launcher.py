@@ -9,7 +9,11 @@ errors and Ctrl-C; its output is kept in the output folder (``sitl.log``).
 
 from __future__ import annotations
 
+import contextlib
+import ctypes
+import os
 import re
+import signal
 import subprocess
 import sys
 import threading
@@ -117,3 +121,20 @@ class SitlProcess:
 
     def __exit__(self, *exc) -> None:
         self.stop()
+
+
+PR_SET_PDEATHSIG = 1
+
+
+def die_with_parent() -> None:
+    """In a child before exec: SIGTERM when the parent goes (Linux; elsewhere nothing)."""
+    if sys.platform.startswith("linux"):
+        with contextlib.suppress(OSError, AttributeError):
+            ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
+
+
+def detach_from_ctrl_c() -> None:
+    """In a child before exec: its own process group (a terminal's Ctrl-C goes to the ground
+    station alone, which brings the vehicle home first) and SIGTERM when the parent goes."""
+    os.setpgrp()
+    die_with_parent()
