@@ -1,37 +1,40 @@
-"""One campaign flight on real processes: a ``sitl`` and a ``gcs fly`` against it, with its fault.
+"""One campaign flight: a real ``sitl`` process and the ground-station library flying against it.
 
 :func:`run_flight` is what a Dask worker runs. It starts the vehicle
 (``sitl --speedup max --wait-gcs`` on an OS-chosen loopback port, fault flags
-from the flight's spec), puts the lossy relay in between for link faults,
-runs ``gcs fly`` as a subprocess exactly as a person would (its tlog, report
-and map land in the flight's folder), then reads the report and the tlog
-back to judge the flight (:func:`gcs.campaign.matrix.judge`). It returns a plain
-dict, so the result travels back from any worker.
+from the flight's spec), puts the lossy relay in between for link faults, and
+plans and flies the delivery with the same library calls as ``gcs fly``
+(:func:`gcs.mission.delivery_plan.plan_delivery`,
+:func:`gcs.flight.delivery.fly_delivery`; its tlog, reports and maps land in the
+flight's folder). The verdict (:func:`gcs.campaign.matrix.judge`) comes from
+the typed results (each sortie's ``DeliveryReport`` and recorder) and events
+(``Failsafe``, ``ParcelReleased``, which also times a link_loss fault), plus the
+vehicle's own console for the failsafes a lost link hid from the ground station.
+It returns a plain dict, so the result travels back from any worker.
 
 Errors: whatever the flight does (a refusal, a crash, a ground station that
 gives up) is a result with a reason, never an exception; only a vehicle that
-cannot be started raises (Dask then retries the flight elsewhere). Both
-children die with the worker (Linux ``PR_SET_PDEATHSIG``), so a killed
-worker leaves no simulator running at full speed.
+cannot be started raises (Dask then retries the flight elsewhere). The sitl
+dies with the worker (Linux ``PR_SET_PDEATHSIG``), so a killed worker leaves no
+simulator running at full speed.
 
-CPU time is measured on the children (``RUSAGE_CHILDREN``), which is exact
-while a worker process runs one flight at a time (``gcs campaign`` starts
-one thread per worker).
+CPU time is the sitl's (``RUSAGE_CHILDREN``) plus this worker process's own
+(``time.process_time``: the ground station's threads), exact while a worker
+process runs one flight at a time (``gcs campaign`` starts one thread per worker).
 """
 
 from __future__ import annotations
 
-import contextlib
 import functools
 import json
 import os
 import re
 import resource
 import shutil
-import signal
 import socket
 import subprocess
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -87,80 +90,74 @@ def sitl_speedup(spec: FlightSpec) -> str:
     return str(LINK_LOSS_SPEEDUP) if spec.fault.kind == "link_loss" else "max"
 
 
-def gcs_fly_command(spec: FlightSpec, port: int, out: Path) -> list[str]:
-    cmd = [sys.executable, "-m", "gcs.cli", "fly", spec.scenario, "--connect", f"udpout:127.0.0.1:{port}",
-           "--out", str(out), "--json", "--seed", str(spec.seed), "--candidates", str(spec.candidates),
-           "--timeout", "60", "--flight-timeout", f"{spec.flight_timeout_s:g}"]
-    if spec.targets is not None:
-        cmd += ["--targets", str(spec.targets)]
-    if spec.wind_mps is not None:  # the forecast the sorties are planned for (module gcs.campaign.matrix)
-        cmd += ["--wind-speed", f"{spec.wind_mps:g}", "--wind-from", f"{spec.wind_from_deg:g}"]
-    return cmd
-
-
-class _LogWatch:
-    """Reads a growing text file (the sitl's output) line by line as it is written."""
-
-    def __init__(self, path: Path):
-        self.path = path
-        self._pos = 0
-        self._partial = ""
-
-    def new_lines(self) -> list[str]:
-        try:
-            with open(self.path, encoding="utf-8", errors="replace") as f:
-                f.seek(self._pos)
-                text = f.read()
-                self._pos = f.tell()
-        except OSError:
-            return []
-        text = self._partial + text
-        lines = text.split("\n")
-        self._partial = lines.pop()
-        return lines
-
-
 class _LinkLoss:
-    """A link_loss fault: the link goes when its parcel is released and comes back in wall time.
+    """A link_loss fault: the uplink goes when its parcel is released and comes back in wall time.
 
-    Through the relay the uplink (ground station -> vehicle) drops every
-    datagram; without a relay the ground station process is frozen (SIGSTOP,
-    then SIGCONT): it neither sends its heartbeat nor reads, as a ground
-    station laptop that hangs. Either way the vehicle hears no GCS heartbeat.
+    A bus subscriber: the k-th :class:`~gcs.events.ParcelReleased` makes the relay drop
+    every datagram to the vehicle, so the vehicle hears no GCS heartbeat; a timer gives
+    the link back ``duration_s`` wall seconds later.
     """
 
-    def __init__(self, spec: FlightSpec, sitl_log: Path, relay=None, gcs_pid: int | None = None):
-        self.relay, self.gcs_pid = relay, gcs_pid
-        self.how = "relay uplink dropped" if relay is not None else "ground station frozen (SIGSTOP)"
-        self.trigger = f"Parcel {spec.fault.after_parcel} released"
+    def __init__(self, spec: FlightSpec, relay):
+        self.relay = relay
+        self.how = "relay uplink dropped"
+        self.after_parcel = int(spec.fault.after_parcel)
         self.duration_s = float(spec.fault.duration_s)
-        self.watch = _LogWatch(sitl_log)
+        self.released = 0
         self.started_wall: float | None = None
         self.ended = False
+        self._lock = threading.Lock()
+        self._timer: threading.Timer | None = None
 
     def _set(self, lost: bool) -> None:
-        if self.relay is not None:
-            from protocol.relay import LinkFaults
+        from protocol.relay import LinkFaults
 
-            self.relay.set_faults(LinkFaults(drop=1.0) if lost else LinkFaults(), direction="up")
-        else:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(self.gcs_pid, signal.SIGSTOP if lost else signal.SIGCONT)
+        self.relay.set_faults(LinkFaults(drop=1.0) if lost else LinkFaults(), direction="up")
 
-    def poll(self, now: float) -> None:
-        if self.started_wall is None:
-            if any(self.trigger in line for line in self.watch.new_lines()):
+    def __call__(self, event) -> None:
+        from gcs.events import ParcelReleased
+
+        if not isinstance(event, ParcelReleased):
+            return
+        with self._lock:
+            self.released += 1
+            if self.released == self.after_parcel and self.started_wall is None:
                 self._set(True)
-                self.started_wall = now
-        elif not self.ended and now - self.started_wall >= self.duration_s:
-            self._set(False)
-            self.ended = True
+                self.started_wall = time.monotonic()
+                self._timer = threading.Timer(self.duration_s, self.end)
+                self._timer.daemon = True
+                self._timer.start()
 
     def end(self) -> None:
-        """Give the link back (a flight that ends during the blackout must not leave a frozen process)."""
-        if self.started_wall is not None and not self.ended:
-            self._set(False)
-            self.ended = True
+        """Give the link back (also when the flight ends during the blackout)."""
+        with self._lock:
+            if self._timer is not None:
+                self._timer.cancel()
+            if self.started_wall is not None and not self.ended:
+                self._set(False)
+                self.ended = True
+
+
+class _Journal:
+    """A bus subscriber: what a person would have read (``gcs.log``) and the failsafes announced."""
+
+    def __init__(self, path: Path):
+        self._f = open(path, "w", encoding="utf-8")  # noqa: SIM115 - closed in close()
+        self.failsafes: list[str] = []
+        self.released: list[str] = []
+
+    def __call__(self, event) -> None:
+        from gcs.events import Alert, Failsafe, Notice, ParcelReleased
+
+        if isinstance(event, Failsafe):
+            self.failsafes.append(event.reason)
+        elif isinstance(event, ParcelReleased):
+            self.released.append(event.target)
+        if isinstance(event, Notice | Alert):
+            self._f.write(event.text + "\n")
+
+    def close(self) -> None:
+        self._f.close()
 
 
 @functools.cache
@@ -190,7 +187,7 @@ def run_flight(spec_dict: dict, out_root: str) -> dict:
     shutil.rmtree(out, ignore_errors=True)  # a retried flight starts clean
     out.mkdir(parents=True, exist_ok=True)
     warm_sitl(spec.scenario)  # not counted in the flight's time
-    t0, cpu0, thread0 = time.monotonic(), _children_cpu_s(), time.thread_time()
+    t0, cpu0, own0 = time.monotonic(), _children_cpu_s(), time.process_time()
     worker = {"host": socket.gethostname(), "pid": os.getpid()}
     # who flies it, written first: a person (or a test) can see which worker to look at
     (out / "spec.json").write_text(json.dumps({"spec": spec.to_dict(), "worker": worker}, indent=2) + "\n",
@@ -199,15 +196,12 @@ def run_flight(spec_dict: dict, out_root: str) -> dict:
             "fault_text": spec.fault.describe(), "wind_mps": spec.wind_mps,
             "wind_from_deg": spec.wind_from_deg, "out": str(out), "worker": worker}
     try:
-        from protocol.scenario import ScenarioError, load_scenario
-
-        scenario = load_scenario(spec.scenario)
-    except (ScenarioError, OSError) as e:
-        return base | _failed(f"scenario on this worker: {e}")
-    code, notes = _fly(spec, out)
-    result = base | _judge_flight(spec, scenario, out, code, notes)
+        scenario, sorties = _plan(spec)
+    except Exception as e:  # noqa: BLE001 - any planning failure is this flight's result, not the campaign's end
+        return base | _failed(f"planning on this worker: {e}")
+    result = base | _fly(spec, scenario, sorties, out)
     result["wall_s"] = round(time.monotonic() - t0, 2)
-    result["cpu_s"] = round(_children_cpu_s() - cpu0 + time.thread_time() - thread0, 2)
+    result["cpu_s"] = round(_children_cpu_s() - cpu0 + time.process_time() - own0, 2)
     (out / "result.json").write_text(json.dumps(result, indent=2) + "\n", encoding="utf-8")
     return result
 
@@ -217,8 +211,27 @@ def _failed(reason: str) -> dict:
             "collisions": None, "landed_at_truck": False, "failsafes": []}
 
 
-def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
-    """Run sitl (+ relay) + gcs fly to the end; (gcs fly's exit code or None on timeout, notes)."""
+def _plan(spec: FlightSpec):
+    """The flight's scenario (its cell's forecast wind) and sorties, as ``gcs fly`` plans them."""
+    from gcs.mission.delivery_plan import (
+        CityOptions,
+        PlanOptions,
+        WindOptions,
+        apply_wind,
+        load_city,
+        plan_delivery,
+    )
+
+    scenario = apply_wind(load_city(CityOptions(spec.scenario, targets=spec.targets)),
+                          WindOptions(spec.wind_mps, spec.wind_from_deg))  # module gcs.campaign.matrix
+    return scenario, plan_delivery(scenario, PlanOptions(seed=spec.seed, candidates=spec.candidates))
+
+
+def _fly(spec: FlightSpec, scenario, sorties, out: Path) -> dict:
+    """sitl (+ relay) + :func:`~gcs.flight.delivery.fly_delivery` to the end; the judged result."""
+    from gcs.events import EventBus
+    from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
+    from gcs.flight.fly import LinkConfig
     from gcs.flight.sitl_launcher import SitlProcess
 
     notes: dict = {}
@@ -229,140 +242,111 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
                        preexec_fn=die_with_parent)
     port = sitl.start()  # SitlError: let Dask retry the flight
     relay = loss = None
+    bus = EventBus()
+    journal = _Journal(out / "gcs.log")
+    bus.subscribe(journal)
     try:
         f = spec.fault
-        if f.kind == "lossy_link" or (f.kind == "link_loss" and have_relay()):
+        if f.kind in ("lossy_link", "link_loss"):
             from protocol.relay import LinkFaults, UdpRelay
 
             faults = (LinkFaults(drop=f.drop, duplicate=f.duplicate, reorder=f.reorder)
                       if f.kind == "lossy_link" else LinkFaults())
             relay = UdpRelay(("127.0.0.1", port), faults, seed=spec.seed)
+        if f.kind == "link_loss":
+            loss = _LinkLoss(spec, relay)
+            bus.subscribe(loss)
         connect = relay.port if relay is not None else port
-        # gcs fly plans before it connects; planning time is bounded by the planner, not by us
-        limit_s = spec.flight_timeout_s + 600.0
-        with open(out / "fly.json", "w", encoding="utf-8") as so, \
-                open(out / "gcs.log", "w", encoding="utf-8") as se:
-            gcs = subprocess.Popen(gcs_fly_command(spec, connect, out), stdout=so, stderr=se,
-                                   stdin=subprocess.DEVNULL, preexec_fn=die_with_parent)
-            if f.kind == "link_loss":
-                loss = _LinkLoss(spec, out / "sitl.log", relay=relay, gcs_pid=gcs.pid)
-            end = time.monotonic() + limit_s
-            code = None
-            while time.monotonic() < end:
-                try:
-                    code = gcs.wait(LINK_LOSS_POLL_S)
-                    break
-                except subprocess.TimeoutExpired:
-                    pass
-                if loss is not None:
-                    loss.poll(time.monotonic())
+        try:
+            result = fly_delivery(scenario, sorties, LinkConfig(f"udpout:127.0.0.1:{connect}",
+                                                                heartbeat_timeout_s=60.0),
+                                  bus, FlyOptions(out, scenario_ref(spec.scenario), spec.flight_timeout_s))
+        except Exception as e:  # noqa: BLE001 - a refusal, a silent vehicle, a bug: this flight's result
+            return _failed(f"ground station: {e}") | notes
+        finally:
             if loss is not None:
                 loss.end()
-            if code is None:
-                gcs.terminate()
-                try:
-                    gcs.wait(10.0)
-                except subprocess.TimeoutExpired:
-                    gcs.kill()
-                    gcs.wait()
         if loss is not None:
             notes["link_loss_started"] = loss.started_wall is not None
             notes["link_loss_how"] = loss.how
         if relay is not None:
             notes["relay"] = {k: v.as_dict() for k, v in relay.stats().items()}
-        return code, notes
     finally:
+        journal.close()
         if relay is not None:
             relay.close()
         sitl.stop()
+    return _judge_flight(spec, scenario, out, result, journal) | notes
 
 
-def _gcs_error(out: Path) -> str:
-    try:
-        lines = (out / "gcs.log").read_text(encoding="utf-8", errors="replace").strip().splitlines()
-    except OSError:
-        return "no output"
-    errs = [ln for ln in lines if "error:" in ln]
-    return (errs[-1] if errs else (lines[-1] if lines else "no output")).strip()
-
-
-def _touchdown(tlog: Path, scenario) -> tuple[np.ndarray | None, float | None]:
-    """Where the vehicle touched down and the last simulated time, from a flight's tlog."""
-    from gcs.logs.report import FlightRecorder
-    from gcs.logs.tlog import read_tlog
-
-    try:
-        log = read_tlog(tlog)
-    except OSError:
-        return None, None
-    rec = FlightRecorder(origin=scenario.home)
-    for m in log.messages:
-        rec.add(m)
-    if not rec.track:
-        return None, rec.t_s
+def _touchdown(rec) -> np.ndarray | None:
+    """Where the vehicle touched down, from what the ground station heard of the last sortie."""
+    if rec is None or not rec.track:
+        return None
     if rec.touchdown_t_s is None:
-        # the landed-state message can be lost (a frozen ground station's full socket): a
-        # vehicle the report calls landed sits where its last position says
-        return rec.track[-1].position_m, rec.t_s
+        # the landed-state message can be lost (a lossy link): a vehicle the report calls
+        # landed sits where its last position says
+        return rec.track[-1].position_m
     after = [s for s in rec.track if s.t_s >= rec.touchdown_t_s - 1e-9]
-    return (after[0] if after else rec.track[-1]).position_m, rec.t_s
+    return (after[0] if after else rec.track[-1]).position_m
 
 
-def _judge_flight(spec: FlightSpec, scenario, out: Path, code: int | None, notes: dict) -> dict:
-    if code is None:
-        return _failed(f"gcs fly did not finish within {spec.flight_timeout_s + 600:g} s") | notes
-    try:
-        rep = json.loads((out / "report.json").read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return _failed(f"gcs fly exit {code} without a report: {_gcs_error(out)}") | notes
-    # a delivery flown in sorties reports each sortie under "reports"; the last one lands last
-    sorties = rep.get("reports") or [rep]
-    legs = [leg for r in sorties for leg in r.get("legs") or []]
-    predicted = sum(leg["predicted_energy_wh"] for leg in legs)
-    used_each = [r.get("energy_used_wh") for r in sorties]
+def _judge_flight(spec: FlightSpec, scenario, out: Path, result, journal: _Journal) -> dict:
+    """The verdict from the delivery's typed result and the events the flight published."""
+    reports = result.reports
+    if not reports:
+        return _failed(f"no sortie flown: {result.stopped or result.error}")
+    legs = [leg for r in reports for leg in r.legs]
+    predicted = sum(leg.predicted_energy_wh for leg in legs)
+    used_each = [r.energy_used_wh for r in reports]
     used = sum(used_each) if all(u is not None for u in used_each) else None
-    clearances = [r["min_clearance_m"] for r in sorties if r.get("min_clearance_m") is not None]
-    times = [r.get("flight_time_s") for r in sorties]
-    tlog = out / "flight.tlog" if "reports" not in rep else out / f"sortie{len(sorties)}_flight.tlog"
-    pos, end_t = _touchdown(tlog, scenario)
-    parcels_planned = len(scenario.targets[:spec.targets] if spec.targets else scenario.targets)
-    completed = bool(rep.get("mission_completed")) and rep.get("sorties_flown", 1) == rep.get(
-        "sorties_planned", 1)
+    clearances = [r.min_clearance_m for r in reports if r.min_clearance_m is not None]
+    times = [r.flight_time_s for r in reports]
+    last = result.sorties[-1]
+    pos = _touchdown(last.recorder)
+    end_t = last.recorder.t_s if last.recorder is not None else None
+    parcels_planned = len(scenario.targets)  # cut to the spec's targets when loaded
+    parcels_delivered = sum(r.parcels_delivered for r in reports)
+    completed = all(r.mission_completed for r in reports) and len(reports) == result.planned
+    landed = all(r.landed for r in reports)
     truck = np.asarray(scenario.truck.position_m, dtype=float)
     half = np.asarray(scenario.truck.pad_size_m, dtype=float) / 2.0
-    offset = landed_at_truck = None
-    if pos is not None and rep["landed"]:
+    offset = None
+    landed_at_truck = False
+    if pos is not None and reports[-1].landed:
         offset = float(np.hypot(*(pos[:2] - truck[:2])))
-        landed_at_truck = bool(rep["landed"] and np.all(np.abs(pos[:2] - truck[:2]) <= half)
-                               and abs(pos[2] - truck[2]) < 1.0)
+        landed_at_truck = bool(np.all(np.abs(pos[:2] - truck[:2]) <= half) and abs(pos[2] - truck[2]) < 1.0)
     # the vehicle's own output as well: a ground station that lost the link also lost those texts
     try:
         sitl_lines = (out / "sitl.log").read_text(encoding="utf-8", errors="replace").splitlines()
     except OSError:
         sitl_lines = []
-    warnings = [w for r in sorties for w in r.get("vehicle_warnings") or []]
-    failsafes = failsafes_in([*warnings, *sitl_lines])
+    warnings = [w for r in reports for w in r.vehicle_warnings]
+    failsafes = failsafes_in([*journal.failsafes, *warnings, *sitl_lines])
     verdict, reason = judge(spec.fault.kind, parcels_planned=parcels_planned,
-                            parcels_delivered=rep["parcels_delivered"], mission_completed=completed,
-                            collisions=rep["collisions"], landed_at_truck=bool(landed_at_truck),
+                            parcels_delivered=parcels_delivered, mission_completed=completed,
+                            collisions=sum(r.collisions for r in reports), landed_at_truck=landed_at_truck,
                             failsafes=failsafes)
-    if code not in (0, 1) and verdict == "failed":
-        reason = f"{reason}; gcs fly exit {code}: {_gcs_error(out)}"
-    if spec.fault.kind == "link_loss" and not notes.get("link_loss_started"):
+    if result.error is not None and verdict == "failed":
+        reason = f"{reason}; ground station: {result.error}"
+    notes = {}
+    if spec.fault.kind == "link_loss" and len(journal.released) < int(spec.fault.after_parcel):
         notes["link_loss_note"] = "the blackout never started (its parcel was not released)"
     return {
-        "verdict": verdict, "reason": reason, "gcs_exit": code,
-        "parcels_planned": parcels_planned, "parcels_delivered": rep["parcels_delivered"],
-        "sorties_planned": rep.get("sorties_planned", 1), "sorties_flown": rep.get("sorties_flown", 1),
-        "mission_completed": completed, "collisions": rep["collisions"],
+        "verdict": verdict, "reason": reason,
+        "gcs_error": str(result.error) if result.error is not None else None,
+        "parcels_planned": parcels_planned, "parcels_delivered": parcels_delivered,
+        "parcels_released": journal.released,
+        "sorties_planned": result.planned, "sorties_flown": len(reports),
+        "mission_completed": completed, "collisions": sum(r.collisions for r in reports),
         "min_clearance_m": min(clearances) if clearances else None,
         "energy_predicted_wh": round(predicted, 3), "energy_used_wh": used,
         "energy_error_pct": (round(100.0 * (used - predicted) / predicted, 2)
                              if used is not None and predicted > 0 and completed else None),
-        "planned_length_m": round(sum(leg["planned_length_m"] for leg in legs), 1),
-        "landed": bool(rep["landed"]), "landed_at_truck": bool(landed_at_truck),
+        "planned_length_m": round(sum(leg.planned_length_m for leg in legs), 1),
+        "landed": landed, "landed_at_truck": landed_at_truck,
         "landing_offset_m": round(offset, 3) if offset is not None else None,
         "failsafes": failsafes,
         "sim_s": round(sum(times), 2) if all(t is not None for t in times) else end_t,
-        "battery_remaining_pct": rep.get("battery_remaining_pct"),
+        "battery_remaining_pct": reports[-1].battery_remaining_pct,
     } | notes

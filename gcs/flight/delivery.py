@@ -84,6 +84,8 @@ class SortieResult:
     outcome: FlightOutcome | None
     """None when the link failed mid-flight (``error`` says how)."""
     error: VehicleError | None = None
+    recorder: FlightRecorder | None = None
+    """Everything the ground station heard of the sortie (the tlog's content, decoded)."""
 
     @property
     def interrupted(self) -> bool:
@@ -215,7 +217,7 @@ def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Pa
     bus.publish(SortieDone(vid, sortie=sortie.index, success=report.success and lost is None,
                            parcels_delivered=report.parcels_delivered, report_path=str(files["report_txt"]),
                            message=str(lost) if lost is not None else (outcome.message if outcome else None)))
-    return SortieResult(sortie.index, report, files, vid, outcome, lost)
+    return SortieResult(sortie.index, report, files, vid, outcome, lost, rec)
 
 
 def fly_delivery(scenario, sorties: Sequence, link: LinkConfig, bus: EventBus, options: FlyOptions,
