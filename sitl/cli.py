@@ -43,6 +43,7 @@ import signal
 import sys
 
 from protocol.scenario import ScenarioError, load_scenario
+from protocol.wind_flags import add_wind_args, apply_wind_changes, wind_changes
 
 SIGNING_KEY_ENV = "SITL_SIGNING_KEY"
 """``--signing-key env`` reads the passphrase from this environment variable."""
@@ -136,22 +137,6 @@ class GpsOutageAtArming:
                      f"for {self.duration_s:g} s")
 
 
-def _number(minimum: float | None, positive: bool = False):
-    def parse(text: str) -> float:
-        import math
-
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not math.isfinite(v) or (minimum is not None and v < minimum) or (positive and v <= 0):
-            need = "> 0" if positive else (f">= {minimum:g}" if minimum is not None else "finite")
-            raise argparse.ArgumentTypeError(f"{text!r}: must be {need}")
-        return v
-
-    return parse
-
-
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="sitl", description="Simulated Hummingbird autopilot over MAVLink 2.")
     p.add_argument("scenario", help="scenario TOML file (e.g. missions/manhattan.toml), or 'bench'")
@@ -182,27 +167,14 @@ def build_parser() -> argparse.ArgumentParser:
                    help="fault: no GPS fix for DURATION_S simulated seconds, from START_S after first arming")
     p.add_argument("--battery-pct", type=_battery_pct, default=100.0, metavar="P",
                    help="fault: boot with the pack at P %% state of charge (default 100)")
-    w = p.add_argument_group("wind (default: the scenario's [wind])")
-    w.add_argument("--wind-speed", type=_number(0.0), metavar="MPS", help="steady wind speed, m/s")
-    w.add_argument("--wind-from", type=_number(None), metavar="DEG",
-                   help="direction the wind blows from, degrees clockwise from north")
-    w.add_argument("--turbulence", type=_number(0.0), metavar="MPS",
-                   help="turbulence: rms gust per horizontal axis, m/s (0.7 of it vertically)")
-    w.add_argument("--turbulence-length", type=_number(None, positive=True), metavar="M",
-                   help="gust correlation length, m")
-    w.add_argument("--wind-seed", type=_seed, metavar="N", help="turbulence seed (integer >= 0)")
+    add_wind_args(p.add_argument_group("wind (default: the scenario's [wind])"), "the air it flies in",
+                  gust_field=True)
     return p
 
 
 def wind_from_args(args, scenario):
-    """The scenario's wind with the command line's overrides (ValueError names a bad value)."""
-    import dataclasses
-
-    changes = {k: v for k, v in (("speed_mps", args.wind_speed), ("from_deg", args.wind_from),
-                                 ("turbulence_mps", args.turbulence),
-                                 ("turbulence_length_m", args.turbulence_length),
-                                 ("seed", args.wind_seed)) if v is not None}
-    return dataclasses.replace(scenario.wind, **changes)
+    """The scenario's wind with the command line's overrides (ValueError names the bad flag)."""
+    return apply_wind_changes(scenario.wind, wind_changes(args))
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -236,11 +208,7 @@ def main(argv: list[str] | None = None) -> int:
     try:
         wind = wind_from_args(args, scenario)
     except ValueError as e:
-        text = str(e)
-        for field, flag in (("wind.speed_mps", "--wind-speed"), ("wind.turbulence_mps", "--turbulence"),
-                            ("wind.turbulence_length_m", "--turbulence-length")):
-            text = text.replace(field, flag)
-        print(f"sitl: {text}", file=sys.stderr)
+        print(f"sitl: {e}", file=sys.stderr)
         return 2
 
     from sitl.process import ProcessConfig, SitlProcess, Vehicle, VehicleConfig, print_log

@@ -42,6 +42,7 @@ import numpy as np
 
 from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
 from gcs.flight.sitl_launcher import die_with_parent
+from protocol.wind_flags import wind_flags
 
 LINK_LOSS_POLL_S = 0.05
 
@@ -74,7 +75,7 @@ def sitl_fault_args(spec: FlightSpec) -> list[str]:
     elif f.kind == "turbulence":
         args += ["--turbulence", f"{f.turbulence_mps:g}", "--wind-seed", str(spec.seed)]
     if spec.wind_mps is not None:
-        args += ["--wind-speed", f"{spec.wind_mps:g}", "--wind-from", f"{spec.wind_from_deg:g}"]
+        args += wind_flags(spec.wind_mps, spec.wind_from_deg)
     return args
 
 

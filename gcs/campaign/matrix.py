@@ -24,8 +24,8 @@ gps_outage      the receiver reports no fix for 5-20 s, after 10-60 % of the pre
                 flight time (simulated, from arming; ``sitl --gps-outage``); the
                 estimator dead-reckons on IMU and barometer: deliver every parcel
 link_loss       after parcel k (1..3) is released, the vehicle hears nothing from the
-                ground station for 18-24 wall seconds (the relay drops the uplink; without
-                the relay the ``gcs fly`` process is frozen, SIGSTOP/SIGCONT), longer than
+                ground station for 18-24 wall seconds (the relay drops the uplink from the
+                ground station's ParcelReleased event on), longer than
                 the vehicle's GCS failsafe (no heartbeat for 5 s: BRAKE; 10 s more: RTL):
                 the vehicle returns and lands on the truck on its own (or finishes first);
                 the sitl runs at 20x in these flights so the wall-clock failsafe has flight

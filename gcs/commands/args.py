@@ -203,19 +203,17 @@ def sitl_signing_spec(spec: str) -> str:
 
 
 def add_wind_args(sp: argparse.ArgumentParser, what: str) -> None:
-    sp.add_argument("--wind-speed", type=nonneg_float, metavar="MPS",
-                    help=f"steady wind speed, m/s ({what}; default the scenario's [wind])")
-    sp.add_argument("--wind-from", type=finite_float, metavar="DEG",
-                    help="direction the wind blows from, degrees clockwise from north")
-    sp.add_argument("--turbulence", type=nonneg_float, metavar="MPS",
-                    help="turbulence: rms gust speed per horizontal axis, m/s")
+    """The wind flags (:mod:`protocol.wind_flags`, the same as the sitl's)."""
+    from protocol.wind_flags import add_wind_args as add
+
+    add(sp, what)
 
 
 def wind_options(args):
     from gcs.mission.delivery_plan import WindOptions
+    from protocol.wind_flags import wind_changes
 
-    return WindOptions(getattr(args, "wind_speed", None), getattr(args, "wind_from", None),
-                       getattr(args, "turbulence", None))
+    return WindOptions(**wind_changes(args))
 
 
 def add_link_args(sp: argparse.ArgumentParser, timeout_default_s: float = 10.0) -> None:

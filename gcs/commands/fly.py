@@ -30,6 +30,7 @@ from gcs.commands.common import EXIT_FAILED, EXIT_INTERRUPTED, EXIT_VEHICLE, Cli
 from gcs.commands.ctrl_c import CtrlC
 from gcs.commands.plan import load_scenario_of
 from missions import MANHATTAN
+from protocol.wind_flags import wind_flags
 
 
 def register(sub) -> None:
@@ -186,8 +187,7 @@ def _demo(args, ctrl_c: CtrlC) -> int:
     if args.signing_key is not None:
         extra += ["--signing-key", sitl_signing_spec(args.signing_key)]
     w = scenario.wind  # the sitl flies in the air the demo forecasts
-    extra += ["--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
-              "--turbulence", f"{w.turbulence_mps:g}"]
+    extra += wind_flags(w.speed_mps, w.from_deg, w.turbulence_mps)
     # its own process group: a terminal's Ctrl-C reaches this ground station only, which brings
     # the vehicle home before it stops the vehicle (gcs.commands.ctrl_c)
     sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,

@@ -132,14 +132,15 @@ def apply_wind(scenario, wind: WindOptions):
     """The scenario with the forecast ``wind`` (each given field replaces one of ``[wind]``).
 
     A value the scenario's wind refuses is a :class:`DeliveryPlanError` naming the flag."""
+    from protocol.wind_flags import apply_wind_changes
+
     changes = {k: v for k, v in dataclasses.asdict(wind).items() if v is not None}
     if not changes:
         return scenario
     try:
-        new = dataclasses.replace(scenario.wind, **changes)
+        new = apply_wind_changes(scenario.wind, changes)
     except ValueError as e:
-        raise DeliveryPlanError(str(e).replace("wind.speed_mps", "--wind-speed").replace(
-            "wind.turbulence_mps", "--turbulence")) from None
+        raise DeliveryPlanError(str(e)) from None
     return dataclasses.replace(scenario, wind=new)
 
 

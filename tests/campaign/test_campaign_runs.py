@@ -23,6 +23,8 @@ from gcs.campaign.matrix import DETERMINISTIC_FIELDS
 
 from ..gcs.conftest import FIVE_BALCONIES, ROOT
 
+pytestmark = pytest.mark.slow  # Dask campaigns of real flights
+
 PY = sys.executable
 DASK = Path(PY).parent / "dask"
 CAMPAIGN = ["campaign", str(FIVE_BALCONIES), "--flights", "4", "--faults", "none,gps_outage,low_battery",

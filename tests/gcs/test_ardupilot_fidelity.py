@@ -17,6 +17,8 @@ from protocol.wpl import read_wpl
 
 from .conftest import FIVE_BALCONIES, running_sitl
 
+pytestmark = pytest.mark.slow  # real flights against a sitl
+
 M = mavlink
 FIDELITY = "--ardupilot-fidelity"
 

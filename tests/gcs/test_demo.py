@@ -24,6 +24,8 @@ from protocol.wpl import read_wpl
 
 from .conftest import FIVE_BALCONIES, FIVE_BALCONIES_REL, MANHATTAN, ROOT
 
+pytestmark = pytest.mark.slow  # whole demo flights on real processes
+
 PY = sys.executable
 MAVLOGDUMP = Path(PY).parent / "mavlogdump.py"
 

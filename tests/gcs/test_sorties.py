@@ -13,6 +13,8 @@ import pytest
 
 from .conftest import FIVE_BALCONIES
 
+pytestmark = pytest.mark.slow  # a two-sortie demo flight
+
 PY = sys.executable
 
 

@@ -16,6 +16,8 @@ from sitl.bench import DEFAULT_SCENARIO, REFERENCE_ROUTE, PlannedLines, mission
 
 from .conftest import ROOT
 
+pytestmark = pytest.mark.slow  # sitl bench flights
+
 FIGURES = ("rtf", "rtf_cpu", "us_per_step", "flight_s", "hover_error_max_m", "hover_error_rms_m",
            "cruise_xtrack_max_m", "cruise_xtrack_rms_m", "estimator_error_rms_m", "estimator_error_max_m",
            "parcels", "landing_offset_m", "battery_remaining_pct")

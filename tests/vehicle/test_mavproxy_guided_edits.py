@@ -16,6 +16,8 @@ from protocol.mission_client import download_mission
 from .conftest import HOME, SitlProc
 from .test_real_clients import CLIENT_SPEEDUP, MavProxy, Monitor, _until, write_wpl
 
+pytestmark = pytest.mark.slow  # a real MAVProxy flying a sitl
+
 M = mavlink
 
 

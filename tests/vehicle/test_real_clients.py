@@ -31,6 +31,8 @@ from protocol.relay import LinkFaults, UdpRelay
 
 from .conftest import HOME, ROOT, TRUCK, SitlProc, distance_to_truck_m, short_delivery, terminate
 
+pytestmark = pytest.mark.slow  # real clients (MAVProxy, MAVSDK) flying a sitl
+
 M = mavlink
 MAVPROXY = Path(sys.executable).parent / "mavproxy.py"
 _FLOAT_FRAME = {M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT: M.MAV_FRAME_GLOBAL_RELATIVE_ALT,
