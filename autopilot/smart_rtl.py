@@ -18,8 +18,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from protocol.geometry import greedy_shortcut, in_free_box, polyline_length_m
-from protocol.obstacles import ObstacleSet
+from protocol.geometry import greedy_shortcut, polyline_length_m
+from protocol.obstacles import ObstacleSet, segment_free_in_box
 from protocol.scenario import Bounds, Scenario
 
 
@@ -197,12 +197,9 @@ class ReturnMap:
                    lim.vehicle_radius_m + lim.safety_margin_m, max_queries)
 
     def segment_free(self, a: Sequence[float], b: Sequence[float]) -> bool:
-        r = self.radius_m
         lo, hi = self.bounds.min_m, self.bounds.max_m
         lo = (lo[0], lo[1], max(lo[2], 0.0))  # the ground is z = 0
-        if not (in_free_box(a, lo, hi, r) and in_free_box(b, lo, hi, r)):
-            return False
-        return self.obstacles.segment_free(a, b, r)
+        return segment_free_in_box(self.obstacles, a, b, lo, hi, self.radius_m)
 
 
 def shortcut_return(points: Sequence[Sequence[float]], segment_free: Callable[[tuple, tuple], bool],

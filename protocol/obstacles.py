@@ -16,7 +16,7 @@ from collections.abc import Iterable, Sequence
 import fcl
 import numpy as np
 
-from protocol.geometry import capsule_pose, rpy_deg_to_matrix
+from protocol.geometry import capsule_pose, in_free_box, rpy_deg_to_matrix
 from protocol.obstacle_types import Box, MeshObstacle, Obstacle, OrientedBox
 
 
@@ -150,3 +150,16 @@ class ObstacleSet:
         h.hit = False
         self.manager.collide(obj, h, _first_hit)
         return h.hit
+
+
+def segment_free_in_box(obstacles: ObstacleSet, a: Sequence[float], b: Sequence[float], lo: Sequence[float],
+                        hi: Sequence[float], radius_m: float) -> bool:
+    """A sphere of ``radius_m`` swept along a -> b stays inside the flyable box [lo, hi] (lo[2] the
+    ground) and touches no obstacle: the planner's and SmartRTL's one "segment free" check.
+
+    The box is convex, so both ends inside means the segment is; the obstacles are one exact
+    capsule query (:meth:`ObstacleSet.segment_free`).
+    """
+    return (in_free_box(a, lo, hi, radius_m) and in_free_box(b, lo, hi, radius_m)
+            and obstacles.segment_free(a, b, radius_m))
+

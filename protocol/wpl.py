@@ -54,7 +54,7 @@ from protocol.mission_items import (  # noqa: E402
 )
 from protocol.mission_server import item_from_msg  # noqa: E402
 
-__all__ = ["HEADER", "MissionFileError", "WplError", "read_wpl", "write_wpl"]
+__all__ = ["HEADER", "MissionFileError", "read_wpl", "write_wpl"]
 
 HEADER = "QGC WPL 110"
 
@@ -77,9 +77,6 @@ _INT32_LIMIT_DEG = (2**31 - 1) / 1e7
 
 class MissionFileError(ValueError):
     """A mission file cannot be read or written; the message names file and line."""
-
-
-WplError = MissionFileError  # the name gcs/cli.py looks up
 
 
 def _frame_name(frame: int) -> str:

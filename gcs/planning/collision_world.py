@@ -22,7 +22,7 @@ import fcl
 import numpy as np
 
 from protocol.geometry import capsule_pose, in_free_box
-from protocol.obstacles import ObstacleSet
+from protocol.obstacles import ObstacleSet, segment_free_in_box
 from protocol.scenario import Bounds, Obstacle, Scenario
 
 
@@ -146,10 +146,7 @@ class CollisionWorld:
         """
         r = self.radius_m if radius_m is None else radius_m
         self.segment_queries += 1
-        lo, hi = self._free_lo, self._free_hi
-        if not (in_free_box(a, lo, hi, r) and in_free_box(b, lo, hi, r)):
-            return False  # the free box is convex: both ends inside <=> the segment is
-        return self.obstacle_set.segment_free(a, b, r)
+        return segment_free_in_box(self.obstacle_set, a, b, self._free_lo, self._free_hi, r)
 
     def _collides(self, obj: fcl.CollisionObject) -> bool:
         return self.obstacle_set.object_collides(obj)
