@@ -9,10 +9,9 @@ Each flag given replaces one field of the scenario's ``[wind]``; a flag not give
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
-import math
 
+from protocol.arg_types import finite_float, nonneg_float, positive_float, seed_int
 from protocol.scenario import Wind
 
 FLAG_FIELDS = (("--wind-speed", "speed_mps"), ("--wind-from", "from_deg"), ("--turbulence", "turbulence_mps"),
@@ -20,43 +19,19 @@ FLAG_FIELDS = (("--wind-speed", "speed_mps"), ("--wind-from", "from_deg"), ("--t
 """Each flag and the :class:`Wind` field it sets."""
 
 
-def _number(minimum: float | None, positive: bool = False):
-    def parse(text: str) -> float:
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-        if not math.isfinite(v) or (minimum is not None and v < minimum) or (positive and v <= 0):
-            need = "> 0" if positive else (f">= {minimum:g}" if minimum is not None else "finite")
-            raise argparse.ArgumentTypeError(f"{text!r}: must be {need}")
-        return v
-
-    return parse
-
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = -1
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: the seed is an integer >= 0")
-    return v
-
-
 def add_wind_args(parser, what: str, *, gust_field: bool = False) -> None:
     """Add the wind flags to ``parser`` (a parser or an argument group); ``what`` says what the
     wind is for (shown in the help); ``gust_field`` adds the gust length and the turbulence seed."""
-    parser.add_argument("--wind-speed", type=_number(0.0), metavar="MPS",
+    parser.add_argument("--wind-speed", type=nonneg_float, metavar="MPS",
                         help=f"steady wind speed, m/s ({what}; default the scenario's [wind])")
-    parser.add_argument("--wind-from", type=_number(None), metavar="DEG",
+    parser.add_argument("--wind-from", type=finite_float, metavar="DEG",
                         help="direction the wind blows from, degrees clockwise from north")
-    parser.add_argument("--turbulence", type=_number(0.0), metavar="MPS",
+    parser.add_argument("--turbulence", type=nonneg_float, metavar="MPS",
                         help="turbulence: rms gust per horizontal axis, m/s (0.7 of it vertically)")
     if gust_field:
-        parser.add_argument("--turbulence-length", type=_number(None, positive=True), metavar="M",
+        parser.add_argument("--turbulence-length", type=positive_float, metavar="M",
                             help="gust correlation length, m")
-        parser.add_argument("--wind-seed", type=_seed, metavar="N", help="turbulence seed (integer >= 0)")
+        parser.add_argument("--wind-seed", type=seed_int, metavar="N", help="turbulence seed (integer >= 0)")
 
 
 def wind_changes(args) -> dict:

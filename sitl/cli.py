@@ -42,6 +42,7 @@ import math
 import signal
 import sys
 
+from protocol.arg_types import seed_int
 from protocol.scenario import ScenarioError, load_scenario
 from protocol.wind_flags import add_wind_args, apply_wind_changes, wind_changes
 
@@ -70,16 +71,6 @@ def _speedup(text: str) -> float:
         return parse_speedup(text)
     except ValueError as e:
         raise argparse.ArgumentTypeError(str(e)) from None
-
-
-def _seed(text: str) -> int:
-    try:
-        v = int(text)
-    except ValueError:
-        v = -1
-    if v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r}: the seed is an integer >= 0")
-    return v
 
 
 def _sysid(text: str) -> int:
@@ -144,7 +135,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="UDP address to listen on (port 0: any free port, printed on stdout)")
     p.add_argument("--speedup", type=_speedup, default=1.0, metavar="N|max",
                    help="simulated seconds per wall second (1 = real time, max = as fast as possible)")
-    p.add_argument("--seed", type=_seed, default=0, help="sensor noise seed (integer >= 0)")
+    p.add_argument("--seed", type=seed_int, default=0, help="sensor noise seed (integer >= 0)")
     p.add_argument("--signing-key", metavar="FILE|env|env:VAR",
                    help="MAVLink 2 signing: a passphrase file (hashed as MAVProxy's signing setup does), "
                    "or a passphrase in "

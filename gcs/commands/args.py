@@ -9,10 +9,12 @@ library's typed options (:class:`~gcs.mission.delivery_plan.CityOptions`,
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 from gcs.commands.common import CliError
+from protocol.arg_types import finite_float, nonneg_float, positive_float, positive_int, probability, seed_int
+
+__all__ = ["finite_float", "nonneg_float", "positive_float", "positive_int", "probability", "seed_int"]
 
 SIGNING_KEY_ENV = "GCS_SIGNING_KEY"
 """``--signing-key env`` reads the passphrase from this environment variable."""
@@ -26,59 +28,7 @@ TIMEOUT_HELP = "wait this many wall seconds for the vehicle's first HEARTBEAT (d
 # Types
 
 
-def _number(text: str) -> float:
-    try:
-        return float(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
-
-
-def positive_float(text: str) -> float:
-    v = _number(text)
-    if not math.isfinite(v) or v <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a positive number")
-    return v
-
-
-def nonneg_float(text: str) -> float:
-    v = _number(text)
-    if not math.isfinite(v) or v < 0:
-        raise argparse.ArgumentTypeError(f"{text!r} must be a number >= 0")
-    return v
-
-
-def finite_float(text: str) -> float:
-    v = _number(text)
-    if not math.isfinite(v):
-        raise argparse.ArgumentTypeError(f"{text!r} must be finite")
-    return v
-
-
-def probability(text: str) -> float:
-    try:
-        v = float(text)
-    except ValueError:
-        v = -1.0
-    if not 0.0 <= v <= 1.0:
-        raise argparse.ArgumentTypeError(f"{text!r}: a probability 0..1 (0.3 = 30 %)")
-    return v
-
-
-def _int_at_least(minimum: int, what: str):
-    def parse(text: str) -> int:
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
-        if v < minimum:
-            raise argparse.ArgumentTypeError(f"{text!r} must be {what}")
-        return v
-
-    return parse
-
-
-positive_int = _int_at_least(1, "at least 1")
-seed_int = _int_at_least(0, "0 or more")
+# (the numeric types are protocol.arg_types, shared with the sitl)
 
 
 def speedup_arg(text: str) -> str:

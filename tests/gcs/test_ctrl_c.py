@@ -62,7 +62,8 @@ class Gcs:
             self._q.put(line)
         self._q.put(None)
 
-    def wait_line(self, pred, timeout_s: float) -> str:
+    def _take(self, pred, timeout_s: float) -> str | None:
+        """Lines until one ``pred`` accepts (returned); None at the end of the output or the timeout."""
         end = time.monotonic() + timeout_s
         while time.monotonic() < end:
             try:
@@ -70,26 +71,24 @@ class Gcs:
             except queue.Empty:
                 continue
             if line is None:
-                break
+                return None
             self.lines.append(line)
             if pred(line):
                 return line
-        raise AssertionError("no such line; stderr so far:\n" + "".join(self.lines)[-3000:])
+        return None
+
+    def wait_line(self, pred, timeout_s: float) -> str:
+        line = self._take(pred, timeout_s)
+        if line is None:
+            raise AssertionError("no such line; stderr so far:\n" + "".join(self.lines)[-3000:])
+        return line
 
     def ctrl_c(self) -> None:
         os.killpg(self.p.pid, signal.SIGINT)  # the whole foreground group, as a terminal does
 
     def finish(self, timeout_s: float) -> tuple[int, str, str]:
         code = self.p.wait(timeout_s)
-        t_end = time.monotonic() + 5
-        while time.monotonic() < t_end:
-            try:
-                line = self._q.get(timeout=0.5)
-            except queue.Empty:
-                continue
-            if line is None:
-                break
-            self.lines.append(line)
+        self._take(lambda ln: False, 5.0)  # the rest of stderr
         time.sleep(0.2)
         return code, "".join(self._out), "".join(self.lines)
 
@@ -122,11 +121,26 @@ def _armed(hb) -> bool:
     return bool(hb.base_mode & 128)  # MAV_MODE_FLAG_SAFETY_ARMED
 
 
-def _fly(tmp_path, sitl_port: int, targets: int, scen: Path) -> tuple[Gcs, UdpRelay]:
-    relay = UdpRelay(("127.0.0.1", sitl_port), LinkFaults(delay_s=0.15), seed=1)
-    g = Gcs(["fly", str(scen), "--targets", str(targets), "--candidates", "1", "--connect",
-             f"udpout:127.0.0.1:{relay.port}", "--out", str(tmp_path / "o"), "--json"])
-    return g, relay
+def _fly_and_ctrl_c(tmp_path, targets: int, trigger, *, speedup: str = "10", then=None):
+    """``gcs fly`` through a slow relay to a real sitl; Ctrl-C at the first ``trigger`` line
+    (``then(gcs)`` afterwards, if given). Returns (exit code, stdout, stderr, the vehicle's
+    own HEARTBEAT after the command ended, the sitl's console)."""
+    scen = _heavy(tmp_path)
+    with SitlProcess(scen, tmp_path / "sitl.log", speedup=speedup, seed=2) as sitl:
+        relay = UdpRelay(("127.0.0.1", sitl.port), LinkFaults(delay_s=0.15), seed=1)
+        g = Gcs(["fly", str(scen), "--targets", str(targets), "--candidates", "1", "--connect",
+                 f"udpout:127.0.0.1:{relay.port}", "--out", str(tmp_path / "o"), "--json"])
+        try:
+            g.wait_line(trigger, 200)
+            g.ctrl_c()
+            if then is not None:
+                then(g)
+            code, out, err = g.finish(200)
+        finally:
+            g.kill()
+            relay.close()
+        hb = _vehicle_heartbeat(sitl.port)
+    return code, out, err, hb, (tmp_path / "sitl.log").read_text()
 
 
 def _climbing(line: str) -> bool:
@@ -146,21 +160,10 @@ BEFORE_TAKEOFF = {
 @pytest.mark.parametrize("phase", list(BEFORE_TAKEOFF))
 def test_ctrl_c_before_take_off_stops_with_the_vehicle_disarmed(tmp_path, phase):
     trigger, sorties = BEFORE_TAKEOFF[phase]
-    scen = _heavy(tmp_path)
-    with SitlProcess(scen, tmp_path / "sitl.log", speedup="10", seed=2) as sitl:
-        g, relay = _fly(tmp_path, sitl.port, 3 if sorties == 2 else 1, scen)
-        try:
-            g.wait_line(trigger, 200)
-            g.ctrl_c()
-            code, out, err = g.finish(60)
-        finally:
-            g.kill()
-            relay.close()
-        hb = _vehicle_heartbeat(sitl.port)
+    code, out, err, hb, log = _fly_and_ctrl_c(tmp_path, 3 if sorties == 2 else 1, trigger)
     assert code == 130, err[-3000:]
     assert "interrupted by Ctrl-C: stopped" in err and "sending the vehicle home" not in err, err[-3000:]
     assert not _armed(hb)
-    log = (tmp_path / "sitl.log").read_text()
     summary = json.loads(out)
     if phase == "between_sorties":
         assert summary["sorties_flown"] == 1 and summary["parcels_delivered"] == 2
@@ -175,17 +178,7 @@ def test_ctrl_c_before_take_off_stops_with_the_vehicle_disarmed(tmp_path, phase)
 
 @pytest.mark.timeout(300)
 def test_ctrl_c_in_flight_sends_the_vehicle_home_and_waits_for_the_landing(tmp_path):
-    scen = _heavy(tmp_path)
-    with SitlProcess(scen, tmp_path / "sitl.log", speedup="10", seed=2) as sitl:
-        g, relay = _fly(tmp_path, sitl.port, 1, scen)
-        try:
-            g.wait_line(_climbing, 200)
-            g.ctrl_c()
-            code, out, err = g.finish(200)
-        finally:
-            g.kill()
-            relay.close()
-        hb = _vehicle_heartbeat(sitl.port)
+    code, out, err, hb, _ = _fly_and_ctrl_c(tmp_path, 1, _climbing)
     assert code == 1, err[-3000:]
     assert "sending the vehicle home (RTL)" in err
     report = json.loads(out)
@@ -196,23 +189,19 @@ def test_ctrl_c_in_flight_sends_the_vehicle_home_and_waits_for_the_landing(tmp_p
 
 @pytest.mark.timeout(300)
 def test_a_second_ctrl_c_leaves_at_once(tmp_path):
-    scen = _heavy(tmp_path)
-    with SitlProcess(scen, tmp_path / "sitl.log", speedup="2", seed=2) as sitl:
-        g, relay = _fly(tmp_path, sitl.port, 1, scen)
-        try:
-            g.wait_line(_climbing, 200)
-            g.ctrl_c()
-            g.wait_line(lambda ln: "sending the vehicle home (RTL)" in ln, 30)
-            g.ctrl_c()
-            t0 = time.monotonic()
-            code, _, err = g.finish(30)
-            left_s = time.monotonic() - t0
-        finally:
-            g.kill()
-            relay.close()
+    left = {}
+
+    def second(g: Gcs) -> None:
+        g.wait_line(lambda ln: "sending the vehicle home (RTL)" in ln, 30)
+        g.ctrl_c()
+        t0 = time.monotonic()
+        g.p.wait(30)
+        left["s"] = time.monotonic() - t0
+
+    code, _, err, _, _ = _fly_and_ctrl_c(tmp_path, 1, _climbing, speedup="2", then=second)
     assert code == 130, err[-3000:]
     assert "second Ctrl-C: leaving at once" in err
-    assert left_s < 8.0  # (the output readers' own 5 s wait included)
+    assert left["s"] < 3.0
 
 
 def _children(pid: int) -> list[int]:
