@@ -43,10 +43,10 @@ class CtrlC:
         self._old = signal.signal(signal.SIGINT, self._on_sigint)
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *_exc) -> None:
         signal.signal(signal.SIGINT, self._old)
 
-    def _on_sigint(self, signum, frame) -> None:
+    def _on_sigint(self, _signum, _frame) -> None:
         if self.stop.is_set():
             os.write(2, b"\nsecond Ctrl-C: leaving at once\n")
             os._exit(EXIT_INTERRUPTED)

@@ -172,7 +172,7 @@ class GroundStation:
     def __enter__(self) -> GroundStation:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *_exc) -> None:
         self.close()
 
     # -- connection -------------------------------------------------------

@@ -74,7 +74,7 @@ class TlogWriter:
     def __enter__(self) -> TlogWriter:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *_exc) -> None:
         self.close()
 
 
