@@ -15,8 +15,9 @@ route (takeoff point, balcony approaches, the pad as an obstacle).
 This runs the product planner (``PlannerConfig()``: reach fixed at L, the
 straight segment first, candidate trees, shortcutting), which is what plans
 best, and most of whose tuning helps both samplers alike, so funnel and
-uniform come out close here. ``--study`` runs the study's experiment as the
-study describes it instead, with flight time flown in a sitl as the fourth
+uniform come out close here. ``--study`` reruns the study's experiment with
+the study's own planner as its published code runs it (a port,
+:mod:`gcs.bench.study_rrt`), with flight time flown in a sitl as the fourth
 metric (:mod:`gcs.bench.study`).
 
 Timings are wall time on one core (the planner is single-threaded); the
@@ -274,7 +275,12 @@ def _run_study(args, samplers: tuple[str, ...]) -> int:
     try:
         fly_runs = 0 if args.no_fly else (args.runs if args.fly_runs is None else args.fly_runs)
         res = bench_study.run_study(args.scenario, args.runs, args.seed, samplers, fly_runs,
-                                    Path(args.out), bench_study.progress_to_stderr)
+                                    Path(args.out), bench_study.progress_to_stderr,
+                                    study_code=args.study_code)
+        if not args.no_product:  # the product planner on the same legs, for the comparison
+            bench_study.progress_to_stderr("planning the legs with the product planner")
+            product = run_benchmark(args.scenario, args.runs, args.seed, ("funnel",), args.time_limit)
+            res["product"] = bench_study.product_summary(product)
     except (PlanningError, ValueError, OSError, RuntimeError) as e:
         print(f"gcs bench planner --study: {e}", file=sys.stderr)
         return 1
