@@ -153,22 +153,30 @@ def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out
 
 
 def run(args) -> int:
-    with CtrlC() as ctrl_c:
-        signing_config(args)  # a bad key fails before planning
-        make_out_dir(Path(args.out))
-        scenario = load_scenario_of(args)
-        sorties = plan_for_flight(args, scenario, Path(args.out))
-        return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
-                             args.flight_timeout, ctrl_c)
+    return _with_ctrl_c(_fly, args)
 
 
 def run_demo(args) -> int:
+    return _with_ctrl_c(_demo, args)
+
+
+def _with_ctrl_c(command, args) -> int:
+    """Run ``command(args, ctrl_c)`` under the flying commands' Ctrl-C (gcs.commands.ctrl_c)."""
     with CtrlC() as ctrl_c:
-        code = _demo(args, ctrl_c)
-        if ctrl_c.stop.is_set() and code == 0:  # Ctrl-C after the delivery, while the sitl stopped
+        code = command(args, ctrl_c)
+        if ctrl_c.stop.is_set() and code == 0:  # after the delivery: output printed, the sitl stopping
             info("interrupted by Ctrl-C after the delivery")
             return EXIT_INTERRUPTED
         return code
+
+
+def _fly(args, ctrl_c: CtrlC) -> int:
+    signing_config(args)  # a bad key fails before planning
+    make_out_dir(Path(args.out))
+    scenario = load_scenario_of(args)
+    sorties = plan_for_flight(args, scenario, Path(args.out))
+    return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+                         args.flight_timeout, ctrl_c)
 
 
 def _demo(args, ctrl_c: CtrlC) -> int:

@@ -511,15 +511,15 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
     check("before arming")
     log("arming")
     arm_from_any_mode(gs, rec.mode, log)
-    for step in (functools.partial(gs.set_mode, MODE_AUTO), gs.mission_start):
-        if stop.is_set():  # armed on the truck, not started: disarm rather than fly anywhere
-            _disarm_on_ground(gs, rec)
-            check("after arming, before take-off")
-        step()
-    log("AUTO, mission started")
     interrupted = False
     deadline = time.monotonic() + flight_timeout_s
-    try:  # from here on, a stop or a Ctrl-C brings the vehicle home
+    try:  # from here on a Ctrl-C (KeyboardInterrupt) brings the vehicle home, and so does a stop in flight
+        for step in (functools.partial(gs.set_mode, MODE_AUTO), gs.mission_start):
+            if stop.is_set():  # armed on the truck, not started: disarm rather than fly anywhere
+                _disarm_on_ground(gs, rec)
+                check("after arming, before take-off")
+            step()
+        log("AUTO, mission started")
         msg = _monitor(gs, mission, rec, status, deadline, watch, stop)
     except (KeyboardInterrupt, _GoHome):
         stop.set()
