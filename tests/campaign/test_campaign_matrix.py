@@ -62,6 +62,7 @@ def test_fault_parameters_lie_in_their_documented_ranges():
         assert f.wind_mps is None and f.wind_from_deg is None  # the scenario's own wind
 
 
+@pytest.mark.slow
 def test_sitl_offers_the_fault_flags_the_campaign_passes():
     flags = sitl_flags()
     for f in make_flights(MatrixConfig((CITY,), faults=("gps_outage", "low_battery"))):
@@ -146,6 +147,7 @@ def run_gcs(*args, timeout=60):
                           timeout=timeout, cwd=ROOT)
 
 
+@pytest.mark.slow
 def test_cli_refuses_bad_campaigns_with_a_named_error(tmp_path):
     r = run_gcs("campaign", str(FIVE_BALCONIES), "--faults", "none,meteor", "--out", str(tmp_path))
     assert r.returncode == 2 and "unknown fault meteor" in r.stderr
@@ -157,6 +159,7 @@ def test_cli_refuses_bad_campaigns_with_a_named_error(tmp_path):
     assert r.returncode == 2 and "--workers" in r.stderr
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_cli_names_a_scheduler_that_does_not_answer(tmp_path):
     import socket

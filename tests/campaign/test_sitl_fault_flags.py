@@ -21,6 +21,7 @@ def first(link: MavLink, kind: str, timeout_s: float = 20.0):
     raise AssertionError(f"no {kind} within {timeout_s} s")
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_wait_gcs_holds_the_clock_and_battery_pct_sets_the_pack(tmp_path):
     # real time, so simulated time since boot is wall time since the clock started

@@ -22,6 +22,7 @@ TRAJECTORIES = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("name", sorted(TRAJECTORIES))
 def test_errors_stay_bounded_with_sensor_noise(name):
@@ -37,6 +38,7 @@ def test_errors_stay_bounded_with_sensor_noise(name):
     assert w["converged"].all() and w["healthy"].all()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_errors_stay_bounded_with_three_times_the_sensor_noise():
     rec, _, suite = run(circle(), 20.0, seed=2, noise_scale=3.0)
@@ -45,6 +47,7 @@ def test_errors_stay_bounded_with_three_times_the_sensor_noise():
     assert math.degrees(rms(w["attitude_err_rad"])) < 3.0
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("name", ["hover_on_truck_pad", "circle_8mps_r30m"])
 def test_gps_loss_for_5s_degrades_then_recovers(name):

@@ -69,6 +69,7 @@ def test_plan_refuses_a_mission_over_the_battery(capsys, tmp_path):
     assert "the usable pack is 4.0 Wh" in err and not (tmp_path / "o" / "mission.waypoints").exists()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(30)
 def test_upload_command_verifies_against_a_vehicle(capsys, five_plan, sitl_port):
     mission = five_plan / "mission.waypoints"
@@ -218,6 +219,7 @@ def test_upload_to_a_signing_vehicle_needs_its_key(capsys, five_plan, signing_si
            "check --signing-key" in err
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(30)
 def test_signing_to_a_vehicle_that_does_not_sign_is_named(capsys, five_plan, sitl_port, tmp_path):
     key = tmp_path / "k"
@@ -286,6 +288,7 @@ def test_every_flag_has_help_text():
     assert "--connect ADDR" in fly_help and "udpout:HOST:PORT" in fly_help
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_network_error_mid_flight_is_a_vehicle_error(capsys, tmp_path, monkeypatch):
     """A socket error once the vehicle is armed is the link failing (exit 3), not bad input (exit 2)."""

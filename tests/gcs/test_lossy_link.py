@@ -82,6 +82,7 @@ def test_gcs_relay_command_carries_an_upload_and_counts_the_faults(five_plan, si
     assert " dropped" in up and not up.startswith("up: 0 in")
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(120)
 def test_bench_link_reports_intact_uploads_as_json(capsys, tmp_path):
     code = main(["bench", "link", "--uploads", "2", "--items", "20-60", "--drop", "0.3", "--dup", "0.1",

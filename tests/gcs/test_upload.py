@@ -56,6 +56,7 @@ def test_unsupported_frame_is_rejected_with_the_vehicle_reason(items, sitl_port)
             gs.upload_and_verify(bad)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(30)
 def test_refused_arming_names_the_result_and_the_vehicle_text(tmp_path):
     # a fresh vehicle in AUTO with no mission refuses to arm and says why in a STATUSTEXT
@@ -67,6 +68,7 @@ def test_refused_arming_names_the_result_and_the_vehicle_text(tmp_path):
                 gs.arm()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_a_vehicle_left_in_rtl_is_armed_from_loiter(tmp_path):
     # what a failsafe that ended the previous sortie leaves: disarmed on the pad in RTL

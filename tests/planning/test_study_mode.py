@@ -66,6 +66,7 @@ def test_study_city_keeps_the_boxes_as_given_in_model_units():
     assert city.boxes_u[:, 2].max() > 0.2  # a box floating 25 m above the ground stays there
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(240)
 def test_study_mode_reruns_the_study_planner_on_manhattan(capsys):
     code = gcs_main(["bench", "planner", "--study", "--runs", "2", "--no-fly", "--json"])

@@ -69,6 +69,7 @@ def _sim_vs_wall(port: int, seconds: float) -> float:
         return (last[1] - first[1]) / (last[0] - first[0])
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 @pytest.mark.parametrize("speedup", [1, 5])
 def test_process_runs_at_real_time_and_at_n_times_real_time(city_file, speedup):
@@ -76,6 +77,7 @@ def test_process_runs_at_real_time_and_at_n_times_real_time(city_file, speedup):
         assert _sim_vs_wall(s.port, 3.0) == pytest.approx(speedup, rel=0.05)
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_sigint_stops_the_process_cleanly(city_file):
     with SitlProc(city_file(), "--quiet") as s:
@@ -84,6 +86,7 @@ def test_sigint_stops_the_process_cleanly(city_file):
         assert s.proc.wait(10) == 0
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_signing_key_from_the_command_line_rejects_unsigned_commands(city_file, tmp_path, monkeypatch):
     monkeypatch.setenv("SITL_TEST_KEY", "correct horse battery staple")

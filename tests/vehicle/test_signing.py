@@ -38,6 +38,7 @@ def _texts(link: MavLink, pattern: str, timeout_s: float):
     return None
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_mavproxy_signing_setup_installs_its_key_on_the_vehicle(city_file, tmp_path):
     (tmp_path / "passphrase").write_text("drone-delivery-test\n")
@@ -59,6 +60,7 @@ def test_mavproxy_signing_setup_installs_its_key_on_the_vehicle(city_file, tmp_p
             mp.stop()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_signed_vehicle_ignores_forged_packets_and_unsigned_heartbeats(city_file, tmp_path):
     (tmp_path / "passphrase").write_text("another-test-pass")

@@ -71,6 +71,7 @@ def _arm_auto(link: MavLink) -> None:
     assert send_command(link, 1, 1, M.MAV_CMD_DO_SET_MODE, 1 | 128, 3) == M.MAV_RESULT_ACCEPTED
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_cli_prints_listening_line_and_exits_0_on_sigterm(city_file):
     with SitlProc(city_file(), "--quiet") as s:
@@ -127,6 +128,7 @@ COMMANDS = [
 ]
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_every_command_long_and_int_gets_an_ack_within_half_a_second(city_file):
     with SitlProc(city_file(), "--quiet") as s:
@@ -149,6 +151,7 @@ def test_every_command_long_and_int_gets_an_ack_within_half_a_second(city_file):
         link.close()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_telemetry_streams_unasked_and_autopilot_version_capabilities(city_file):
     with SitlProc(city_file(), "--quiet") as s:
@@ -242,6 +245,7 @@ def test_mission_uploaded_over_udp_flies_and_completes(city_file):
         link.close()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_gcs_heartbeat_loss_holds_then_returns_and_lands_at_the_truck(city_file):
     with SitlProc(city_file(), speedup="20") as s:
@@ -270,6 +274,7 @@ def test_gcs_heartbeat_loss_holds_then_returns_and_lands_at_the_truck(city_file)
         link.close()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_battery_reserve_returns_behind_the_building_along_the_flown_path(city_file):
     W = M.MAV_CMD_NAV_WAYPOINT
@@ -293,6 +298,7 @@ def test_battery_reserve_returns_behind_the_building_along_the_flown_path(city_f
         link.close()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_geofence_breach_holds_then_returns_and_lands_at_the_truck(city_file):
     W = M.MAV_CMD_NAV_WAYPOINT
@@ -311,6 +317,7 @@ def test_geofence_breach_holds_then_returns_and_lands_at_the_truck(city_file):
         link.close()
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(90)
 def test_crash_into_a_wall_is_reported_over_mavlink(city_file):
     W = M.MAV_CMD_NAV_WAYPOINT
