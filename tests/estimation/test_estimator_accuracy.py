@@ -93,6 +93,7 @@ def test_never_converged_without_gps():
     assert est.estimate().position_std_m >= 100.0
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_gps_latency_compensation_removes_the_lag_error():
     traj = line(velocity_mps=(6.0, 8.0, 0.0))

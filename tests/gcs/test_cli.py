@@ -185,6 +185,7 @@ def signing_sitl(tmp_path_factory):
         yield sitl.port, key
 
 
+@pytest.mark.slow
 @pytest.mark.timeout(60)
 def test_upload_to_a_signing_vehicle_needs_its_key(capsys, five_plan, signing_sitl, monkeypatch):
     port, key = signing_sitl
