@@ -17,7 +17,8 @@ import fcl
 import numpy as np
 
 from protocol.geometry import capsule_pose, in_free_box, rpy_deg_to_matrix
-from protocol.obstacle_types import Box, MeshObstacle, Obstacle, OrientedBox
+from protocol.mesh_solid import points_inside
+from protocol.obstacle_types import Box, BuildingMesh, MeshObstacle, Obstacle, OrientedBox
 
 
 def load_mesh_triangles(m: MeshObstacle) -> tuple[np.ndarray, np.ndarray]:
@@ -34,24 +35,36 @@ def load_mesh_triangles(m: MeshObstacle) -> tuple[np.ndarray, np.ndarray]:
     return verts, np.asarray(mesh.faces, dtype=np.int32)
 
 
-def to_fcl(o: Obstacle) -> fcl.CollisionObject:
-    """One obstacle -> an FCL collision object in ENU metres."""
+def fcl_geometry(o: Obstacle) -> tuple[fcl.CollisionGeometry, fcl.Transform]:
+    """One obstacle -> its FCL geometry and placement in ENU metres."""
     if isinstance(o, Box):
         size = np.asarray(o.size_m)
         centre = np.asarray(o.min_m) + size / 2
-        return fcl.CollisionObject(fcl.Box(*size), fcl.Transform(centre))
+        return fcl.Box(*size), fcl.Transform(centre)
     if isinstance(o, OrientedBox):
-        return fcl.CollisionObject(
-            fcl.Box(*o.size_m), fcl.Transform(rpy_deg_to_matrix(o.rpy_deg), np.asarray(o.center_m))
-        )
-    if isinstance(o, MeshObstacle):
-        verts, tris = load_mesh_triangles(o)
+        return fcl.Box(*o.size_m), fcl.Transform(rpy_deg_to_matrix(o.rpy_deg), np.asarray(o.center_m))
+    if isinstance(o, MeshObstacle | BuildingMesh):
+        verts, tris = load_mesh_triangles(o) if isinstance(o, MeshObstacle) else (
+            np.asarray(o.vertices_m, float), np.asarray(o.triangles, np.int32))
         model = fcl.BVHModel()
         model.beginModel(len(verts), len(tris))
         model.addSubModel(verts, tris)
         model.endModel()
-        return fcl.CollisionObject(model, fcl.Transform())
+        return model, fcl.Transform()
     raise TypeError(f"unknown obstacle type {type(o).__name__}")
+
+
+def _bvh(verts: np.ndarray, tris: np.ndarray) -> fcl.BVHModel:
+    model = fcl.BVHModel()
+    model.beginModel(len(verts), len(tris))
+    model.addSubModel(verts, tris)
+    model.endModel()
+    return model
+
+
+def to_fcl(o: Obstacle) -> fcl.CollisionObject:
+    """One obstacle -> an FCL collision object in ENU metres."""
+    return fcl.CollisionObject(*fcl_geometry(o))
 
 
 class _FirstHit:
@@ -83,16 +96,58 @@ def _first_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, h: _FirstHit) -
 class ObstacleSet:
     """Exact clearance, sphere-contact and swept-sphere queries against a set of obstacles."""
 
-    def __init__(self, obstacles: Iterable[Obstacle]):
+    def __init__(self, obstacles: Iterable[Obstacle], mesh_triangles=load_mesh_triangles):
+        """``mesh_triangles`` reads an OBJ/STL obstacle (:class:`ObstacleCache` passes a memo)."""
         self.obstacles = tuple(obstacles)
-        self.objects = [to_fcl(o) for o in self.obstacles]
+        # Mesh triangles read once (an OBJ file is parsed here, not again for the merged BVH).
+        tri_data = {i: (mesh_triangles(o) if isinstance(o, MeshObstacle) else
+                        (np.asarray(o.vertices_m, float), np.asarray(o.triangles, np.int32)))
+                    for i, o in enumerate(self.obstacles) if isinstance(o, MeshObstacle | BuildingMesh)}
+        # Every mesh in one BVH for the queries: a long capsule overlaps the boxes of dozens of
+        # buildings, and each overlap is a Python callback through the broad phase; inside one
+        # BVH the whole descent is FCL's C++. Triangle -> obstacle for naming. The meshes' own
+        # FCL objects are then built only when asked for (:meth:`object_at`).
+        meshes = sorted(tri_data)
+        merge = len(meshes) >= 2
+        self._tri_data = tri_data
+        placed = [None if (merge and i in tri_data) else
+                  ((_bvh(*tri_data[i]), fcl.Transform()) if i in tri_data else fcl_geometry(o))
+                  for i, o in enumerate(self.obstacles)]
+        self.objects: list[fcl.CollisionObject | None] = [
+            None if pg is None else fcl.CollisionObject(*pg) for pg in placed]
+        """One FCL object per obstacle (None until :meth:`object_at` for merged meshes)."""
+        # python-fcl's distance result names the nearest geometry: map it back to the obstacle.
+        self._geometries = [pg[0] for pg in placed if pg is not None]  # alive while their ids are keys
+        self._index_of_geometry = {id(pg[0]): i for i, pg in enumerate(placed) if pg is not None}
+        self._buildings = [(i, o) for i, o in enumerate(self.obstacles)
+                           if isinstance(o, BuildingMesh) and o.closed]
+        self._building_boxes = (np.array([o.vertices_m.min(axis=0) for _, o in self._buildings]),
+                                np.array([o.vertices_m.max(axis=0) for _, o in self._buildings])
+                                ) if self._buildings else None
+        self._merged = None
+        managed = [ob for ob in self.objects if ob is not None]
+        if merge:
+            verts = np.concatenate([tri_data[i][0] for i in meshes]).astype(float)
+            offs = np.cumsum([0] + [len(tri_data[i][0]) for i in meshes])
+            tris = np.concatenate([tri_data[i][1] + o for i, o in zip(meshes, offs, strict=False)])
+            self._triangle_owner = np.repeat(np.array(meshes), [len(tri_data[i][1]) for i in meshes])
+            model = _bvh(verts, tris.astype(np.int32))
+            self._merged = model
+            managed.append(fcl.CollisionObject(model, fcl.Transform()))
         self.manager = fcl.DynamicAABBTreeCollisionManager()
-        if self.objects:
-            self.manager.registerObjects(self.objects)
+        if managed:
+            self.manager.registerObjects(managed)
         self.manager.setup()
         self._probe = fcl.CollisionObject(fcl.Sphere(1e-6), fcl.Transform())
         self._capsules: dict[float, tuple[fcl.Capsule, fcl.CollisionObject]] = {}
         self._hit = _FirstHit()
+
+    def object_at(self, index: int) -> fcl.CollisionObject:
+        """The FCL object of obstacle ``index`` alone (built on first use for a merged mesh)."""
+        ob = self.objects[index]
+        if ob is None:
+            ob = self.objects[index] = fcl.CollisionObject(_bvh(*self._tri_data[index]), fcl.Transform())
+        return ob
 
     def clearance_m(self, point) -> float:
         """Distance from a point to the nearest obstacle; 0 when inside or touching."""
@@ -103,6 +158,40 @@ class ObstacleSet:
         self.manager.distance(self._probe, data, fcl.defaultDistanceCallback)
         d = data.result.min_distance
         return max(0.0, float(d))
+
+    def nearest(self, point) -> tuple[int, float]:
+        """Index of the obstacle whose surface is nearest ``point`` and that distance ((-1, inf) if none).
+
+        One broad-phase distance query (not one per obstacle): for naming an obstacle in an error.
+        """
+        if not self.objects:
+            return -1, math.inf
+        self._probe.setTranslation(np.asarray(point, dtype=float))
+        data = fcl.DistanceData()
+        self.manager.distance(self._probe, data, fcl.defaultDistanceCallback)
+        res = data.result
+        if self._merged is not None and (res.o1 is self._merged or res.o2 is self._merged):
+            k = int(self._triangle_owner[res.b1 if res.o1 is self._merged else res.b2])
+        else:
+            k = self._index_of_geometry.get(id(res.o1), self._index_of_geometry.get(id(res.o2), -1))
+        return k, max(0.0, float(res.min_distance))
+
+    def building_containing(self, point) -> int:
+        """Index of the closed building mesh whose solid holds ``point``, or -1.
+
+        FCL's distance is to a mesh's surface, so inside a building it is not 0;
+        this is the solid test (:func:`protocol.mesh_solid.points_inside`),
+        asked only of buildings whose bounding box holds the point.
+        """
+        if self._building_boxes is None:
+            return -1
+        p = np.asarray(point, dtype=float)
+        lo, hi = self._building_boxes
+        for j in np.nonzero(((lo <= p) & (p <= hi)).all(axis=1))[0]:
+            i, b = self._buildings[j]
+            if points_inside(b.vertices_m, b.triangles, p[None, :])[0]:
+                return i
+        return -1
 
     def sphere_collides(self, point, radius_m: float) -> bool:
         """True when a sphere of ``radius_m`` at ``point`` touches an obstacle."""
@@ -163,3 +252,36 @@ def segment_free_in_box(obstacles: ObstacleSet, a: Sequence[float], b: Sequence[
     return (in_free_box(a, lo, hi, radius_m) and in_free_box(b, lo, hi, radius_m)
             and obstacles.segment_free(a, b, radius_m))
 
+
+class ObstacleCache:
+    """Obstacle sets built once per process for the same obstacles (a scenario carries one).
+
+    Building python-fcl objects (a BVH per mesh, the broad-phase tree) is the
+    costly part of a planner run in a mesh city, and ``gcs plan`` runs the
+    planner about 20 times on the same buildings (sortie groupings x route
+    candidates). The key is the obstacle tuple itself (by identity, held
+    here so it stays alive) plus any extra obstacles (the truck pad, by value),
+    so a scenario copied with other obstacles never gets a stale set. An
+    :class:`ObstacleSet` reuses its probe objects, so a shared set serves one
+    thread at a time (``gcs plan`` plans on one thread; a caller planning on
+    several gives each its own scenario from :func:`load_scenario`).
+    """
+
+    def __init__(self, max_entries: int = 4):
+        self._entries: list[tuple[tuple, tuple, ObstacleSet]] = []
+        self._max = max_entries
+        self._mesh_files: dict[MeshObstacle, tuple[np.ndarray, np.ndarray]] = {}
+
+    def _triangles(self, m: MeshObstacle) -> tuple[np.ndarray, np.ndarray]:
+        """An OBJ/STL obstacle read once (the sets with and without the truck pad share it)."""
+        if m not in self._mesh_files:
+            self._mesh_files[m] = load_mesh_triangles(m)
+        return self._mesh_files[m]
+
+    def get(self, obstacles: tuple, extra: tuple = ()) -> ObstacleSet:
+        for base, ext, oset in self._entries:
+            if base is obstacles and ext == extra:
+                return oset
+        oset = ObstacleSet((*obstacles, *extra), mesh_triangles=self._triangles)
+        self._entries = [(obstacles, extra, oset), *self._entries][: self._max]
+        return oset

@@ -28,7 +28,6 @@ from __future__ import annotations
 import functools
 import json
 import os
-import re
 import resource
 import shutil
 import socket
@@ -42,27 +41,25 @@ import numpy as np
 
 from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
 from gcs.flight.sitl_launcher import die_with_parent
+from protocol.relay import LinkFaults, UdpRelay
+from protocol.sitl_faults import LIST_FAULTS_FLAG, parse_fault_list
+from protocol.vehicle_texts import parse_console_line
 from protocol.wind_flags import wind_flags
 
 LINK_LOSS_POLL_S = 0.05
 
 
-def have_relay() -> bool:
-    try:
-        from protocol.relay import LinkFaults, UdpRelay  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def sitl_flags() -> set[str]:
-    """The flags this installation's ``sitl`` accepts (which faults it can inject), from its --help.
+    """The fault flags this installation's ``sitl`` accepts: its ``--list-faults`` answer
+    (:mod:`protocol.sitl_faults`). An older sitl without that query injects nothing we know of.
 
     Asked of the program, as of any vehicle: the ground station never imports the simulator.
     """
-    r = subprocess.run([sys.executable, "-m", "sitl.cli", "--help"], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", LIST_FAULTS_FLAG], capture_output=True, text=True,
                        timeout=60, stdin=subprocess.DEVNULL)
-    return set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", r.stdout))
+    if r.returncode != 0:
+        return set()
+    return set(parse_fault_list(r.stdout))
 
 
 def sitl_fault_args(spec: FlightSpec) -> list[str]:
@@ -111,8 +108,6 @@ class _LinkLoss:
         self._timer: threading.Timer | None = None
 
     def _set(self, lost: bool) -> None:
-        from protocol.relay import LinkFaults
-
         self.relay.set_faults(LinkFaults(drop=1.0) if lost else LinkFaults(), direction="up")
 
     def __call__(self, event) -> None:
@@ -233,11 +228,11 @@ def _fly(spec: FlightSpec, scenario, sorties, out: Path) -> dict:
     from gcs.events import EventBus
     from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
     from gcs.flight.fly import LinkConfig
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
 
     notes: dict = {}
     # a generous start: on a fresh install every worker's first sitl compiles its numba kernels at once
-    sitl = SitlProcess(spec.scenario, out / "sitl.log", speedup=sitl_speedup(spec), seed=spec.seed,
+    sitl = SitlLauncher(spec.scenario, out / "sitl.log", speedup=sitl_speedup(spec), seed=spec.seed,
                        start_timeout_s=300.0,
                        extra_args=("--wait-gcs", "--telemetry-wall-hz", "100", *sitl_fault_args(spec)),
                        preexec_fn=die_with_parent)
@@ -249,8 +244,6 @@ def _fly(spec: FlightSpec, scenario, sorties, out: Path) -> dict:
     try:
         f = spec.fault
         if f.kind in ("lossy_link", "link_loss"):
-            from protocol.relay import LinkFaults, UdpRelay
-
             faults = (LinkFaults(drop=f.drop, duplicate=f.duplicate, reorder=f.reorder)
                       if f.kind == "lossy_link" else LinkFaults())
             relay = UdpRelay(("127.0.0.1", port), faults, seed=spec.seed)
@@ -323,7 +316,9 @@ def _judge_flight(spec: FlightSpec, scenario, out: Path, result, journal: _Journ
     except OSError:
         sitl_lines = []
     warnings = [w for r in reports for w in r.vehicle_warnings]
-    failsafes = failsafes_in([*journal.failsafes, *warnings, *sitl_lines])
+    # the sitl's console lines are read by the contract (protocol.vehicle_texts)
+    console = [said[2] for said in map(parse_console_line, sitl_lines) if said is not None]
+    failsafes = failsafes_in([*journal.failsafes, *warnings, *console])
     verdict, reason = judge(spec.fault.kind, parcels_planned=parcels_planned,
                             parcels_delivered=parcels_delivered, mission_completed=completed,
                             collisions=sum(r.collisions for r in reports), landed_at_truck=landed_at_truck,

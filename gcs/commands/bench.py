@@ -74,6 +74,9 @@ def register(sub) -> None:
                     help="folder for the sitl's log (default out/bench_link)")
     bl.add_argument("--json", action="store_true", help="machine-readable output")
     bl.set_defaults(func=run_link)
+    from gcs.commands import city  # noqa: PLC0415 (the city command owns its benchmark's parser)
+
+    city.register_bench(bsub)
     sp.set_defaults(func=lambda a: (sp.print_help(), 0)[1] if a.bench is None else a.func(a))
 
 

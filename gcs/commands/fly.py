@@ -180,7 +180,7 @@ def _fly(args, ctrl_c: CtrlC) -> int:
 
 
 def _demo(args, ctrl_c: CtrlC) -> int:
-    from gcs.flight.sitl_launcher import SitlProcess, detach_from_ctrl_c
+    from gcs.flight.sitl_launcher import SitlLauncher, detach_from_ctrl_c
 
     signing_config(args)  # a bad key fails before anything starts
     scenario = load_scenario_of(args)
@@ -198,8 +198,8 @@ def _demo(args, ctrl_c: CtrlC) -> int:
     extra += wind_flags(w.speed_mps, w.from_deg, w.turbulence_mps)
     # its own process group: a terminal's Ctrl-C reaches this ground station only, which brings
     # the vehicle home before it stops the vehicle (gcs.commands.ctrl_c)
-    sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
-                       extra_args=tuple(extra), preexec_fn=detach_from_ctrl_c)
+    sitl = SitlLauncher(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
+                        extra_args=tuple(extra), preexec_fn=detach_from_ctrl_c)
     sitl.launch()
     try:
         sorties = plan_for_flight(args, scenario, out)
