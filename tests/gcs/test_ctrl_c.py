@@ -28,7 +28,7 @@ from pathlib import Path
 
 import pytest
 
-from gcs.flight.sitl_launcher import SitlProcess
+from gcs.flight.sitl_launcher import SitlLauncher
 from protocol.link import GCS_HEARTBEAT, MavLink
 from protocol.relay import LinkFaults, UdpRelay
 
@@ -126,7 +126,7 @@ def _fly_and_ctrl_c(tmp_path, targets: int, trigger, *, speedup: str = "10", the
     (``then(gcs)`` afterwards, if given). Returns (exit code, stdout, stderr, the vehicle's
     own HEARTBEAT after the command ended, the sitl's console)."""
     scen = _heavy(tmp_path)
-    with SitlProcess(scen, tmp_path / "sitl.log", speedup=speedup, seed=2) as sitl:
+    with SitlLauncher(scen, tmp_path / "sitl.log", speedup=speedup, seed=2) as sitl:
         relay = UdpRelay(("127.0.0.1", sitl.port), LinkFaults(delay_s=0.15), seed=1)
         g = Gcs(["fly", str(scen), "--targets", str(targets), "--candidates", "1", "--connect",
                  f"udpout:127.0.0.1:{relay.port}", "--out", str(tmp_path / "o"), "--json"])
