@@ -75,6 +75,10 @@ class NodeConfig:
     re-requests every 1 s, INVALID_SEQUENCE for late duplicates."""
     unix_time_at_t0_s: float | None = None
     """Unix time at simulated t = 0: the GPS clock of SYSTEM_TIME (None: unknown, reported as 0)."""
+    position_floor_sim_hz: float = 5.0
+    """GLOBAL_POSITION_INT (when streamed) at least this often in *simulated* time, above the wall
+    cap: a log of a fast simulation still holds the track densely enough to replay and to judge
+    (0: off; never faster than the rate the ground station asked for; autopilot.node.streams)."""
 
 
 class VehicleNode:
@@ -106,7 +110,7 @@ class VehicleNode:
             home_item=(lambda: home_item(origin)) if ap else None,
             on_mission_edited=self._mission_edited,
         )
-        self.streams = StreamScheduler(self.cfg.telemetry_wall_cap_hz, ap)
+        self.streams = StreamScheduler(self.cfg.telemetry_wall_cap_hz, ap, self.cfg.position_floor_sim_hz)
         self.snapshot: Snapshot | None = None
         """The latest tick's: what commands that need the vehicle's state read."""
         self._last_mission_key: tuple[int, int, int] | None = None

@@ -10,6 +10,10 @@ position and 10 battery messages a wall second (not 100 of each), and
 HEARTBEAT at 10 Hz: the link is not flooded with slow streams and a 1 Hz stream
 stays at least 1 Hz of wall time.
 
+One exception: GLOBAL_POSITION_INT never falls below ``position_floor_sim_hz`` (5 Hz) of
+*simulated* time, above the cap, so the ground station's log holds the track every
+0.2 s of flight at any speed-up (replays and checks from the log alone see it all).
+
 :class:`StreamScheduler` owns every rate and the wall gate (the earliest wall
 time any stream can be due, so a lockstep run that ticks thousands of times a
 wall second looks at the table only when something can be due); every change
@@ -72,8 +76,13 @@ ARDUCOPTER_DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(
 class StreamScheduler:
     """Every stream's interval and last send; ``due`` says what goes out at a tick."""
 
-    def __init__(self, wall_cap_hz: float, ardupilot_fidelity: bool = False):
+    def __init__(self, wall_cap_hz: float, ardupilot_fidelity: bool = False,
+                 position_floor_sim_hz: float = 5.0):
         self.wall_cap_hz = wall_cap_hz
+        self._floor_iv = 1.0 / position_floor_sim_hz if position_floor_sim_hz > 0 else math.inf
+        """GLOBAL_POSITION_INT at least this often in simulated time, whatever the wall cap (inf: off)."""
+        self._floor_due_t_s = math.inf
+        """Simulated time the floor next lets GLOBAL_POSITION_INT through the wall gate."""
         self.ardupilot_fidelity = ardupilot_fidelity
         self.data_streams = ARDUCOPTER_DATA_STREAMS if ardupilot_fidelity else DATA_STREAMS
         self._intervals_s: dict[int, float] = {
@@ -153,7 +162,7 @@ class StreamScheduler:
 
     def due(self, t_s: float, wall_s: float) -> list[int]:
         """The streams due now (message ids), each marked sent."""
-        if wall_s < self._wall_gate:
+        if wall_s < self._wall_gate and t_s < self._floor_due_t_s:
             return []  # every stream waits for its wall cap (a fast lockstep run ticks thousands a second)
         min_wall = 1.0 / self.wall_cap_hz
         k = self._speedup()
@@ -161,12 +170,16 @@ class StreamScheduler:
         out = []
         for mid, iv in self._intervals_s.items():
             if math.isinf(iv):
+                if mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
+                    self._floor_due_t_s = math.inf  # not streamed: no floor
                 continue
             if mid in POSITION_STREAMS and not self._position_known:
                 continue
             last = self._last_sent.get(mid)
             wall_iv = max(min_wall, iv / k)
-            if last is not None and (t_s - last[0] < iv - 1e-9 or wall_s - last[1] < wall_iv):
+            floored = mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT and math.isfinite(self._floor_iv)
+            if last is not None and (t_s - last[0] < iv - 1e-9 or (
+                    wall_s - last[1] < wall_iv and not (floored and t_s - last[0] >= self._floor_iv - 1e-9))):
                 gate = min(gate, last[1] + wall_iv)
                 continue
             # The stream's own schedule (the instant it was due), not when the tick happened to
@@ -176,6 +189,8 @@ class StreamScheduler:
                 nominal = last[0] + iv
             self._last_sent[mid] = (nominal, wall_s)
             gate = min(gate, wall_s + wall_iv)
+            if floored:
+                self._floor_due_t_s = nominal + max(iv, self._floor_iv)
             out.append(mid)
         self._wall_gate = gate
         return out

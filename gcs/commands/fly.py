@@ -45,6 +45,7 @@ def register(sub) -> None:
     add_signing_arg(sp)
     add_city_args(sp)
     add_wind_args(sp, "the forecast planned with")
+    add_web_arg(sp)
     sp.set_defaults(func=run)
 
     sp = sub.add_parser("demo", help="start a sitl vehicle and fly the reference route on it")
@@ -69,7 +70,41 @@ def register(sub) -> None:
                     help="give up after this many wall seconds (default 1800)")
     add_signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
     add_wind_args(sp, "the forecast planned with and the air the sitl flies in")
+    add_web_arg(sp)
     sp.set_defaults(func=run_demo)
+
+
+def web_address(text: str) -> str:
+    """An argparse type: ``HOST:PORT``, ``:PORT``, ``PORT`` or ``HOST`` (checked, kept as text)."""
+    import argparse
+
+    from gcs.web.server import parse_web_address
+
+    try:
+        parse_web_address(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("--web ")) from None
+    return text
+
+
+def add_web_arg(sp) -> None:
+    sp.add_argument("--web", nargs="?", const="", type=web_address, metavar="HOST:PORT",
+                    help="serve the live 3-D map of the flight at HOST:PORT (default 127.0.0.1 and a free "
+                    "port; the URL is printed on start); the terminal status line stays")
+
+
+def start_web(args, scenario, bus):
+    """The live map's server following ``bus`` (None without --web); the city is shown while planning."""
+    if getattr(args, "web", None) is None:
+        return None
+    from gcs.web.launch import start_live
+    from gcs.web.scene import scene_dict
+    from gcs.web.server import WebError
+
+    try:
+        return start_live(args.web, bus, scene=scene_dict(scenario))
+    except (WebError, ValueError) as e:
+        raise CliError(str(e)) from None
 
 
 class TerminalView:
@@ -92,12 +127,12 @@ class TerminalView:
             self.status.on_event(event)
 
 
-def plan_for_flight(args, scenario, out: Path):
-    """Plan the sorties, print their table, write their mission files; the sorties."""
+def plan_for_flight(args, scenario, out: Path, bus=None):
+    """Plan the sorties, print their table, write their mission files; the sorties (PlanReady on ``bus``)."""
     from gcs.mission.delivery_plan import plan_delivery, sorties_table, write_sortie_missions
 
     info(f"planning the delivery to {len(scenario.targets)} balconies")
-    sorties = plan_delivery(scenario, plan_options(args), log=info)
+    sorties = plan_delivery(scenario, plan_options(args), log=info, bus=bus)
     table, _ = sorties_table(sorties, scenario)
     info(table)
     make_out_dir(out)
@@ -106,8 +141,9 @@ def plan_for_flight(args, scenario, out: Path):
 
 
 def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out: Path,
-                  timeout_s: float, ctrl_c: CtrlC) -> int:
-    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed.
+                  timeout_s: float, ctrl_c: CtrlC, bus=None) -> int:
+    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed
+    (on ``bus`` when given: the live map may follow it too).
 
     Exit code: 0 delivered; 1 failed, or brought home by Ctrl-C; 130 stopped by Ctrl-C where
     no vehicle flew (before a take-off, between sorties, while the maps were drawn)."""
@@ -117,7 +153,8 @@ def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out
 
     make_out_dir(out)
     config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
-    bus = EventBus()
+    if bus is None:
+        bus = EventBus()
     view = TerminalView()
     bus.subscribe(view)
     if ctrl_c.stop.is_set():  # a Ctrl-C during planning that Python dropped (see gcs.commands.ctrl_c)
@@ -174,9 +211,17 @@ def _fly(args, ctrl_c: CtrlC) -> int:
     signing_config(args)  # a bad key fails before planning
     make_out_dir(Path(args.out))
     scenario = load_scenario_of(args)
-    sorties = plan_for_flight(args, scenario, Path(args.out))
-    return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
-                         args.flight_timeout, ctrl_c)
+    from gcs.events import EventBus
+
+    bus = EventBus()
+    web = start_web(args, scenario, bus)
+    try:
+        sorties = plan_for_flight(args, scenario, Path(args.out), bus)
+        return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+                             args.flight_timeout, ctrl_c, bus)
+    finally:
+        if web is not None:
+            web.stop()
 
 
 def _demo(args, ctrl_c: CtrlC) -> int:
@@ -200,14 +245,21 @@ def _demo(args, ctrl_c: CtrlC) -> int:
     # the vehicle home before it stops the vehicle (gcs.commands.ctrl_c)
     sitl = SitlLauncher(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
                         extra_args=tuple(extra), preexec_fn=detach_from_ctrl_c)
+    from gcs.events import EventBus
+
+    bus = EventBus()
+    web = None
     sitl.launch()
     try:
-        sorties = plan_for_flight(args, scenario, out)
+        web = start_web(args, scenario, bus)
+        sorties = plan_for_flight(args, scenario, out, bus)
         port = sitl.wait_port()
         info(f"sitl vehicle listening on udpin:127.0.0.1:{port} (pid {sitl.proc.pid})")
         code = fly_and_print(args, scenario, sorties, args.scenario, f"udpout:127.0.0.1:{port}", out,
-                             args.flight_timeout, ctrl_c)
+                             args.flight_timeout, ctrl_c, bus)
     finally:
+        if web is not None:
+            web.stop()
         rc = sitl.stop()
         info(f"sitl stopped (exit code {rc})")
     info(f"demo finished in {time.monotonic() - t0:.1f} s wall")

@@ -29,7 +29,7 @@ from pymavlink import mavutil
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
 from gcs.events import Event, UploadProgress, VehicleState
-from gcs.flight.monitor import STATUS_EVERY_S, format_state, vehicle_state
+from gcs.flight.monitor import STATE_EVERY_S, STATUS_EVERY_S, format_state, vehicle_state
 from gcs.logs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
 from gcs.logs.tlog import TlogWriter
 from gcs.mission.builder import Mission
@@ -467,7 +467,7 @@ class FlightOutcome:
 
 Watch = Callable[[FlightRecorder, bool], None]
 """Called by the monitor after every batch of messages (``tick`` False) and at the status
-rate, ``STATUS_EVERY_S`` (``tick`` True): where the events of a flight are made."""
+rate, ``STATE_EVERY_S`` (``tick`` True): where the events of a flight are made."""
 
 
 def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
@@ -610,9 +610,9 @@ def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, d
             # only as the touchdown
             return "vehicle reported a crash" if rec.crash_texts() else None
         if now >= look_at:
-            # The status line and the crash check at 5 Hz, not once per burst of telemetry
-            # (about 100 a second from a fast sitl): a terminal's status shows 5 a second.
-            look_at = now + STATUS_EVERY_S
+            # The vehicle's state and the crash check at 20 Hz, not once per burst of telemetry
+            # (about 100 a second from a fast sitl); the terminal's status line shows 5 a second.
+            look_at = now + STATE_EVERY_S
             status(status_line(mission, rec), False)
             watch(rec, True)
             if rec.crash_texts() and not rec.armed:
