@@ -124,5 +124,5 @@ class HeadlessBrowser:
     def __enter__(self) -> HeadlessBrowser:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *_exc) -> None:
         self.close()
