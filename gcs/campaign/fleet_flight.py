@@ -121,6 +121,21 @@ def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
     return result
 
 
+def _touchdown_from_log(tlog: Path, scenario):
+    """Where a vehicle touched down, from its last sortie's tlog."""
+    from gcs.logs.report import FlightRecorder
+    from gcs.logs.tlog import read_tlog
+
+    try:
+        log = read_tlog(tlog)
+    except OSError:
+        return None
+    rec = FlightRecorder(origin=scenario.home)
+    for m in log.messages:
+        rec.add(m)
+    return _touchdown(rec)
+
+
 def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int) -> dict:
     """Per-vehicle verdicts and the fleet's separation (module docstring)."""
     if code is None:
@@ -145,7 +160,7 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
         pad = np.asarray(truck.pad_position_m(i), float)
         on_pad = False
         if row["files"]:
-            pos, _ = _touchdown(Path(row["files"][-1]["tlog"]), scenario)
+            pos = _touchdown_from_log(Path(row["files"][-1]["tlog"]), scenario)
             on_pad = pos is not None and bool(np.all(np.abs(pos[:2] - pad[:2]) <= half)
                                               and abs(pos[2] - pad[2]) < 1.0)
         on_pads += on_pad
