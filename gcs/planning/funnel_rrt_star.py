@@ -20,16 +20,15 @@ its path shortcut; while the best path is longer than
 are grown and the shortest shortcut path wins (a long detour means the tree
 may have gone round the wrong side of a building). When the first path went
 round one side of the start-goal line, the second tree samples only the
-other side (``other_side``) and no third is grown; later candidates sample
+other side and no third is grown; later candidates sample
 the informed set of the best path when the sampler is uniform.
 
 One tree's attempts: on failure ``theta`` is multiplied by ``theta_growth``
 (up to 2 pi: every direction), ``i_lim`` by ``budget_growth`` and the
 goal-connection radius by 2, and the same tree keeps growing, at most
-``max_attempts`` times. With ``complete`` the first tree does not stop
-there: a box city's visibility graph after ``graph_after_attempts``
-attempts, then the reach widened to the whole flyable volume, then
-whole-city sampling, unless a closed pocket is proven
+``max_attempts`` times. The first tree does not stop there: a box city's
+visibility graph after ``graph_after_attempts`` attempts, then the reach
+widened to the whole flyable volume, then whole-city sampling, unless a closed pocket is proven
 (:mod:`gcs.planning.enclosure`); the work is bounded by the sum of the
 budgets and the time limit, so an unreachable goal fails in bounded time.
 Every final segment is re-verified on the collision world with the exact
@@ -147,7 +146,7 @@ class FunnelRRTStar:
 
         iterations, attempts, nodes, grown = 0, 0, 2, 0
         method, timed_out = "straight", False
-        if cfg.try_straight_first and memo.segment_free(s, g, r):
+        if memo.segment_free(s, g, r):
             path = [s, g]
             tree_len = straight
         else:
@@ -161,16 +160,15 @@ class FunnelRRTStar:
                     timed_out = True
                     break
                 mirror = None  # the second tree: the other way round, if the first went round
-                if cfg.other_side and c == 1:
+                if c == 1:
                     mirror = side_normal(best, s, g, cfg.other_side_offset_frac * straight)
                 informed = polyline_length_m(best) if best is not None else None
                 search = self._new_search(leg)
-                complete = c == 0 and cfg.complete
                 limit = cfg.max_attempts if c == 0 else min(cfg.max_attempts, cfg.candidate_attempts)
-                out = self._funnel_attempts(leg, search, limit, mirror, informed, ask_graph=complete)
+                out = self._funnel_attempts(leg, search, limit, mirror, informed, ask_graph=c == 0)
                 attempts = max(attempts, out.attempts)
                 stuck = out.path is None and best is None and not out.timed_out and out.pocket is None
-                if stuck and cfg.complete:
+                if stuck:
                     out = self._rescue(leg, search, out)
                 iterations += out.iterations
                 nodes += search.node_count
@@ -188,8 +186,7 @@ class FunnelRRTStar:
                     break  # both ways round tried / the search already went to its last resort
             assert best is not None
             if (
-                cfg.complete
-                and method == "funnel"
+                method == "funnel"
                 and polyline_length_m(best) > cfg.graph_detour_ratio * straight
                 and not until.time_up()
             ):
@@ -249,10 +246,8 @@ class FunnelRRTStar:
     def _taut(
         self, memo: SegmentMemo, found: list[Point], r: float, rng: np.random.Generator
     ) -> list[Point]:
-        """The tree path pulled taut (rough corner sliding, then partial shortcuts), or as it is."""
+        """The tree path pulled taut (rough corner sliding, then partial shortcuts)."""
         cfg = self.config
-        if not cfg.shortcut:
-            return found
         found = simplify_path(
             memo, found, r, corner_tol_m=cfg.rough_corner_tol_frac * r, passes=cfg.rough_corner_passes
         )
@@ -390,13 +385,11 @@ class FunnelRRTStar:
         cfg = self.config
         if out.timed_out:
             why = f"the {cfg.time_limit_s:g} s time limit stopped the search"
-        elif cfg.complete:
+        else:
             why = (
                 "the funnel, the reach widened to the whole flyable volume, the visibility graph over "
                 "box edges and whole-city sampling found none"
             )
-        else:
-            why = f"the funnel found none after {attempts} attempts"
         return PlanningError(
             f"no path from {_fmt(s)} to {_fmt(g)} with a {r:.2f} m clearance after {iterations} "
             f"iterations: {why}; no closed pocket around either end was proven, so a path may exist "

@@ -10,11 +10,11 @@ first tree often goes round the wrong side of a building (G1->G2: north
 1.10 x the best known path, south 1.05 x; the first tree goes north 60 % of
 the time, so the second tries the other side).
 
-The study's experiment used to run on this planner with a few fields the
-product never changes (``funnel_density = "study"``, ``cube_half_edge_max_m``,
-and ``try_straight_first``, ``shortcut``, ``other_side``, ``complete`` off);
-it is now a standalone port (``gcs/bench/study_rrt.py``), so outside the
-tests nothing sets them any more.
+The study's own planner is a standalone port (``gcs/bench/study_rrt.py``),
+not a configuration of this one: the product always tries the straight
+segment first, pulls tree paths taut, tries the other side with its second
+tree and keeps searching after the funnel attempts (see
+:mod:`gcs.planning.funnel_rrt_star`).
 """
 
 from __future__ import annotations
@@ -64,8 +64,6 @@ class PlannerConfig:
     queries than 0.4 with 8 for the same path lengths."""
     rough_corner_passes: int = 2
     """Most passes of the first, rough corner sliding."""
-    try_straight_first: bool = True
-    """Return the straight segment when it is free (no tree at all)."""
     candidates: int = 3
     """Most independent trees per leg; the shortest after shortcutting wins."""
     candidate_attempts: int = 2
@@ -75,7 +73,7 @@ class PlannerConfig:
     candidate_detour_ratio: float = 1.2
     """Grow a further candidate only while the best path is longer than this times the
     straight line (0: always grow all ``candidates``)."""
-    other_side: bool = True
+    other_side_offset_frac: float = 0.2
     """The second candidate tries the other way round the obstacle the first path went round.
 
     When the first path passes clearly to one side of the start-goal line
@@ -86,37 +84,22 @@ class PlannerConfig:
     further candidate is grown: a third independent tree would most likely
     repeat one of them. Measured on Manhattan G1->G2 (two ways round one
     tower, 1.05 and 1.10 x the best known path): two trees, one per side,
-    find the shorter way about as often as three independent ones."""
-    other_side_offset_frac: float = 0.2
-    """Mean horizontal offset of the first path, as a fraction of the leg's straight line,
-    above which it counts as going round one side."""
-    funnel_density: str = "volume"
-    """How eq. (8) fills the funnel: "volume" (uniform in the cone's volume) or "study"
-    (eq. (8) as written: the distance along the axis l, the distance from the axis r and
-    the angle about it alpha each drawn uniformly, which crowds samples near the axis and
-    the apex; past a half-space, theta >= pi, the polar angle is drawn uniformly instead)."""
-    cube_half_edge_max_m: float | None = None
-    """Bound of the eq. (9) cube's half-edge (None: unbounded, the reach l itself)."""
-    shortcut: bool = True
-    """Pull the tree path taut (:mod:`gcs.planning.shortcut`); False flies the tree path as it is."""
-    complete: bool = True
-    """Keep searching after the ``max_attempts`` funnel attempts fail: reach grown to the
-    whole flyable volume, then (boxes only) the visibility graph over box edges, then
-    whole-city sampling; a failure is then explained (a proven closed pocket, or the limit
-    that stopped the search)."""
+    find the shorter way about as often as three independent ones. The value: the first
+    path's mean horizontal offset, as a fraction of the leg's straight line, above which it
+    counts as going round one side."""
     graph_after_attempts: int = 2
     """Ask the visibility graph over box edges after this many failed funnel attempts
-    (``complete``, box cities; more than ``max_attempts``: after the widened attempt).
+    (box cities; more than ``max_attempts``: after the widened attempt).
     Measured on a dead-end street: the funnel's attempts 3 and 4 and the widened attempt
     (11500 iterations) cost 8 s and found nothing; the graph found the way in 0.3 s. The
     reference route never needs a third attempt (20 seeds), so it is never asked there."""
     graph_detour_ratio: float = 2.0
     """After the candidate trees, a path longer than this times the straight line is
-    compared with the visibility graph's (``complete``, box cities) and the shorter kept.
+    compared with the visibility graph's (box cities) and the shorter kept.
     Measured in the city zoo: a dead-end street entered from its far side made a leg 1.5 x
     the graph's; the reference route's longest detour is 1.49 x, so it never asks."""
     whole_city_iterations: int = 64_000
-    """Iteration budget of the whole-city sampling that ends the search (``complete``)."""
+    """Iteration budget of the whole-city sampling that ends the search."""
     time_limit_s: float | None = 30.0
     """Wall-time limit per leg, OMPL-style: checked between iterations and phases; at the
     limit the best path so far is returned, or PlanningError when there is none. None: no
@@ -125,14 +108,9 @@ class PlannerConfig:
     def __post_init__(self) -> None:
         if self.sampler not in ("funnel", "uniform"):
             raise ValueError(f"PlannerConfig.sampler = {self.sampler!r}: must be 'funnel' or 'uniform'")
-        if self.funnel_density not in ("volume", "study"):
-            raise ValueError(
-                f"PlannerConfig.funnel_density = {self.funnel_density!r}: must be 'volume' or 'study'"
-            )
-        for name in ("time_limit_s", "cube_half_edge_max_m"):
-            v = getattr(self, name)
-            if v is not None and not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
-                raise ValueError(f"PlannerConfig.{name} = {v!r}: must be a positive number or None")
+        v = self.time_limit_s
+        if v is not None and not (isinstance(v, int | float) and math.isfinite(v) and v > 0):
+            raise ValueError(f"PlannerConfig.time_limit_s = {v!r}: must be a positive number or None")
         positive = (
             "theta_rad", "reach_max_frac", "step_m", "theta_growth", "budget_growth", "corner_tol_frac",
             "rough_corner_tol_frac", "graph_detour_ratio",

@@ -6,8 +6,9 @@
   start is at most theta / 2), no farther from the start than the reach
   ``l = L * i / i_lim`` clamped to ``[l_min, l_max]`` (``L`` the start-goal
   distance, ``i`` the iteration, ``i_lim`` the call's iteration budget).
-  Samples fill the cone's volume uniformly (``density = "volume"``) or as
-  eq. (8) is written (``"study"``); samples outside the city are redrawn.
+  Samples fill the cone's volume uniformly (the study's own l, r, alpha
+  draw is ported in ``gcs/bench/study_rrt.py``); samples outside the city
+  are redrawn.
 - eq. (9), the cube: with probability ``cube_probability`` the sample is
   drawn instead from the axis-aligned cube centred on the start with
   half-edge ``l`` (clipped to the bounds), so the tree can get round a wall
@@ -111,10 +112,6 @@ class FunnelSampler:
     """l_min and l_max of eq. (8) as fractions of L."""
     cube_probability: float
     goal_bias: float
-    cube_half_edge_max_m: float | None = None
-    """Bound of the eq. (9) cube's half-edge, the reach l (None: unbounded)."""
-    density: str = "volume"
-    """"volume" (uniform in the cone) or "study" (eq. (8)'s l, r, alpha each uniform)."""
     mirror: np.ndarray | None = None
     """Unit normal: samples with (q - start) . mirror > 0 are mirrored to the other side."""
 
@@ -137,8 +134,6 @@ class FunnelSampler:
             config.reach_max_frac if reach_max_frac is None else reach_max_frac,
             config.cube_probability,
             config.goal_bias,
-            config.cube_half_edge_max_m,
-            config.funnel_density,
             mirror,
         )
 
@@ -155,8 +150,6 @@ class FunnelSampler:
         cube = u0 < self.goal_bias + self.cube_probability
         if cube.any():  # the cube clipped to the bounds is a box: sample it directly
             h = reach[cube]
-            if self.cube_half_edge_max_m is not None:
-                h = np.minimum(h, self.cube_half_edge_max_m)
             sa = np.array(sp.start)
             c0 = np.maximum(sa - h[:, None], lo)
             c1 = np.minimum(sa + h[:, None], hi)
@@ -173,21 +166,12 @@ class FunnelSampler:
         return _finish(sp, q, u0, self.goal_bias, self.mirror)
 
     def _funnel_points(self, reach: np.ndarray, u: np.ndarray) -> np.ndarray:
-        """Points of the cone of eq. (8): apex the start, axis to the goal (``density``)."""
+        """Points of the cone of eq. (8), uniform in its volume: apex the start, axis to the goal."""
         half = 0.5 * self.theta_rad
         psi = 2.0 * math.pi * u[:, 1]
         start, frame = np.array(self.space.start), self.space.frame
-        if self.density == "study" and half < 0.5 * math.pi - 1e-9:
-            along = reach * u[:, 2]  # l, r and alpha each uniform
-            rad = along * math.tan(half) * u[:, 0]
-            local = np.stack([along, rad * np.cos(psi), rad * np.sin(psi)], axis=1)
-            return start + local @ frame
-        if self.density == "study":
-            cos_phi = np.cos(half * u[:, 0])  # past a half-space: polar angle and distance uniform
-            dist = reach * u[:, 2]
-        else:
-            cos_phi = 1.0 - u[:, 0] * (1.0 - math.cos(half))  # uniform in the cone's volume
-            dist = reach * np.cbrt(u[:, 2])
+        cos_phi = 1.0 - u[:, 0] * (1.0 - math.cos(half))  # uniform in the cone's volume
+        dist = reach * np.cbrt(u[:, 2])
         sin_phi = np.sqrt(np.maximum(0.0, 1.0 - cos_phi * cos_phi))
         local = np.stack([dist * cos_phi, dist * sin_phi * np.cos(psi), dist * sin_phi * np.sin(psi)], axis=1)
         return start + local @ frame

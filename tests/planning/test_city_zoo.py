@@ -182,5 +182,5 @@ def test_bad_input_keeps_its_clear_errors():
     assert find_pocket(flat, (20.0, 20.0, 1.0), (30.0, 30.0, 1.0), 1.5) is None
     with pytest.raises(ValueError, match="time_limit_s"):
         PlannerConfig(time_limit_s=-1.0)
-    with pytest.raises(ValueError, match="funnel_density"):
-        PlannerConfig(funnel_density="cone")
+    with pytest.raises(ValueError, match="sampler = 'cone': must be 'funnel' or 'uniform'"):
+        PlannerConfig(sampler="cone")

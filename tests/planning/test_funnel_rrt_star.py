@@ -83,11 +83,9 @@ def test_goal_behind_a_wall_the_funnel_faces_is_reached_through_the_cube():
     cfg = PlannerConfig(max_attempts=1)
     plan = FunnelRRTStar(world, cfg).plan(START, GOAL, seed=3)
     _assert_valid(world, plan, START, GOAL)
-    assert plan.stats.attempts == 1
-    funnel_only = PlannerConfig(max_attempts=1, cube_probability=0.0, complete=False)
-    with pytest.raises(PlanningError, match="funnel found none after 1 attempts; .* a path may exist"):
-        FunnelRRTStar(world, funnel_only).plan(START, GOAL, seed=3)
-    # Without the cube the search still gets there: it widens past the funnel.
+    assert plan.stats.attempts == 1 and plan.stats.method == "funnel"  # the one funnel + cube attempt
+    # Without the cube the one funnel attempt finds nothing: only the search's later phases,
+    # past the funnel, get there.
     no_cube = PlannerConfig(max_attempts=1, cube_probability=0.0)
     rescued = FunnelRRTStar(world, no_cube).plan(START, GOAL, seed=3)
     _assert_valid(world, rescued, START, GOAL)

@@ -87,9 +87,9 @@ def test_funnel_samples_lie_in_the_cone_of_eq_8():
 
 
 @pytest.mark.timeout(20)
-def test_study_funnel_draws_l_r_alpha_uniformly():
-    # eq. (8) as written: distance along the axis and from it uniform, reach growing from 0.2 L.
-    cfg = PlannerConfig(cube_probability=0.0, goal_bias=0.0, funnel_density="study", reach_min_frac=0.2)
+def test_funnel_reach_grows_from_reach_min_frac():
+    # eq. (8)'s l_min: with reach_min_frac = 0.2 the reach grows from 0.2 L to 1.2 L over the budget.
+    cfg = PlannerConfig(cube_probability=0.0, goal_bias=0.0, reach_min_frac=0.2)
     theta, budget = 0.25 * math.pi, 4000
     sp = (sampler := _sampler(cfg, theta)).space
     q = sampler.samples(budget)
@@ -100,10 +100,11 @@ def test_study_funnel_draws_l_r_alpha_uniformly():
     assert (radial <= along * math.tan(0.5 * theta) + 1e-9).all()
     it = np.arange(1, budget + 1)
     reach = np.clip(sp.length_m * it / budget, 0.2 * sp.length_m, 1.2 * sp.length_m)
-    assert (along <= reach + 1e-9).all()
-    # l uniform in [0, reach]: half the samples lie below half the reach (volume-uniform: 1/8).
-    assert 0.45 < np.mean(along < 0.5 * reach) < 0.55
-    assert 0.45 < np.mean(radial < 0.5 * along * math.tan(0.5 * theta)) < 0.55
+    assert (np.linalg.norm(v, axis=1) <= reach + 1e-9).all()
+    # The first fifth of the budget samples within 0.2 L of the start (l_min = L would reach L).
+    first = slice(0, budget // 5)
+    assert np.linalg.norm(v[first], axis=1).max() <= 0.2 * sp.length_m + 1e-9
+    assert np.linalg.norm(v, axis=1).max() > 0.9 * sp.length_m  # and ends at L
 
 
 @pytest.mark.timeout(20)
