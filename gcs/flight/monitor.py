@@ -89,6 +89,11 @@ class SortieWatcher:
     position from after that moment has arrived; position and offset are those of the
     track sample nearest the release, as the report (:func:`gcs.logs.report.build_report`)
     judges it.
+
+    The mission watched is the one the vehicle accepted last: until the recorder has seen the
+    vehicle accept an upload, its progress is an earlier mission's (a later sortie's log opens
+    with the vehicle still reporting the last sortie's mission complete, a higher item seq),
+    so no leg progress or release is judged; each new acceptance starts them again.
     """
 
     def __init__(self, bus: EventBus, mission: Mission, vehicle_id: int, sortie: int = 1,
@@ -104,8 +109,10 @@ class SortieWatcher:
         self._leg: int | None = None
         self._released: set[int] = set()
         self._quiet_since: float | None = None
+        self._accepted = 0
 
     def __call__(self, rec: FlightRecorder, tick: bool) -> None:
+        self._new_mission(rec)
         self._progress(rec)
         self._texts(rec)
         self._releases(rec)
@@ -113,9 +120,17 @@ class SortieWatcher:
         if tick:
             self.bus.publish(vehicle_state(self.mission, rec, self.vehicle_id, self.sortie))
 
+    def _new_mission(self, rec: FlightRecorder) -> None:
+        """A new upload accepted: its progress and releases start again."""
+        if rec.missions_accepted != self._accepted:
+            self._accepted = rec.missions_accepted
+            self._seen_changes = 0
+            self._leg = None
+            self._released.clear()
+
     def _progress(self, rec: FlightRecorder) -> None:
-        if len(rec.current_changes) < self._seen_changes:
-            self._seen_changes = 0  # a new mission was accepted: its progress starts again
+        if not rec.missions_accepted:
+            return  # an earlier mission's progress (class docstring)
         for t, seq, _state in rec.current_changes[self._seen_changes:]:
             leg = next((lg for lg in self.mission.legs if lg.first_seq <= seq <= lg.last_seq), None)
             if leg is not None and leg.index != self._leg:
@@ -135,6 +150,8 @@ class SortieWatcher:
         self._seen_texts = len(rec.statustext)
 
     def _releases(self, rec: FlightRecorder, final: bool = False) -> None:
+        if not rec.missions_accepted:
+            return  # an earlier mission's progress (class docstring)
         start: float | None = 0.0
         for leg in self.mission.legs:
             end_t = rec.item_done_t_s(leg.last_seq)
@@ -169,6 +186,7 @@ class SortieWatcher:
 
     def finish(self, rec: FlightRecorder) -> None:
         """After the link is closed: the events of the messages still queued, and a last state."""
+        self._new_mission(rec)
         self._progress(rec)
         self._texts(rec)
         self._releases(rec, final=True)

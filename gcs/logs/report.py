@@ -136,6 +136,10 @@ class FlightRecorder:
     vehicle_sysid: int | None = None
     scenario_path: str | None = None
     mission_acks: list[tuple[float, int]] = field(default_factory=list)
+    missions_accepted: int = 0
+    """Mission uploads the vehicle accepted so far. Progress (``reached``, ``current_changes``,
+    releases) is of the last one; before the first, it is of a mission uploaded before this
+    recorder started (the last sortie's, on a later sortie's log) and means nothing for ours."""
     wind: list[tuple[float, float, float]] = field(default_factory=list)
     """(t_s, east m/s, north m/s): the vehicle's wind estimate (WIND) while airborne."""
     messages: int = 0
@@ -294,6 +298,7 @@ class FlightRecorder:
                 self.reached.clear()
                 self.current_changes.clear()
                 self._released.clear()
+                self.missions_accepted += 1
 
     def _landing_from_position(self, height_m: float, speed_mps: float) -> None:
         if self.armed and height_m >= AIRBORNE_ALT_M:

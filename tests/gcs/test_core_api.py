@@ -159,3 +159,34 @@ def test_a_battery_failsafe_is_published_and_ends_the_delivery(tmp_path):
     assert not result.success and len(result.sorties) == 1
     (done,) = [e for e in got if isinstance(e, SortieDone)]
     assert not done.success and done.parcels_delivered < len(sorties[0].targets)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(240)
+def test_a_later_sortie_publishes_its_own_release_live_and_in_replay(tmp_path):
+    """Sortie 2's log opens with the vehicle still reporting sortie 1's finished mission (a higher
+    MISSION_CURRENT seq, state complete) until the new upload is accepted: neither the live monitor
+    nor a replay may take that for sortie 2's parcel released (where the vehicle stood, on the truck)."""
+    heavy = tmp_path / "heavy.toml"  # 0.1 kg parcels to three balconies: 0.2 kg a flight -> two sorties
+    heavy.write_text(FIVE_BALCONIES.read_text().replace("default_kg = 0.04", "default_kg = 0.1"))
+    scenario = load_city(CityOptions(str(heavy), targets=3))
+    sorties = plan_delivery(scenario, PlanOptions(seed=1, candidates=1))
+    assert [len(s.targets) for s in sorties] == [2, 1]
+    bus, got = EventBus(), []
+    bus.subscribe(got.append)
+    with running_sitl(tmp_path / "sitl.log", *SITL_ARGS, scenario=heavy, speedup="max") as sitl:
+        link = LinkConfig(f"udpout:127.0.0.1:{sitl.port}", heartbeat_timeout_s=30.0)
+        result = fly_delivery(scenario, sorties, link, bus, FlyOptions(tmp_path, scenario_ref(heavy), 300.0))
+    assert result.success and len(result.sorties) == 2
+    released = [(e.target, e.delivered, round(e.offset_m, 3)) for e in got if isinstance(e, ParcelReleased)]
+    delivered = [(leg.name.split("->")[-1], True, round(leg.release_error_m, 3))
+                 for r in result.reports for leg in r.legs if leg.delivered]
+    assert released == delivered and [t for t, _, _ in released] == [t.name for t in scenario.targets]
+    for s in result.sorties:  # each sortie's log replayed on its own: that sortie's releases, no others
+        again, replayed = EventBus(), []
+        again.subscribe(replayed.append)
+        replay_log(s.files["tlog"], scenario_path=heavy, bus=again)
+        mine = [(leg.name.split("->")[-1], True, round(leg.release_error_m, 3))
+                for leg in s.report.legs if leg.delivered]
+        assert [(e.target, e.delivered, round(e.offset_m, 3)) for e in replayed
+                if isinstance(e, ParcelReleased)] == mine, s.sortie
