@@ -133,7 +133,7 @@ class WebServer:
         self.start()
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *_exc) -> None:
         self.stop()
 
     def feed(self, states: list[Event], events: list[Event]) -> None:
