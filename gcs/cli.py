@@ -95,25 +95,23 @@ def speedup_arg(text: str) -> str:
 
 
 def link_address(text: str) -> str:
-    """``udpout:HOST:PORT`` / ``udpin:HOST:PORT`` (``udp:`` and bare ``HOST:PORT`` mean udpout)."""
-    from gcs.logs.replay import parse_udp_address
+    """A vehicle address in pymavlink's form (protocol.link.parse_address: udpout:, udpin:, tcp:)."""
+    from protocol.link import parse_address
 
-    kind = "udpout"
-    rest = text
-    for prefix in ("udpout:", "udpin:", "udp:"):
-        if text.startswith(prefix):
-            kind = "udpin" if prefix == "udpin:" else "udpout"
-            rest = text[len(prefix):]
-    if kind == "udpin":
-        host, sep, port_s = rest.rpartition(":")
-        if not sep or not host or not port_s.isdigit() or not 0 <= int(port_s) <= 65535:
-            raise argparse.ArgumentTypeError(f"{text!r}: expected udpin:HOST:PORT")
-        return f"udpin:{host}:{int(port_s)}"
     try:
-        host, port = parse_udp_address(rest)
+        return str(parse_address(text, resolve=True))
     except ValueError as e:
-        raise argparse.ArgumentTypeError(str(e).replace(repr(rest), repr(text))) from None
-    return f"udpout:{host}:{port}"
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def udp_address(text: str) -> str:
+    """``udpin:`` / ``udpout:`` only (the relay and replay's stream speak UDP)."""
+    from protocol.link import parse_address
+
+    try:
+        return str(parse_address(text, kinds=("udpout", "udpin"), resolve=True))
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def worker_counts(text: str) -> tuple[int, ...]:
@@ -176,7 +174,9 @@ def build_parser() -> argparse.ArgumentParser:
                         help="turbulence: rms gust speed per horizontal axis, m/s")
 
     connect_help = ("vehicle address: udpout:HOST:PORT (the vehicle listens there, e.g. "
-                    "udpout:127.0.0.1:14550, the sitl default) or udpin:HOST:PORT (wait for it)")
+                    "udpout:127.0.0.1:14550, the sitl default), udpin:HOST:PORT (wait for it; an "
+                    "ArduPilot SITL's --serial0 udpclient:HOST:PORT) or tcp:HOST:PORT (ArduPilot "
+                    "SITL's TCP port, 5760 + 10 x instance)")
     timeout_help = "wait this many wall seconds for the vehicle's first HEARTBEAT (default 10)"
 
     sp = sub.add_parser("plan", help="plan every leg, write the QGC WPL mission and the map picture")
@@ -274,7 +274,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--scenario", metavar="FILE", help="scenario file (default: the one named in the log)")
     sp.add_argument("--out", help="output folder (default: LOGDIR/replay)")
     sp.add_argument("--json", action="store_true", help="print the report as JSON")
-    sp.add_argument("--stream", type=link_address, metavar="ADDR",
+    sp.add_argument("--stream", type=udp_address, metavar="ADDR",
                     help="re-send the vehicle's packets byte for byte (signed ones stay signed with "
                     "the vehicle's key) to udpout:HOST:PORT")
     sp.add_argument("--rate", type=positive_float, default=1.0, metavar="X",
@@ -331,9 +331,9 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("relay", help="a lossy UDP relay between ground stations and a vehicle "
                         "(drop, duplicate, reorder, delay; seeded)")
-    sp.add_argument("--to", required=True, type=link_address, metavar="ADDR",
+    sp.add_argument("--to", required=True, type=udp_address, metavar="ADDR",
                     help="the vehicle: udpout:HOST:PORT (where it listens, e.g. udpout:127.0.0.1:14550)")
-    sp.add_argument("--listen", default="udpin:127.0.0.1:14560", type=link_address, metavar="ADDR",
+    sp.add_argument("--listen", default="udpin:127.0.0.1:14560", type=udp_address, metavar="ADDR",
                     help="where ground stations connect: udpin:HOST:PORT (port 0: any free port, printed; "
                     "default udpin:127.0.0.1:14560)")
     bench_link.add_fault_arguments(sp)
@@ -856,16 +856,17 @@ def cmd_relay(args) -> int:
     import threading
 
     from gcs.bench.link import faults_from_args
+    from protocol.link import parse_address
     from protocol.relay import UdpRelay
 
     if not args.listen.startswith("udpin:"):
         raise CliError(f"--listen {args.listen}: the relay listens: give udpin:HOST:PORT")
     if not args.to.startswith("udpout:"):
         raise CliError(f"--to {args.to}: the vehicle's address: give udpout:HOST:PORT")
-    lhost, _, lport = args.listen[len("udpin:"):].rpartition(":")
-    thost, _, tport = args.to[len("udpout:"):].rpartition(":")
+    listen, to = parse_address(args.listen), parse_address(args.to)
+    lhost, thost, tport = listen.host, to.host, to.port
     faults = faults_from_args(args)
-    relay = UdpRelay((thost, int(tport)), faults, seed=args.seed, listen=(lhost, int(lport)))
+    relay = UdpRelay((thost, tport), faults, seed=args.seed, listen=(lhost, listen.port))
     stop = threading.Event()
     old = {sig: signal.signal(sig, lambda *_: stop.set()) for sig in (signal.SIGTERM,)}
     print(f"relaying udpin:{lhost}:{relay.port} -> {thost}:{tport} ({faults.describe()}, both directions, "

@@ -17,9 +17,14 @@ API::
                                          # blocking mission/command helpers)
     link.close()                         # threads joined, socket closed
 
-* Listening side (``udpin:HOST:PORT``): replies go to every peer heard from,
+* Addresses: :func:`parse_address` is the one parser (pymavlink's forms).
+  Listening side (``udpin:HOST:PORT``): replies go to every peer heard from,
   as ArduPilot's and pymavlink's UDP server do.  Connecting side
   (``udpout:HOST:PORT``): bound at once to an OS port so ``local_port`` is known.
+  ``tcp:HOST:PORT``: a TCP client (ArduPilot SITL serves MAVLink on TCP
+  5760 + 10 x instance), connection retried for ``tcp_connect_timeout_s`` (a
+  vehicle started together with us is not listening yet); the stream is
+  parsed across reads, and ``peer_closed`` tells that the vehicle hung up.
 * The receive thread never dies: each UDP datagram is parsed on its own (so a
   truncated or junk datagram cannot swallow the next one), bad data is
   counted in ``stats`` and dropped, and any exception is caught and counted.
@@ -45,8 +50,10 @@ API::
 
 from __future__ import annotations
 
+import contextlib
 import errno
 import hashlib
+import io
 import logging
 import os
 import queue
@@ -69,6 +76,7 @@ __all__ = [
     "GCS_HEARTBEAT",
     "GCS_UNSIGNED_OK",
     "HeartbeatFields",
+    "LinkAddress",
     "LinkClosedError",
     "LinkStats",
     "MavLink",
@@ -76,6 +84,7 @@ __all__ = [
     "Subscription",
     "VEHICLE_UNSIGNED_OK",
     "load_signing_key",
+    "parse_address",
     "signing_key_from_passphrase",
     "signing_key_from_spec",
 ]
@@ -87,6 +96,58 @@ PacketHook = Callable[[str, bytes, float], None]
 _DEFAULT_QUEUE_SIZE = 10_000
 _MAX_RESYNCS_PER_DATAGRAM = 16
 _POLL_S = 0.05
+_TCP_RETRY_S = 0.2
+"""Between TCP connection attempts (a vehicle started together with us is not listening yet)."""
+
+LINK_KINDS = ("udpout", "udpin", "tcp")
+ADDRESS_FORMS = "udpout:HOST:PORT, udpin:HOST:PORT or tcp:HOST:PORT"
+
+
+@dataclass(frozen=True)
+class LinkAddress:
+    """A MAVLink address in pymavlink's form: ``udpin:``/``udpout:``/``tcp:HOST:PORT``."""
+
+    kind: str
+    host: str
+    port: int
+
+    def __str__(self) -> str:
+        return f"{self.kind}:{self.host}:{self.port}"
+
+
+def parse_address(text: str, kinds: tuple[str, ...] = LINK_KINDS, resolve: bool = False) -> LinkAddress:
+    """The project's one address parser (ValueError names what is wrong).
+
+    pymavlink's forms: ``udpin:HOST:PORT`` listens (port 0: the OS picks one),
+    ``udpout:HOST:PORT`` sends to a listener, ``tcp:HOST:PORT`` connects to a
+    TCP server (ArduPilot SITL's 5760 + 10 x instance). pymavlink reads
+    ``udp:`` and a bare ``HOST:PORT`` as *listening*, which is easily taken
+    the other way round: they are refused with the explicit forms to use.
+    ``kinds`` narrows what the caller accepts; ``resolve`` checks the host.
+    """
+    forms = ", ".join(f"{k}:HOST:PORT" for k in kinds)
+    kind, sep, rest = text.partition(":")
+    if kind in ("udp", "tcpin") or (sep and kind not in LINK_KINDS and rest.isdigit()):
+        raise ValueError(f"address {text!r}: ambiguous (pymavlink reads it as listening); expected {forms}")
+    if kind not in kinds or not sep:
+        raise ValueError(f"address {text!r}: expected {forms}")
+    host, sep, port_text = rest.rpartition(":")
+    if not sep or not host:
+        raise ValueError(f"address {text!r}: expected {kind}:HOST:PORT")
+    try:
+        port = int(port_text)
+    except ValueError:
+        raise ValueError(f"address {text!r}: port {port_text!r} is not a number") from None
+    low = 0 if kind == "udpin" else 1
+    if not low <= port <= 65535:
+        raise ValueError(f"address {text!r}: port {port} outside {low}..65535")
+    if resolve:
+        try:
+            socket.getaddrinfo(host, port, socket.AF_INET)
+        except socket.gaierror:
+            raise ValueError(f"address {text!r}: unknown host {host!r}") from None
+    return LinkAddress(kind, host, port)
+
 
 
 class LinkClosedError(RuntimeError):
@@ -339,17 +400,13 @@ class MavLink:
         signing: SigningConfig | None = None,
         on_packet: PacketHook | None = None,
         queue_size: int = _DEFAULT_QUEUE_SIZE,
+        tcp_connect_timeout_s: float = 10.0,
     ) -> None:
-        kind, sep, address = device.partition(":")
-        if kind not in ("udpin", "udpout") or not sep:
-            raise ValueError(f"link device {device!r}: expected 'udpin:HOST:PORT' or 'udpout:HOST:PORT'")
-        host, _, port_text = address.rpartition(":")
         try:
-            port = int(port_text)
-        except ValueError:
-            port = -1
-        if not host or not 0 <= port <= 65535 or (kind == "udpout" and port == 0):
-            raise ValueError(f"link device {device!r}: bad host or port")
+            address = parse_address(device)
+        except ValueError as e:
+            raise ValueError(f"link device: {e}") from None
+        kind, host, port = address.kind, address.host, address.port
         if not (1 <= source_system <= 255 and 0 <= source_component <= 255):
             raise ValueError(f"link ids {source_system}/{source_component}: system 1..255, component 0..255")
         if heartbeat_period_s <= 0:
@@ -369,15 +426,22 @@ class MavLink:
 
         if kind == "udpin" and port != 0:
             _check_port_free(device, host, port)
+        self.is_stream = kind == "tcp"
+        """A TCP byte stream (frames may span reads), not one datagram per read."""
+        self.peer_closed = False
+        """The TCP peer closed the connection (a vehicle that stopped)."""
         try:
-            self._conn = mavutil.mavlink_connection(
-                device,
-                source_system=source_system,
-                source_component=source_component,
-                dialect="ardupilotmega",
-            )
+            with contextlib.redirect_stdout(io.StringIO()):  # pymavlink prints each TCP retry
+                self._conn = mavutil.mavlink_connection(
+                    str(address),
+                    source_system=source_system,
+                    source_component=source_component,
+                    dialect="ardupilotmega",
+                    retries=max(1, round(tcp_connect_timeout_s / _TCP_RETRY_S)),
+                    reconnect_delay=_TCP_RETRY_S,
+                )
         except OSError as e:
-            raise OSError(e.errno, f"link {device}: {e.strerror}") from e
+            raise OSError(e.errno, f"link {device}: {e.strerror or e}") from e
         self._mav = self._conn.mav
         self._sock = self._conn.port
         if kind == "udpout":
@@ -385,6 +449,7 @@ class MavLink:
             self._sock.bind(("", 0))
         self.local_port: int = self._sock.getsockname()[1]
         self.is_listening = kind == "udpin"
+        self.address = address
 
         _verify_before_storing(self._mav)
         if signing is not None:
@@ -528,6 +593,8 @@ class MavLink:
                 stop.wait(0.01)
 
     def _read_datagram(self) -> bytes:
+        if self.is_stream:
+            return self._read_stream()
         try:
             # mavudp.recv also records the peer for replies, in the set a send iterates: under the
             # lock, or a new peer arriving during a send stops the link ("Set changed size").
@@ -538,6 +605,48 @@ class MavLink:
                 return b""
             raise
         return bytes(data) if data else b""
+
+    def _read_stream(self) -> bytes:
+        """What the TCP peer sent since the last read (b"" when nothing is waiting or it closed)."""
+        if self.peer_closed:
+            self._threads.stop.wait(_POLL_S)
+            return b""
+        try:
+            with self._lock:
+                data = self._conn.port.recv(65536)
+        except OSError as e:
+            if e.errno in (errno.EAGAIN, errno.EWOULDBLOCK):
+                return b""
+            if e.errno in (errno.ECONNRESET, errno.EPIPE, errno.EBADF):
+                self.peer_closed = True
+                return b""
+            raise
+        if not data:
+            self.peer_closed = True  # EOF: select said readable and nothing came
+        return bytes(data)
+
+    def _handle_stream(self, data: bytes) -> None:
+        """Bytes of a TCP stream: pymavlink's parser keeps a frame split across reads."""
+        now = time.time()
+        good: list[Any] = []
+        with self._lock:
+            try:
+                msgs = self._mav.parse_buffer(data) or []
+            except Exception:
+                msgs = []
+                self.stats.rx_bad += 1
+            for m in msgs:
+                if isinstance(m, mavlink.MAVLink_bad_data):
+                    if "signature" in str(getattr(m, "reason", "")):
+                        self.stats.rx_rejected_signature += 1
+                    else:
+                        self.stats.rx_bad += 1
+                    continue
+                m._timestamp = now
+                good.append(m)
+                self.stats.rx_packets += 1
+                self._call_hook("rx", bytes(m.get_msgbuf()), now)
+        self._deliver(good)
 
     def _reset_parser(self) -> None:
         """Start each datagram with an empty parser, so one bad datagram cannot poison the next.
@@ -552,6 +661,9 @@ class MavLink:
         mav.have_prefix_error = False
 
     def _handle_datagram(self, data: bytes) -> None:
+        if self.is_stream:
+            self._handle_stream(data)
+            return
         now = time.time()
         good: list[Any] = []
         with self._lock:
@@ -585,6 +697,9 @@ class MavLink:
                 if not pending:
                     break
             self._reset_parser()
+        self._deliver(good)
+
+    def _deliver(self, good: list[Any]) -> None:
         if good:
             with self._subs_lock:
                 subs = list(self._subs)

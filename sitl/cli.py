@@ -49,17 +49,13 @@ SIGNING_KEY_ENV = "SITL_SIGNING_KEY"
 
 
 def _listen(text: str) -> tuple[str, int]:
-    kind, _, rest = text.partition(":")
-    host, _, port = rest.rpartition(":")
-    if kind != "udpin" or not host:
-        raise argparse.ArgumentTypeError(f"{text!r}: expected udpin:HOST:PORT (the vehicle listens)")
+    from protocol.link import parse_address
+
     try:
-        p = int(port)
-    except ValueError:
-        p = -1
-    if not 0 <= p <= 65535:
-        raise argparse.ArgumentTypeError(f"{text!r}: port must be 0..65535 (0 = any free port)")
-    return host, p
+        a = parse_address(text, kinds=("udpin",))
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(f"{e} (the vehicle listens; port 0 = any free port)") from None
+    return a.host, a.port
 
 
 def _speedup(text: str) -> float:

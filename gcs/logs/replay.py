@@ -24,6 +24,7 @@ from gcs.logs.report import DeliveryReport, FlightRecorder, build_report
 from gcs.logs.tlog import TlogReadResult, read_tlog
 from missions import MISSIONS_DIR
 from protocol.flight_model import FlightModel
+from protocol.link import parse_address
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import Scenario, ScenarioError, load_scenario
 
@@ -112,22 +113,6 @@ def stream_log(log: TlogReadResult, address: str, rate: float, vehicle_sysid: in
 
 
 def parse_udp_address(address: str) -> tuple[str, int]:
-    """``udpout:HOST:PORT``, ``udp:HOST:PORT`` or ``HOST:PORT`` -> (host, port); ValueError names it."""
-    text = address
-    for prefix in ("udpout:", "udp:"):
-        if text.startswith(prefix):
-            text = text[len(prefix):]
-    host, sep, port_s = text.rpartition(":")
-    if not sep or not host:
-        raise ValueError(f"address {address!r}: expected udpout:HOST:PORT")
-    try:
-        port = int(port_s)
-    except ValueError:
-        raise ValueError(f"address {address!r}: port {port_s!r} is not a number") from None
-    if not 1 <= port <= 65535:
-        raise ValueError(f"address {address!r}: port {port} outside 1..65535")
-    try:
-        socket.getaddrinfo(host, port, socket.AF_INET, socket.SOCK_DGRAM)
-    except socket.gaierror:
-        raise ValueError(f"address {address!r}: unknown host {host!r}") from None
-    return host, port
+    """``udpout:HOST:PORT`` -> (host, port) (protocol.link.parse_address; ValueError names it)."""
+    a = parse_address(address, kinds=("udpout",), resolve=True)
+    return a.host, a.port
