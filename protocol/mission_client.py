@@ -32,7 +32,7 @@ Blocking wrappers (wall-clock time; they subscribe to the link, so another
 thread reading ``link.recv`` is not disturbed)::
 
     upload_mission(link, items, target_system=1, target_component=1, params=None,
-                   attempts=3, progress=None, notify=None, timer=None)
+                   attempts=3, progress=None, notify=None, timer=None, not_ready_s=0.0)
     download_mission(link, ...) -> list[MissionItem]
     clear_mission(link, ...)
     set_current_mission_item(link, seq, ...)
@@ -43,6 +43,8 @@ on a bad link is slow, never silent.  An upload that the vehicle cancelled
 (OPERATION_CANCELLED) or that stalled after the vehicle had answered is
 started again from MISSION_COUNT, up to ``attempts`` times in all (the
 vehicle keeps its previous mission until a whole upload has arrived).
+``not_ready_s``: a vehicle that answers MAV_MISSION_NO_SPACE or nothing (an
+ArduCopter in its first second after boot) is asked again for that long.
 Failures raise ``MissionTransferError`` naming what failed, e.g. "mission
 upload failed: vehicle rejected mission: MAV_MISSION_UNSUPPORTED_FRAME" or
 "mission upload failed: no answer from vehicle for 8.0 s (waiting for
@@ -477,23 +479,61 @@ def _params(link: Any, params: TransferParams | None) -> TransferParams:
                    own_component=link.source_component)
 
 
+NOT_READY_RETRY_S = 0.25
+"""Wall time between MISSION_COUNTs to a vehicle whose mission store is not ready yet."""
+
+
+def _not_ready(e: MissionTransferError) -> bool:
+    """NO_SPACE, or no answer at all: what a vehicle that has not finished booting says.
+
+    ArduCopter answers MAVLink before ``Copter::init_ardupilot`` (ArduCopter/system.cpp)
+    has run ``mission.init()``: until then ``AP_Mission::num_commands_max()`` is 0 and
+    ``MissionItemProtocol::handle_mission_count`` (libraries/GCS_MAVLink/
+    MissionItemProtocol.cpp) answers every MISSION_COUNT with MAV_MISSION_NO_SPACE
+    ("Only 0 items are supported"), for about 1.2 s after boot.
+    """
+    return e.result == mavlink.MAV_MISSION_NO_SPACE or (e.result is None and not e.answered)
+
+
 def upload_mission(link: Any, items: Sequence[MissionItem], target_system: int = 1,
                    target_component: int = 1, *, params: TransferParams | None = None, attempts: int = 3,
                    progress: Progress | None = None, notify: Notify | None = None,
-                   deadline_s: float | None = None, timer: RetransmitTimer | None = None) -> int:
+                   deadline_s: float | None = None, timer: RetransmitTimer | None = None,
+                   not_ready_s: float = 0.0) -> int:
     """Upload ``items`` (seq = position); returns the attempts it took once the vehicle ACCEPTED them.
 
     Started again from MISSION_COUNT when the vehicle cancelled the transfer
     or it stalled after the vehicle had answered, at most ``attempts`` in all.
+    A vehicle that answers NO_SPACE or nothing (see :func:`_not_ready`) is asked
+    again every ``NOT_READY_RETRY_S`` for up to ``not_ready_s`` wall seconds
+    after the first MISSION_COUNT, with one ``notify`` saying why; those tries
+    are not counted as attempts. The last refusal is then final.
     """
     p = _params(link, params)
     timer = timer or RetransmitTimer(p.rto)
-    for attempt in range(1, attempts + 1):
+    t_first = time.monotonic()
+    waited = False
+    attempt = 1
+    while True:
         op = MissionUploader(items, target_system, target_component, p, on_progress=progress, timer=timer)
         try:
             run_operation(link, op, deadline_s=deadline_s, notify=notify)
+            if waited and notify is not None:
+                notify(f"mission upload: the vehicle took the mission {time.monotonic() - t_first:.1f} s "
+                       "after the first try")
             return attempt
         except MissionTransferError as e:
+            waited_s = time.monotonic() - t_first
+            if _not_ready(e) and waited_s + NOT_READY_RETRY_S < not_ready_s:
+                if not waited and notify is not None:
+                    notify(f"{e}: the vehicle may still be booting (its mission store is not ready); "
+                           f"asking again for up to {not_ready_s:g} s")
+                waited = True
+                time.sleep(NOT_READY_RETRY_S)
+                continue
+            if waited and _not_ready(e):
+                raise MissionTransferError(f"{e} (still after {waited_s:.1f} s of retries: the vehicle's "
+                                           "mission store never became ready)", e.result, e.answered) from None
             again = e.result == mavlink.MAV_MISSION_OPERATION_CANCELLED or (e.result is None and e.answered)
             if not again or attempt == attempts:
                 if attempt > 1:
@@ -504,7 +544,7 @@ def upload_mission(link: Any, items: Sequence[MissionItem], target_system: int =
                 done, total = op.progress
                 notify(f"{e} at item {done}/{total}; starting the upload again "
                        f"(attempt {attempt + 1} of {attempts})")
-    raise AssertionError("unreachable")
+            attempt += 1
 
 
 def download_mission(link: Any, target_system: int = 1, target_component: int = 1, *,

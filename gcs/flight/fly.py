@@ -79,6 +79,9 @@ class LinkConfig:
     """A mission transfer without progress for this long is given up (and started again)."""
     transfer_attempts: int = 3
     """Mission uploads/downloads started at most this many times (cancelled or stalled)."""
+    boot_wait_s: float = 15.0
+    """An upload refused with NO_SPACE or unanswered is tried again for this long (wall): an
+    ArduCopter answers before its mission store is ready (protocol.mission_client.upload_mission)."""
     link_lost_s: float = 5.0
     """No message from the vehicle for this long (wall) during a flight: give up."""
     signing: SigningConfig | None = None
@@ -277,7 +280,8 @@ class GroundStation:
         try:
             with self._link_errors():
                 upload_mission(self.link, list(items), v.system_id, v.component_id, params=params,
-                               attempts=attempts, progress=progress, notify=notify, timer=self.rtt)
+                               attempts=attempts, progress=progress, notify=notify, timer=self.rtt,
+                               not_ready_s=0.0 if mismatch else c.boot_wait_s)
                 back = download_mission(self.link, v.system_id, v.component_id, params=params,
                                         attempts=attempts, notify=notify, timer=self.rtt)
         except MissionTransferError as e:

@@ -107,10 +107,21 @@ def test_vehicle_silent_mid_transfer_is_a_bounded_error(items):
     from .fake_vehicle import FakeVehicle
 
     with FakeVehicle(answer_missions=False) as veh:
-        with GroundStation(LinkConfig(f"udpout:127.0.0.1:{veh.port}", transfer_stall_s=0.5)) as gs:
+        with GroundStation(LinkConfig(f"udpout:127.0.0.1:{veh.port}", transfer_stall_s=0.5,
+                                      boot_wait_s=0.0)) as gs:
             gs.wait_vehicle()
             t0 = time.monotonic()
             with pytest.raises(VehicleError, match=r"no answer from vehicle for 0.5 s \(waiting for "
                                r"MISSION_REQUEST_INT 0; \d+ re-sends\)"):
                 gs.upload_and_verify(items)
             assert time.monotonic() - t0 < 2.0  # no answer at all: not started again
+        # With a boot wait, silence is asked again for that long, then it is final and says so.
+        with GroundStation(LinkConfig(f"udpout:127.0.0.1:{veh.port}", transfer_stall_s=0.5,
+                                      boot_wait_s=1.5)) as gs:
+            gs.wait_vehicle()
+            t0 = time.monotonic()
+            told: list[str] = []
+            with pytest.raises(VehicleError, match=r"never became ready"):
+                gs.upload_and_verify(items, notify=told.append)
+            assert 1.0 <= time.monotonic() - t0 < 3.5
+            assert any("may still be booting" in t for t in told)
