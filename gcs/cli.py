@@ -1000,6 +1000,9 @@ def cmd_replay(args) -> int:
     paths = write_flight_outputs(out, r.report, r.mission, r.scenario, r.recorder)
     if not r.log.complete or r.log.unverified:
         _info(args, r.log.summary())
+    if r.readback is not None and not r.readback.ok:
+        _info(args, "warning: the vehicle's read-back differs from the uploaded mission: "
+              + "; ".join(r.readback.differences))
     if args.json:
         print(json.dumps(json.loads(r.report.to_json()) | {"files": {k: str(v) for k, v in paths.items()}},
                          indent=2))

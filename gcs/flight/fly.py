@@ -38,10 +38,16 @@ from protocol.mission_items import MissionItem
 from protocol.retransmit import RetransmitTimer
 from protocol.timesync import TimeSync
 
-MODE_AUTO, MODE_LOITER, MODE_RTL = 3, 5, 6  # ArduCopter custom modes
-ARMABLE_MODES = frozenset({0, 2, 4, 5, 16})
-"""STABILIZE, ALT_HOLD, GUIDED, LOITER, POSHOLD: ArduCopter refuses to arm in RTL, LAND or
-BRAKE, where a failsafe that ended the previous sortie leaves the vehicle."""
+COPTER_MODES: dict[str, int] = {name: num for num, name in COPTER_MODE_NAMES.items()}
+"""ArduCopter mode name -> custom_mode (pymavlink's table)."""
+MODE_AUTO, MODE_GUIDED, MODE_LOITER, MODE_RTL = (COPTER_MODES[n] for n in ("AUTO", "GUIDED", "LOITER", "RTL"))
+ARM_MODE = MODE_GUIDED
+"""The mode gcs arms in: one that needs a position (``Mode::requires_GPS``), as MAVProxy's users
+do. ArduCopter arms in STABILIZE without one (``AP_Arming_Copter::gps_checks`` skips the GPS
+checks there), and then refuses AUTO ("requires position", ``Copter::set_mode``,
+ArduCopter/mode.cpp): an armed vehicle left on the pad."""
+HOME_REQUEST_S = 2.0
+"""While waiting for a position, ask for HOME_POSITION this often (MAV_CMD_REQUEST_MESSAGE)."""
 
 # What the GCS asks for (an ArduCopter streams nothing until asked; MAVProxy and QGC ask too),
 # at the rates this project's vehicle sends by default, so reports read the same either way.
@@ -458,10 +464,14 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
                 status: Callable[[str, bool], None] | None = None,
                 log: Callable[[str], None] = lambda s: None,
                 flight_timeout_s: float = 3600.0, landed_timeout_s: float = 600.0,
-                armable_timeout_s: float = 30.0) -> FlightOutcome:
-    """Upload + verify, arm, AUTO + MISSION_START, then monitor to touchdown (bounded).
+                armable_timeout_s: float = 120.0) -> FlightOutcome:
+    """Upload + verify, wait for a position, GUIDED, arm, AUTO + MISSION_START, then monitor to
+    touchdown (bounded).
 
-    Ctrl-C during the flight sends RTL and keeps monitoring until the vehicle lands.
+    ``armable_timeout_s`` (wall) bounds the wait for a position and the pre-arm checks (an
+    ArduCopter SITL at 1x has its EKF's absolute position ~40 s after boot). A step that fails
+    after arming disarms the vehicle first and says so: never an armed vehicle left on the
+    pad. Ctrl-C during the flight sends RTL and keeps monitoring until the vehicle lands.
     """
     status = status or (lambda s, f=False: None)
     if gs.notify is None:
@@ -476,13 +486,17 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
     for note in check.notes:
         log(f"  read-back: {note}")
     _settle(gs, rec)
-    _wait_armable(gs, rec, armable_timeout_s, log)
-    arm_from_any_mode(gs, rec.mode, log)
+    ready_by = time.monotonic() + armable_timeout_s
+    wait_position(gs, rec, ready_by, log)
+    arm_with_position(gs, rec, ready_by, log)
     interrupted = False
     deadline = time.monotonic() + flight_timeout_s
     try:  # from here on, Ctrl-C brings the vehicle home
-        gs.set_mode(MODE_AUTO)
-        gs.mission_start()
+        try:
+            gs.set_mode(MODE_AUTO)
+            gs.mission_start()
+        except VehicleError as e:
+            raise VehicleError(f"{e}; {disarm_on_pad(gs, rec)}") from None
         log("AUTO, mission started")
         msg = _monitor(gs, mission, rec, status, deadline)
     except KeyboardInterrupt:
@@ -495,14 +509,79 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
     return FlightOutcome(rec, interrupted, timed_out, msg)
 
 
-def arm_from_any_mode(gs: GroundStation, mode: int | None, log: Callable[[str], None]) -> None:
-    """Arm; from a mode ArduCopter will not arm in (RTL or LAND after a failsafe ended the
-    previous sortie) switch to LOITER first, as a pilot would."""
-    if mode is not None and mode not in ARMABLE_MODES:
-        log(f"the vehicle is in {COPTER_MODE_NAMES.get(mode, mode)}, where it cannot arm: LOITER first")
-        gs.set_mode(MODE_LOITER)
-    gs.arm()
+def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float, log: Callable[[str], None]) -> None:
+    """Wait (until ``deadline``, wall) until the vehicle can fly a mission: a position as it reports it.
+
+    EKF_STATUS_REPORT with an absolute horizontal position and not in constant-position mode
+    (``Copter::ekf_has_absolute_position``, ArduCopter/system.cpp), a 3D GPS fix, a
+    HOME_POSITION (asked for with MAV_CMD_REQUEST_MESSAGE every ``HOME_REQUEST_S``) and a
+    GLOBAL_POSITION_INT with a fix (see ``FlightRecorder.position_missing``).
+    """
+    v = gs._need_vehicle()
+    said: list[str] | None = None
+    next_home = 0.0
+    while True:
+        gs.pump(rec, 0.1)
+        gs.keep_link()
+        missing = rec.position_missing()
+        if not missing:
+            if said is not None:
+                log("the vehicle has a position")
+            return
+        now = time.monotonic()
+        if now >= deadline:
+            raise VehicleError("the vehicle has no position to fly the mission with: " + ", ".join(missing)
+                               + "; not armed")
+        if missing != said:
+            log("waiting for the vehicle's position: " + ", ".join(missing))
+            said = missing
+        if not rec.home_seen and now >= next_home:
+            next_home = now + HOME_REQUEST_S
+            with gs._link_errors():  # fire and forget: its COMMAND_ACK goes to the recorder
+                gs.link.send(mavlink.MAVLink_command_long_message(
+                    v.system_id, v.component_id, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                    float(mavlink.MAVLINK_MSG_ID_HOME_POSITION), 0, 0, 0, 0, 0, 0))
+
+
+def _retry_until(deadline: float, step: Callable[[], None], gs: GroundStation, rec: FlightRecorder,
+                 log: Callable[[str], None], what: str) -> None:
+    """``step`` again every second while the vehicle refuses it (its reason told once), until ``deadline``."""
+    told = None
+    while True:
+        try:
+            step()
+            return
+        except VehicleError as e:
+            if "refused" not in str(e) or time.monotonic() + 1.0 >= deadline:
+                raise
+            if str(e) != told:
+                log(f"{e}: asking again")
+                told = str(e)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            gs.pump(rec, 0.1)
+            gs.keep_link()
+
+
+def arm_with_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
+                      log: Callable[[str], None]) -> None:
+    """GUIDED (a mode that needs a position; also the way out of the RTL or LAND a failsafe left
+    the vehicle in), then the pre-arm checks, then arm; refusals are asked again until ``deadline``."""
+    if rec.mode != ARM_MODE:
+        _retry_until(deadline, lambda: gs.set_mode(ARM_MODE), gs, rec, log, "mode")
+        log(f"{COPTER_MODE_NAMES[ARM_MODE]} (a mode that needs a position)")
+    _wait_armable(gs, rec, max(0.0, deadline - time.monotonic()), log)
+    _retry_until(deadline, gs.arm, gs, rec, log, "arming")
     log("armed")
+
+
+def disarm_on_pad(gs: GroundStation, rec: FlightRecorder) -> str:
+    """Disarm a vehicle that armed but cannot go on (still on the pad); the sentence says what happened."""
+    try:
+        gs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, what="disarming")
+    except VehicleError as e:
+        return f"and disarming it failed too ({e}): the vehicle may still be ARMED on the pad"
+    return "the vehicle was disarmed on the pad"
 
 
 def _settle(gs: GroundStation, rec: FlightRecorder, wait_s: float = 0.3) -> None:

@@ -1,7 +1,10 @@
 """``gcs replay``: the delivery report and map from a tlog alone, and re-streaming it.
 
 The log holds everything the report needs: the uploaded (and read-back)
-MISSION_ITEM_INTs are in it because every sent packet is logged, the
+MISSION_ITEM_INTs are in it because every sent packet is logged; the mission
+is rebuilt from what the ground station sent (with the parcel masses in the
+DO_GRIPPERs' param3, which ArduCopter does not keep), and the vehicle's
+read-back is only checked against it (``Replay.readback``); the
 telemetry is every received packet, and the GCS's first STATUSTEXT names the
 scenario file (for the buildings). A damaged log is used up to the damage
 and the report says where it stopped.
@@ -22,6 +25,7 @@ from pathlib import Path
 
 from gcs.logs.report import DeliveryReport, FlightRecorder, build_report
 from gcs.logs.tlog import TlogReadResult, read_tlog
+from gcs.mission.readback import ReadbackResult, compare_readback
 from missions import MISSIONS_DIR
 from protocol.flight_model import FlightModel
 from protocol.link import parse_address
@@ -40,6 +44,8 @@ class Replay:
     mission: object
     scenario: Scenario | None
     report: DeliveryReport
+    readback: ReadbackResult | None = None
+    """The vehicle's read-back checked against the plan (None: no read-back in the log)."""
 
 
 def replay_log(path: str | Path, scenario_path: str | Path | None = None,
@@ -84,7 +90,9 @@ def replay_log(path: str | Path, scenario_path: str | Path | None = None,
                           energy=FlightModel.for_scenario(scenario), scenario=scenario.name, log=where,
                           sortie=int(sortie.group(1)) if sortie else None,
                           wind_forecast=scenario.wind.describe())
-    return Replay(log, rec, mission, scenario, report)
+    check = (compare_readback(rec.items, rec.readback_items)
+             if rec.readback_items is not None and rec.items is not None else None)
+    return Replay(log, rec, mission, scenario, report, check)
 
 
 def stream_log(log: TlogReadResult, address: str, rate: float, vehicle_sysid: int | None = None,

@@ -75,6 +75,7 @@ COPTER_MODE_NAMES: dict[int, str] = mavutil.mode_mapping_acm
 
 # The vehicle's words (autopilot/commander.py, autopilot/mission.py): "CRASH: <reason>; motors off",
 # "Parcel N released (cmd #S)". "Disarmed: crash" follows a crash and is not a second one.
+_MODE_AUTO = next(k for k, v in COPTER_MODE_NAMES.items() if v == "AUTO")
 LANDED_ALT_M = 0.3
 """Height above home (GLOBAL_POSITION_INT.relative_alt) below which a slow vehicle is on the ground."""
 LANDED_SPEED_MPS = 0.3
@@ -122,6 +123,16 @@ class FlightRecorder:
     landed_state: int | None = None
     prearm_ok: bool | None = None
     """SYS_STATUS pre-arm check bit (None until a SYS_STATUS arrives)."""
+    ekf_flags: int | None = None
+    """EKF_STATUS_REPORT.flags (None: the vehicle sends no EKF_STATUS_REPORT)."""
+    gps_fix_type: int | None = None
+    """GPS_RAW_INT.fix_type (None: no GPS_RAW_INT yet)."""
+    home_seen: bool = False
+    """A HOME_POSITION arrived: the vehicle knows where home is (relative altitudes start there)."""
+    mode_changes: list[tuple[float, int]] = field(default_factory=list)
+    """(t_s, custom_mode) on every change of the vehicle's mode."""
+    no_fix_positions: int = 0
+    """GLOBAL_POSITION_INTs at lat = lon = 0 ignored (ArduPilot sends them before its first fix)."""
     touchdown_t_s: float | None = None
     airborne_seen: bool = False
     landed_state_seen: bool = False
@@ -133,6 +144,11 @@ class FlightRecorder:
     """(t_s, east m/s, north m/s): the vehicle's wind estimate (WIND) while airborne."""
     messages: int = 0
     _items: tuple[MissionItem, ...] | None = None
+    readback_items: tuple[MissionItem, ...] | None = None
+    """The last complete mission the vehicle sent (its read-back): a check, not the plan."""
+    gcs_sources: set[int] = field(default_factory=set)
+    """System ids that sent a ground station's HEARTBEAT (their MISSION_ITEM_INTs are the plan)."""
+    _any_items: tuple[MissionItem, ...] | None = None
     _transfers: dict[int, tuple[int, dict[int, MissionItem]]] = field(default_factory=dict)
     _t_s: float = 0.0
 
@@ -143,7 +159,13 @@ class FlightRecorder:
 
     @property
     def items(self) -> tuple[MissionItem, ...] | None:
-        return self._items
+        """The mission as the ground station planned and sent it (the last complete upload in
+        the log: every sent packet is logged), else the last complete set seen from anyone.
+
+        Never the read-back by preference: ArduCopter stores a DO_GRIPPER without param3 (the
+        parcel mass, ``AP_Mission::mavlink_int_to_mission_cmd``) and reads item 0 back as home
+        at an absolute altitude, so a mission rebuilt from it is not the one that was flown."""
+        return self._items if self._items is not None else self._any_items
 
     @property
     def position_m(self) -> np.ndarray | None:
@@ -185,7 +207,12 @@ class FlightRecorder:
             if 0 <= item.seq < count:
                 got[item.seq] = item
                 if len(got) == count:
-                    self._items = tuple(got[i] for i in range(count))
+                    items = tuple(got[i] for i in range(count))
+                    self._any_items = items
+                    if src == self.gcs_sysid or src in self.gcs_sources:
+                        self._items = items
+                    else:
+                        self.readback_items = items
                     del self._transfers[src]
             return
         if t == "STATUSTEXT":
@@ -210,6 +237,12 @@ class FlightRecorder:
             self._t_s = max(self._t_s, boot_ms / 1000.0)
         if t == "GLOBAL_POSITION_INT":
             self.vehicle_sysid = src
+            if m.lat == 0 and m.lon == 0:
+                # No position yet: ArduPilot sends lat/lon 0 until its EKF has an origin
+                # (GCS_MAVLINK::send_global_position_int sends ahrs.get_location's zeros);
+                # never a place to draw, measure or land at.
+                self.no_fix_positions += 1
+                return
             if self.origin is None:
                 return
             p = self.origin.to_enu(m.lat * 1e-7, m.lon * 1e-7, m.relative_alt / 1000.0)
@@ -222,6 +255,7 @@ class FlightRecorder:
                 self._landing_from_position(m.relative_alt / 1000.0, v)
         elif t == "HEARTBEAT":
             if m.type in (mavlink.MAV_TYPE_GCS,) or m.autopilot == mavlink.MAV_AUTOPILOT_INVALID:
+                self.gcs_sources.add(src)
                 return
             self.vehicle_sysid = src
             armed = bool(m.base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
@@ -235,6 +269,8 @@ class FlightRecorder:
                 self.mode = m.custom_mode
                 if not self.modes_seen or self.modes_seen[-1] != m.custom_mode:
                     self.modes_seen.append(m.custom_mode)
+                if not self.mode_changes or self.mode_changes[-1][1] != m.custom_mode:
+                    self.mode_changes.append((self._t_s, m.custom_mode))
         elif t == "BATTERY_STATUS":
             if m.id != 0:
                 return  # the first battery is the one the energy model predicts
@@ -264,6 +300,12 @@ class FlightRecorder:
                 self.wind.append((self._t_s, -m.speed * math.sin(a), -m.speed * math.cos(a)))
         elif t == "SYS_STATUS":
             self.prearm_ok = bool(m.onboard_control_sensors_health & mavlink.MAV_SYS_STATUS_PREARM_CHECK)
+        elif t == "EKF_STATUS_REPORT":
+            self.ekf_flags = m.flags
+        elif t == "GPS_RAW_INT":
+            self.gps_fix_type = m.fix_type
+        elif t == "HOME_POSITION":
+            self.home_seen = True
         elif t == "MISSION_ACK":
             self.mission_acks.append((self._t_s, m.type))
             if (m.type == mavlink.MAV_MISSION_ACCEPTED and src == self.vehicle_sysid
@@ -285,6 +327,26 @@ class FlightRecorder:
     def landed_after_flight(self) -> bool:
         return self.touchdown_t_s is not None
 
+    def position_missing(self) -> list[str]:
+        """What the vehicle still lacks to fly a mission, as it reports it ([] = it has a position).
+
+        ArduCopter flies GUIDED / AUTO only with ``Copter::ekf_has_absolute_position``
+        (ArduCopter/system.cpp): once armed the EKF's ``horiz_pos_abs`` without
+        ``const_pos_mode``; a vehicle without EKF_STATUS_REPORT is judged by its GPS fix,
+        its home and a real (non-zero) position.
+        """
+        missing = []
+        f = self.ekf_flags
+        if f is not None and (not f & mavlink.EKF_POS_HORIZ_ABS or f & mavlink.EKF_CONST_POS_MODE):
+            missing.append("the EKF has no absolute position yet")
+        if self.gps_fix_type is not None and self.gps_fix_type < mavlink.GPS_FIX_TYPE_3D_FIX:
+            missing.append("no 3D GPS fix")
+        if not self.home_seen:
+            missing.append("no HOME_POSITION")
+        if not self.track:
+            missing.append("no position (GLOBAL_POSITION_INT with a fix)")
+        return missing
+
     def mission(self, target_names: dict | None = None) -> Mission | None:
         if self._items is None or self.origin is None:
             return None
@@ -303,6 +365,24 @@ class FlightRecorder:
                 ts.append(t)
                 break
         return min(ts) if ts else None
+
+    def landed_on_item_t_s(self, seq: int) -> float | None:
+        """When a mission that ends landing on item ``seq`` ended: its disarm on the ground.
+
+        ArduCopter never reports the last NAV_LAND reached: ``ModeAuto::verify_land``
+        (ArduCopter/mode_auto.cpp, State::Descending) disarms on touchdown and returns
+        false, and the disarm sends the mission back to its start
+        (``AP_Arming_Copter::disarm``, ArduCopter/AP_Arming.cpp: ``mission.reset()``).
+        So: the vehicle was on ``seq`` in AUTO, then touched down and disarmed, still in AUTO.
+        """
+        t_on = next((t for t, cur, _ in self.current_changes if cur == seq), None)
+        if t_on is None or self.touchdown_t_s is None:
+            return None
+        t_off = next((t for t, armed in self.armed_changes if not armed and t >= t_on), None)
+        if t_off is None:
+            return None
+        mode = next((m for t, m in reversed(self.mode_changes) if t <= t_off), None)
+        return t_off if mode == _MODE_AUTO else None
 
     def release_texts(self) -> list[tuple[float, str]]:
         return [(t, s) for t, src, _sev, s in self.statustext
@@ -599,7 +679,7 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
         track_samples=len(rec.track),
         track_spacing_median_m=(float(np.median(np.linalg.norm(np.diff(pos, axis=0), axis=1)))
                                 if len(pos) > 1 else None),
-        mission_completed=rec.item_done_t_s(mission.legs[-1].last_seq) is not None,
+        mission_completed=_completed(rec, mission),
         modes=tuple(COPTER_MODE_NAMES.get(m, str(m)) for m in rec.modes_seen),
         vehicle_warnings=tuple(f"t={t:.1f} s {s}" for t, src, sev, s in rec.statustext
                                if src != rec.gcs_sysid and sev <= mavlink.MAV_SEVERITY_WARNING),
@@ -608,6 +688,15 @@ def build_report(rec: FlightRecorder, mission: Mission, obstacles, limits: Fligh
         wind_forecast=wind_forecast,
         wind_flown=(wind_text(float(np.mean([w[1] for w in rec.wind])),
                               float(np.mean([w[2] for w in rec.wind]))) if rec.wind else None))
+
+
+def _completed(rec: FlightRecorder, mission: Mission) -> bool:
+    """The last item reached, or (a mission ending in NAV_LAND) landed and disarmed on it in AUTO."""
+    last = mission.legs[-1].last_seq
+    if rec.item_done_t_s(last) is not None:
+        return True
+    return (mission.items[last].command == mavlink.MAV_CMD_NAV_LAND
+            and rec.landed_on_item_t_s(last) is not None)
 
 
 def _collisions(rec, pos, times, clear_samples, limits) -> tuple[int, list[str]]:

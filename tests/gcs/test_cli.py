@@ -293,12 +293,14 @@ def test_network_error_mid_flight_is_a_vehicle_error(capsys, tmp_path, monkeypat
 
     from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+    from gcs.flight.fly import MODE_AUTO
     from protocol.link import MavLink
 
     real_send = MavLink.send
 
     def send(self, msg):
-        if msg.get_type() == "COMMAND_LONG" and msg.command == mavlink.MAV_CMD_DO_SET_MODE:
+        if (msg.get_type() == "COMMAND_LONG" and msg.command == mavlink.MAV_CMD_DO_SET_MODE
+                and msg.param2 == MODE_AUTO):
             raise OSError(errno.ENETUNREACH, "Network is unreachable")
         real_send(self, msg)
 
@@ -309,6 +311,7 @@ def test_network_error_mid_flight_is_a_vehicle_error(capsys, tmp_path, monkeypat
     assert "armed" in err
     assert code == EXIT_VEHICLE, err[-1500:]
     assert f"link udpout:127.0.0.1:{sitl.port} failed: Network is unreachable" in err
+    assert "the vehicle was disarmed on the pad" in err  # never left armed when AUTO fails
 
 
 @pytest.mark.timeout(60)

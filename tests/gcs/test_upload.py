@@ -9,13 +9,23 @@ import time
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
-from gcs.flight.fly import MODE_AUTO, MODE_RTL, GroundStation, LinkConfig, VehicleError, arm_from_any_mode
+from gcs.flight.fly import (
+    MODE_AUTO,
+    MODE_RTL,
+    GroundStation,
+    LinkConfig,
+    VehicleError,
+    arm_with_position,
+    wait_position,
+)
 from gcs.logs.report import FlightRecorder
 from gcs.logs.tlog import read_tlog
 from protocol.mission_client import download_mission
 from protocol.wpl import read_wpl
 
-from .conftest import running_sitl
+from protocol.scenario import load_scenario
+
+from .conftest import FIVE_BALCONIES, running_sitl
 
 
 @pytest.fixture(scope="module")
@@ -68,7 +78,7 @@ def test_refused_arming_names_the_result_and_the_vehicle_text(tmp_path):
 
 
 @pytest.mark.timeout(60)
-def test_a_vehicle_left_in_rtl_is_armed_from_loiter(tmp_path):
+def test_a_vehicle_left_in_rtl_is_armed_from_guided(tmp_path):
     # what a failsafe that ended the previous sortie leaves: disarmed on the pad in RTL
     with running_sitl(tmp_path / "sitl.log") as sitl:
         with GroundStation(LinkConfig(f"udpout:127.0.0.1:{sitl.port}")) as gs:
@@ -76,13 +86,14 @@ def test_a_vehicle_left_in_rtl_is_armed_from_loiter(tmp_path):
             gs.set_mode(MODE_RTL)
             with pytest.raises(VehicleError, match="cannot arm in RTL"):
                 gs.arm()
-            rec = FlightRecorder()
+            rec = FlightRecorder(origin=load_scenario(FIVE_BALCONIES).home)
             deadline = time.monotonic() + 30
-            while (rec.mode != MODE_RTL or rec.prearm_ok is not True) and time.monotonic() < deadline:
+            while rec.mode != MODE_RTL and time.monotonic() < deadline:
                 gs.pump(rec, 0.1)
             said: list[str] = []
-            arm_from_any_mode(gs, rec.mode, said.append)
-            assert said == ["the vehicle is in RTL, where it cannot arm: LOITER first", "armed"]
+            wait_position(gs, rec, deadline, said.append)
+            arm_with_position(gs, rec, deadline, said.append)
+            assert said[-2:] == ["GUIDED (a mode that needs a position)", "armed"]
 
 
 @pytest.mark.timeout(30)
