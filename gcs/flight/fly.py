@@ -375,6 +375,8 @@ class GroundStation:
         if t == "GLOBAL_POSITION_INT":
             self._last_position_wall = time.monotonic()
         elif t == "TIMESYNC":
+            if self.link.closed:
+                return  # finish(): the queue is being drained after the link closed
             had = self.timesync.samples
             with self._link_errors():
                 for out in self.timesync.handle(m, time.monotonic_ns()):
