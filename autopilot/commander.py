@@ -38,6 +38,7 @@ from enum import IntEnum
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.ardupilot_boot import ArduCopterBoot
 from autopilot.messages import Estimate, GuidedTarget, Setpoint
 from autopilot.mission import ExecutorConfig, MissionExecutor, MissionState
 from autopilot.notices import LandedAndDisarm, Notice, StatusText
@@ -102,6 +103,10 @@ class CommanderConfig:
     fence_enabled: bool = True
     fence_hold_s: float = 3.0
     """Flight seconds of BRAKE after a fence breach before returning."""
+    ardupilot_boot: ArduCopterBoot | None = None
+    """ArduPilot fidelity (autopilot/ardupilot_boot.py): no position for the first seconds, modes
+    that need one refused until then, STABILIZE armable without one, and a disarm on the
+    mission's NAV_LAND that resets the mission to its start. None: this project's vehicle."""
 
 
 @dataclass(frozen=True)
@@ -168,6 +173,7 @@ class Commander:
         self._guided_paused = False
         self._notices: list[Notice] = []
         self._estimate: Estimate | None = None
+        self._t_s = 0.0
         self._reported_return: ReturnPlan | None = None
         self._drain_from: tuple[float, float] | None = None
         """(t_s, battery %) when this flight took off: the drain rate's start."""
@@ -315,13 +321,28 @@ class Commander:
                 self._fs_rtl_at_wall = None
         return Verdict(True)
 
+    def position_ok(self, estimate: Estimate | None = None) -> bool:
+        """The vehicle has an absolute position (``Copter::ekf_has_absolute_position`` in fidelity)."""
+        est = estimate if estimate is not None else self._estimate
+        ok = est is not None and est.converged and est.healthy
+        boot = self.cfg.ardupilot_boot
+        return ok if boot is None else boot.has_position(self._t_s, ok)
+
     def arm_checks(self, estimate: Estimate | None, battery_pct: float) -> Verdict:
         """Pre-arm checks (also what SYS_STATUS reports as PREARM_CHECK); changes nothing."""
         if self._crashed:
             return Verdict(False, "PreArm: vehicle crashed")
-        if estimate is None or not estimate.converged:
+        boot = self.cfg.ardupilot_boot
+        if boot is not None:
+            if estimate is None:
+                return Verdict(False, "PreArm: AHRS not healthy")
+            # AP_Arming_Copter::gps_checks: a mode that needs no position is armed without one;
+            # the others fail AP_Arming_Copter::mandatory_gps_checks until the EKF has one.
+            if boot.mode_requires_position(int(self._mode)) and not self.position_ok(estimate):
+                return Verdict(False, "PreArm: Need Position Estimate")
+        elif estimate is None or not estimate.converged:
             return Verdict(False, "PreArm: estimator not converged")
-        if not estimate.healthy:
+        elif not estimate.healthy:
             return Verdict(False, "PreArm: estimator degraded (no GPS fix)")
         if battery_pct <= self.cfg.battery_reserve_pct:
             return Verdict(False, f"PreArm: battery {battery_pct:.0f}% at or below reserve")
@@ -368,6 +389,12 @@ class Commander:
             return Verdict(False, f"Mode {req.custom_mode} not supported")
         if m == Mode.AUTO and self._armed and not self._executor.valid:
             v = Verdict(False, "Mode change to AUTO failed: no mission")
+            self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
+            return v
+        boot = self.cfg.ardupilot_boot
+        if boot is not None and boot.mode_requires_position(int(m)) and not self.position_ok():
+            # Copter::set_mode (ArduCopter/mode.cpp) -> mode_change_failed
+            v = Verdict(False, f"Mode change to {m.name} failed: requires position")
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
             return v
         self._failsafe = None  # the operator took over
@@ -529,6 +556,7 @@ class Commander:
     def update(self, t_s: float, wall_s: float, estimate: Estimate, battery_pct: float,
                crashed: bool = False, crash_reason: str = "") -> CommanderOutput:
         self._battery_pct = battery_pct
+        self._t_s = t_s
         if self._landed or not self._armed:
             self._drain_from = None
         elif self._drain_from is None:
@@ -693,6 +721,10 @@ class Commander:
         self._failsafe = None  # handled: it ended on the ground
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
         self._say(mavlink.MAV_SEVERITY_INFO, text)
+        if self.cfg.ardupilot_boot is not None:
+            # AP_Arming_Copter::disarm (ArduCopter/AP_Arming.cpp): mission.reset(), so the
+            # mission's current item is its first again
+            self._notices += self._executor.reset_to_start()
 
     def _say(self, severity: int, text: str) -> None:
         self._notices.append(StatusText(severity, text))

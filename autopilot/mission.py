@@ -93,6 +93,9 @@ class ExecutorConfig:
     takeoff_tolerance_m: float = 0.5
     touchdown_time_s: float = 1.0
     """Descent stalled this long (while commanding descent) = touchdown."""
+    land_disarms_unreached: bool = False
+    """ArduPilot fidelity: a NAV_LAND ends in a disarm, never in MISSION_ITEM_REACHED
+    (``ModeAuto::verify_land``); the commander's disarm then resets the mission to item 1."""
 
 
 # --------------------------------------------------------------------------
@@ -362,6 +365,17 @@ class MissionExecutor:
             return [CurrentChanged(self.seq)]
         return self.start_or_resume()
 
+    def reset_to_start(self) -> list[Notice]:
+        """ArduPilot's ``AP_Mission::reset`` on disarm: item 1 current again, the mission still
+        running (ArduCopter reports MISSION_CURRENT 1, ACTIVE, after a landing disarmed it)."""
+        if not self.valid:
+            return []
+        self.seq = 1
+        self.task = None
+        self._last_nav_m = None
+        self.state = MissionState.ACTIVE
+        return [CurrentChanged(self.seq)]
+
     def pause(self) -> None:
         if self.state == MissionState.ACTIVE:
             self.state = MissionState.PAUSED
@@ -544,6 +558,13 @@ class MissionExecutor:
 
     def _complete_item(self, t_s: float, est: Estimate) -> list[Notice]:
         it = self.items[self.seq]
+        if it.command == mavlink.MAV_CMD_NAV_LAND and self.cfg.land_disarms_unreached:
+            # ModeAuto::verify_land (ArduCopter/mode_auto.cpp): on touchdown it disarms and
+            # returns false, so the NAV_LAND is never reported reached; the disarm resets the
+            # mission (Commander._disarm -> reset_to_start)
+            self.task = None
+            self.state = MissionState.PAUSED  # until that reset: nothing more flies
+            return [LandedAndDisarm()]
         notices: list[Notice] = [ItemReached(self.seq)]
         if it.command in _NAV:
             notices.append(StatusText(mavlink.MAV_SEVERITY_INFO, f"Reached command #{self.seq}"))

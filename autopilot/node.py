@@ -28,6 +28,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.ardupilot_boot import ArduCopterBoot
 from autopilot.ardupilot_storage import home_item, stored_as_arducopter
 from autopilot.commander import Commander
 from autopilot.messages import BatterySample, Estimate, GpsSample, GuidedTarget
@@ -105,7 +106,8 @@ DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(i for v in DATA_STREAMS.values() for
 ARDUCOPTER_DATA_STREAMS: dict[int, tuple[int, ...]] = {
     **DATA_STREAMS,
     M.MAV_DATA_STREAM_EXTRA3: tuple(i for i in DATA_STREAMS[M.MAV_DATA_STREAM_EXTRA3]
-                                    if i != M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE),
+                                    if i != M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE)
+    + (M.MAVLINK_MSG_ID_EKF_STATUS_REPORT,),  # MSG_EKF_STATUS_REPORT is in STREAM_EXTRA3
 }
 ARDUCOPTER_DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(
     i for k, v in ARDUCOPTER_DATA_STREAMS.items() if k != M.MAV_DATA_STREAM_ALL for i in v)
@@ -248,7 +250,10 @@ class VehicleNode:
             M.MAVLINK_MSG_ID_VFR_HUD: self.vfr_hud,
             M.MAVLINK_MSG_ID_SYSTEM_TIME: self.system_time,
             M.MAVLINK_MSG_ID_WIND: self.wind,
+            M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: self.ekf_status_report,
         }
+        self._boot: ArduCopterBoot | None = commander.cfg.ardupilot_boot
+        """ArduCopter's first seconds (fidelity; autopilot/ardupilot_boot.py), None otherwise."""
         self.statustext_log: list[tuple[int, str]] = []
         """Every STATUSTEXT sent (severity, text), for the process's console and tests."""
         self.on_setup_signing: Callable[[bytes | None, int], None] | None = None
@@ -309,6 +314,12 @@ class VehicleNode:
         if t == "MISSION_SET_CURRENT":
             return self._mission_set_current(msg.seq) if self._for_us(msg) else []
         if t.startswith("MISSION_"):
+            if (t == "MISSION_COUNT" and self._boot is not None and self._for_us(msg)
+                    and not self._boot.mission_store_ready(t_s - (self._boot_t_s or 0.0))):
+                # MissionItemProtocol::handle_mission_count before mission.init(): no room yet
+                ack = M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                    M.MAV_MISSION_NO_SPACE, msg.mission_type)
+                return [ack, *self.text(M.MAV_SEVERITY_WARNING, "Only 0 items are supported")]
             self._sync_server()
             return self.mission_server.handle(msg, wall_s)
         if t == "SETUP_SIGNING":
@@ -708,7 +719,8 @@ class VehicleNode:
         for mid, iv in self.intervals_s.items():
             if math.isinf(iv):
                 continue
-            if mid in _POSITION_STREAMS and not self._position_known:
+            if mid in _POSITION_STREAMS and not self._position_known and (
+                    self._boot is None or mid != M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT):
                 continue
             last = self._last_sent.get(mid)
             wall_iv = max(min_wall, iv / k)
@@ -735,6 +747,8 @@ class VehicleNode:
         if mid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             return [self.autopilot_version()]
         if mid == M.MAVLINK_MSG_ID_HOME_POSITION:
+            if self._boot is not None and not self.commander.position_ok():
+                return []  # GCS_MAVLINK::send_home_position: nothing before home is set
             return [self.home_position()]
         if mid == M.MAVLINK_MSG_ID_MISSION_CURRENT:
             return [self.mission_current()]
@@ -796,8 +810,17 @@ class VehicleNode:
         _, _, yaw = enu_flu_quaternion_to_ned_frd_euler_rad(est.quaternion)
         return int(round(math.degrees(yaw) * 100)) % 36000
 
+    def ekf_status_report(self, s: Snapshot) -> M.MAVLink_ekf_status_report_message:
+        """The EKF's flags as ArduCopter reports them before and after it has a position (fidelity)."""
+        flags = ArduCopterBoot.ekf_flags(self.commander.position_ok(s.estimate))
+        return M.MAVLink_ekf_status_report_message(flags, 0.1, 0.1, 0.1, 0.1, 0.0, 0.0)
+
     def global_position_int(self, s: Snapshot) -> M.MAVLink_global_position_int_message:
         est = s.estimate
+        if self._boot is not None and not self.commander.position_ok(est):
+            # GCS_MAVLINK::send_global_position_int before a position: lat/lon 0
+            return M.MAVLink_global_position_int_message(self._time_boot_ms(), 0, 0, 0, 0, 0, 0, 0,
+                                                         self._heading_cdeg(est))
         lat, lon, alt = self.origin.to_int(est.position_m)
         v = enu_to_ned(est.velocity_mps) * 100.0
         return M.MAVLink_global_position_int_message(

@@ -34,6 +34,7 @@ from dataclasses import dataclass, replace
 
 import numpy as np
 
+from autopilot.ardupilot_boot import ArduCopterBoot
 from autopilot.commander import Commander, CommanderConfig, FlightPhase, MissionStatus, Mode, Motors
 from autopilot.control import I_THRUST_N, AirframeParams, Controller
 from autopilot.estimator import STATE_POS as EST_POS
@@ -82,7 +83,8 @@ class AutopilotConfig:
     telemetry_wall_cap_hz: float = 25.0
     """Most messages per stream per wall second (a fast simulation must not flood the GCS)."""
     ardupilot_fidelity: bool = False
-    """Streams and mission storage as an ArduCopter's (NodeConfig.ardupilot_fidelity)."""
+    """Streams, mission storage, boot and landing as an ArduCopter's (NodeConfig.ardupilot_fidelity,
+    autopilot/ardupilot_boot.py)."""
     commander: CommanderConfig | None = None
     """None: defaults, with the battery reserve of the scenario's limits."""
     executor: ExecutorConfig | None = None
@@ -193,8 +195,13 @@ class Autopilot:
         self._inner = InnerLoop(site.origin, Controller(airframe=AirframeParams(mass_kg=cfg.empty_mass_kg)))
         self._controller = self._inner.controller
         self._guidance = Guidance()
-        self._commander = Commander(cfg.commander or CommanderConfig(), site, self._guidance,
-                                    cfg.executor or ExecutorConfig())
+        commander_cfg, executor_cfg = cfg.commander or CommanderConfig(), cfg.executor or ExecutorConfig()
+        if cfg.ardupilot_fidelity:
+            # ArduCopter's first seconds and its landing (autopilot/ardupilot_boot.py): it boots in
+            # STABILIZE, has no position for a while, and disarms on the NAV_LAND
+            commander_cfg = replace(commander_cfg, ardupilot_boot=ArduCopterBoot(), boot_mode=Mode.STABILIZE)
+            executor_cfg = replace(executor_cfg, land_disarms_unreached=True)
+        self._commander = Commander(commander_cfg, site, self._guidance, executor_cfg)
         self.params = self._bind_params()
         self._node = VehicleNode(self._commander, self.params, site.origin,
                                  NodeConfig(system_id=cfg.system_id,

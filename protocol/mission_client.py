@@ -532,8 +532,8 @@ def upload_mission(link: Any, items: Sequence[MissionItem], target_system: int =
                 time.sleep(NOT_READY_RETRY_S)
                 continue
             if waited and _not_ready(e):
-                raise MissionTransferError(f"{e} (still after {waited_s:.1f} s of retries: the vehicle's "
-                                           "mission store never became ready)", e.result, e.answered) from None
+                why = f"still after {waited_s:.1f} s of retries: its mission store never became ready"
+                raise MissionTransferError(f"{e} ({why})", e.result, e.answered) from None
             again = e.result == mavlink.MAV_MISSION_OPERATION_CANCELLED or (e.result is None and e.answered)
             if not again or attempt == attempts:
                 if attempt > 1:

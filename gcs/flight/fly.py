@@ -511,7 +511,8 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
     return FlightOutcome(rec, interrupted, timed_out, msg)
 
 
-def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float, log: Callable[[str], None]) -> None:
+def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
+                  log: Callable[[str], None]) -> None:
     """Wait (until ``deadline``, wall) until the vehicle can fly a mission: a position as it reports it.
 
     EKF_STATUS_REPORT with an absolute horizontal position and not in constant-position mode

@@ -21,9 +21,8 @@ from gcs.flight.fly import (
 from gcs.logs.report import FlightRecorder
 from gcs.logs.tlog import read_tlog
 from protocol.mission_client import download_mission
-from protocol.wpl import read_wpl
-
 from protocol.scenario import load_scenario
+from protocol.wpl import read_wpl
 
 from .conftest import FIVE_BALCONIES, running_sitl
 

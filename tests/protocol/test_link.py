@@ -272,7 +272,8 @@ def test_close_joins_threads_and_closes_the_socket():
 
 
 @pytest.mark.parametrize(
-    "device", ["udp:1.2.3.4:5", "udpin:127.0.0.1", "udpout:127.0.0.1:0", "udpin:x:-3", "tcp:a", "serial:/dev/x", "127.0.0.1:14550"])
+    "device", ["udp:1.2.3.4:5", "udpin:127.0.0.1", "udpout:127.0.0.1:0", "udpin:x:-3", "tcp:a",
+               "serial:/dev/x", "127.0.0.1:14550"])
 def test_bad_device_strings_are_named(device):
     with pytest.raises(ValueError, match="link device"):
         MavLink(device)
