@@ -1,0 +1,151 @@
+"""The contract gcs relies on, checked against both vehicles (fidelity sitl, real ArduCopter).
+
+Each check is parametrised over ``fidelity`` (always) and ``arducopter`` (the real ArduCopter
+4.5.5 SITL binary when it is there, else skipped with the reason; marked slow). Every vehicle is
+started fresh, in its own scratch directory and ports, with gcs going at once (no wait for the
+vehicle to boot), and is killed at the end. What each vehicle does in its first seconds, and
+where in ArduPilot's source that comes from: autopilot/ardupilot_boot.py.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+
+import pytest
+from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+from gcs.flight.fly import (
+    MODE_AUTO,
+    MODE_GUIDED,
+    GroundStation,
+    LinkConfig,
+    VehicleError,
+    arm_with_position,
+    disarm_on_pad,
+    wait_position,
+)
+from gcs.logs.report import FlightRecorder
+from gcs.logs.tlog import read_tlog
+from protocol.scenario import load_scenario
+from protocol.wpl import read_wpl
+
+from .conftest import KINDS, gcs
+from .vehicles import SCENARIO
+
+pytestmark = pytest.mark.timeout(180)
+
+MODE_STABILIZE = 0
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_upload_right_after_boot_is_retried_until_the_vehicle_is_ready(kind, launch, sortie1_mission):
+    v = launch(kind)
+    r = gcs("upload", str(sortie1_mission), "--connect", v.connect, "--timeout", "30")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert "verified them by download" in r.stdout
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_read_back_is_accepted_with_the_ways_arducopter_stores_a_mission(kind, launch, sortie1_mission):
+    v = launch(kind)
+    items = read_wpl(sortie1_mission)
+    with GroundStation(LinkConfig(v.connect, heartbeat_timeout_s=30.0)) as gs:
+        gs.wait_vehicle()
+        check = gs.upload_and_verify(items)
+    assert check.ok
+    notes = " ".join(check.notes)
+    assert "DO_GRIPPER param3 not kept by ArduCopter" in notes  # AP_Mission keeps no parcel mass
+    assert "item 0 read back as the vehicle's home" in notes
+
+
+def _pump_until(gs: GroundStation, rec: FlightRecorder, done, timeout_s: float) -> bool:
+    end = time.monotonic() + timeout_s
+    while not done() and time.monotonic() < end:
+        gs.pump(rec, 0.1)
+        gs.keep_link()
+    return bool(done())
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_arming_needs_a_position_in_the_modes_gcs_uses(kind, launch):
+    """Before its position: GUIDED refused, STABILIZE arms but AUTO is refused (the trap gcs
+    fell into); positions of lat/lon 0 meanwhile. Then GUIDED and arming succeed."""
+    # slow enough that the first seconds without a position last a few wall seconds
+    v = launch(kind, speedup=10 if kind == "arducopter" else 2)
+    rec = FlightRecorder(origin=load_scenario(SCENARIO).home)
+    with GroundStation(LinkConfig(v.connect, heartbeat_timeout_s=30.0)) as gs:
+        gs.wait_vehicle()
+        gs.request_streams()
+        assert _pump_until(gs, rec, lambda: rec.mode is not None, 10.0)
+        assert rec.mode == MODE_STABILIZE  # ArduCopter boots in STABILIZE
+        with pytest.raises(VehicleError, match="refused mode GUIDED"):
+            gs.set_mode(MODE_GUIDED)
+        assert _pump_until(gs, rec, lambda: rec.prearm_ok, 30.0), "no pre-arm OK in STABILIZE"
+        assert rec.position_missing(), "the vehicle had a position too early for this check"
+        gs.arm()  # STABILIZE: no position needed
+        try:
+            with pytest.raises(VehicleError, match="refused mode AUTO"):
+                gs.set_mode(MODE_AUTO)
+        finally:
+            assert disarm_on_pad(gs, rec) == "the vehicle was disarmed on the pad"
+        assert rec.no_fix_positions > 0  # GLOBAL_POSITION_INT at lat/lon 0 before the fix
+        said: list[str] = []
+        deadline = time.monotonic() + 60.0
+        wait_position(gs, rec, deadline, said.append)
+        arm_with_position(gs, rec, deadline, said.append)
+        assert "armed" in said and "GUIDED (a mode that needs a position)" in said
+        disarm_on_pad(gs, rec)
+        assert _pump_until(gs, rec, lambda: not rec.armed, 10.0)
+    assert all(abs(s.position_m[0]) < 1e3 for s in rec.track)  # no sample at lat/lon 0
+
+
+def test_delivery_is_flown_exit_0_every_parcel_delivered(flight):
+    assert flight.code == 0, flight.stderr[-3000:]
+    for sortie in (1, 2):
+        r = flight.report(sortie)
+        assert r["parcels_delivered"] == r["parcels_planned"] == 1
+        assert "AUTO" in r["modes"]
+        assert all(leg["completed"] for leg in r["legs"])  # progress seen on every leg
+
+
+def test_landing_and_disarm_count_as_a_completed_mission(flight):
+    for sortie in (1, 2):
+        r = flight.report(sortie)
+        assert r["landed"] and r["mission_completed"], (sortie, r)
+
+
+def test_second_sortie_after_battery_reset(flight):
+    log = read_tlog(flight.tlog(2))
+    acks = [m for m in log.messages if m.get_type() == "COMMAND_ACK"
+            and m.command == mavlink.MAV_CMD_BATTERY_RESET]
+    assert acks and acks[0].result == mavlink.MAV_RESULT_ACCEPTED
+    assert flight.report(2)["battery_remaining_pct"] > flight.report(1)["battery_remaining_pct"] - 5
+
+
+def test_no_flight_leaves_the_vehicle_armed(flight):
+    for sortie in (1, 2):
+        beats = [m for m in read_tlog(flight.tlog(sortie)).messages
+                 if m.get_type() == "HEARTBEAT" and m.type != mavlink.MAV_TYPE_GCS]
+        assert beats and not beats[-1].base_mode & mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+
+
+def test_replay_gives_the_live_report(flight):
+    for sortie in (1, 2):
+        r = gcs("replay", str(flight.tlog(sortie)), "--scenario", str(SCENARIO), "--json",
+                "--out", str(flight.out / f"replay{sortie}"))
+        assert r.returncode == 0, r.stderr[-2000:]
+        replayed = json.loads(r.stdout)
+        live = flight.report(sortie)
+        differ = {k for k in live if k != "log" and replayed.get(k) != live[k]}
+        assert not differ, {k: (live[k], replayed.get(k)) for k in differ}
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_tcp_connect(kind, launch, sortie1_mission):
+    if kind == "fidelity":
+        pytest.skip("the fidelity sitl serves UDP only (sitl --listen udpin:); tcp: is ArduPilot SITL's")
+    v = launch(kind, tcp=True)
+    r = gcs("upload", str(sortie1_mission), "--connect", v.connect, "--timeout", "30")
+    assert r.returncode == 0, r.stderr[-2000:]
+    assert v.connect.startswith("tcp:")
