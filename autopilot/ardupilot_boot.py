@@ -19,13 +19,14 @@ upstream commit 142aece2). Each behaviour names the function it copies:
   absolute, and their predictions, no CONST_POS_MODE). Here that takes
   :attr:`ArduCopterBoot.position_after_s` of simulated time: a few seconds,
   not 41, so tests stay short; the order of events is ArduCopter's.
-* **Modes that need a position are refused without one**
+* **Modes that need a position are refused without one once armed**
   (``Copter::set_mode``, ArduCopter/mode.cpp: "Mode change to AUTO failed:
-  requires position", for every mode whose ``requires_GPS()`` is true), and
+  requires position", for every mode whose ``requires_GPS()`` is true;
+  disarmed, any mode is accepted: ``ignore_checks = !motors->armed()``), and
   arming in them fails its pre-arm check ("PreArm: Need Position Estimate",
   ``AP_Arming_Copter::mandatory_gps_checks``). STABILIZE skips those checks
   (``AP_Arming_Copter::gps_checks`` returns early when the mode does not
-  require GPS): it arms without a position.
+  require GPS): it arms without a position, and then AUTO is refused.
 * **GLOBAL_POSITION_INT at lat/lon 0 before the fix**: it is streamed from
   boot, with the zeros ``AP_AHRS::get_location`` leaves when it has no
   position (``GCS_MAVLINK::send_global_position_int``,

@@ -392,8 +392,10 @@ class Commander:
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
             return v
         boot = self.cfg.ardupilot_boot
-        if boot is not None and boot.mode_requires_position(int(m)) and not self.position_ok():
-            # Copter::set_mode (ArduCopter/mode.cpp) -> mode_change_failed
+        if (boot is not None and self._armed and boot.mode_requires_position(int(m))
+                and not self.position_ok()):
+            # Copter::set_mode (ArduCopter/mode.cpp) -> mode_change_failed; disarmed, every mode
+            # is accepted (ignore_checks = !motors->armed()) and the arming check refuses instead
             v = Verdict(False, f"Mode change to {m.name} failed: requires position")
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
             return v

@@ -47,7 +47,7 @@ def test_upload_right_after_boot_is_retried_until_the_vehicle_is_ready(kind, lau
 
 
 @pytest.mark.parametrize("kind", KINDS)
-def test_read_back_is_accepted_with_the_ways_arducopter_stores_a_mission(kind, launch, sortie1_mission):
+def test_read_back_is_accepted_with_the_ways_ardupilot_stores_a_mission(kind, launch, sortie1_mission):
     v = launch(kind)
     items = read_wpl(sortie1_mission)
     with GroundStation(LinkConfig(v.connect, heartbeat_timeout_s=30.0)) as gs:
@@ -69,8 +69,9 @@ def _pump_until(gs: GroundStation, rec: FlightRecorder, done, timeout_s: float) 
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_arming_needs_a_position_in_the_modes_gcs_uses(kind, launch):
-    """Before its position: GUIDED refused, STABILIZE arms but AUTO is refused (the trap gcs
-    fell into); positions of lat/lon 0 meanwhile. Then GUIDED and arming succeed."""
+    """Before its position: GUIDED is entered but arming there is refused; STABILIZE arms, and
+    then AUTO is refused (the trap gcs fell into); positions of lat/lon 0 meanwhile. Once it has
+    a position, GUIDED and arming succeed."""
     # slow enough that the first seconds without a position last a few wall seconds
     v = launch(kind, speedup=10 if kind == "arducopter" else 2)
     rec = FlightRecorder(origin=load_scenario(SCENARIO).home)
@@ -79,8 +80,11 @@ def test_arming_needs_a_position_in_the_modes_gcs_uses(kind, launch):
         gs.request_streams()
         assert _pump_until(gs, rec, lambda: rec.mode is not None, 10.0)
         assert rec.mode == MODE_STABILIZE  # ArduCopter boots in STABILIZE
-        with pytest.raises(VehicleError, match="refused mode GUIDED"):
-            gs.set_mode(MODE_GUIDED)
+        gs.set_mode(MODE_GUIDED)  # disarmed: any mode is accepted
+        with pytest.raises(VehicleError, match="refused arming"):
+            gs.arm()  # ... but not armed there without a position
+        gs.set_mode(MODE_STABILIZE)
+        rec.prearm_ok = None  # a SYS_STATUS from STABILIZE, not the GUIDED one
         assert _pump_until(gs, rec, lambda: rec.prearm_ok, 30.0), "no pre-arm OK in STABILIZE"
         assert rec.position_missing(), "the vehicle had a position too early for this check"
         gs.arm()  # STABILIZE: no position needed
@@ -116,11 +120,14 @@ def test_landing_and_disarm_count_as_a_completed_mission(flight):
 
 
 def test_second_sortie_after_battery_reset(flight):
-    log = read_tlog(flight.tlog(2))
-    acks = [m for m in log.messages if m.get_type() == "COMMAND_ACK"
-            and m.command == mavlink.MAV_CMD_BATTERY_RESET]
-    assert acks and acks[0].result == mavlink.MAV_RESULT_ACCEPTED
-    assert flight.report(2)["battery_remaining_pct"] > flight.report(1)["battery_remaining_pct"] - 5
+    """MAV_CMD_BATTERY_RESET to 100 % is accepted on the pad and the battery monitor starts again."""
+    msgs = read_tlog(flight.tlog(2)).messages
+    i = next(i for i, m in enumerate(msgs) if m.get_type() == "COMMAND_ACK"
+             and m.command == mavlink.MAV_CMD_BATTERY_RESET)
+    assert msgs[i].result == mavlink.MAV_RESULT_ACCEPTED
+    after = next(m for m in msgs[i:] if m.get_type() == "BATTERY_STATUS" and m.id == 0)
+    assert after.battery_remaining >= 99
+    assert flight.report(1)["battery_remaining_pct"] < after.battery_remaining  # sortie 1 used some
 
 
 def test_no_flight_leaves_the_vehicle_armed(flight):

@@ -31,15 +31,36 @@ ARDUCOPTER_SPEEDUP = 20
 FIDELITY_SPEEDUP = "20"
 
 
+def _repository_roots() -> list[Path]:
+    """This checkout, and the main one when this is a git worktree (its ../shared is the team's)."""
+    roots = [ROOT]
+    try:
+        common = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--path-format=absolute",
+                                 "--git-common-dir"], capture_output=True, text=True, timeout=10)
+        if common.returncode == 0:
+            main = Path(common.stdout.strip()).parent
+            if main != ROOT:
+                roots.append(main)
+    except (OSError, subprocess.TimeoutExpired):
+        pass
+    return roots
+
+
+def _default_binaries() -> list[Path]:
+    return [r.parent / "shared" / "arducopter" / "arducopter" for r in _repository_roots()]
+
+
 def arducopter_binary() -> Path | None:
-    """``$ARDUCOPTER``, else ``../shared/arducopter/arducopter`` relative to the repository; None: absent."""
+    """``$ARDUCOPTER``, else ``../shared/arducopter/arducopter`` beside the repository; None: absent."""
     env = os.environ.get("ARDUCOPTER")
-    path = Path(env) if env else ROOT.parent / "shared" / "arducopter" / "arducopter"
-    return path if path.is_file() and os.access(path, os.X_OK) else None
+    for path in [Path(env)] if env else _default_binaries():
+        if path.is_file() and os.access(path, os.X_OK):
+            return path
+    return None
 
 
 def arducopter_skip_reason() -> str:
-    where = os.environ.get("ARDUCOPTER") or str(ROOT.parent / "shared" / "arducopter" / "arducopter")
+    where = os.environ.get("ARDUCOPTER") or " or ".join(str(p) for p in _default_binaries())
     return (f"no ArduCopter SITL binary at {where} (set ARDUCOPTER=/path/to/arducopter, with copter.parm "
             "beside it, to run the suite against the real ArduCopter)")
 
