@@ -531,6 +531,13 @@ class MavLink:
         """The next received message (default stream), or None after ``timeout_s``."""
         return self._default.recv(timeout_s)
 
+    @property
+    def since_open(self) -> Subscription:
+        """The default stream: every message since the link opened (what ``recv`` reads), so a
+        reader that must see exactly what the ``on_packet`` hook logged misses none of the first
+        packets (a later ``subscribe`` starts after them). One reader only."""
+        return self._default
+
     def subscribe(self, maxsize: int = _DEFAULT_QUEUE_SIZE) -> Subscription:
         """A new stream that gets every message received from now on."""
         sub = Subscription(self, maxsize)

@@ -288,6 +288,14 @@ class MissionUploader(_Operation):
         return []
 
 
+_STRAY_ITEM_ACKS = frozenset({mavlink.MAV_MISSION_ERROR, mavlink.MAV_MISSION_INVALID_SEQUENCE})
+"""What ArduPilot answers a MISSION_ITEM_INT that arrives when no upload is open (a re-sent
+last item of the upload just finished): MAV_MISSION_ERROR (``GCS_MAVLINK::handle_mission_item``,
+libraries/GCS_MAVLink/GCS_Common.cpp, ``!prot->receiving``), or INVALID_SEQUENCE. During a
+read-back right after an upload it is not the download's refusal (that is DENIED while an
+upload is open); a download that really fails stalls and says so."""
+
+
 class MissionDownloader(_Operation):
     """MISSION_REQUEST_LIST, then MISSION_REQUEST_INTs (a window in flight); ``items`` when ok."""
 
@@ -380,6 +388,8 @@ class MissionDownloader(_Operation):
             if len(self._got) == self._count:
                 return self._finish()
             return self._fill_window(now_s)
+        if kind == "MISSION_ACK" and msg.type in _STRAY_ITEM_ACKS:
+            return []  # the answer to a late duplicate of the upload before (see _STRAY_ITEM_ACKS)
         if kind == "MISSION_ACK" and msg.type != mavlink.MAV_MISSION_ACCEPTED:
             self.answered = True
             self._fail_ack(msg)

@@ -123,7 +123,9 @@ class GroundStation:
             if self.tlog:
                 self.tlog.close()
             raise VehicleError(f"--connect {config.connect}: {e}") from None
-        self.sub = self.link.subscribe()
+        self.sub = self.link.since_open
+        """Every message since the link opened: the recorder sees what the tlog holds (a replay
+        rebuilds the same report; a vehicle already streaming is heard from its first packet)."""
         self.rtt = RetransmitTimer()
         """The link's round trip as the mission transfers measure it (shared by all of them)."""
         self.vehicle: Vehicle | None = None
