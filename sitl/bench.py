@@ -458,9 +458,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=int, default=3, help="runs (seeds 1..N); medians over the valid runs")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--cpu", type=int, default=None, help="pin to this CPU (default: the first allowed)")
+    p.add_argument("--arducopter", metavar="BINARY",
+                   help="instead: a real ArduCopter SITL binary's real-time factor, idle on the ground "
+                   "(sitl/arducopter_rtf.py; e.g. ../shared/arducopter/arducopter)")
+    p.add_argument("--arducopter-speedup", type=int, default=1000, metavar="N",
+                   help="its --speedup (default 1000: as fast as it goes)")
+    p.add_argument("--seconds", type=float, default=15.0, help="wall seconds measured (--arducopter)")
     args = p.parse_args(argv)
     if args.runs < 1:
         p.error("--runs must be >= 1")
+    if args.arducopter:
+        return _arducopter(args)
     scenario = bench_vehicle(load_scenario(args.scenario))
     items, name = load_items(args, scenario)
     try:
@@ -516,3 +524,21 @@ def _loadavg() -> str:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def _arducopter(args) -> int:
+    from sitl.arducopter_rtf import measure_arducopter_rtf
+
+    try:
+        r = measure_arducopter_rtf(args.arducopter, args.arducopter_speedup, args.seconds)
+    except (ValueError, RuntimeError, OSError) as e:
+        raise SystemExit(f"sitl bench: {e}") from None
+    if args.json:
+        print(json.dumps({"arducopter": str(args.arducopter), "speedup": r.speedup,
+                          "wall_s": round(r.seconds_wall, 2), "simulated_s": round(r.seconds_simulated, 2),
+                          "rtf": round(r.rtf, 1), "load_1min": round(os.getloadavg()[0], 2)}))
+    else:
+        print(f"ArduCopter SITL {args.arducopter} idle at --speedup {r.speedup}: "
+              f"{r.seconds_simulated:.1f} s simulated in {r.seconds_wall:.1f} s wall = {r.rtf:.1f}x "
+              f"real time (load {os.getloadavg()[0]:.2f})")
+    return 0
