@@ -242,7 +242,7 @@ class Commander:
         """What the ground station is told now: arming, mode, failsafe, landed state, mission progress."""
         return CommanderStatus(self._armed, self._mode, self._landed, self._crashed, self._failsafe,
                                self.cfg.fence_enabled, self.system_status, self.landed_state,
-                               self.mission_status)
+                               self.mission_status, self.position_ok())
 
     # -- the stored mission ------------------------------------------------------
 

@@ -162,6 +162,8 @@ class NodeConfig:
     re-requests every 1 s, INVALID_SEQUENCE for late duplicates."""
     unix_time_at_t0_s: float | None = None
     """Unix time at simulated t = 0: the GPS clock of SYSTEM_TIME (None: unknown, reported as 0)."""
+    ardupilot_boot: ArduCopterBoot | None = None
+    """With ``ardupilot_fidelity``: ArduCopter's first seconds (the commander's timeline too)."""
 
 
 @dataclass(frozen=True)
@@ -252,7 +254,7 @@ class VehicleNode:
             M.MAVLINK_MSG_ID_WIND: self.wind,
             M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: self.ekf_status_report,
         }
-        self._boot: ArduCopterBoot | None = commander.cfg.ardupilot_boot
+        self._boot: ArduCopterBoot | None = self.cfg.ardupilot_boot
         """ArduCopter's first seconds (fidelity; autopilot/ardupilot_boot.py), None otherwise."""
         self.statustext_log: list[tuple[int, str]] = []
         """Every STATUSTEXT sent (severity, text), for the process's console and tests."""
@@ -747,7 +749,7 @@ class VehicleNode:
         if mid == M.MAVLINK_MSG_ID_AUTOPILOT_VERSION:
             return [self.autopilot_version()]
         if mid == M.MAVLINK_MSG_ID_HOME_POSITION:
-            if self._boot is not None and not self.commander.position_ok():
+            if self._boot is not None and not self.commander.status.has_position:
                 return []  # GCS_MAVLINK::send_home_position: nothing before home is set
             return [self.home_position()]
         if mid == M.MAVLINK_MSG_ID_MISSION_CURRENT:
@@ -812,12 +814,12 @@ class VehicleNode:
 
     def ekf_status_report(self, s: Snapshot) -> M.MAVLink_ekf_status_report_message:
         """The EKF's flags as ArduCopter reports them before and after it has a position (fidelity)."""
-        flags = ArduCopterBoot.ekf_flags(self.commander.position_ok(s.estimate))
+        flags = ArduCopterBoot.ekf_flags(self.commander.status.has_position)
         return M.MAVLink_ekf_status_report_message(flags, 0.1, 0.1, 0.1, 0.1, 0.0, 0.0)
 
     def global_position_int(self, s: Snapshot) -> M.MAVLink_global_position_int_message:
         est = s.estimate
-        if self._boot is not None and not self.commander.position_ok(est):
+        if self._boot is not None and not self.commander.status.has_position:
             # GCS_MAVLINK::send_global_position_int before a position: lat/lon 0
             return M.MAVLink_global_position_int_message(self._time_boot_ms(), 0, 0, 0, 0, 0, 0, 0,
                                                          self._heading_cdeg(est))

@@ -189,6 +189,9 @@ class CommanderStatus:
     landed_state: int
     """MAV_LANDED_STATE for EXTENDED_SYS_STATE."""
     mission: MissionStatus
+    has_position: bool = True
+    """An absolute position to fly with (``Commander.position_ok``; in ArduPilot fidelity not in
+    the first seconds after boot, autopilot/ardupilot_boot.py)."""
 
 
 __all__ = [

@@ -196,10 +196,11 @@ class Autopilot:
         self._controller = self._inner.controller
         self._guidance = Guidance()
         commander_cfg, executor_cfg = cfg.commander or CommanderConfig(), cfg.executor or ExecutorConfig()
-        if cfg.ardupilot_fidelity:
+        boot = ArduCopterBoot() if cfg.ardupilot_fidelity else None
+        if boot is not None:
             # ArduCopter's first seconds and its landing (autopilot/ardupilot_boot.py): it boots in
             # STABILIZE, has no position for a while, and disarms on the NAV_LAND
-            commander_cfg = replace(commander_cfg, ardupilot_boot=ArduCopterBoot(), boot_mode=Mode.STABILIZE)
+            commander_cfg = replace(commander_cfg, ardupilot_boot=boot, boot_mode=Mode.STABILIZE)
             executor_cfg = replace(executor_cfg, land_disarms_unreached=True)
         self._commander = Commander(commander_cfg, site, self._guidance, executor_cfg)
         self.params = self._bind_params()
@@ -207,6 +208,7 @@ class Autopilot:
                                  NodeConfig(system_id=cfg.system_id,
                                             telemetry_wall_cap_hz=cfg.telemetry_wall_cap_hz,
                                             ardupilot_fidelity=cfg.ardupilot_fidelity,
+                                            ardupilot_boot=boot,
                                             unix_time_at_t0_s=cfg.unix_time_at_t0_s))
         self._nav_every = cfg.navigation_every_steps
         self._dt_s = cfg.step_s
