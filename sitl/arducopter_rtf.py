@@ -31,10 +31,26 @@ class ArduCopterRtf:
     speedup: int
     seconds_wall: float
     seconds_simulated: float
+    seconds_cpu: float
+    """CPU time the ArduCopter process used meanwhile (user + system)."""
 
     @property
     def rtf(self) -> float:
         return self.seconds_simulated / self.seconds_wall
+
+    @property
+    def simulated_per_cpu_s(self) -> float:
+        """Simulated seconds per CPU second: what other processes on the core did not take away."""
+        return self.seconds_simulated / self.seconds_cpu if self.seconds_cpu > 0 else float("nan")
+
+
+def _cpu_s(pid: int) -> float:
+    """utime + stime of a process (Linux /proc), seconds; 0 where unknown."""
+    try:
+        fields = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()
+        return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+    except (OSError, ValueError, IndexError):
+        return 0.0
 
 
 def _instance_free(i: int) -> bool:
@@ -65,16 +81,16 @@ def measure_arducopter_rtf(binary: str | Path, speedup: int = 1000, seconds: flo
         proc = subprocess.Popen(cmd, cwd=scratch, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                                 stdin=subprocess.DEVNULL, start_new_session=True)
         try:
-            return _measure(link, speedup, seconds)
+            return _measure(link, speedup, seconds, proc.pid)
         finally:
             with contextlib.suppress(ProcessLookupError):
                 os.killpg(proc.pid, signal.SIGKILL)
             proc.wait(10.0)
 
 
-def _measure(link: MavLink, speedup: int, seconds: float) -> ArduCopterRtf:
-    first: tuple[float, float] | None = None
-    last: tuple[float, float] | None = None
+def _measure(link: MavLink, speedup: int, seconds: float, pid: int) -> ArduCopterRtf:
+    first: tuple[float, float, float] | None = None
+    last: tuple[float, float, float] | None = None
     asked = 0.0
     end = time.monotonic() + seconds + 30.0
     while time.monotonic() < end:
@@ -85,10 +101,10 @@ def _measure(link: MavLink, speedup: int, seconds: float) -> ArduCopterRtf:
             link.send(mavlink.MAVLink_request_data_stream_message(1, 1, mavlink.MAV_DATA_STREAM_EXTRA3, 4, 1))
         if m is None or m.get_type() != "SYSTEM_TIME":
             continue
-        sample = (now, m.time_boot_ms / 1000.0)
+        sample = (now, m.time_boot_ms / 1000.0, _cpu_s(pid))
         if first is None:
             if m.time_boot_ms > 0:
-                first = (now + 1.0, -1.0)  # settle a wall second first
+                first = (now + 1.0, -1.0, 0.0)  # settle a wall second first
             continue
         if first[1] < 0:
             if now >= first[0]:
@@ -99,4 +115,4 @@ def _measure(link: MavLink, speedup: int, seconds: float) -> ArduCopterRtf:
             break
     if first is None or first[1] < 0 or last is None:
         raise RuntimeError("ArduCopter SITL sent no SYSTEM_TIME: did it start?")
-    return ArduCopterRtf(speedup, last[0] - first[0], last[1] - first[1])
+    return ArduCopterRtf(speedup, last[0] - first[0], last[1] - first[1], last[2] - first[2])

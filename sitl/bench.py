@@ -536,9 +536,10 @@ def _arducopter(args) -> int:
     if args.json:
         print(json.dumps({"arducopter": str(args.arducopter), "speedup": r.speedup,
                           "wall_s": round(r.seconds_wall, 2), "simulated_s": round(r.seconds_simulated, 2),
-                          "rtf": round(r.rtf, 1), "load_1min": round(os.getloadavg()[0], 2)}))
+                          "rtf": round(r.rtf, 1), "simulated_per_cpu_s": round(r.simulated_per_cpu_s, 1),
+                          "load_1min": round(os.getloadavg()[0], 2)}))
     else:
         print(f"ArduCopter SITL {args.arducopter} idle at --speedup {r.speedup}: "
               f"{r.seconds_simulated:.1f} s simulated in {r.seconds_wall:.1f} s wall = {r.rtf:.1f}x "
-              f"real time (load {os.getloadavg()[0]:.2f})")
+              f"real time, {r.simulated_per_cpu_s:.1f} simulated s per CPU s (load {os.getloadavg()[0]:.2f})")
     return 0
