@@ -35,6 +35,9 @@ flies it with :func:`bench_vehicle`: the stock pack's mass but 60 Wh, and
 massless parcels; a performance benchmark, not a delivery (``gcs demo`` flies
 the honest sorties).
 
+``--arducopter BINARY`` measures a real ArduCopter SITL instead (idle, its own physics;
+sitl/arducopter_rtf.py); both figures side by side: docs/ARDUPILOT_SITL.md.
+
 A run that crashed or did not end on the truck is marked INVALID; medians
 are over valid runs only. Prints each run and the medians, or with
 ``--json`` one JSON object. Exit status 1 when no run is valid.

@@ -18,6 +18,7 @@ from protocol.link import (
     MavLink,
     SigningConfig,
     load_signing_key,
+    parse_address,
     signing_key_from_passphrase,
 )
 
@@ -468,3 +469,55 @@ def test_new_peers_arriving_while_the_listener_sends_do_not_break_it():
         vehicle.close()
     assert errors == []
     assert vehicle.stats.rx_errors == 0
+
+
+@pytest.mark.parametrize("text, kind, port", [
+    ("udpout:127.0.0.1:14550", "udpout", 14550), ("udpin:0.0.0.0:0", "udpin", 0),
+    ("tcp:127.0.0.1:5760", "tcp", 5760)])
+def test_one_address_parser_takes_pymavlinks_forms(text, kind, port):
+    a = parse_address(text)
+    assert (a.kind, a.port, str(a)) == (kind, port, text)
+
+
+@pytest.mark.parametrize("text, message", [
+    ("udp:127.0.0.1:14550", "ambiguous"), ("127.0.0.1:14550", "ambiguous"), ("tcpin:1.2.3.4:5", "ambiguous"),
+    ("serial:/dev/ttyUSB0", "expected udpout:HOST:PORT, udpin:HOST:PORT, tcp:HOST:PORT"),
+    ("tcp:127.0.0.1:0", "port 0 outside 1..65535"), ("tcp:127.0.0.1:x", "port 'x' is not a number"),
+    ("tcp:no.such.host.invalid:5760", "unknown host")])
+def test_every_other_address_is_refused_naming_what_is_wrong(text, message):
+    with pytest.raises(ValueError, match=message):
+        parse_address(text, resolve=True)
+
+
+def test_a_tcp_link_parses_frames_split_across_reads_and_sees_the_peer_hang_up():
+    """ArduPilot SITL serves MAVLink on TCP: a byte stream, not one packet per datagram."""
+    server = socket.socket(socket.AF_INET, socket.SOCK_STREAM)
+    server.bind(("127.0.0.1", 0))
+    server.listen(1)
+    port = server.getsockname()[1]
+    vehicle = mavlink.MAVLink(None, srcSystem=1, srcComponent=1)
+    vehicle.robust_parsing = True
+    frames = b"".join(mavlink.MAVLink_heartbeat_message(2, 3, 81, i, 3, 3).pack(vehicle) for i in range(3))
+
+    def serve():
+        conn, _ = server.accept()
+        with conn:
+            for i in range(0, len(frames), 7):  # 7-byte pieces: every frame split
+                conn.sendall(frames[i:i + 7])
+                time.sleep(0.005)
+            time.sleep(0.2)
+
+    t = threading.Thread(target=serve, daemon=True)
+    t.start()
+    try:
+        with MavLink(f"tcp:127.0.0.1:{port}") as link:
+            got = [link.recv(2.0) for _ in range(3)]
+            assert [m.custom_mode for m in got if m is not None] == [0, 1, 2]
+            t.join(5.0)
+            deadline = time.monotonic() + 3.0
+            while not link.peer_closed and time.monotonic() < deadline:
+                time.sleep(0.05)
+            assert link.peer_closed
+            assert link.stats.rx_bad == 0
+    finally:
+        server.close()
