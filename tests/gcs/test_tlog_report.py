@@ -178,3 +178,35 @@ def test_a_release_is_dated_by_the_vehicle_clock_of_any_message_not_only_positio
     rec.add(heard(mavlink.MAVLink_statustext_message(6, b"Reached command #11")))
     assert rec.release_texts() == [(248.16, "Parcel 2 released (cmd #10)")]
     assert [t for t, *_ in rec.statustext] == [248.16, 248.16]
+
+
+def test_what_arducopter_sends_gives_a_completed_delivery_report(short_mission):
+    """Issue 18: lat/lon 0 before the fix ignored, land + disarm = completed, the planned mission
+    (with its parcel mass) kept apart from the read-back ArduCopter gives."""
+    from gcs.mission.readback import compare_readback
+
+    rec = FlightRecorder(origin=short_mission.origin)
+    for m in _messages(flight_packets(short_mission, dt_s=2.0, arducopter=True, extended_sys_state=False)):
+        rec.add(m)
+    assert rec.no_fix_positions == 2
+    assert all(np.linalg.norm(s.position_m) < 5e3 for s in rec.track)
+    assert rec.items == tuple(short_mission.items)  # what was sent, param3 = parcel kg included
+    gripper = next(i for i in rec.readback_items if i.command == 211)
+    assert gripper.param3 == 0.0 and compare_readback(rec.items, rec.readback_items).ok
+    assert rec.mission().payload_kg == pytest.approx(short_mission.payload_kg)
+    last = short_mission.legs[-1].last_seq
+    assert last not in rec.reached  # never reported reached ...
+    report = build_report(rec, short_mission, None)
+    assert report.mission_completed and report.landed  # ... and still the mission's end
+    assert report.parcels_delivered == 1
+
+
+def _messages(packets):
+    from pymavlink.dialects.v20 import ardupilotmega as mavlink
+
+    parser = mavlink.MAVLink(None)
+    parser.robust_parsing = True
+    out = []
+    for _, raw in packets:
+        out += parser.parse_buffer(raw) or []
+    return out
