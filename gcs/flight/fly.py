@@ -46,6 +46,8 @@ ARM_MODE = MODE_GUIDED
 do. ArduCopter arms in STABILIZE without one (``AP_Arming_Copter::gps_checks`` skips the GPS
 checks there), and then refuses AUTO ("requires position", ``Copter::set_mode``,
 ArduCopter/mode.cpp): an armed vehicle left on the pad."""
+POSITION_QUIET_S = 1.0
+"""A wait for the position shorter than this (the HOME_POSITION asked for) is not announced."""
 HOME_REQUEST_S = 2.0
 """While waiting for a position, ask for HOME_POSITION this often (MAV_CMD_REQUEST_MESSAGE)."""
 
@@ -409,7 +411,10 @@ def distance_to_go_m(mission: Mission, seq: int | None, pos: np.ndarray | None) 
 
 
 def status_line(mission: Mission, rec: FlightRecorder) -> str:
-    leg_i, togo = distance_to_go_m(mission, rec.mission_seq, rec.position_m)
+    seq = rec.mission_seq
+    if rec.landed_after_flight and not rec.armed:
+        seq = mission.legs[-1].last_seq  # landed: ArduCopter's disarm has reset its mission to item 1
+    leg_i, togo = distance_to_go_m(mission, seq, rec.position_m)
     leg = mission.legs[leg_i]
     pos = rec.position_m
     alt = f"{pos[2]:6.1f} m" if pos is not None else "     - m"
@@ -525,6 +530,7 @@ def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
     v = gs._need_vehicle()
     said: list[str] | None = None
     next_home = 0.0
+    quiet_until = time.monotonic() + POSITION_QUIET_S
     while True:
         gs.pump(rec, 0.1)
         gs.keep_link()
@@ -537,7 +543,7 @@ def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
         if now >= deadline:
             raise VehicleError("the vehicle has no position to fly the mission with: " + ", ".join(missing)
                                + "; not armed")
-        if missing != said:
+        if missing != said and now >= quiet_until:
             log("waiting for the vehicle's position: " + ", ".join(missing))
             said = missing
         if not rec.home_seen and now >= next_home:
