@@ -411,7 +411,13 @@ class Commander:
         if not self._executor.valid:
             return Verdict(False, "Mission start failed: no mission")
         if self._mode != Mode.AUTO:
-            self._enter(Mode.AUTO)
+            if self.cfg.ardupilot_boot is not None:
+                # GCS_MAVLINK_Copter::handle_MAV_CMD_MISSION_START goes through Copter::set_mode
+                v = self._set_mode(SetModeRequest(int(Mode.AUTO)))
+                if not v.ok:
+                    return v
+            else:
+                self._enter(Mode.AUTO)
         if self._armed and self._executor.state != MissionState.ACTIVE:
             self._notices += self._executor.start_or_resume()
         return Verdict(True)

@@ -13,6 +13,7 @@ from pymavlink.dialects.v20 import ardupilotmega as mavlink
 import autopilot.node
 from autopilot.messages import GuidedTarget
 from autopilot.mission import MissionState
+from autopilot.notices import CurrentChanged, ItemReached
 from autopilot.requests import (
     ArmRequest,
     ChangeSpeed,
@@ -308,3 +309,48 @@ def test_the_node_uses_only_the_commanders_request_surface():
     assert _commander_uses(inspect.getsource(autopilot.node)) <= NODE_MAY_USE
     planted = "def f(self):\n    c = self.commander\n    c.set_mode(3)\n    return self.commander.mode\n"
     assert _commander_uses(planted) == {"set_mode", "mode"}
+
+
+def _fidelity_flight() -> Flight:
+    """The commander as ``sitl --ardupilot-fidelity`` builds it (autopilot/ardupilot_boot.py)."""
+    from autopilot.ardupilot_boot import ArduCopterBoot
+    from autopilot.commander import Commander, CommanderConfig
+    from autopilot.mission import ExecutorConfig
+
+    from .kinematic import SITE, LineFollower
+
+    f = Flight()
+    cfg = CommanderConfig(ardupilot_boot=ArduCopterBoot(position_after_s=5.0), boot_mode=Mode.STABILIZE)
+    f.c = Commander(cfg, SITE, LineFollower(), ExecutorConfig(land_disarms_unreached=True))
+    assert f.c.request(LoadMission(delivery_mission())).ok
+    return f
+
+
+def test_ardupilot_fidelity_has_no_position_at_first_and_arms_only_in_stabilize_then():
+    f = _fidelity_flight()
+    f.run(0.5)
+    assert f.c.status.mode == Mode.STABILIZE and not f.c.status.has_position
+    assert f.c.request(SetModeRequest(Mode.GUIDED)).ok  # disarmed: every mode is accepted
+    v = _arm(f)
+    assert not v.ok and v.reason == "PreArm: Need Position Estimate"
+    assert f.c.request(SetModeRequest(Mode.STABILIZE)).ok
+    assert _arm(f).ok  # STABILIZE needs no position
+    v = f.c.request(SetModeRequest(Mode.AUTO))
+    assert not v.ok and v.reason == "Mode change to AUTO failed: requires position"
+    assert not f.c.request(MissionStart()).ok  # MISSION_START goes through the same mode change
+    assert f.c.request(ArmRequest(False)).ok
+    f.run(5.0)
+    assert f.c.status.has_position
+    assert f.c.request(SetModeRequest(Mode.GUIDED)).ok and _arm(f).ok
+
+
+def test_ardupilot_fidelity_lands_disarmed_without_reaching_the_land_item_and_resets_to_item_1():
+    f = _fidelity_flight()
+    f.run(5.5)
+    assert f.c.request(SetModeRequest(Mode.GUIDED)).ok and _arm(f).ok
+    assert f.c.request(SetModeRequest(Mode.AUTO)).ok
+    assert f.run(300.0, until=lambda fl: not fl.c.status.armed)
+    reached = [n.seq for n in f.notices if isinstance(n, ItemReached)]
+    assert 5 in reached and 6 not in reached  # ModeAuto::verify_land never reports the NAV_LAND
+    assert [n.seq for n in f.notices if isinstance(n, CurrentChanged)][-1] == 1  # mission.reset()
+    assert f.c.status.mode == Mode.AUTO and f.c.status.landed
