@@ -27,7 +27,7 @@ KINDS = [pytest.param("fidelity", id="fidelity"),
 
 def start(kind: str, scratch: Path, *, tcp: bool = False, speedup: int | None = None) -> Vehicle:
     """A fresh vehicle of ``kind`` in ``scratch`` (skips when the real ArduCopter is absent)."""
-    if kind == "fidelity":
+    if kind == "fidelity":  # (UDP only: ``tcp`` is ArduPilot SITL's)
         return start_fidelity(scratch, **({"speedup": str(speedup)} if speedup else {}))
     binary = arducopter_binary()
     if binary is None:

@@ -40,9 +40,13 @@ MODE_STABILIZE = 0
 
 @pytest.mark.parametrize("kind", KINDS)
 def test_upload_right_after_boot_is_retried_until_the_vehicle_is_ready(kind, launch, sortie1_mission):
-    v = launch(kind)
+    """At 1x the boot window (NO_SPACE for ~1.2 s) is always met: ArduCopter over TCP finishes
+    booting only once connected (its SERIAL0 waits), the fidelity sitl's clock starts at our
+    first packet."""
+    v = launch(kind, speedup=1, tcp=True) if kind == "arducopter" else launch(kind, speedup=1)
     r = gcs("upload", str(sortie1_mission), "--connect", v.connect, "--timeout", "30")
     assert r.returncode == 0, r.stderr[-2000:]
+    assert "MAV_MISSION_NO_SPACE: the vehicle may still be booting" in r.stderr
     assert "verified them by download" in r.stdout
 
 
