@@ -168,8 +168,10 @@ class VehicleNode:
             return self._guided_item(msg) if self._for_us(msg) else []
         if t.startswith("MISSION_"):
             boot = self.cfg.ardupilot_boot
+            booted = self.messages.boot_t_s
+            since_boot_s = t_s - booted if booted is not None else 0.0
             if (t == "MISSION_COUNT" and boot is not None and self._for_us(msg)
-                    and not boot.mission_store_ready(t_s - (self.messages.boot_t_s or t_s))):
+                    and not boot.mission_store_ready(since_boot_s)):
                 # MissionItemProtocol::handle_mission_count before mission.init(): no room yet
                 ack = M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
                                                     M.MAV_MISSION_NO_SPACE, msg.mission_type)

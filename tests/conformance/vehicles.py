@@ -18,7 +18,7 @@ import subprocess
 from dataclasses import dataclass
 from pathlib import Path
 
-from gcs.flight.sitl_launcher import SitlProcess
+from gcs.flight.sitl_launcher import SitlLauncher
 from protocol.scenario import load_scenario
 
 ROOT = Path(__file__).resolve().parents[2]
@@ -95,12 +95,12 @@ class Vehicle:
 
     kind: str
     connect: str
-    process: subprocess.Popen | SitlProcess
+    process: subprocess.Popen | SitlLauncher
     scratch: Path
     tcp: str | None = None
 
     def stop(self) -> None:
-        if isinstance(self.process, SitlProcess):
+        if isinstance(self.process, SitlLauncher):
             self.process.stop()
             return
         p = self.process
@@ -118,7 +118,7 @@ class Vehicle:
 def start_fidelity(scratch: Path, speedup: str = FIDELITY_SPEEDUP) -> Vehicle:
     """``sitl --ardupilot-fidelity`` on an OS-chosen port, its clock held until gcs speaks (--wait-gcs)."""
     scratch.mkdir(parents=True, exist_ok=True)
-    sitl = SitlProcess(SCENARIO, scratch / "sitl.log", speedup=speedup, seed=1,
+    sitl = SitlLauncher(SCENARIO, scratch / "sitl.log", speedup=speedup, seed=1,
                        extra_args=("--ardupilot-fidelity", "--wait-gcs"))
     port = sitl.start()
     return Vehicle("fidelity", f"udpout:127.0.0.1:{port}", sitl, scratch)
