@@ -7,6 +7,7 @@
                        [--wind-speed MPS] [--wind-from DEG] [--turbulence MPS]
                        [--turbulence-length M] [--wind-seed N]
     sitl bench [--json] ...                     (see sitl/bench.py)
+    sitl gps-sky SCENARIO [--duration S]        (see sitl/gps_sky.py)
     sitl --list-faults                          (the fault flags, JSON: protocol/sitl_faults.py)
 
 The air is the scenario's ``[wind]``; each wind flag replaces one of its
@@ -168,6 +169,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--telemetry-wall-hz", type=float, default=25.0,
                    help="most messages per stream per wall second; faster than real time the "
                    "streams are thinned keeping their ratios (docs/MAVLINK.md)")
+    p.add_argument("--position-floor-hz", type=float, default=5.0, metavar="HZ",
+                   help="GLOBAL_POSITION_INT at least HZ per simulated second whatever the wall cap, so the "
+                   "ground station's log holds the track densely at any speed-up (0: off; default 5)")
     p.add_argument("--ardupilot-fidelity", action="store_true",
                    help="behave as an ArduCopter where a ground station can tell: no telemetry until asked "
                    "(REQUEST_DATA_STREAM / SET_MESSAGE_INTERVAL), missions read back as ArduPilot stores "
@@ -209,6 +213,10 @@ def main(argv: list[str] | None = None) -> int:
         from sitl.bench import main as bench_main
 
         return bench_main(argv[1:])
+    if argv and argv[0] == "gps-sky":
+        from sitl.gps_sky import main as gps_sky_main
+
+        return gps_sky_main(argv[1:])
     parser = build_parser()
     if argv == [LIST_FAULTS_FLAG]:  # what a campaign asks (protocol.sitl_faults): no scenario needed
         print(fault_list_json(parser._option_string_actions))
@@ -221,6 +229,8 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     if args.duration is not None and not args.duration > 0:
         parser.error(f"--duration {args.duration}: must be > 0")
+    if not (args.position_floor_hz >= 0 and math.isfinite(args.position_floor_hz)):
+        parser.error(f"--position-floor-hz {args.position_floor_hz}: must be a number >= 0")
     if not args.telemetry_wall_hz > 0:
         parser.error(f"--telemetry-wall-hz {args.telemetry_wall_hz}: must be > 0")
     signing = None
@@ -250,7 +260,8 @@ def main(argv: list[str] | None = None) -> int:
     vehicle = Vehicle(scenario, VehicleConfig(seed=args.seed, system_id=args.sysid,
                                               telemetry_wall_cap_hz=args.telemetry_wall_hz, wind=wind,
                                               battery_start_pct=args.battery_pct,
-                                              ardupilot_fidelity=args.ardupilot_fidelity))
+                                              ardupilot_fidelity=args.ardupilot_fidelity,
+                                              position_floor_sim_hz=args.position_floor_hz))
     log = None if args.quiet else print_log
     try:
         proc = SitlProcess(vehicle, ProcessConfig(host=host, port=port, speedup=args.speedup, signing=signing,

@@ -78,6 +78,10 @@ class NodeConfig:
     """Unix time at simulated t = 0: the GPS clock of SYSTEM_TIME (None: unknown, reported as 0)."""
     ardupilot_boot: ArduCopterBoot | None = None
     """With ``ardupilot_fidelity``: ArduCopter's first seconds (the commander's timeline too)."""
+    position_floor_sim_hz: float = 5.0
+    """GLOBAL_POSITION_INT (when streamed) at least this often in *simulated* time, above the wall
+    cap: a log of a fast simulation still holds the track densely enough to replay and to judge
+    (0: off; never faster than the rate the ground station asked for; autopilot.node.streams)."""
 
 
 class VehicleNode:
@@ -110,7 +114,7 @@ class VehicleNode:
             home_item=(lambda: home_item(origin)) if ap else None,
             on_mission_edited=self._mission_edited,
         )
-        self.streams = StreamScheduler(self.cfg.telemetry_wall_cap_hz, ap)
+        self.streams = StreamScheduler(self.cfg.telemetry_wall_cap_hz, ap, self.cfg.position_floor_sim_hz)
         self.snapshot: Snapshot | None = None
         """The latest tick's: what commands that need the vehicle's state read."""
         self._last_mission_key: tuple[int, int, int] | None = None
