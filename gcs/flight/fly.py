@@ -18,6 +18,7 @@ from __future__ import annotations
 import contextlib
 import functools
 import sys
+import threading
 import time
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
@@ -72,6 +73,18 @@ TIMESYNC_PERIOD_S = 5.0
 
 class VehicleError(RuntimeError):
     """The vehicle did not answer, refused, or the flight could not go on; the message says which."""
+
+
+class StopRequested(Exception):
+    """A stop came (Ctrl-C, a caller's ``stop`` event) before the vehicle took off: nothing flew.
+
+    The vehicle is left disarmed on the ground (disarmed again when it had just armed);
+    the message says at which step the flight stopped.
+    """
+
+
+class _GoHome(Exception):
+    """A stop came while the vehicle flew: bring it home (the monitor's way of saying so)."""
 
 
 @dataclass(frozen=True)
@@ -176,7 +189,7 @@ class GroundStation:
     def __enter__(self) -> GroundStation:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *_exc) -> None:
         self.close()
 
     # -- connection -------------------------------------------------------
@@ -476,60 +489,86 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
                 log: Callable[[str], None] = lambda s: None,
                 flight_timeout_s: float = 3600.0, landed_timeout_s: float = 600.0,
                 armable_timeout_s: float = 120.0, watch: Watch | None = None,
-                upload_progress: Callable[[int, int], None] | None = None) -> FlightOutcome:
+                upload_progress: Callable[[int, int], None] | None = None,
+                stop: threading.Event | None = None) -> FlightOutcome:
     """Upload + verify, wait for a position, GUIDED, arm, AUTO + MISSION_START, then monitor to
     touchdown (bounded).
 
     ``armable_timeout_s`` (wall) bounds the wait for a position and the pre-arm checks (an
     ArduCopter SITL at 1x has its EKF's absolute position ~40 s after boot). A step that fails
-    after arming disarms the vehicle first and says so: never an armed vehicle left on the
-    pad. Ctrl-C during the flight sends RTL and keeps monitoring until the vehicle lands.
-    ``status`` gets the status line's text at the status rate; ``watch`` the recorder
-    (see :data:`Watch`); ``upload_progress`` (items sent, total) during the upload.
+    after arming disarms the vehicle first and says so: never an armed vehicle left on the pad.
+    ``stop`` (set by a Ctrl-C handler, a web page's stop button, a fleet dispatcher) is
+    looked at before and between every step: set before take-off, the flight stops with
+    :class:`StopRequested` and the vehicle stays (or is put back) disarmed; set once the
+    mission started, RTL is sent and the monitor waits for the landing (the outcome is
+    ``interrupted``). A ``KeyboardInterrupt`` in flight does the same (a caller that kept
+    Python's default Ctrl-C). ``status`` gets the status line's text at the status rate;
+    ``watch`` the recorder (see :data:`Watch`); ``upload_progress`` (items sent, total).
     """
     status = status or (lambda s, f=False: None)
     watch = watch or (lambda r, tick: None)
+    stop = stop if stop is not None else threading.Event()
+
+    def check(step: str) -> None:
+        if stop.is_set():
+            raise StopRequested(f"stopped {step}: the vehicle did not take off and is disarmed")
 
     def progress(i: int, n: int) -> None:
+        check("during the upload")  # raised through the transfer: the vehicle keeps a partial mission
         status(f"upload {i}/{n}", i == n)
         if upload_progress is not None:
             upload_progress(i, n)
     if gs.notify is None:
         gs.notify = log
+    check("before the upload")
     gs.send_timesync()
     gs.request_streams(log)
     log(f"uploading {len(mission.items)} mission items")
-    check = gs.upload_and_verify(mission.items, progress=progress, notify=log)
-    log("mission uploaded and verified" + (": the vehicle stores it as ArduCopter does" if check.notes
-                                           else ""))
-    for note in check.notes:
+    check_result = gs.upload_and_verify(mission.items, progress=progress, notify=log)
+    log("mission uploaded and verified" + (": the vehicle stores it as ArduCopter does"
+                                           if check_result.notes else ""))
+    for note in check_result.notes:
         log(f"  read-back: {note}")
+    check("after the upload")
     _settle(gs, rec)
     ready_by = time.monotonic() + armable_timeout_s
-    wait_position(gs, rec, ready_by, log)
-    arm_with_position(gs, rec, ready_by, log)
+    wait_position(gs, rec, ready_by, log, stop)
+    check("before arming")
+    arm_with_position(gs, rec, ready_by, log, stop)
     interrupted = False
     deadline = time.monotonic() + flight_timeout_s
-    try:  # from here on, Ctrl-C brings the vehicle home
+    try:  # from here on a Ctrl-C (KeyboardInterrupt) brings the vehicle home, and so does a stop in flight
         try:
-            gs.set_mode(MODE_AUTO)
-            gs.mission_start()
+            for step in (functools.partial(gs.set_mode, MODE_AUTO), gs.mission_start):
+                if stop.is_set():  # armed on the truck, not started: disarm rather than fly anywhere
+                    _disarm_on_ground(gs, rec)
+                    check("after arming, before take-off")
+                step()
         except VehicleError as e:
             raise VehicleError(f"{e}; {disarm_on_pad(gs, rec)}") from None
         log("AUTO, mission started")
-        msg = _monitor(gs, mission, rec, status, deadline, watch)
-    except KeyboardInterrupt:
+        msg = _monitor(gs, mission, rec, status, deadline, watch, stop)
+    except (KeyboardInterrupt, _GoHome):
+        stop.set()
         interrupted = True
         status(status_line(mission, rec), True)
         log("interrupted: sending the vehicle home (RTL) and waiting for it to land")
         _send_rtl(gs)
-        msg = _monitor(gs, mission, rec, status, time.monotonic() + landed_timeout_s, watch)
+        msg = _monitor(gs, mission, rec, status, time.monotonic() + landed_timeout_s, watch, None)
     timed_out = msg is not None and msg.startswith("timeout")
     return FlightOutcome(rec, interrupted, timed_out, msg)
 
 
+def _disarm_on_ground(gs: GroundStation, rec: FlightRecorder, timeout_s: float = 5.0) -> None:
+    """Disarm a vehicle that armed but has not started its mission; wait (bounded) to hear it."""
+    gs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, what="disarming")
+    end = time.monotonic() + timeout_s
+    while rec.armed and time.monotonic() < end:
+        gs.pump(rec, 0.1)
+
+
 def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
-                  log: Callable[[str], None]) -> None:
+                  log: Callable[[str], None], stop: threading.Event | None = None) -> None:
     """Wait (until ``deadline``, wall) until the vehicle can fly a mission: a position as it reports it.
 
     EKF_STATUS_REPORT with an absolute horizontal position and not in constant-position mode
@@ -541,7 +580,7 @@ def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
     said: list[str] | None = None
     next_home = 0.0
     quiet_until = time.monotonic() + POSITION_QUIET_S
-    while True:
+    while stop is None or not stop.is_set():
         gs.pump(rec, 0.1)
         gs.keep_link()
         missing = rec.position_missing()
@@ -565,10 +604,11 @@ def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
 
 
 def _retry_until(deadline: float, step: Callable[[], None], gs: GroundStation, rec: FlightRecorder,
-                 log: Callable[[str], None], what: str) -> None:
-    """``step`` again every second while the vehicle refuses it (its reason told once), until ``deadline``."""
+                 log: Callable[[str], None], stop: threading.Event | None = None) -> None:
+    """``step`` again every second while the vehicle refuses it (its reason told once), until
+    ``deadline`` (or ``stop``)."""
     told = None
-    while True:
+    while stop is None or not stop.is_set():
         try:
             step()
             return
@@ -585,14 +625,20 @@ def _retry_until(deadline: float, step: Callable[[], None], gs: GroundStation, r
 
 
 def arm_with_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
-                      log: Callable[[str], None]) -> None:
+                      log: Callable[[str], None], stop: threading.Event | None = None) -> None:
     """GUIDED (a mode that needs a position; also the way out of the RTL or LAND a failsafe left
     the vehicle in), then the pre-arm checks, then arm; refusals are asked again until ``deadline``."""
     if rec.mode != ARM_MODE:
-        _retry_until(deadline, lambda: gs.set_mode(ARM_MODE), gs, rec, log, "mode")
+        _retry_until(deadline, lambda: gs.set_mode(ARM_MODE), gs, rec, log, stop)
         log(f"{COPTER_MODE_NAMES[ARM_MODE]} (a mode that needs a position)")
-    _wait_armable(gs, rec, max(0.0, deadline - time.monotonic()), log)
-    _retry_until(deadline, gs.arm, gs, rec, log, "arming")
+    stop = stop if stop is not None else threading.Event()
+    _wait_armable(gs, rec, max(0.0, deadline - time.monotonic()), log, stop)
+    if stop.is_set():
+        return
+    log("arming")
+    _retry_until(deadline, gs.arm, gs, rec, log, stop)
+    if stop.is_set() and not rec.armed:
+        return
     log("armed")
 
 
@@ -611,7 +657,8 @@ def _settle(gs: GroundStation, rec: FlightRecorder, wait_s: float = 0.3) -> None
     gs.pump(rec, wait_s)
 
 
-def _wait_armable(gs: GroundStation, rec: FlightRecorder, timeout_s: float, log) -> None:
+def _wait_armable(gs: GroundStation, rec: FlightRecorder, timeout_s: float, log,
+                  stop: threading.Event) -> None:
     """Wait (bounded) for the vehicle's pre-arm check bit, as MAVSDK's "armable" does.
 
     A vehicle that never sends SYS_STATUS, or stays unready, is asked to arm
@@ -619,7 +666,7 @@ def _wait_armable(gs: GroundStation, rec: FlightRecorder, timeout_s: float, log)
     """
     end = time.monotonic() + timeout_s
     said = False
-    while rec.prearm_ok is not True and time.monotonic() < end:
+    while rec.prearm_ok is not True and time.monotonic() < end and not stop.is_set():
         gs.pump(rec, 0.1)
         gs.keep_link()
         if rec.prearm_ok is False and not said:
@@ -638,11 +685,15 @@ def _send_rtl(gs: GroundStation) -> None:
 
 
 def _monitor(gs: GroundStation, mission: Mission, rec: FlightRecorder, status, deadline: float,
-             watch: Watch) -> str | None:
-    """Until touchdown after flight and disarmed (or mission complete on the ground)."""
+             watch: Watch, stop: threading.Event | None) -> str | None:
+    """Until touchdown after flight and disarmed (or mission complete on the ground).
+
+    ``stop`` set: raises :class:`_GoHome` (looked at on every pass, about 10 times a second)."""
     cfg = gs.config
     look_at = 0.0
     while True:
+        if stop is not None and stop.is_set():
+            raise _GoHome
         gs.pump(rec, 0.1)
         gs.keep_link()
         watch(rec, False)
