@@ -94,7 +94,7 @@ def test_a_vehicle_left_in_rtl_is_armed_from_guided(tmp_path):
             said: list[str] = []
             wait_position(gs, rec, deadline, said.append)
             arm_with_position(gs, rec, deadline, said.append)
-            assert said[-2:] == ["GUIDED (a mode that needs a position)", "armed"]
+            assert said[-3:] == ["GUIDED (a mode that needs a position)", "arming", "armed"]
 
 
 @pytest.mark.timeout(30)
