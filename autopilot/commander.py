@@ -56,6 +56,7 @@ from enum import IntEnum
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.ardupilot_boot import ArduCopterBoot
 from autopilot.messages import Estimate, GuidedTarget, Setpoint
 from autopilot.mission import ExecutorConfig, MissionExecutor, MissionState
 from autopilot.notices import LandedAndDisarm, Notice, ParcelReleased, StatusText
@@ -142,6 +143,10 @@ class CommanderConfig:
     """Speed to the hold point (slow: the estimate is drifting)."""
     ekf_land_after_s: float = 30.0
     """Seconds of holding on a bad estimate before landing where it is (ArduCopter lands at once)."""
+    ardupilot_boot: ArduCopterBoot | None = None
+    """ArduPilot fidelity (autopilot/ardupilot_boot.py): no position for the first seconds, modes
+    that need one refused until then, STABILIZE armable without one, and a disarm on the
+    mission's NAV_LAND that resets the mission to its start. None: this project's vehicle."""
 
 
 @dataclass(frozen=True)
@@ -208,6 +213,7 @@ class Commander:
         self._guided_paused = False
         self._notices: list[Notice] = []
         self._estimate: Estimate | None = None
+        self._t_s = 0.0
         self._reported_return: ReturnPlan | None = None
         self._drain_from: tuple[float, float] | None = None
         """(t_s, battery %) when this flight took off: the drain rate's start."""
@@ -286,7 +292,7 @@ class Commander:
         """What the ground station is told now: arming, mode, failsafe, landed state, mission progress."""
         return CommanderStatus(self._armed, self._mode, self._landed, self._crashed, self._failsafe,
                                self.cfg.fence_enabled, self.system_status, self.landed_state,
-                               self.mission_status)
+                               self.mission_status, self.position_ok())
 
     # -- the stored mission ------------------------------------------------------
 
@@ -368,13 +374,28 @@ class Commander:
                 self._fs_rtl_at_wall = None
         return Verdict(True)
 
+    def position_ok(self, estimate: Estimate | None = None) -> bool:
+        """The vehicle has an absolute position (``Copter::ekf_has_absolute_position`` in fidelity)."""
+        est = estimate if estimate is not None else self._estimate
+        ok = est is not None and est.converged and est.healthy
+        boot = self.cfg.ardupilot_boot
+        return ok if boot is None else boot.has_position(self._t_s, ok)
+
     def arm_checks(self, estimate: Estimate | None, battery_pct: float) -> Verdict:
         """Pre-arm checks (also what SYS_STATUS reports as PREARM_CHECK); changes nothing."""
         if self._crashed:
             return Verdict(False, "PreArm: vehicle crashed")
-        if estimate is None or not estimate.converged:
+        boot = self.cfg.ardupilot_boot
+        if boot is not None:
+            if estimate is None:
+                return Verdict(False, "PreArm: AHRS not healthy")
+            # AP_Arming_Copter::gps_checks: a mode that needs no position is armed without one;
+            # the others fail AP_Arming_Copter::mandatory_gps_checks until the EKF has one.
+            if boot.mode_requires_position(int(self._mode)) and not self.position_ok(estimate):
+                return Verdict(False, "PreArm: Need Position Estimate")
+        elif estimate is None or not estimate.converged:
             return Verdict(False, "PreArm: estimator not converged")
-        if not estimate.healthy:
+        elif not estimate.healthy:
             return Verdict(False, "PreArm: estimator degraded (no GPS fix)")
         if battery_pct <= self.cfg.battery_reserve_pct:
             return Verdict(False, f"PreArm: battery {battery_pct:.0f}% at or below reserve")
@@ -423,6 +444,14 @@ class Commander:
             v = Verdict(False, "Mode change to AUTO failed: no mission")
             self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
             return v
+        boot = self.cfg.ardupilot_boot
+        if (boot is not None and self._armed and boot.mode_requires_position(int(m))
+                and not self.position_ok()):
+            # Copter::set_mode (ArduCopter/mode.cpp) -> mode_change_failed; disarmed, every mode
+            # is accepted (ignore_checks = !motors->armed()) and the arming check refuses instead
+            v = Verdict(False, f"Mode change to {m.name} failed: requires position")
+            self._say(mavlink.MAV_SEVERITY_WARNING, v.reason)
+            return v
         self._failsafe = None  # the operator took over
         self._enter(m)
         return Verdict(True)
@@ -435,7 +464,13 @@ class Commander:
         if not self._executor.valid:
             return Verdict(False, "Mission start failed: no mission")
         if self._mode != Mode.AUTO:
-            self._enter(Mode.AUTO)
+            if self.cfg.ardupilot_boot is not None:
+                # GCS_MAVLINK_Copter::handle_MAV_CMD_MISSION_START goes through Copter::set_mode
+                v = self._set_mode(SetModeRequest(int(Mode.AUTO)))
+                if not v.ok:
+                    return v
+            else:
+                self._enter(Mode.AUTO)
         if self._armed and self._executor.state != MissionState.ACTIVE:
             self._notices += self._executor.start_or_resume()
         return Verdict(True)
@@ -582,6 +617,7 @@ class Commander:
     def update(self, t_s: float, wall_s: float, estimate: Estimate, battery_pct: float,
                crashed: bool = False, crash_reason: str = "") -> CommanderOutput:
         self._battery_pct = battery_pct
+        self._t_s = t_s
         if self._landed or not self._armed:
             self._drain_from = None
         elif self._drain_from is None:
@@ -824,6 +860,10 @@ class Commander:
         self._failsafe = None  # handled: it ended on the ground
         self._fs_rtl_at_wall = self._fs_rtl_at_t = None
         self._say(mavlink.MAV_SEVERITY_INFO, text)
+        if self.cfg.ardupilot_boot is not None:
+            # AP_Arming_Copter::disarm (ArduCopter/AP_Arming.cpp): mission.reset(), so the
+            # mission's current item is its first again
+            self._notices += self._executor.reset_to_start()
 
     def _say(self, severity: int, text: str) -> None:
         self._notices.append(StatusText(severity, text))

@@ -35,6 +35,9 @@ flies it with :func:`bench_vehicle`: the stock pack's mass but 60 Wh, and
 massless parcels; a performance benchmark, not a delivery (``gcs demo`` flies
 the honest sorties).
 
+``--arducopter BINARY`` measures a real ArduCopter SITL instead (idle, its own physics;
+sitl/arducopter_rtf.py); both figures side by side: docs/ARDUPILOT_SITL.md.
+
 A run that crashed or did not end on the truck is marked INVALID; medians
 are over valid runs only. Prints each run and the medians, or with
 ``--json`` one JSON object. Exit status 1 when no run is valid.
@@ -458,9 +461,17 @@ def main(argv: list[str] | None = None) -> int:
     p.add_argument("--runs", type=int, default=3, help="runs (seeds 1..N); medians over the valid runs")
     p.add_argument("--json", action="store_true", help="print one JSON object instead of the table")
     p.add_argument("--cpu", type=int, default=None, help="pin to this CPU (default: the first allowed)")
+    p.add_argument("--arducopter", metavar="BINARY",
+                   help="instead: a real ArduCopter SITL binary's real-time factor, idle on the ground "
+                   "(sitl/arducopter_rtf.py; e.g. ../shared/arducopter/arducopter)")
+    p.add_argument("--arducopter-speedup", type=int, default=1000, metavar="N",
+                   help="its --speedup (default 1000: as fast as it goes)")
+    p.add_argument("--seconds", type=float, default=15.0, help="wall seconds measured (--arducopter)")
     args = p.parse_args(argv)
     if args.runs < 1:
         p.error("--runs must be >= 1")
+    if args.arducopter:
+        return _arducopter(args)
     scenario = bench_vehicle(load_scenario(args.scenario))
     items, name = load_items(args, scenario)
     try:
@@ -516,3 +527,22 @@ def _loadavg() -> str:
 
 if __name__ == "__main__":
     sys.exit(main())
+
+
+def _arducopter(args) -> int:
+    from sitl.arducopter_rtf import measure_arducopter_rtf
+
+    try:
+        r = measure_arducopter_rtf(args.arducopter, args.arducopter_speedup, args.seconds)
+    except (ValueError, RuntimeError, OSError) as e:
+        raise SystemExit(f"sitl bench: {e}") from None
+    if args.json:
+        print(json.dumps({"arducopter": str(args.arducopter), "speedup": r.speedup,
+                          "wall_s": round(r.seconds_wall, 2), "simulated_s": round(r.seconds_simulated, 2),
+                          "rtf": round(r.rtf, 1), "simulated_per_cpu_s": round(r.simulated_per_cpu_s, 1),
+                          "load_1min": round(os.getloadavg()[0], 2)}))
+    else:
+        print(f"ArduCopter SITL {args.arducopter} idle at --speedup {r.speedup}: "
+              f"{r.seconds_simulated:.1f} s simulated in {r.seconds_wall:.1f} s wall = {r.rtf:.1f}x "
+              f"real time, {r.simulated_per_cpu_s:.1f} simulated s per CPU s (load {os.getloadavg()[0]:.2f})")
+    return 0

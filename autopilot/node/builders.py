@@ -14,6 +14,7 @@ from dataclasses import dataclass
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.ardupilot_boot import ArduCopterBoot
 from autopilot.commander import Commander
 from autopilot.messages import GPS_UERE_M, BatterySample, Estimate, GpsSample  # UERE: the receiver's
 from autopilot.requests import Mode
@@ -90,7 +91,10 @@ class MessageBuilder:
             M.MAVLINK_MSG_ID_AUTOPILOT_VERSION: lambda s: self.autopilot_version(),
             M.MAVLINK_MSG_ID_HOME_POSITION: lambda s: self.home_position(),
             M.MAVLINK_MSG_ID_MISSION_CURRENT: lambda s: self.mission_current(),
+            M.MAVLINK_MSG_ID_EKF_STATUS_REPORT: self.ekf_status_report,
         }
+        self.ardupilot_boot: ArduCopterBoot | None = None
+        """ArduCopter's first seconds (fidelity; autopilot/ardupilot_boot.py): no position yet."""
 
     def seen(self, s: Snapshot) -> None:
         """A tick's snapshot: the clock messages without one are stamped with."""
@@ -159,8 +163,17 @@ class MessageBuilder:
         _, _, yaw = enu_flu_quaternion_to_ned_frd_euler_rad(est.quaternion)
         return int(round(math.degrees(yaw) * 100)) % 36000
 
+    def ekf_status_report(self, s: Snapshot) -> M.MAVLink_ekf_status_report_message:
+        """The EKF's flags as ArduCopter reports them before and after it has a position (fidelity)."""
+        flags = ArduCopterBoot.ekf_flags(self.commander.status.has_position)
+        return M.MAVLink_ekf_status_report_message(flags, 0.1, 0.1, 0.1, 0.1, 0.0, 0.0)
+
     def global_position_int(self, s: Snapshot) -> M.MAVLink_global_position_int_message:
         est = s.estimate
+        if self.ardupilot_boot is not None and not self.commander.status.has_position:
+            # GCS_MAVLINK::send_global_position_int before a position: lat/lon 0
+            return M.MAVLink_global_position_int_message(self.time_boot_ms(s.t_s), 0, 0, 0, 0, 0, 0, 0,
+                                                         self._heading_cdeg(est))
         lat, lon, alt = self.origin.to_int(est.position_m)
         v = enu_to_ned(est.velocity_mps) * 100.0
         return M.MAVLink_global_position_int_message(

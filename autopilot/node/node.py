@@ -30,6 +30,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
+from autopilot.ardupilot_boot import ArduCopterBoot
 from autopilot.ardupilot_storage import home_item, stored_as_arducopter
 from autopilot.commander import Commander
 from autopilot.messages import GuidedTarget
@@ -75,6 +76,8 @@ class NodeConfig:
     re-requests every 1 s, INVALID_SEQUENCE for late duplicates."""
     unix_time_at_t0_s: float | None = None
     """Unix time at simulated t = 0: the GPS clock of SYSTEM_TIME (None: unknown, reported as 0)."""
+    ardupilot_boot: ArduCopterBoot | None = None
+    """With ``ardupilot_fidelity``: ArduCopter's first seconds (the commander's timeline too)."""
     position_floor_sim_hz: float = 5.0
     """GLOBAL_POSITION_INT (when streamed) at least this often in *simulated* time, above the wall
     cap: a log of a fast simulation still holds the track densely enough to replay and to judge
@@ -92,6 +95,7 @@ class VehicleNode:
         self._texts = StatusTextSender()
         self.param_server = ParamServer(params, say=self.text)
         self.messages = MessageBuilder(commander, origin, self.cfg.system_id, self.cfg.unix_time_at_t0_s)
+        self.messages.ardupilot_boot = self.cfg.ardupilot_boot
         frames = frozenset({M.MAV_FRAME_GLOBAL, M.MAV_FRAME_GLOBAL_RELATIVE_ALT, M.MAV_FRAME_MISSION,
                             M.MAV_FRAME_GLOBAL_INT, M.MAV_FRAME_GLOBAL_RELATIVE_ALT_INT})
         ap = self.cfg.ardupilot_fidelity
@@ -167,6 +171,15 @@ class VehicleNode:
         if t in ("MISSION_ITEM", "MISSION_ITEM_INT") and msg.current == 2:
             return self._guided_item(msg) if self._for_us(msg) else []
         if t.startswith("MISSION_"):
+            boot = self.cfg.ardupilot_boot
+            booted = self.messages.boot_t_s
+            since_boot_s = t_s - booted if booted is not None else 0.0
+            if (t == "MISSION_COUNT" and boot is not None and self._for_us(msg)
+                    and not boot.mission_store_ready(since_boot_s)):
+                # MissionItemProtocol::handle_mission_count before mission.init(): no room yet
+                ack = M.MAVLink_mission_ack_message(msg.get_srcSystem(), msg.get_srcComponent(),
+                                                    M.MAV_MISSION_NO_SPACE, msg.mission_type)
+                return [ack, *self.text(M.MAV_SEVERITY_WARNING, "Only 0 items are supported")]
             self._sync_server()
             return self.mission_server.handle(msg, wall_s)
         return []
@@ -353,6 +366,9 @@ class VehicleNode:
         """One message by id, now (REQUEST_MESSAGE, a change sent at once); [] for one we do not build."""
         if mid == M.MAVLINK_MSG_ID_HEARTBEAT:
             return [self.heartbeat().to_msg()]
+        if (mid == M.MAVLINK_MSG_ID_HOME_POSITION and self.cfg.ardupilot_boot is not None
+                and not self.commander.status.has_position):
+            return []  # GCS_MAVLINK::send_home_position: nothing before home is set
         build = self.messages.by_id.get(mid)
         if build is None:
             return []

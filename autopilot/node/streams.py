@@ -67,7 +67,8 @@ DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(i for v in DATA_STREAMS.values() for
 ARDUCOPTER_DATA_STREAMS: dict[int, tuple[int, ...]] = {
     **DATA_STREAMS,
     M.MAV_DATA_STREAM_EXTRA3: tuple(i for i in DATA_STREAMS[M.MAV_DATA_STREAM_EXTRA3]
-                                    if i != M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE),
+                                    if i != M.MAVLINK_MSG_ID_EXTENDED_SYS_STATE)
+    + (M.MAVLINK_MSG_ID_EKF_STATUS_REPORT,),  # MSG_EKF_STATUS_REPORT is in STREAM_EXTRA3
 }
 ARDUCOPTER_DATA_STREAMS[M.MAV_DATA_STREAM_ALL] = tuple(
     i for k, v in ARDUCOPTER_DATA_STREAMS.items() if k != M.MAV_DATA_STREAM_ALL for i in v)
@@ -173,8 +174,9 @@ class StreamScheduler:
                 if mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT:
                     self._floor_due_t_s = math.inf  # not streamed: no floor
                 continue
-            if mid in POSITION_STREAMS and not self._position_known:
-                continue
+            if mid in POSITION_STREAMS and not self._position_known and not (
+                    self.ardupilot_fidelity and mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT):
+                continue  # (ArduCopter streams GLOBAL_POSITION_INT from boot, at lat/lon 0 at first)
             last = self._last_sent.get(mid)
             wall_iv = max(min_wall, iv / k)
             floored = mid == M.MAVLINK_MSG_ID_GLOBAL_POSITION_INT and math.isfinite(self._floor_iv)

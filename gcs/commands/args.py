@@ -20,7 +20,9 @@ SIGNING_KEY_ENV = "GCS_SIGNING_KEY"
 """``--signing-key env`` reads the passphrase from this environment variable."""
 
 CONNECT_HELP = ("vehicle address: udpout:HOST:PORT (the vehicle listens there, e.g. "
-                "udpout:127.0.0.1:14550, the sitl default) or udpin:HOST:PORT (wait for it)")
+                "udpout:127.0.0.1:14550, the sitl default), udpin:HOST:PORT (wait for it; an "
+                "ArduPilot SITL's --serial0 udpclient:HOST:PORT) or tcp:HOST:PORT (ArduPilot "
+                "SITL's TCP port, 5760 + 10 x instance)")
 TIMEOUT_HELP = "wait this many wall seconds for the vehicle's first HEARTBEAT (default 10)"
 
 
@@ -39,31 +41,31 @@ def speedup_arg(text: str) -> str:
 
 
 def link_address(text: str) -> str:
-    """``udpout:HOST:PORT`` / ``udpin:HOST:PORT`` (``udp:`` and bare ``HOST:PORT`` mean udpout)."""
-    from gcs.logs.replay import parse_udp_address
+    """A vehicle address in pymavlink's form (protocol.link.parse_address: udpout:, udpin:, tcp:)."""
+    from protocol.link import parse_address
 
-    kind = "udpout"
-    rest = text
-    for prefix in ("udpout:", "udpin:", "udp:"):
-        if text.startswith(prefix):
-            kind = "udpin" if prefix == "udpin:" else "udpout"
-            rest = text[len(prefix):]
-    if kind == "udpin":
-        host, sep, port_s = rest.rpartition(":")
-        if not sep or not host or not port_s.isdigit() or not 0 <= int(port_s) <= 65535:
-            raise argparse.ArgumentTypeError(f"{text!r}: expected udpin:HOST:PORT")
-        return f"udpin:{host}:{int(port_s)}"
     try:
-        host, port = parse_udp_address(rest)
+        return str(parse_address(text, resolve=True))
     except ValueError as e:
-        raise argparse.ArgumentTypeError(str(e).replace(repr(rest), repr(text))) from None
-    return f"udpout:{host}:{port}"
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def udp_address(text: str) -> str:
+    """``udpout:`` / ``udpin:`` only (the relay and replay's stream speak UDP)."""
+    from protocol.link import parse_address
+
+    try:
+        return str(parse_address(text, kinds=("udpout", "udpin"), resolve=True))
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
 
 
 def split_address(address: str) -> tuple[str, int]:
     """(host, port) of a :func:`link_address` result."""
-    host, _, port = address.split(":", 1)[1].rpartition(":")
-    return host, int(port)
+    from protocol.link import parse_address
+
+    a = parse_address(address)
+    return a.host, a.port
 
 
 def worker_counts(text: str) -> tuple[int, ...]:

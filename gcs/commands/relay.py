@@ -4,11 +4,11 @@ from __future__ import annotations
 
 from gcs.commands.args import (
     add_fault_args,
-    link_address,
     link_faults,
     positive_float,
     seed_int,
     split_address,
+    udp_address,
 )
 from gcs.commands.common import CliError
 
@@ -16,9 +16,9 @@ from gcs.commands.common import CliError
 def register(sub) -> None:
     sp = sub.add_parser("relay", help="a lossy UDP relay between ground stations and a vehicle "
                         "(drop, duplicate, reorder, delay; seeded)")
-    sp.add_argument("--to", required=True, type=link_address, metavar="ADDR",
+    sp.add_argument("--to", required=True, type=udp_address, metavar="ADDR",
                     help="the vehicle: udpout:HOST:PORT (where it listens, e.g. udpout:127.0.0.1:14550)")
-    sp.add_argument("--listen", default="udpin:127.0.0.1:14560", type=link_address, metavar="ADDR",
+    sp.add_argument("--listen", default="udpin:127.0.0.1:14560", type=udp_address, metavar="ADDR",
                     help="where ground stations connect: udpin:HOST:PORT (port 0: any free port, printed; "
                     "default udpin:127.0.0.1:14560)")
     add_fault_args(sp)

@@ -5,7 +5,7 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gcs.commands.args import link_address, positive_float, signing_config
+from gcs.commands.args import positive_float, signing_config, udp_address
 from gcs.commands.common import EXIT_FAILED, CliError, info, make_out_dir
 
 
@@ -24,7 +24,7 @@ def register(sub) -> None:
     sp.add_argument("--scenario", metavar="FILE", help="scenario file (default: the one named in the log)")
     sp.add_argument("--out", help="output folder (default: LOGDIR/replay)")
     sp.add_argument("--json", action="store_true", help="print the report as JSON")
-    sp.add_argument("--stream", type=link_address, metavar="ADDR",
+    sp.add_argument("--stream", type=udp_address, metavar="ADDR",
                     help="re-send the vehicle's packets byte for byte (signed ones stay signed with "
                     "the vehicle's key) to udpout:HOST:PORT")
     sp.add_argument("--rate", type=positive_float, default=1.0, metavar="X",
@@ -64,6 +64,9 @@ def run(args) -> int:
     paths = write_flight_outputs(out, r.report, r.mission, r.scenario, r.recorder)
     if not r.log.complete or r.log.unverified:
         info(r.log.summary())
+    if r.readback is not None and not r.readback.ok:
+        info("warning: the vehicle's read-back differs from the uploaded mission: "
+             + "; ".join(r.readback.differences))
     if args.json:
         print(json.dumps(json.loads(r.report.to_json()) | {"files": {k: str(v) for k, v in paths.items()}},
                          indent=2))

@@ -43,10 +43,16 @@ from protocol.timesync import TimeSync
 
 _ACM = {name: number for number, name in mavutil.mode_mapping_acm.items()}
 """ArduCopter mode name -> custom_mode number, pymavlink's table (MAVProxy's)."""
-MODE_AUTO, MODE_LOITER, MODE_RTL = _ACM["AUTO"], _ACM["LOITER"], _ACM["RTL"]
-ARMABLE_MODES = frozenset(_ACM[m] for m in ("STABILIZE", "ALT_HOLD", "GUIDED", "LOITER", "POSHOLD"))
-"""STABILIZE, ALT_HOLD, GUIDED, LOITER, POSHOLD: ArduCopter refuses to arm in RTL, LAND or
-BRAKE, where a failsafe that ended the previous sortie leaves the vehicle."""
+MODE_AUTO, MODE_GUIDED, MODE_LOITER, MODE_RTL = _ACM["AUTO"], _ACM["GUIDED"], _ACM["LOITER"], _ACM["RTL"]
+ARM_MODE = MODE_GUIDED
+"""The mode gcs arms in: one that needs a position (``Mode::requires_GPS``), as MAVProxy's users
+do. ArduCopter arms in STABILIZE without one (``AP_Arming_Copter::gps_checks`` skips the GPS
+checks there), and then refuses AUTO ("requires position", ``Copter::set_mode``,
+ArduCopter/mode.cpp): an armed vehicle left on the pad."""
+POSITION_QUIET_S = 1.0
+"""A wait for the position shorter than this (the HOME_POSITION asked for) is not announced."""
+HOME_REQUEST_S = 2.0
+"""While waiting for a position, ask for HOME_POSITION this often (MAV_CMD_REQUEST_MESSAGE)."""
 
 # What the GCS asks for (an ArduCopter streams nothing until asked; MAVProxy and QGC ask too),
 # at the rates this project's vehicle sends by default, so reports read the same either way.
@@ -96,6 +102,9 @@ class LinkConfig:
     """A mission transfer without progress for this long is given up (and started again)."""
     transfer_attempts: int = 3
     """Mission uploads/downloads started at most this many times (cancelled or stalled)."""
+    boot_wait_s: float = 15.0
+    """An upload refused with NO_SPACE or unanswered is tried again for this long (wall): an
+    ArduCopter answers before its mission store is ready (protocol.mission_client.upload_mission)."""
     link_lost_s: float = 5.0
     """No message from the vehicle for this long (wall) during a flight: give up."""
     signing: SigningConfig | None = None
@@ -143,7 +152,9 @@ class GroundStation:
             if self.tlog:
                 self.tlog.close()
             raise VehicleError(f"--connect {config.connect}: {e}") from None
-        self.sub = self.link.subscribe()
+        self.sub = self.link.since_open
+        """Every message since the link opened: the recorder sees what the tlog holds (a replay
+        rebuilds the same report; a vehicle already streaming is heard from its first packet)."""
         self.rtt = RetransmitTimer()
         """The link's round trip as the mission transfers measure it (shared by all of them)."""
         self.vehicle: VehicleIdentity | None = None
@@ -306,7 +317,8 @@ class GroundStation:
         try:
             with self._link_errors():
                 upload_mission(self.link, list(items), v.system_id, v.component_id, params=params,
-                               attempts=attempts, progress=progress, notify=notify, timer=self.rtt)
+                               attempts=attempts, progress=progress, notify=notify, timer=self.rtt,
+                               not_ready_s=0.0 if mismatch else c.boot_wait_s)
                 back = download_mission(self.link, v.system_id, v.component_id, params=params,
                                         attempts=attempts, notify=notify, timer=self.rtt)
         except MissionTransferError as e:
@@ -394,6 +406,8 @@ class GroundStation:
         if t == "GLOBAL_POSITION_INT":
             self._last_position_wall = time.monotonic()
         elif t == "TIMESYNC":
+            if self.link.closed:
+                return  # finish(): the queue is being drained after the link closed
             had = self.timesync.samples
             with self._link_errors():
                 for out in self.timesync.handle(m, time.monotonic_ns()):
@@ -474,11 +488,15 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
                 status: Callable[[str, bool], None] | None = None,
                 log: Callable[[str], None] = lambda s: None,
                 flight_timeout_s: float = 3600.0, landed_timeout_s: float = 600.0,
-                armable_timeout_s: float = 30.0, watch: Watch | None = None,
+                armable_timeout_s: float = 120.0, watch: Watch | None = None,
                 upload_progress: Callable[[int, int], None] | None = None,
                 stop: threading.Event | None = None) -> FlightOutcome:
-    """Upload + verify, arm, AUTO + MISSION_START, then monitor to touchdown (bounded).
+    """Upload + verify, wait for a position, GUIDED, arm, AUTO + MISSION_START, then monitor to
+    touchdown (bounded).
 
+    ``armable_timeout_s`` (wall) bounds the wait for a position and the pre-arm checks (an
+    ArduCopter SITL at 1x has its EKF's absolute position ~40 s after boot). A step that fails
+    after arming disarms the vehicle first and says so: never an armed vehicle left on the pad.
     ``stop`` (set by a Ctrl-C handler, a web page's stop button, a fleet dispatcher) is
     looked at before and between every step: set before take-off, the flight stops with
     :class:`StopRequested` and the vehicle stays (or is put back) disarmed; set once the
@@ -513,18 +531,21 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
         log(f"  read-back: {note}")
     check("after the upload")
     _settle(gs, rec)
-    _wait_armable(gs, rec, armable_timeout_s, log, stop)
+    ready_by = time.monotonic() + armable_timeout_s
+    wait_position(gs, rec, ready_by, log, stop)
     check("before arming")
-    log("arming")
-    arm_from_any_mode(gs, rec.mode, log)
+    arm_with_position(gs, rec, ready_by, log, stop)
     interrupted = False
     deadline = time.monotonic() + flight_timeout_s
     try:  # from here on a Ctrl-C (KeyboardInterrupt) brings the vehicle home, and so does a stop in flight
-        for step in (functools.partial(gs.set_mode, MODE_AUTO), gs.mission_start):
-            if stop.is_set():  # armed on the truck, not started: disarm rather than fly anywhere
-                _disarm_on_ground(gs, rec)
-                check("after arming, before take-off")
-            step()
+        try:
+            for step in (functools.partial(gs.set_mode, MODE_AUTO), gs.mission_start):
+                if stop.is_set():  # armed on the truck, not started: disarm rather than fly anywhere
+                    _disarm_on_ground(gs, rec)
+                    check("after arming, before take-off")
+                step()
+        except VehicleError as e:
+            raise VehicleError(f"{e}; {disarm_on_pad(gs, rec)}") from None
         log("AUTO, mission started")
         msg = _monitor(gs, mission, rec, status, deadline, watch, stop)
     except (KeyboardInterrupt, _GoHome):
@@ -546,14 +567,88 @@ def _disarm_on_ground(gs: GroundStation, rec: FlightRecorder, timeout_s: float =
         gs.pump(rec, 0.1)
 
 
-def arm_from_any_mode(gs: GroundStation, mode: int | None, log: Callable[[str], None]) -> None:
-    """Arm; from a mode ArduCopter will not arm in (RTL or LAND after a failsafe ended the
-    previous sortie) switch to LOITER first, as a pilot would."""
-    if mode is not None and mode not in ARMABLE_MODES:
-        log(f"the vehicle is in {COPTER_MODE_NAMES.get(mode, mode)}, where it cannot arm: LOITER first")
-        gs.set_mode(MODE_LOITER)
-    gs.arm()
+def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
+                  log: Callable[[str], None], stop: threading.Event | None = None) -> None:
+    """Wait (until ``deadline``, wall) until the vehicle can fly a mission: a position as it reports it.
+
+    EKF_STATUS_REPORT with an absolute horizontal position and not in constant-position mode
+    (``Copter::ekf_has_absolute_position``, ArduCopter/system.cpp), a 3D GPS fix, a
+    HOME_POSITION (asked for with MAV_CMD_REQUEST_MESSAGE every ``HOME_REQUEST_S``) and a
+    GLOBAL_POSITION_INT with a fix (see ``FlightRecorder.position_missing``).
+    """
+    v = gs._need_vehicle()
+    said: list[str] | None = None
+    next_home = 0.0
+    quiet_until = time.monotonic() + POSITION_QUIET_S
+    while stop is None or not stop.is_set():
+        gs.pump(rec, 0.1)
+        gs.keep_link()
+        missing = rec.position_missing()
+        if not missing:
+            if said is not None:
+                log("the vehicle has a position")
+            return
+        now = time.monotonic()
+        if now >= deadline:
+            raise VehicleError("the vehicle has no position to fly the mission with: " + ", ".join(missing)
+                               + "; not armed")
+        if missing != said and now >= quiet_until:
+            log("waiting for the vehicle's position: " + ", ".join(missing))
+            said = missing
+        if not rec.home_seen and now >= next_home:
+            next_home = now + HOME_REQUEST_S
+            with gs._link_errors():  # fire and forget: its COMMAND_ACK goes to the recorder
+                gs.link.send(mavlink.MAVLink_command_long_message(
+                    v.system_id, v.component_id, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
+                    float(mavlink.MAVLINK_MSG_ID_HOME_POSITION), 0, 0, 0, 0, 0, 0))
+
+
+def _retry_until(deadline: float, step: Callable[[], None], gs: GroundStation, rec: FlightRecorder,
+                 log: Callable[[str], None], stop: threading.Event | None = None) -> None:
+    """``step`` again every second while the vehicle refuses it (its reason told once), until
+    ``deadline`` (or ``stop``)."""
+    told = None
+    while stop is None or not stop.is_set():
+        try:
+            step()
+            return
+        except VehicleError as e:
+            if "refused" not in str(e) or time.monotonic() + 1.0 >= deadline:
+                raise
+            if str(e) != told:
+                log(f"{e}: asking again")
+                told = str(e)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            gs.pump(rec, 0.1)
+            gs.keep_link()
+
+
+def arm_with_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
+                      log: Callable[[str], None], stop: threading.Event | None = None) -> None:
+    """GUIDED (a mode that needs a position; also the way out of the RTL or LAND a failsafe left
+    the vehicle in), then the pre-arm checks, then arm; refusals are asked again until ``deadline``."""
+    if rec.mode != ARM_MODE:
+        _retry_until(deadline, lambda: gs.set_mode(ARM_MODE), gs, rec, log, stop)
+        log(f"{COPTER_MODE_NAMES[ARM_MODE]} (a mode that needs a position)")
+    stop = stop if stop is not None else threading.Event()
+    _wait_armable(gs, rec, max(0.0, deadline - time.monotonic()), log, stop)
+    if stop.is_set():
+        return
+    log("arming")
+    _retry_until(deadline, gs.arm, gs, rec, log, stop)
+    if stop.is_set() and not rec.armed:
+        return
     log("armed")
+
+
+def disarm_on_pad(gs: GroundStation, rec: FlightRecorder) -> str:
+    """Disarm a vehicle that armed but cannot go on (still on the pad); the sentence says what happened."""
+    try:
+        gs.command(mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0.0, what="disarming")
+    except VehicleError as e:
+        return f"and disarming it failed too ({e}): the vehicle may still be ARMED on the pad"
+    return "the vehicle was disarmed on the pad"
 
 
 def _settle(gs: GroundStation, rec: FlightRecorder, wait_s: float = 0.3) -> None:

@@ -58,7 +58,10 @@ def distance_to_go_m(mission: Mission, seq: int | None, pos: np.ndarray | None) 
 
 def vehicle_state(mission: Mission, rec: FlightRecorder, vehicle_id: int, sortie: int = 1) -> VehicleState:
     """The vehicle as the recorder last heard it, with its place in the mission."""
-    leg_i, togo = distance_to_go_m(mission, rec.mission_seq, rec.position_m)
+    seq = rec.mission_seq
+    if rec.landed_after_flight and not rec.armed:
+        seq = mission.legs[-1].last_seq  # landed: ArduCopter's disarm has reset its mission to item 1
+    leg_i, togo = distance_to_go_m(mission, seq, rec.position_m)
     pos = rec.position_m
     mode = COPTER_MODE_NAMES.get(rec.mode, str(rec.mode)) if rec.mode is not None else "-"
     return VehicleState(vehicle_id, t_s=rec.t_s,

@@ -1,7 +1,10 @@
 """``gcs replay``: the delivery report and map from a tlog alone, and re-streaming it.
 
 The log holds everything the report needs: the uploaded (and read-back)
-MISSION_ITEM_INTs are in it because every sent packet is logged, the
+MISSION_ITEM_INTs are in it because every sent packet is logged; the mission
+is rebuilt from what the ground station sent (with the parcel masses in the
+DO_GRIPPERs' param3, which ArduCopter does not keep), and the vehicle's
+read-back is only checked against it (``Replay.readback``); the
 telemetry is every received packet, and the GCS's first STATUSTEXT names the
 scenario file (for the buildings). A damaged log is used up to the damage
 and the report says where it stopped.
@@ -23,8 +26,10 @@ from pathlib import Path
 from gcs.events import EventBus
 from gcs.logs.report import DeliveryReport, FlightRecorder, build_report
 from gcs.logs.tlog import TlogReadResult, read_tlog
+from gcs.mission.readback import ReadbackResult, compare_readback
 from missions import MISSIONS_DIR
 from protocol.flight_model import FlightModel
+from protocol.link import parse_address
 from protocol.obstacles import ObstacleSet
 from protocol.scenario import Scenario, ScenarioError, load_scenario
 
@@ -40,6 +45,8 @@ class Replay:
     mission: object
     scenario: Scenario | None
     report: DeliveryReport
+    readback: ReadbackResult | None = None
+    """The vehicle's read-back checked against the plan (None: no read-back in the log)."""
 
 
 def replay_log(path: str | Path, scenario_path: str | Path | None = None,
@@ -91,7 +98,9 @@ def replay_log(path: str | Path, scenario_path: str | Path | None = None,
                           energy=FlightModel.for_scenario(scenario), scenario=scenario.name, log=where,
                           sortie=int(sortie.group(1)) if sortie else None,
                           wind_forecast=scenario.wind.describe())
-    return Replay(log, rec, mission, scenario, report)
+    check = (compare_readback(rec.items, rec.readback_items)
+             if rec.readback_items is not None and rec.items is not None else None)
+    return Replay(log, rec, mission, scenario, report, check)
 
 
 def _publish_events(log: TlogReadResult, scenario: Scenario, mission, vehicle_id: int, bus: EventBus,
@@ -137,22 +146,6 @@ def stream_log(log: TlogReadResult, address: str, rate: float, vehicle_sysid: in
 
 
 def parse_udp_address(address: str) -> tuple[str, int]:
-    """``udpout:HOST:PORT``, ``udp:HOST:PORT`` or ``HOST:PORT`` -> (host, port); ValueError names it."""
-    text = address
-    for prefix in ("udpout:", "udp:"):
-        if text.startswith(prefix):
-            text = text[len(prefix):]
-    host, sep, port_s = text.rpartition(":")
-    if not sep or not host:
-        raise ValueError(f"address {address!r}: expected udpout:HOST:PORT")
-    try:
-        port = int(port_s)
-    except ValueError:
-        raise ValueError(f"address {address!r}: port {port_s!r} is not a number") from None
-    if not 1 <= port <= 65535:
-        raise ValueError(f"address {address!r}: port {port} outside 1..65535")
-    try:
-        socket.getaddrinfo(host, port, socket.AF_INET, socket.SOCK_DGRAM)
-    except socket.gaierror:
-        raise ValueError(f"address {address!r}: unknown host {host!r}") from None
-    return host, port
+    """``udpout:HOST:PORT`` -> (host, port) (protocol.link.parse_address; ValueError names it)."""
+    a = parse_address(address, kinds=("udpout",), resolve=True)
+    return a.host, a.port
