@@ -1,4 +1,4 @@
-"""``gcs bench campaign|planner|cities|link``: the benchmark commands (tables, ``--json``)."""
+"""``gcs bench campaign|planner|cities|link|fleet``: the benchmark commands (tables, ``--json``)."""
 
 from __future__ import annotations
 
@@ -55,6 +55,10 @@ def register(sub) -> None:
     bc = bsub.add_parser("cities", help="the planner on a zoo of 200 seeded cities (solved, time, length)")
     add_cities_args(bc)
     bc.set_defaults(func=run_cities)
+
+    bf = bsub.add_parser("fleet", help="deliveries per hour per truck with 1, 2, 4 drones; separation audit")
+    add_fleet_args(bf)
+    bf.set_defaults(func=run_fleet)
 
     from missions import MANHATTAN
 
@@ -132,6 +136,37 @@ def run_planner(args) -> int:
     from gcs.bench import planner as bench_planner
 
     return bench_planner.run(args) or 0
+
+
+def add_fleet_args(parser: argparse.ArgumentParser) -> None:
+    from missions import MANHATTAN
+
+    fleet = str(Path(MANHATTAN).parent / "manhattan_fleet.toml")
+    parser.add_argument("scenario", nargs="?", default=fleet,
+                        help="scenario with a multi-pad [truck] (default missions/manhattan_fleet.toml)")
+    parser.add_argument("--drones", default="1,2,4", metavar="N,N,...",
+                        help="fleet sizes to compare (default 1,2,4; at most the truck's pads)")
+    parser.add_argument("--seed", type=seed_int, default=1, help="planner seed of the sorties (default 1)")
+    parser.add_argument("--replans", type=int, default=3,
+                        help="alternative routes offered per conflicting sortie (default 3)")
+    parser.add_argument("--trials", type=int, default=20,
+                        help="Monte-Carlo timing draws for the separation audit (default 20)")
+    parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
+
+
+def run_fleet(args) -> int:
+    from gcs.bench.fleet import format_output, parse_sizes, run
+    from protocol.scenario import ScenarioError
+
+    try:
+        out = run(args.scenario, parse_sizes(args.drones), args.seed, args.replans, args.trials)
+    except (ValueError, ScenarioError) as e:
+        raise CliError(str(e)) from None
+    if args.json:
+        print(json.dumps({k: v for k, v in out.items() if not k.startswith("_")}, indent=2))
+    else:
+        print(format_output(out))
+    return 0
 
 
 def run_cities(args) -> int:

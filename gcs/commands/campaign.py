@@ -46,6 +46,9 @@ def register(sub) -> None:
                     help="output folder: a folder per flight (tlog, report, map), campaign.json, "
                     "summary.txt, histograms (default out/campaign)")
     sp.add_argument("--json", action="store_true", help="print the campaign summary as JSON")
+    sp.add_argument("--fleet", type=positive_int, default=1, metavar="N",
+                    help="fly each flight as a fleet of N vehicles from the truck's pads (one Dask task: N "
+                    "sitl + one gcs fly; the fault on vehicle 1), with separation verdicts (docs/FLEET.md)")
     sp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
                     help="wall seconds each gcs fly may monitor its flight (default 1800)")
     sp.set_defaults(func=run)
@@ -77,6 +80,16 @@ def campaign_flights(args, scenarios: list[str]):
     return flights, facts, faults, winds
 
 
+def fleet_separation(results) -> dict:
+    """A fleet campaign's separation figures over all its flights."""
+    seps = [r["least_separation_m"] for r in results if r.get("least_separation_m") is not None]
+    return {"least_separation_m": min(seps) if seps else None,
+            "holds": sum(r.get("holds") or 0 for r in results),
+            "losses_of_separation": sum(r.get("losses_of_separation") or 0 for r in results),
+            "landed_on_pads": sum(r.get("landed_on_pads") or 0 for r in results),
+            "vehicles": sum(r.get("drones") or 0 for r in results)}
+
+
 def run(args) -> int:
     from gcs.campaign.dask_runner import EngineError, run_flights
     from gcs.campaign.matrix import format_summary, summarize, wind_text
@@ -103,7 +116,7 @@ def run(args) -> int:
     try:
         results, engine = run_flights(flights, str(out), workers=args.workers, scheduler=args.scheduler,
                                       retries=args.retries, on_result=line,
-                                      connect_timeout_s=args.connect_timeout)
+                                      connect_timeout_s=args.connect_timeout, fleet=args.fleet)
     except EngineError as e:
         raise CliError(str(e), EXIT_VEHICLE) from None
     summary = summarize(results, time.monotonic() - t0)
@@ -113,6 +126,12 @@ def run(args) -> int:
     names = ", ".join(Path(f.path).stem for f in facts)
     summary["files"] = {k: str(v) for k, v in plot_histograms(out, results, f"campaign {names}").items()}
     text = format_summary(summary)
+    if args.fleet > 1:
+        summary["separation"] = fleet_separation(results)
+        sep = summary["separation"]
+        text += (f"\nfleet of {args.fleet}: least separation {sep['least_separation_m']} m, "
+                 f"{sep['holds']} holds, {sep['losses_of_separation']} losses of separation, "
+                 f"{sep['landed_on_pads']} vehicles down on their pads of {sep['vehicles']}")
     (out / "summary.txt").write_text(text + "\n", encoding="utf-8")
     (out / "campaign.json").write_text(json.dumps(summary, indent=2) + "\n", encoding="utf-8")
     summary["files"] |= {"summary": str(out / "summary.txt"), "json": str(out / "campaign.json")}

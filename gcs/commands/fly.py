@@ -34,7 +34,12 @@ from missions import MANHATTAN
 def register(sub) -> None:
     sp = sub.add_parser("fly", help="plan, upload, arm, start and monitor a delivery flight")
     sp.add_argument("scenario", help="scenario TOML file (the one the vehicle flies in)")
-    sp.add_argument("--connect", required=True, type=link_address, metavar="ADDR", help=CONNECT_HELP)
+    sp.add_argument("--connect", required=True, type=link_address, metavar="ADDR", action="append",
+                    help=CONNECT_HELP + "; repeat it for a fleet (one vehicle each, its own system id, "
+                    "vehicle N on the truck's pad N-1)")
+    sp.add_argument("--speedup", type=positive_float, default=1.0, metavar="X",
+                    help="a fleet's clock: simulated seconds per wall second the vehicles run at (sitl "
+                    "--speedup X; real vehicles 1, the default)")
     sp.add_argument("--out", default="out/fly", help="output folder for tlog, report, map (default out/fly)")
     sp.add_argument("--json", action="store_true", help="print the report as JSON")
     sp.add_argument("--timeout", type=positive_float, default=10.0, metavar="S", help=TIMEOUT_HELP)
@@ -56,13 +61,18 @@ def register(sub) -> None:
     sp.add_argument("--seed", type=seed_int, default=1, help="planner and simulator seed")
     sp.add_argument("--candidates", type=positive_int, default=4, metavar="N",
                     help="plan N routes and fly the one with the least predicted energy (default 4)")
-    sp.add_argument("--telemetry-hz", type=positive_float, default=100.0,
-                    help="most telemetry messages per stream per wall second from the sitl (default 100; "
-                    "more gives a denser flown track when the simulation runs fast)")
+    sp.add_argument("--telemetry-hz", type=positive_float, default=None,
+                    help="most telemetry messages per stream per wall second from the sitl (default 100, "
+                    "with --fleet 25 per vehicle: one ground station reads them all; more gives a denser "
+                    "flown track when the simulation runs fast)")
     sp.add_argument("--ardupilot-fidelity", action="store_true",
                     help="start the sitl in its ArduPilot fidelity mode (sitl --ardupilot-fidelity: no "
                     "telemetry until asked, missions read back as ArduCopter stores them)")
     sp.add_argument("--json", action="store_true", help="print the report as JSON")
+    sp.add_argument("--fleet", type=positive_int, metavar="N",
+                    help="start N sitl vehicles (system ids 1..N, each its own port, on the truck's pads "
+                    "0..N-1) and fly the delivery with all of them (docs/FLEET.md); the fleet needs one "
+                    "rate: --speedup max means 10 here")
     sp.add_argument("--flight-timeout", type=positive_float, default=1800.0, metavar="S",
                     help="give up after this many wall seconds (default 1800)")
     add_signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
@@ -140,9 +150,69 @@ def run(args) -> int:
     signing_config(args)  # a bad key fails before planning
     make_out_dir(Path(args.out))
     scenario = load_scenario_of(args)
+    if len(args.connect) > 1:
+        _check_fleet(scenario, len(args.connect), args.scenario)
     sorties = plan_for_flight(args, scenario, Path(args.out))
-    return fly_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+    if len(args.connect) > 1:
+        return fly_fleet_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+                                   args.flight_timeout, args.speedup)
+    return fly_and_print(args, scenario, sorties, args.scenario, args.connect[0], Path(args.out),
                          args.flight_timeout)
+
+
+def _check_fleet(scenario, n: int, path: str) -> None:
+    pads = len(scenario.truck.pads_m)
+    if n > pads:
+        raise CliError(f"{n} vehicles but the truck of {path} has {pads} pad(s) ([truck] pads_m, "
+                       "missions/README.md): one vehicle per pad")
+
+
+class FleetView:
+    """The terminal for a fleet: every vehicle's progress lines, prefixed with its id; no status line."""
+
+    def __call__(self, event) -> None:
+        from gcs.events import Failsafe, Hold, Notice, ParcelReleased, Resume, SortieDone
+
+        v = f"[vehicle {event.vehicle_id}] " if event.vehicle_id else ""
+        if isinstance(event, Notice):
+            info(v + event.text)
+        elif isinstance(event, Hold):
+            other = f" for vehicle {event.other_vehicle_id}" if event.other_vehicle_id else ""
+            dist = f", {event.distance_m:.1f} m apart" if event.distance_m is not None else ""
+            info(f"{v}HOLD ({event.reason}{other}{dist})")
+        elif isinstance(event, Resume):
+            info(f"{v}resume ({event.reason})")
+        elif isinstance(event, ParcelReleased):
+            info(f"{v}parcel {event.target} released" + ("" if event.delivered else " (off target)"))
+        elif isinstance(event, Failsafe):
+            info(f"{v}FAILSAFE: {event.reason}")
+        elif isinstance(event, SortieDone):
+            info(f"{v}sortie {event.sortie} {'done' if event.success else 'FAILED'}: "
+                 f"{event.parcels_delivered} parcel(s)" + (f" ({event.message})" if event.message else ""))
+
+
+def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, out: Path, timeout_s: float,
+                        speedup: float) -> int:
+    """Fly the delivery with a fleet (:func:`gcs.flight.fleet.fly_fleet`), the terminal subscribed."""
+    from gcs.events import EventBus
+    from gcs.flight.delivery import scenario_ref
+    from gcs.flight.fleet import FleetOptions, fly_fleet
+    from gcs.flight.fly import LinkConfig
+
+    make_out_dir(out)
+    links = [LinkConfig(c, heartbeat_timeout_s=args.timeout, signing=signing_config(args)) for c in connects]
+    bus = EventBus()
+    bus.subscribe(FleetView())
+    result = fly_fleet(scenario, sorties, links, bus,
+                       FleetOptions(out, scenario_ref(scenario_path), speedup=speedup,
+                                    flight_timeout_s=timeout_s))
+    if args.json:
+        print(json.dumps(result.summary | {"files": {"fleet_json": str(out / "fleet.json"),
+                                                     "fleet_txt": str(out / "fleet.txt")}}, indent=2))
+    else:
+        print(result.text)
+        print(f"wall time {result.wall_s:.1f} s; fleet summary {out / 'fleet.txt'}")
+    return 0 if result.success else EXIT_FAILED
 
 
 def run_demo(args) -> int:
@@ -150,12 +220,14 @@ def run_demo(args) -> int:
 
     signing_config(args)  # a bad key fails before anything starts
     scenario = load_scenario_of(args)
+    if args.fleet:
+        return _run_fleet_demo(args, scenario)
     out = make_out_dir(Path(args.out))
     args.timeout = 30.0
     t0 = time.monotonic()
     # The vehicle starts (imports, loads its compiled loop) while the route is planned; it waits
     # for the ground station's first packet, so no simulated time passes on the pad meanwhile.
-    extra = ["--telemetry-wall-hz", f"{args.telemetry_hz:g}", "--wait-gcs"]
+    extra = ["--telemetry-wall-hz", f"{args.telemetry_hz or 100.0:g}", "--wait-gcs"]
     if args.ardupilot_fidelity:
         extra.append("--ardupilot-fidelity")
     if args.signing_key is not None:
@@ -176,5 +248,45 @@ def run_demo(args) -> int:
         rc = sitl.stop()
         info(f"sitl stopped (exit code {rc})")
     info(f"demo finished in {time.monotonic() - t0:.1f} s wall")
+    print(f"output folder: {out.resolve()}")
+    return code
+
+
+def _run_fleet_demo(args, scenario) -> int:
+    """``gcs demo --fleet N``: N sitl processes (sysid i+1, pad i, own port), one fleet flight."""
+    from gcs.flight.sitl_launcher import SitlProcess
+
+    _check_fleet(scenario, args.fleet, args.scenario)
+    out = make_out_dir(Path(args.out))
+    args.timeout = 30.0
+    speedup = 10.0 if args.speedup == "max" else float(args.speedup)
+    t0 = time.monotonic()
+    w = scenario.wind
+    common = ["--telemetry-wall-hz", f"{args.telemetry_hz or 25.0:g}", "--wait-gcs",
+              "--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
+              "--turbulence", f"{w.turbulence_mps:g}"]
+    if args.ardupilot_fidelity:
+        common.append("--ardupilot-fidelity")
+    if args.signing_key is not None:
+        common += ["--signing-key", sitl_signing_spec(args.signing_key)]
+    sitls = [SitlProcess(args.scenario, out / f"sitl{i + 1}.log", speedup=f"{speedup:g}", seed=args.seed + i,
+                         start_timeout_s=180.0,
+                         extra_args=tuple(common + ["--sysid", str(i + 1), "--pad", str(i)]))
+             for i in range(args.fleet)]
+    for p in sitls:
+        p.launch()
+    try:
+        sorties = plan_for_flight(args, scenario, out)
+        ports = [p.wait_port() for p in sitls]
+        for i, (p, port) in enumerate(zip(sitls, ports, strict=True)):
+            info(f"sitl vehicle {i + 1} (system id {i + 1}, pad {i}) listening on udpin:127.0.0.1:{port} "
+                 f"(pid {p.proc.pid}); MAVProxy: mavproxy.py --master udpout:127.0.0.1:{port}")
+        code = fly_fleet_and_print(args, scenario, sorties, args.scenario,
+                                   [f"udpout:127.0.0.1:{port}" for port in ports], out, args.flight_timeout,
+                                   speedup)
+    finally:
+        for i, p in enumerate(sitls):
+            info(f"sitl {i + 1} stopped (exit code {p.stop()})")
+    info(f"fleet demo finished in {time.monotonic() - t0:.1f} s wall")
     print(f"output folder: {out.resolve()}")
     return code

@@ -13,7 +13,8 @@ def register(sub) -> None:
     from protocol.link import SIGNING_KEY_SPEC
 
     sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
-    sp.add_argument("log", help=".tlog file written by gcs fly/demo/upload")
+    sp.add_argument("log", help=".tlog file written by gcs fly/demo/upload, or a fleet flight's folder "
+                    "(its fleet.json: every vehicle's reports and the separation again)")
     sp.add_argument("--scenario", metavar="FILE", help="scenario file (default: the one named in the log)")
     sp.add_argument("--out", help="output folder (default: LOGDIR/replay)")
     sp.add_argument("--json", action="store_true", help="print the report as JSON")
@@ -34,6 +35,12 @@ def run(args) -> int:
     from gcs.logs.report import format_report
 
     cfg = signing_config(args)
+    if Path(args.log).is_dir():
+        from gcs.logs.fleet_replay import replay_fleet
+
+        fr = replay_fleet(args.log, args.scenario)
+        print(json.dumps(fr.summary, indent=2) if args.json else fr.text)
+        return 0 if all(r["success"] for r in fr.summary["rows"]) else EXIT_FAILED
     r = replay_log(args.log, args.scenario, None if cfg is None else cfg.key)
     out = make_out_dir(Path(args.out) if args.out else Path(args.log).parent / "replay")
     paths = write_flight_outputs(out, r.report, r.mission, r.scenario, r.recorder)

@@ -138,7 +138,9 @@ class FlyOptions:
 
 def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Path, scenario_ref: str,
                sorties_planned: int = 1, deadline: float | None = None,
-               defer_map: DeferMap | None = None) -> SortieResult:
+               defer_map: DeferMap | None = None,
+               on_vehicle: Callable[[object], None] | None = None, pack_swap: bool | None = None,
+               control: Callable[[GroundStation, FlightRecorder], None] | None = None) -> SortieResult:
     """Connect, [pack swap], upload, arm, fly ``sortie`` to touchdown; report and write its files.
 
     A vehicle that does not answer or refuses before anything flew raises
@@ -164,20 +166,23 @@ def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Pa
     with GroundStation(link, tlog) as gs:
         v = gs.wait_vehicle()
         vid = v.system_id
+        if on_vehicle is not None:
+            on_vehicle(v)
         if sortie.index == 1:
             for line in vehicle_lines(v, link.connect, link.signing is not None):
                 say(line)
         gs.announce_scenario(scenario_ref)
         names = tuple(t.name for t in sortie.targets)
         bus.publish(SortieStarted(vid, sortie=sortie.index, targets=names, payload_kg=sortie.payload_kg))
-        watch = SortieWatcher(bus, sortie.mission, vid, sortie.index, last_rx_wall=lambda: gs.last_rx_wall)
+        watcher = SortieWatcher(bus, sortie.mission, vid, sortie.index, last_rx_wall=lambda: gs.last_rx_wall)
+        watch = watcher if control is None else _with_control(watcher, gs, control)
         try:
-            if sortie.index > 1:
+            if (sortie.index > 1) if pack_swap is None else pack_swap:
                 say(f"sortie {sortie.index}: pack swapped on the truck, parcels "
                     f"{' '.join(names)} loaded ({sortie.payload_kg:.2f} kg)")
                 gs.command(mavlink.MAV_CMD_BATTERY_RESET, 1.0, 100.0, what="battery reset after the swap")
             elif many:
-                say(f"sortie 1: parcels {' '.join(names)} loaded ({sortie.payload_kg:.2f} kg)")
+                say(f"sortie {sortie.index}: parcels {' '.join(names)} loaded ({sortie.payload_kg:.2f} kg)")
             outcome = fly_mission(
                 gs, sortie.mission, rec, log=say, watch=watch,
                 upload_progress=lambda i, n: bus.publish(UploadProgress(vid, sortie=sortie.index, sent=i,
@@ -189,7 +194,7 @@ def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Pa
             lost = e  # report what was seen, then the error
         finally:
             gs.finish(rec)
-            watch.finish(rec)
+            watcher.finish(rec)
     report = build_report(rec, sortie.mission, ObstacleSet(scenario.obstacles), scenario.limits,
                           energy=FlightModel.for_scenario(scenario), scenario=scenario.name, log=str(tlog),
                           sortie=sortie.index if many else None, wind_forecast=scenario.wind.describe())
@@ -200,6 +205,14 @@ def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Pa
                            parcels_delivered=report.parcels_delivered, report_path=str(files["report_txt"]),
                            message=str(lost) if lost is not None else (outcome.message if outcome else None)))
     return SortieResult(sortie.index, report, files, vid, outcome, lost)
+
+
+def _with_control(watcher: SortieWatcher, gs: GroundStation, control) -> Callable:
+    def watch(rec: FlightRecorder, tick: bool) -> None:
+        watcher(rec, tick)
+        control(gs, rec)
+
+    return watch
 
 
 def fly_delivery(scenario, sorties: Sequence, link: LinkConfig, bus: EventBus, options: FlyOptions
