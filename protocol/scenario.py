@@ -43,6 +43,9 @@ class Target:
     name: str
     position_m: tuple[float, float, float]
     parcel_kg: float = DEFAULT_PARCEL_KG
+    window_s: tuple[float, float] | None = None
+    """Delivery time window [earliest, latest] in seconds after the delivery's first release
+    (None: any time); the dispatch (``gcs.dispatch``) times its arrival at the balcony within it."""
 
 
 @dataclass(frozen=True)
@@ -121,6 +124,9 @@ class Truck:
     holding_m: tuple[tuple[float, float, float], ...] = ()
     column_radius_m: float = COLUMN_RADIUS_M
     pack_swap_s: float = PACK_SWAP_S
+    candidates_m: tuple[tuple[float, float, float], ...] = ()
+    """Other stops the truck could make on open ground (``[[truck.candidates]]``), truck points
+    in ENU metres: the dispatch (``gcs.dispatch.truck_stop``) may choose one instead."""
 
     @property
     def pad(self) -> Box:
@@ -429,7 +435,7 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
         p = f"targets[{i}]."
         if not isinstance(t, dict):
             raise _fail(src, f"targets[{i}]", t, "must be a table")
-        r.no_unknown(t, {"name", "position_m", "parcel_kg"}, p)
+        r.no_unknown(t, {"name", "position_m", "parcel_kg", "window_s"}, p)
         parcel = r.number(t, "parcel_kg", p, default_parcel)
         if parcel <= 0:
             raise _fail(src, f"{p}parcel_kg", parcel, "must be positive")
@@ -438,7 +444,19 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
                         f"over the payload limit {payload_max:.3f} kg (maximum take-off mass "
                         f"{MAX_TAKEOFF_MASS_KG:.2f} kg, vehicle with its pack "
                         f"{vehicle_mass_kg(battery):.3f} kg)")
-        targets.append(Target(r.string(t, "name", p, f"G{i + 1}"), r.vector(t, "position_m", p), parcel))
+        window = None
+        if "window_s" in t:
+            w = t["window_s"]
+            if (not isinstance(w, list) or len(w) != 2
+                    or not all(isinstance(v, int | float) and not isinstance(v, bool) for v in w)):
+                raise _fail(src, f"{p}window_s", w, "must be [earliest, latest], two numbers (s)")
+            window = (float(w[0]), float(w[1]))
+            if not all(math.isfinite(v) for v in window) or window[0] < 0:
+                raise _fail(src, f"{p}window_s", w, "must be finite seconds, earliest >= 0")
+            if window[1] <= window[0]:
+                raise _fail(src, f"{p}window_s", w, "latest must be after earliest")
+        targets.append(Target(r.string(t, "name", p, f"G{i + 1}"), r.vector(t, "position_m", p), parcel,
+                              window))
 
     scenario = Scenario(name, home, truck, tuple(targets), tuple(obstacles), bounds, limits, src,
                         battery=battery, wind=wind)
@@ -446,7 +464,8 @@ def scenario_from_dict(data: dict, src: str = "<memory>", base_dir: Path | None 
     return scenario
 
 
-_TRUCK_FIELDS = {"position_m", "pad_size_m", "pads_m", "holding_m", "column_radius_m", "pack_swap_s"}
+_TRUCK_FIELDS = {"position_m", "pad_size_m", "pads_m", "holding_m", "column_radius_m", "pack_swap_s",
+                 "candidates"}
 
 
 def _truck(r: _Reader, truck_t: dict, data: dict) -> Truck:
@@ -499,7 +518,22 @@ def _truck(r: _Reader, truck_t: dict, data: dict) -> Truck:
             if math.dist(h, holding[j]) < HOLD_GAP_M:
                 raise _fail(src, f"truck.holding_m[{i}]", list(h),
                             f"within {HOLD_GAP_M:g} m of holding point {j}: drones holding there would meet")
-    return Truck(position, pad_size, pads, holding, column, swap)
+    candidates = []
+    raw = truck_t.get("candidates", [])
+    if not isinstance(raw, list):
+        raise _fail(src, "truck.candidates", raw, "must be an array of tables ([[truck.candidates]])")
+    for i, c in enumerate(raw):
+        p = f"truck.candidates[{i}]."
+        if not isinstance(c, dict):
+            raise _fail(src, f"truck.candidates[{i}]", c, "must be a table with position_m")
+        r.no_unknown(c, {"position_m"}, p)
+        if "position_m" not in c:
+            raise ScenarioError(f"{src}: {p}position_m: missing")
+        v = r.vector(c, "position_m", p)
+        if v[2] < 0:
+            raise _fail(src, f"{p}position_m[2]", v[2], "below ground")
+        candidates.append(v)
+    return Truck(position, pad_size, pads, holding, column, swap, tuple(candidates))
 
 
 def _vectors(r: _Reader, data: dict, key: str, n: int, default) -> list[tuple]:
@@ -589,6 +623,12 @@ def check_points(s: Scenario) -> None:
     if world.clearance_m(above) < need_m:
         raise _fail(s.source, "truck.position_m", list(s.truck.position_m),
                     f"pad is inside or within {need_m} m of an obstacle")
+    for i, c in enumerate(s.truck.candidates_m):
+        if not s.bounds.contains(c):
+            raise _fail(s.source, f"truck.candidates[{i}].position_m", list(c), "outside the city bounds")
+        if world.clearance_m((c[0], c[1], c[2] + s.limits.vehicle_radius_m)) < need_m:
+            raise _fail(s.source, f"truck.candidates[{i}].position_m", list(c),
+                        f"pad is inside or within {need_m} m of an obstacle (a stop needs open ground)")
     for i, h in enumerate(s.truck.holding_points_m):
         if not s.bounds.contains(h):
             raise _fail(s.source, f"truck.holding_m[{i}]", list(s.truck.holding_m[i]),
