@@ -243,3 +243,55 @@ def link_faults(args):
 
     return LinkFaults(drop=args.drop, duplicate=args.dup, reorder=args.reorder,
                       delay_s=args.delay_ms / 1000.0, jitter_s=args.jitter_ms / 1000.0)
+
+
+# --------------------------------------------------------------------------
+# Dispatch (issue 22)
+
+
+def add_dispatch_args(sp: argparse.ArgumentParser, dispatch: bool = True) -> None:
+    """``--dispatch``, ``--objective``, ``--solve-time``, ``--leg-candidates``, ``--leg-cache``."""
+    if dispatch:
+        sp.add_argument("--dispatch", choices=("optimised", "in-order"), default=None,
+                        help="who carries which parcels in what order: optimised (OR-Tools routing over "
+                             "the leg table, the in-order baseline printed beside it) or in-order (the "
+                             "delivery order cut greedily); default: the single-route planner as before")
+        sp.add_argument("--drones", type=int, default=None, metavar="N",
+                        help="drones the dispatch shares the sorties among (default: one per --connect, "
+                             "or 1)")
+        sp.add_argument("--truck-stop", choices=("scenario", "best"), default="scenario",
+                        help="with --dispatch: the scenario's stop, or the best of its [[truck.candidates]] "
+                             "(or stops proposed on the street grid); default scenario")
+    sp.add_argument("--objective", choices=("makespan", "sum"), default="makespan",
+                    help="what the optimised dispatch minimises: the makespan or the sum of delivery "
+                         "times (default makespan)")
+    sp.add_argument("--solve-time", type=positive_float, default=5.0, metavar="S",
+                    help="wall seconds of the routing search per dispatch (default 5)")
+    sp.add_argument("--leg-candidates", type=int, default=3, metavar="N",
+                    help="paths planned per leg of the leg table, least energy kept (default 3)")
+    sp.add_argument("--leg-cache", default=None, metavar="DIR",
+                    help="disk cache of the leg table (default ~/.cache/gcs/legs; 'none': no disk cache)")
+
+
+def dispatch_settings(args):
+    from gcs.dispatch.solver import SolverSettings
+
+    return SolverSettings(objective=args.objective, time_limit_s=args.solve_time)
+
+
+def leg_settings(args):
+    from gcs.dispatch.legs import LegSettings
+
+    if args.leg_candidates < 1:
+        raise CliError(f"--leg-candidates {args.leg_candidates}: need at least 1")
+    return LegSettings(candidates=args.leg_candidates)
+
+
+def leg_cache_dir(args):
+    from gcs.dispatch.legs import default_cache_dir
+
+    if args.leg_cache is None:
+        return default_cache_dir()
+    if args.leg_cache.lower() == "none":
+        return None
+    return Path(args.leg_cache)

@@ -1,4 +1,4 @@
-"""``gcs bench campaign|planner|cities|link|fleet``: the benchmark commands (tables, ``--json``)."""
+"""``gcs bench campaign|planner|cities|link|fleet|dispatch``: the benchmark commands (tables, ``--json``)."""
 
 from __future__ import annotations
 
@@ -59,6 +59,11 @@ def register(sub) -> None:
     bf = bsub.add_parser("fleet", help="deliveries per hour per truck with 1, 2, 4 drones; separation audit")
     add_fleet_args(bf)
     bf.set_defaults(func=run_fleet)
+
+    bd = bsub.add_parser("dispatch", help="makespan of the optimised dispatch against in-order, N = 1, 2, 4; "
+                         "the truck's stop; solve time for 50 balconies")
+    add_dispatch_bench_args(bd)
+    bd.set_defaults(func=run_dispatch)
 
     from missions import MANHATTAN
 
@@ -164,6 +169,48 @@ def run_fleet(args) -> int:
         raise CliError(str(e)) from None
     if args.json:
         print(json.dumps({k: v for k, v in out.items() if not k.startswith("_")}, indent=2))
+    else:
+        print(format_output(out))
+    return 0
+
+
+def add_dispatch_bench_args(parser: argparse.ArgumentParser) -> None:
+    from gcs.commands.args import add_dispatch_args
+
+    fleet = str(Path(__file__).resolve().parents[2] / "missions" / "manhattan_fleet.toml")
+    parser.add_argument("scenario", nargs="?", default=fleet,
+                        help="scenario with a multi-pad [truck] (default missions/manhattan_fleet.toml)")
+    parser.add_argument("--drones", default="1,2,4", metavar="N,N,...",
+                        help="numbers of drones to compare (default 1,2,4; at most the truck's pads)")
+    parser.add_argument("--stops", type=int, default=12, metavar="K",
+                        help="truck stops proposed on the street grid when the scenario gives no "
+                             "[[truck.candidates]] (default 12; 0: skip the truck-stop choice)")
+    parser.add_argument("--big", type=int, default=50, metavar="N",
+                        help="generated balconies for the solve-time figure (default 50; 0: skip)")
+    parser.add_argument("--no-fleet", action="store_true",
+                        help="skip the fleet plan (column, deconfliction, separation audit) per dispatch")
+    parser.add_argument("--fly", action="store_true",
+                        help="also fly every dispatch in the sitl with the fleet flier (not built yet: refused)")
+    add_dispatch_args(parser, dispatch=False)
+    parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
+
+
+def run_dispatch(args) -> int:
+    from gcs.bench.dispatch import format_output, run
+    from gcs.bench.fleet import parse_sizes
+    from gcs.commands.args import dispatch_settings, leg_cache_dir, leg_settings
+    from protocol.scenario import ScenarioError
+
+    if args.fly:
+        raise CliError("gcs bench dispatch --fly: flying the dispatches in the sitl is not built yet; "
+                       "the table is predicted (fly one with gcs fly --dispatch ... --connect A --connect B)")
+    try:
+        out = run(args.scenario, parse_sizes(args.drones), dispatch_settings(args).time_limit_s,
+                  leg_settings(args), leg_cache_dir(args), args.stops, args.big, not args.no_fleet, log=info)
+    except (ValueError, ScenarioError) as e:
+        raise CliError(str(e)) from None
+    if args.json:
+        print(json.dumps(out, indent=2))
     else:
         print(format_output(out))
     return 0

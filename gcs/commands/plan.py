@@ -5,7 +5,14 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from gcs.commands.args import add_city_args, add_wind_args, city_options, plan_options, wind_options
+from gcs.commands.args import (
+    add_city_args,
+    add_dispatch_args,
+    add_wind_args,
+    city_options,
+    plan_options,
+    wind_options,
+)
 from gcs.commands.common import EXIT_FAILED, CliError, info, make_out_dir
 
 
@@ -16,6 +23,7 @@ def register(sub) -> None:
     sp.add_argument("--json", action="store_true", help="machine-readable output")
     add_city_args(sp)
     add_wind_args(sp, "the forecast planned with")
+    add_dispatch_args(sp)
     sp.set_defaults(func=run)
 
 
@@ -32,6 +40,8 @@ def run(args) -> int:
 
     out = make_out_dir(Path(args.out))  # before planning: fail fast
     scenario = load_scenario_of(args)
+    if args.dispatch is not None:
+        return run_dispatch(args, scenario, out)
     try:
         sorties = plan_delivery(scenario, plan_options(args), log=info)
     except SortieError as e:
@@ -48,4 +58,67 @@ def run(args) -> int:
         print(table)
         for k, v in files.items():
             print(f"{k}: {v}")
+    return 0
+
+
+def plan_dispatch(args, scenario, n_drones: int):
+    """Both dispatches (the asked one first) at the chosen truck stop; (asked, other, stop choices)."""
+    from gcs.commands.args import dispatch_settings, leg_cache_dir, leg_settings
+    from gcs.dispatch.plan import DISPATCHES
+    from gcs.dispatch.truck_stop import candidate_stops, choose_stop
+
+    if n_drones < 1:
+        raise CliError(f"--drones {n_drones}: need at least 1")
+    if n_drones > len(scenario.truck.pads_m):
+        raise CliError(f"--drones {n_drones}: the truck has {len(scenario.truck.pads_m)} pad(s), one drone per pad")
+    stops = candidate_stops(scenario) if args.truck_stop == "best" else \
+        [(tuple(scenario.truck.position_m), "scenario")]
+    try:
+        choices = choose_stop(scenario, n_drones, args.dispatch, dispatch_settings(args), leg_settings(args),
+                              leg_cache_dir(args), {}, stops=stops, log=info)
+        if not choices:
+            raise CliError("no truck stop can serve every balcony with the reserve", EXIT_FAILED)
+        best = choices[0]
+        from gcs.dispatch.legs import build_leg_table
+        from gcs.dispatch.plan import dispatch
+
+        table = build_leg_table(scenario, [best.stop_m], leg_settings(args), leg_cache_dir(args))
+        other_mode = next(m for m in DISPATCHES if m != args.dispatch)
+        other = dispatch(scenario, table, best.stop_m, n_drones, other_mode, dispatch_settings(args))
+    except (ValueError, RuntimeError) as e:
+        raise CliError(f"dispatch refused: {e}", EXIT_FAILED) from None
+    return best.dispatch, other, choices
+
+
+def run_dispatch(args, scenario, out: Path) -> int:
+    from gcs.dispatch.plan import dispatch_table
+    from protocol.wpl import write_wpl
+
+    d, other, choices = plan_dispatch(args, scenario, args.drones or 1)
+    text, data = dispatch_table(scenario, d)
+    other_text, other_data = dispatch_table(scenario, other)
+    files = {}
+    for f in d.flights:
+        path = out / f"drone{f.drone + 1}_sortie{f.sortie.index}.waypoints"
+        write_wpl(path, list(f.sortie.mission.items))
+        files[f"drone{f.drone + 1}_sortie{f.sortie.index}"] = str(path)
+    stops = [{"stop_m": list(c.stop_m), "source": c.source, "makespan_s": c.makespan_s} for c in choices]
+    data.update(files=files, other=other_data, truck_stops=stops,
+                truck_route=[{"stop_m": list(d.stop_m), "arrive_s": 0.0, "leave_s": d.makespan_s}])
+    if args.json:
+        print(json.dumps(data, indent=2))
+        return 0
+    print(text)
+    print()
+    print(other_text)
+    gain = 100.0 * (1.0 - d.makespan_s / other.makespan_s) if other.makespan_s > 0 else 0.0
+    print(f"\n{d.mode} against {other.mode}: makespan {d.makespan_s:.0f} s vs {other.makespan_s:.0f} s "
+          f"({-gain if d.mode == 'optimised' else gain:+.1f} %)")
+    if len(choices) > 1:
+        print("truck stops (makespan): " + "; ".join(
+            f"{c.source} ({c.stop_m[0]:.0f}, {c.stop_m[1]:.0f}) {c.makespan_s:.0f} s" for c in choices))
+    print(f"truck route: drive to ({d.stop_m[0]:.1f}, {d.stop_m[1]:.1f}, {d.stop_m[2]:.1f}) and stay "
+          f"{d.makespan_s:.0f} s; every sortie flies from drone N's pad N")
+    for k, v in files.items():
+        print(f"{k}: {v}")
     return 0

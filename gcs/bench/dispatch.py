@@ -1,0 +1,196 @@
+"""``gcs bench dispatch``: makespan of the optimised dispatch against in-order, per number of drones.
+
+On the 20-balcony scenario (missions/manhattan_fleet.toml) with N = 1, 2, 4:
+both dispatches from the same leg table (``gcs.dispatch``), predicted (the
+dispatch's schedule, and the fleet plan on top: column, holding points,
+deconfliction, separation audited on its tracks, ``gcs.fleet.planner``);
+every sortie's exact predicted energy against the usable pack. Then the
+truck's stop chosen among the candidates (the scenario's or >= 10 proposed on
+the street grid) against the scenario's own stop, and the solve time for 50
+balconies and 4 drones with the leg table included: the 50 balconies are
+generated (:func:`generated_scenario`, seeded: the 20-balcony scenario's rule,
+on building faces near the truck), cold (an empty cache) and from the cache.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+from gcs.dispatch.legs import LegSettings, build_leg_table
+from gcs.dispatch.plan import dispatch
+from gcs.dispatch.solver import SolverSettings
+from gcs.mission.builder import usable_energy_wh
+from protocol.scenario import Box, Scenario, ScenarioError, Target, check_points
+
+MISSIONS = Path(__file__).resolve().parents[2] / "missions"
+FLEET_SCENARIO = MISSIONS / "manhattan_fleet.toml"
+
+
+def generated_scenario(scenario: Scenario, n: int, seed: int = 7, max_distance_m: float = 700.0,
+                       off_face_m: float = 16.0, min_clearance_m: float = 15.0) -> Scenario:
+    """The scenario with ``n`` generated balconies: ``off_face_m`` off a building's side face,
+    at 10 .. 120 m, within ``max_distance_m`` of the truck, ``min_clearance_m`` from every box."""
+    from protocol.obstacles import ObstacleSet
+
+    rng = np.random.default_rng(seed)
+    boxes = [o for o in scenario.obstacles if isinstance(o, Box)]
+    world = ObstacleSet(scenario.obstacles)
+    truck = np.asarray(scenario.truck.position_m, float)
+    near = [b for b in boxes if np.linalg.norm(np.clip(truck[:2], b.min_m[:2], b.max_m[:2]) - truck[:2])
+            < max_distance_m]
+    targets: list[Target] = []
+    for _ in range(200 * n):
+        if len(targets) == n:
+            break
+        b = near[int(rng.integers(len(near)))]
+        lo, hi = np.asarray(b.min_m, float), np.asarray(b.max_m, float)
+        axis, side = int(rng.integers(2)), int(rng.integers(2))
+        p = lo + rng.uniform(0, 1, 3) * (hi - lo)
+        p[axis] = (hi[axis] + off_face_m) if side else (lo[axis] - off_face_m)
+        p[2] = rng.uniform(10.0, min(120.0, max(10.5, hi[2] - 5.0)))
+        if math.dist(p, truck) > max_distance_m or world.clearance_m(tuple(p)) < min_clearance_m:
+            continue
+        if any(math.dist(p, t.position_m) < 30.0 for t in targets):
+            continue
+        parcel = round(float(rng.uniform(0.05, 0.15)), 3)
+        targets.append(Target(f"C{len(targets) + 1}", tuple(round(float(v), 2) for v in p), parcel))
+    if len(targets) < n:
+        raise ValueError(f"only {len(targets)} of {n} balconies could be generated")
+    out = dataclasses.replace(scenario, name=f"{scenario.name}_{n}", targets=tuple(targets))
+    try:
+        check_points(out)
+    except ScenarioError as e:
+        raise ValueError(f"generated balconies: {e}") from None
+    return out
+
+
+def _fleet(scenario, d, n: int) -> dict:
+    """The fleet plan on the dispatch's queues: makespan, separation audit."""
+    from gcs.fleet.planner import FleetPlanner, audit
+
+    queues = d.queues()
+    planner = FleetPlanner(scenario, assign=lambda sorties, k, pads, swap: queues)
+    plan = planner.plan(d.sorties, n)
+    a = audit(plan, planner)
+    return {"fleet_makespan_s": round(plan.makespan_s, 1), "collisions": a.collisions,
+            "losses_of_separation": a.losses_of_separation,
+            "min_separation_m": None if not math.isfinite(a.min_separation_m) else round(a.min_separation_m, 2),
+            "min_building_clearance_m": round(a.min_building_clearance_m, 2)}
+
+
+def _row(scenario, d, n: int, fleet: bool) -> dict:
+    usable = usable_energy_wh(scenario)
+    worst = max(f.sortie.energy_wh for f in d.flights)
+    row = {"drones": n, "dispatch": d.mode.replace("-", "_"), "sorties": len(d.flights),
+           "makespan_s": round(d.makespan_s, 1), "sum_delivery_s": round(d.sum_delivery_s, 1),
+           "max_sortie_energy_wh": round(worst, 2), "usable_energy_wh": round(usable, 2),
+           "within_pack": worst <= usable + 1e-9, "solve_s": round(d.solve_s, 2), "note": d.note}
+    if fleet:
+        row.update(_fleet(scenario, d, n))
+    return row
+
+
+def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s: float = 5.0,
+        legs: LegSettings | None = None, cache_dir: Path | None = None, stops: int = 12,
+        big: int = 50, fleet: bool = True, log=None) -> dict:
+    from gcs.dispatch.truck_stop import choose_stop
+    from protocol.scenario import load_scenario
+
+    legs = legs or LegSettings()
+    settings = SolverSettings(time_limit_s=time_limit_s)
+    sc = load_scenario(scenario_path)
+    own = sc.truck.position_m
+    memory: dict = {}
+    t0 = time.perf_counter()
+    table = build_leg_table(sc, [own], legs, cache_dir, memory, log)
+    table_s = time.perf_counter() - t0
+    rows = []
+    for n in sizes:
+        if n > len(sc.truck.pads_m):
+            raise ValueError(f"--drones {n}: the truck has {len(sc.truck.pads_m)} pads")
+        base = dispatch(sc, table, own, n, "in-order")
+        opt = dispatch(sc, table, own, n, "optimised", settings)
+        rows += [_row(sc, opt, n, fleet), _row(sc, base, n, fleet)]
+        if log is not None:
+            log(f"N={n}: optimised {opt.makespan_s:.0f} s, in-order {base.makespan_s:.0f} s")
+    out: dict = {"scenario": sc.name, "balconies": len(sc.targets), "solver": "ortools routing",
+                 "time_limit_s": time_limit_s, "leg_settings": dataclasses.asdict(legs),
+                 "leg_table": {"legs": len(table.legs), "planned": table.planned, "cached": table.cached,
+                               "fill_s": round(table.fill_s, 2), "wall_s": round(table_s, 2)},
+                 "rows": rows}
+    out["makespan_s"] = {r["dispatch"]: {} for r in rows}
+    for r in rows:
+        out["makespan_s"][r["dispatch"]][str(r["drones"])] = r["makespan_s"]
+    nmax = max(sizes)
+    if stops:
+        t0 = time.perf_counter()
+        choices = choose_stop(sc, nmax, "optimised", dataclasses.replace(settings, time_limit_s=min(2.0, time_limit_s)),
+                              legs, cache_dir, memory, count=stops, log=log)
+        mine = next(c for c in choices if c.source == "scenario")
+        out["truck_stop"] = {"drones": nmax, "candidates": len(choices) - 1,
+                             "chosen_m": list(choices[0].stop_m), "chosen_source": choices[0].source,
+                             "chosen_makespan_s": round(choices[0].makespan_s, 1),
+                             "scenario_stop_makespan_s": round(mine.makespan_s, 1),
+                             "wall_s": round(time.perf_counter() - t0, 1),
+                             "all": [{"stop_m": list(c.stop_m), "source": c.source,
+                                      "makespan_s": round(c.makespan_s, 1)} for c in choices]}
+    if big:
+        gen = generated_scenario(sc, big)
+        timing = {}
+        with tempfile.TemporaryDirectory() as tmp:  # cold: an empty disk cache; then read back from it
+            for label in ("cold", "cached"):
+                t0 = time.perf_counter()
+                tb = build_leg_table(gen, [own], legs, Path(tmp), None, log)
+                t1 = time.perf_counter()
+                d = dispatch(gen, tb, own, 4, "optimised", settings)
+                t2 = time.perf_counter()
+                timing[label] = {"leg_table_s": round(t1 - t0, 2), "legs_planned": tb.planned,
+                                 "solve_s": round(t2 - t1, 2), "total_s": round(t2 - t0, 2),
+                                 "makespan_s": round(d.makespan_s, 1), "sorties": len(d.flights)}
+        out["big"] = {"balconies": big, "generated": True, "drones": 4, **timing}
+    return out
+
+
+def format_output(r: dict) -> str:
+    head = (f"{'N':>2} {'dispatch':<10} {'sorties':>7} {'makespan s':>10} {'vs in-order':>11} "
+            f"{'max Wh':>7} {'usable':>6} {'fleet span s':>12} {'coll':>4} {'LoS':>3} {'min sep m':>9} "
+            f"{'solve s':>7}")
+    lines = [f"{r['scenario']}: {r['balconies']} balconies, solver {r['solver']} ({r['time_limit_s']:g} s), "
+             f"leg table {r['leg_table']['legs']} legs ({r['leg_table']['planned']} planned in "
+             f"{r['leg_table']['fill_s']:.1f} s, {r['leg_table']['cached']} cached)", head, "-" * len(head)]
+    base = {row["drones"]: row["makespan_s"] for row in r["rows"] if row["dispatch"] == "in_order"}
+    for row in r["rows"]:
+        gain = 100.0 * (1.0 - row["makespan_s"] / base[row["drones"]]) if base.get(row["drones"]) else 0.0
+        sep = "-" if row.get("min_separation_m") is None else f"{row['min_separation_m']:.1f}"
+        lines.append(f"{row['drones']:>2} {row['dispatch']:<10} {row['sorties']:>7} {row['makespan_s']:>10.0f} "
+                     f"{-gain:>10.1f}% {row['max_sortie_energy_wh']:>7.2f} {row['usable_energy_wh']:>6.1f} "
+                     f"{row.get('fleet_makespan_s', float('nan')):>12.0f} {row.get('collisions', '-'):>4} "
+                     f"{row.get('losses_of_separation', '-'):>3} {sep:>9} {row['solve_s']:>7.2f}")
+    for row in r["rows"]:
+        if row["note"]:
+            lines.append(f"N={row['drones']} {row['dispatch']}: {row['note']}")
+    ts = r.get("truck_stop")
+    if ts:
+        lines.append(f"truck stop (N={ts['drones']}, optimised): chosen {ts['chosen_source']} "
+                     f"({', '.join(f'{v:.1f}' for v in ts['chosen_m'])}) makespan {ts['chosen_makespan_s']:.0f} s "
+                     f"against the scenario's own stop {ts['scenario_stop_makespan_s']:.0f} s, among "
+                     f"{ts['candidates']} candidates ({ts['wall_s']:.0f} s)")
+    big = r.get("big")
+    if big:
+        for label in ("cold", "cached"):
+            if label in big:
+                b = big[label]
+                lines.append(f"{big['balconies']} generated balconies, N={big['drones']}, {label} leg table: "
+                             f"{b['legs_planned']} legs planned in {b['leg_table_s']:.1f} s, solve "
+                             f"{b['solve_s']:.1f} s, total {b['total_s']:.1f} s; makespan {b['makespan_s']:.0f} s, "
+                             f"{b['sorties']} sorties")
+    return "\n".join(lines)
+
+
+__all__ = ["FLEET_SCENARIO", "format_output", "generated_scenario", "run"]
