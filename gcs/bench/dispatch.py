@@ -80,7 +80,8 @@ def _fleet(scenario, d, n: int) -> dict:
     a = audit(plan, planner)
     return {"fleet_makespan_s": round(plan.makespan_s, 1), "collisions": a.collisions,
             "losses_of_separation": a.losses_of_separation,
-            "min_separation_m": None if not math.isfinite(a.min_separation_m) else round(a.min_separation_m, 2),
+            "min_separation_m": (None if not math.isfinite(a.min_separation_m)
+                                 else round(a.min_separation_m, 2)),
             "min_building_clearance_m": round(a.min_building_clearance_m, 2)}
 
 
@@ -130,8 +131,8 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
     nmax = max(sizes)
     if stops:
         t0 = time.perf_counter()
-        choices = choose_stop(sc, nmax, "optimised", dataclasses.replace(settings, time_limit_s=min(2.0, time_limit_s)),
-                              legs, cache_dir, memory, count=stops, log=log)
+        quick = dataclasses.replace(settings, time_limit_s=min(2.0, time_limit_s))
+        choices = choose_stop(sc, nmax, "optimised", quick, legs, cache_dir, memory, count=stops, log=log)
         mine = next(c for c in choices if c.source == "scenario")
         out["truck_stop"] = {"drones": nmax, "candidates": len(choices) - 1,
                              "chosen_m": list(choices[0].stop_m), "chosen_source": choices[0].source,
@@ -168,7 +169,8 @@ def format_output(r: dict) -> str:
     for row in r["rows"]:
         gain = 100.0 * (1.0 - row["makespan_s"] / base[row["drones"]]) if base.get(row["drones"]) else 0.0
         sep = "-" if row.get("min_separation_m") is None else f"{row['min_separation_m']:.1f}"
-        lines.append(f"{row['drones']:>2} {row['dispatch']:<10} {row['sorties']:>7} {row['makespan_s']:>10.0f} "
+        lines.append(f"{row['drones']:>2} {row['dispatch']:<10} {row['sorties']:>7} "
+                     f"{row['makespan_s']:>10.0f} "
                      f"{-gain:>10.1f}% {row['max_sortie_energy_wh']:>7.2f} {row['usable_energy_wh']:>6.1f} "
                      f"{row.get('fleet_makespan_s', float('nan')):>12.0f} {row.get('collisions', '-'):>4} "
                      f"{row.get('losses_of_separation', '-'):>3} {sep:>9} {row['solve_s']:>7.2f}")

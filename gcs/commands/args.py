@@ -249,16 +249,17 @@ def link_faults(args):
 # Dispatch (issue 22)
 
 
-def add_dispatch_args(sp: argparse.ArgumentParser, dispatch: bool = True) -> None:
+def add_dispatch_args(sp: argparse.ArgumentParser, dispatch: bool = True, truck_stop: bool = True) -> None:
     """``--dispatch``, ``--objective``, ``--solve-time``, ``--leg-candidates``, ``--leg-cache``."""
     if dispatch:
         sp.add_argument("--dispatch", choices=("optimised", "in-order"), default=None,
                         help="who carries which parcels in what order: optimised (OR-Tools routing over "
                              "the leg table, the in-order baseline printed beside it) or in-order (the "
                              "delivery order cut greedily); default: the single-route planner as before")
+    if dispatch and truck_stop:
         sp.add_argument("--drones", type=int, default=None, metavar="N",
-                        help="drones the dispatch shares the sorties among (default: one per --connect, "
-                             "or 1)")
+                        help="drones the dispatch shares the sorties among (default 1)")
+    if dispatch and truck_stop:
         sp.add_argument("--truck-stop", choices=("scenario", "best"), default="scenario",
                         help="with --dispatch: the scenario's stop, or the best of its [[truck.candidates]] "
                              "(or stops proposed on the street grid); default scenario")

@@ -15,6 +15,7 @@ from gcs.commands.args import (
     CONNECT_HELP,
     TIMEOUT_HELP,
     add_city_args,
+    add_dispatch_args,
     add_signing_arg,
     add_wind_args,
     link_address,
@@ -48,6 +49,7 @@ def register(sub) -> None:
     add_signing_arg(sp)
     add_city_args(sp)
     add_wind_args(sp, "the forecast planned with")
+    add_dispatch_args(sp, truck_stop=False)
     sp.set_defaults(func=run)
 
     sp = sub.add_parser("demo", help="start a sitl vehicle and fly the reference route on it")
@@ -77,6 +79,7 @@ def register(sub) -> None:
                     help="give up after this many wall seconds (default 1800)")
     add_signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
     add_wind_args(sp, "the forecast planned with and the air the sitl flies in")
+    add_dispatch_args(sp, truck_stop=False)
     sp.set_defaults(func=run_demo)
 
 
@@ -100,10 +103,26 @@ class TerminalView:
             self.status.on_event(event)
 
 
-def plan_for_flight(args, scenario, out: Path):
-    """Plan the sorties, print their table, write their mission files; the sorties."""
+def plan_for_flight(args, scenario, out: Path, n_drones: int = 1):
+    """Plan the sorties, print their table, write their mission files; the sorties.
+
+    With ``--dispatch``: the dispatch's sorties at the scenario's truck stop (the vehicles stand
+    there), its table and the other dispatch's printed; ``args.dispatch_queues`` its per-drone queues."""
     from gcs.mission.delivery_plan import plan_delivery, sorties_table, write_sortie_missions
 
+    args.dispatch_queues = None
+    if getattr(args, "dispatch", None) is not None:
+        from gcs.commands.plan import plan_dispatch
+        from gcs.dispatch.plan import dispatch_table
+
+        d, other, _ = plan_dispatch(args, scenario, n_drones)
+        info(dispatch_table(scenario, d)[0])
+        info(dispatch_table(scenario, other)[0])
+        args.dispatch_queues = d.queues()
+        sorties = d.sorties if n_drones > 1 else d.queues()[0]
+        make_out_dir(out)
+        write_sortie_missions(out, sorties)
+        return sorties
     sorties = plan_delivery(scenario, plan_options(args), log=info)
     table, _ = sorties_table(sorties, scenario)
     info(table)
@@ -152,7 +171,7 @@ def run(args) -> int:
     scenario = load_scenario_of(args)
     if len(args.connect) > 1:
         _check_fleet(scenario, len(args.connect), args.scenario)
-    sorties = plan_for_flight(args, scenario, Path(args.out))
+    sorties = plan_for_flight(args, scenario, Path(args.out), len(args.connect))
     if len(args.connect) > 1:
         return fly_fleet_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
                                    args.flight_timeout, args.speedup)
@@ -203,9 +222,17 @@ def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, o
     links = [LinkConfig(c, heartbeat_timeout_s=args.timeout, signing=signing_config(args)) for c in connects]
     bus = EventBus()
     bus.subscribe(FleetView())
-    result = fly_fleet(scenario, sorties, links, bus,
-                       FleetOptions(out, scenario_ref(scenario_path), speedup=speedup,
-                                    flight_timeout_s=timeout_s))
+    options = FleetOptions(out, scenario_ref(scenario_path), speedup=speedup, flight_timeout_s=timeout_s)
+    plan = None
+    queues = getattr(args, "dispatch_queues", None)
+    if queues is not None:  # the dispatch decided who flies what: the fleet plan keeps it
+        from gcs.fleet.planner import FleetPlanner
+        from gcs.fleet.routes import replanner
+
+        planner = FleetPlanner(scenario, replan=replanner(scenario), replans=options.replans,
+                               assign=lambda s, n, pads, swap: queues)
+        plan = planner.plan(sorties, len(links), log=info)
+    result = fly_fleet(scenario, sorties, links, bus, options, plan=plan)
     if args.json:
         print(json.dumps(result.summary | {"files": {"fleet_json": str(out / "fleet.json"),
                                                      "fleet_txt": str(out / "fleet.txt")}}, indent=2))
@@ -276,7 +303,7 @@ def _run_fleet_demo(args, scenario) -> int:
     for p in sitls:
         p.launch()
     try:
-        sorties = plan_for_flight(args, scenario, out)
+        sorties = plan_for_flight(args, scenario, out, args.fleet)
         ports = [p.wait_port() for p in sitls]
         for i, (p, port) in enumerate(zip(sitls, ports, strict=True)):
             info(f"sitl vehicle {i + 1} (system id {i + 1}, pad {i}) listening on udpin:127.0.0.1:{port} "

@@ -70,9 +70,10 @@ def plan_dispatch(args, scenario, n_drones: int):
     if n_drones < 1:
         raise CliError(f"--drones {n_drones}: need at least 1")
     if n_drones > len(scenario.truck.pads_m):
-        raise CliError(f"--drones {n_drones}: the truck has {len(scenario.truck.pads_m)} pad(s), one drone per pad")
-    stops = candidate_stops(scenario) if args.truck_stop == "best" else \
-        [(tuple(scenario.truck.position_m), "scenario")]
+        raise CliError(f"--drones {n_drones}: the truck has {len(scenario.truck.pads_m)} pad(s), "
+                       "one drone per pad")
+    best_stop = getattr(args, "truck_stop", "scenario") == "best"
+    stops = candidate_stops(scenario) if best_stop else [(tuple(scenario.truck.position_m), "scenario")]
     try:
         choices = choose_stop(scenario, n_drones, args.dispatch, dispatch_settings(args), leg_settings(args),
                               leg_cache_dir(args), {}, stops=stops, log=info)
