@@ -180,7 +180,8 @@ def format_output(r: dict) -> str:
     ts = r.get("truck_stop")
     if ts:
         lines.append(f"truck stop (N={ts['drones']}, optimised): chosen {ts['chosen_source']} "
-                     f"({', '.join(f'{v:.1f}' for v in ts['chosen_m'])}) makespan {ts['chosen_makespan_s']:.0f} s "
+                     f"({', '.join(f'{v:.1f}' for v in ts['chosen_m'])}) "
+                     f"makespan {ts['chosen_makespan_s']:.0f} s "
                      f"against the scenario's own stop {ts['scenario_stop_makespan_s']:.0f} s, among "
                      f"{ts['candidates']} candidates ({ts['wall_s']:.0f} s)")
     big = r.get("big")
@@ -190,7 +191,8 @@ def format_output(r: dict) -> str:
                 b = big[label]
                 lines.append(f"{big['balconies']} generated balconies, N={big['drones']}, {label} leg table: "
                              f"{b['legs_planned']} legs planned in {b['leg_table_s']:.1f} s, solve "
-                             f"{b['solve_s']:.1f} s, total {b['total_s']:.1f} s; makespan {b['makespan_s']:.0f} s, "
+                             f"{b['solve_s']:.1f} s, total {b['total_s']:.1f} s; "
+                             f"makespan {b['makespan_s']:.0f} s, "
                              f"{b['sorties']} sorties")
     return "\n".join(lines)
 

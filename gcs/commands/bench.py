@@ -190,7 +190,7 @@ def add_dispatch_bench_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-fleet", action="store_true",
                         help="skip the fleet plan (column, deconfliction, separation audit) per dispatch")
     parser.add_argument("--fly", action="store_true",
-                        help="also fly every dispatch in the sitl with the fleet flier (not built yet: refused)")
+                        help="also fly every dispatch in the sitl (not built yet: refused)")
     add_dispatch_args(parser, dispatch=False)
     parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
 
