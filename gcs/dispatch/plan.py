@@ -185,8 +185,9 @@ def optimised(scenario: Scenario, table: LegTable, stop_m, n_drones: int,
         half = dataclasses.replace(settings, time_limit_s=settings.time_limit_s / 2)
         flat = [trip for q in initial for trip in q]
         trips = solve_trips(problem, half, flat)
-        sorties = [sortie_from_table(scenario, table, stop_m, [scenario.targets[j - 1] for j in trip], i)
-                   for i, trip in enumerate(trips, start=1)]
+        sorties = [s for trip in trips for s in _fitted(scenario, table, stop_m,
+                                                           [scenario.targets[j - 1] for j in trip])]
+        sorties = [dataclasses.replace(s, index=i) for i, s in enumerate(sorties, start=1)]
         queues = assign_sorties(sorties, n_drones, list(range(n_drones)), scenario.truck.pack_swap_s)
         shared = schedule(scenario, "optimised", stop_m, n_drones, queues)
         tried.append(shared)
@@ -194,12 +195,10 @@ def optimised(scenario: Scenario, table: LegTable, stop_m, n_drones: int,
         settings = half
     routes = solve(problem, settings, initial)
     queues = []
-    i = 0
     for drone in routes:
         q = []
         for trip in drone:
-            i += 1
-            q.append(sortie_from_table(scenario, table, stop_m, [scenario.targets[j - 1] for j in trip], i))
+            q += _fitted(scenario, table, stop_m, [scenario.targets[j - 1] for j in trip])
         queues.append(q)
     tried.append(schedule(scenario, "optimised", stop_m, n_drones, queues))
     solve_s = time.perf_counter() - t0
@@ -215,6 +214,21 @@ def optimised(scenario: Scenario, table: LegTable, stop_m, n_drones: int,
         return dataclasses.replace(base, mode="optimised", solve_s=solve_s,
                                    note="the solver found nothing better: the in-order dispatch kept")
     return dataclasses.replace(_renumbered(scenario, best), solve_s=solve_s)
+
+
+def _fitted(scenario: Scenario, table: LegTable, stop_m, targets: list[Target]) -> list[Sortie]:
+    """The trip as one sortie, or (its exact prediction over the usable pack: the solver's
+    energy is an estimate) its balconies cut again in the trip's order as the baseline cuts."""
+    s = sortie_from_table(scenario, table, stop_m, targets, 0)
+    if s.energy_wh <= usable_energy_wh(scenario):
+        return [s]
+
+    def plan(sub, _round):
+        t = sortie_from_table(scenario, table, stop_m, sub.targets, 0)
+        return t.route, t.mission, list(t.predictions), 0
+
+    sub = dataclasses.replace(truck_at(scenario, stop_m), targets=tuple(targets))
+    return [sortie_from_table(scenario, table, stop_m, c.targets, 0) for c in plan_sorties(sub, plan)]
 
 
 def _renumbered(scenario: Scenario, d: Dispatch) -> Dispatch:

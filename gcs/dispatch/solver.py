@@ -15,11 +15,13 @@ The model (pure logic: numbers in, routes out):
   swap (only when trip ``k + 1`` is flown; an unused trip costs nothing);
 * payload dimension per trip (grams, at most the payload limit);
 * energy dimension per trip (mWh, at most the usable pack: capacity minus the
-  reserve): a leg into balcony ``j`` from balcony ``i`` is costed with at most
-  the payload limit minus parcel ``i`` on board (what can still be aboard),
-  a leg back to the truck empty: an upper bound, so every trip the solver
-  accepts fits the pack with its reserve (the kept sorties are predicted
-  exactly afterwards);
+  reserve). A leg's energy depends on the parcels still on board, which a
+  routing dimension cannot know (it depends on the rest of the trip), so a leg
+  into balcony ``j`` from ``i`` is costed with parcel ``j`` plus half of what
+  else could still be aboard (the payload limit minus parcels ``i`` and ``j``),
+  a leg back to the truck empty. That is an estimate, not a bound: the
+  dispatch predicts every kept sortie exactly and cuts one that misses the
+  pack again (``gcs.dispatch.plan``), so no flown sortie exceeds it;
 * time dimension (0.1 s): a leg's time ends with the balcony's hold and stop,
   i.e. when the parcel is released; no waiting in the air (a drone waits for
   a window on the truck, by taking off later); a window bounds the release;
@@ -86,11 +88,13 @@ class SolverSettings:
             raise ValueError(f"time_limit_s = {self.time_limit_s}: must be positive")
 
 
-def leg_energy_bound_wh(p: RoutingProblem, i: int, j: int) -> float:
-    """The most leg i -> j can cost (see the module docstring)."""
+def leg_energy_estimate_wh(p: RoutingProblem, i: int, j: int) -> float:
+    """What leg i -> j is costed with in the energy dimension (see the module docstring)."""
     if j == 0:
         return p.energy_empty_wh[i][j]
-    on_board = p.payload_limit_kg - (p.parcel_kg[i - 1] if i > 0 else 0.0)
+    mi = p.parcel_kg[i - 1] if i > 0 else 0.0
+    mj = p.parcel_kg[j - 1]
+    on_board = mj + 0.5 * max(0.0, p.payload_limit_kg - mi - mj)
     f = on_board / p.payload_limit_kg if p.payload_limit_kg > 0 else 0.0
     return p.energy_empty_wh[i][j] + f * (p.energy_full_wh[i][j] - p.energy_empty_wh[i][j])
 
@@ -126,7 +130,7 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
     manager = pywrapcp.RoutingIndexManager(n + 1, nv, 0)
     routing = pywrapcp.RoutingModel(manager)
     tu = [[int(round(p.time_s[i][j] / TIME_UNIT_S)) for j in range(n + 1)] for i in range(n + 1)]
-    eu = [[int(math.ceil(leg_energy_bound_wh(p, i, j) / ENERGY_UNIT_WH)) if i != j else 0
+    eu = [[int(math.ceil(leg_energy_estimate_wh(p, i, j) / ENERGY_UNIT_WH)) if i != j else 0
            for j in range(n + 1)] for i in range(n + 1)]
     grams = [0] + [int(math.ceil(m * 1000.0 - 1e-6)) for m in p.parcel_kg]
 
@@ -210,5 +214,5 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
     return out
 
 
-__all__ = ["OBJECTIVES", "DispatchSolveError", "RoutingProblem", "SolverSettings", "leg_energy_bound_wh",
+__all__ = ["OBJECTIVES", "DispatchSolveError", "RoutingProblem", "SolverSettings", "leg_energy_estimate_wh",
            "solve", "solve_trips"]
