@@ -26,7 +26,6 @@ import ctypes
 import functools
 import json
 import os
-import re
 import resource
 import shutil
 import signal
@@ -39,6 +38,9 @@ from pathlib import Path
 import numpy as np
 
 from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
+from protocol.relay import LinkFaults, UdpRelay
+from protocol.sitl_faults import LIST_FAULTS_FLAG, parse_fault_list
+from protocol.vehicle_texts import ParcelReleasedText, parse, parse_console_line
 
 PR_SET_PDEATHSIG = 1
 LINK_LOSS_POLL_S = 0.05
@@ -51,22 +53,17 @@ def die_with_parent() -> None:
             ctypes.CDLL(None, use_errno=True).prctl(PR_SET_PDEATHSIG, signal.SIGTERM)
 
 
-def have_relay() -> bool:
-    try:
-        from protocol.relay import LinkFaults, UdpRelay  # noqa: F401
-    except ImportError:
-        return False
-    return True
-
-
 def sitl_flags() -> set[str]:
-    """The flags this installation's ``sitl`` accepts (which faults it can inject), from its --help.
+    """The fault flags this installation's ``sitl`` accepts: its ``--list-faults`` answer
+    (:mod:`protocol.sitl_faults`). An older sitl without that query injects nothing we know of.
 
     Asked of the program, as of any vehicle: the ground station never imports the simulator.
     """
-    r = subprocess.run([sys.executable, "-m", "sitl.cli", "--help"], capture_output=True, text=True,
+    r = subprocess.run([sys.executable, "-m", "sitl.cli", LIST_FAULTS_FLAG], capture_output=True, text=True,
                        timeout=60, stdin=subprocess.DEVNULL)
-    return set(re.findall(r"(?<![\w-])--[a-z][a-z0-9-]*", r.stdout))
+    if r.returncode != 0:
+        return set()
+    return set(parse_fault_list(r.stdout))
 
 
 def sitl_fault_args(spec: FlightSpec) -> list[str]:
@@ -132,32 +129,30 @@ class _LinkLoss:
     """A link_loss fault: the link goes when its parcel is released and comes back in wall time.
 
     Through the relay the uplink (ground station -> vehicle) drops every
-    datagram; without a relay the ground station process is frozen (SIGSTOP,
-    then SIGCONT): it neither sends its heartbeat nor reads, as a ground
-    station laptop that hangs. Either way the vehicle hears no GCS heartbeat.
+    datagram, so the vehicle hears no GCS heartbeat.
     """
 
-    def __init__(self, spec: FlightSpec, sitl_log: Path, relay=None, gcs_pid: int | None = None):
-        self.relay, self.gcs_pid = relay, gcs_pid
-        self.how = "relay uplink dropped" if relay is not None else "ground station frozen (SIGSTOP)"
-        self.trigger = f"Parcel {spec.fault.after_parcel} released"
+    def __init__(self, spec: FlightSpec, sitl_log: Path, relay: UdpRelay):
+        self.relay = relay
+        self.how = "relay uplink dropped"
+        self.after_parcel = spec.fault.after_parcel
         self.duration_s = float(spec.fault.duration_s)
         self.watch = _LogWatch(sitl_log)
         self.started_wall: float | None = None
         self.ended = False
 
     def _set(self, lost: bool) -> None:
-        if self.relay is not None:
-            from protocol.relay import LinkFaults
+        self.relay.set_faults(LinkFaults(drop=1.0) if lost else LinkFaults(), direction="up")
 
-            self.relay.set_faults(LinkFaults(drop=1.0) if lost else LinkFaults(), direction="up")
-        else:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(self.gcs_pid, signal.SIGSTOP if lost else signal.SIGCONT)
+    def _released_enough(self, line: str) -> bool:
+        """A console line of the vehicle saying it released the trigger's parcel (or a later one)."""
+        said = parse_console_line(line)
+        release = parse(said[2]) if said is not None else None
+        return isinstance(release, ParcelReleasedText) and release.count >= self.after_parcel
 
     def poll(self, now: float) -> None:
         if self.started_wall is None:
-            if any(self.trigger in line for line in self.watch.new_lines()):
+            if any(self._released_enough(line) for line in self.watch.new_lines()):
                 self._set(True)
                 self.started_wall = now
         elif not self.ended and now - self.started_wall >= self.duration_s:
@@ -165,7 +160,7 @@ class _LinkLoss:
             self.ended = True
 
     def end(self) -> None:
-        """Give the link back (a flight that ends during the blackout must not leave a frozen process)."""
+        """Give the link back (a flight that ends during the blackout)."""
         if self.started_wall is not None and not self.ended:
             self._set(False)
             self.ended = True
@@ -227,11 +222,11 @@ def _failed(reason: str) -> dict:
 
 def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
     """Run sitl (+ relay) + gcs fly to the end; (gcs fly's exit code or None on timeout, notes)."""
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
 
     notes: dict = {}
     # a generous start: on a fresh install every worker's first sitl compiles its numba kernels at once
-    sitl = SitlProcess(spec.scenario, out / "sitl.log", speedup=sitl_speedup(spec), seed=spec.seed,
+    sitl = SitlLauncher(spec.scenario, out / "sitl.log", speedup=sitl_speedup(spec), seed=spec.seed,
                        start_timeout_s=300.0,
                        extra_args=("--wait-gcs", "--telemetry-wall-hz", "100", *sitl_fault_args(spec)),
                        preexec_fn=die_with_parent)
@@ -239,9 +234,7 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
     relay = loss = None
     try:
         f = spec.fault
-        if f.kind == "lossy_link" or (f.kind == "link_loss" and have_relay()):
-            from protocol.relay import LinkFaults, UdpRelay
-
+        if f.kind in ("lossy_link", "link_loss"):
             faults = (LinkFaults(drop=f.drop, duplicate=f.duplicate, reorder=f.reorder)
                       if f.kind == "lossy_link" else LinkFaults())
             relay = UdpRelay(("127.0.0.1", port), faults, seed=spec.seed)
@@ -253,7 +246,7 @@ def _fly(spec: FlightSpec, out: Path) -> tuple[int | None, dict]:
             gcs = subprocess.Popen(gcs_fly_command(spec, connect, out), stdout=so, stderr=se,
                                    stdin=subprocess.DEVNULL, preexec_fn=die_with_parent)
             if f.kind == "link_loss":
-                loss = _LinkLoss(spec, out / "sitl.log", relay=relay, gcs_pid=gcs.pid)
+                loss = _LinkLoss(spec, out / "sitl.log", relay)
             end = time.monotonic() + limit_s
             code = None
             while time.monotonic() < end:
@@ -349,7 +342,9 @@ def _judge_flight(spec: FlightSpec, scenario, out: Path, code: int | None, notes
     except OSError:
         sitl_lines = []
     warnings = [w for r in sorties for w in r.get("vehicle_warnings") or []]
-    failsafes = failsafes_in([*warnings, *sitl_lines])
+    # the sitl's console lines are read by the contract (protocol.vehicle_texts)
+    console = [said[2] for said in map(parse_console_line, sitl_lines) if said is not None]
+    failsafes = failsafes_in([*warnings, *console])
     verdict, reason = judge(spec.fault.kind, parcels_planned=parcels_planned,
                             parcels_delivered=rep["parcels_delivered"], mission_completed=completed,
                             collisions=rep["collisions"], landed_at_truck=bool(landed_at_truck),

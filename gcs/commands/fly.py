@@ -243,7 +243,7 @@ def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, o
 
 
 def run_demo(args) -> int:
-    from gcs.flight.sitl_launcher import SitlProcess
+    from gcs.flight.sitl_launcher import SitlLauncher
 
     signing_config(args)  # a bad key fails before anything starts
     scenario = load_scenario_of(args)
@@ -262,7 +262,7 @@ def run_demo(args) -> int:
     w = scenario.wind  # the sitl flies in the air the demo forecasts
     extra += ["--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
               "--turbulence", f"{w.turbulence_mps:g}"]
-    sitl = SitlProcess(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
+    sitl = SitlLauncher(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
                        extra_args=tuple(extra))
     sitl.launch()
     try:

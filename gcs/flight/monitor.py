@@ -10,7 +10,6 @@ but the wall clock it is handed.
 
 from __future__ import annotations
 
-import re
 import time
 
 import numpy as np
@@ -26,15 +25,15 @@ from gcs.events import (
     ParcelReleased,
     VehicleState,
 )
-from gcs.logs.report import COPTER_MODE_NAMES, FlightRecorder, ReportConfig, release_t_s
+from gcs.logs.report import COPTER_MODE_NAMES, FlightRecorder, LegRelease, ReportConfig, leg_release
 from gcs.mission.builder import Mission
 from protocol.geometry import polyline_length_m
+from protocol.vehicle_texts import RELEASE_REPEAT_S, RELEASE_REPEATS, FailsafeText, parse
 
 STATUS_EVERY_S = 0.2
 """How often the flight monitor makes a status line and a VehicleState (a terminal shows each)."""
 LINK_QUIET_S = 1.5
 """Nothing heard from the vehicle for this long (wall): :class:`~gcs.events.LinkLost`."""
-_FAILSAFE_RE = re.compile(r"\bfailsafe\b|\bfence breach\b", re.IGNORECASE)
 
 
 def distance_to_go_m(mission: Mission, seq: int | None, pos: np.ndarray | None) -> tuple[int, float | None]:
@@ -126,40 +125,34 @@ class SortieWatcher:
         for t, src, sev, text in rec.statustext[self._seen_texts:]:
             if src == rec.gcs_sysid or sev > mavlink.MAV_SEVERITY_WARNING:
                 continue
-            if _FAILSAFE_RE.search(text):
+            if isinstance(parse(text), FailsafeText):  # the vehicle's words (protocol.vehicle_texts)
                 self.bus.publish(Failsafe(self.vehicle_id, t_s=t, reason=text))
             else:
                 self.bus.publish(Alert(self.vehicle_id, text=text, severity=sev))
         self._seen_texts = len(rec.statustext)
 
     def _releases(self, rec: FlightRecorder, final: bool = False) -> None:
-        releases = None
         start: float | None = 0.0
         for leg in self.mission.legs:
             end_t = rec.item_done_t_s(leg.last_seq)
             if leg.is_delivery and leg.index not in self._released:
-                if releases is None:
-                    releases = rec.release_texts()
-                rel_t = release_t_s(releases, leg, start, end_t)
-                # published once a position after the release is in (the nearest sample is then
-                # the report's too), or when the flight is over
-                if rel_t is not None and (final or (rec.track and rec.track[-1].t_s >= rel_t)):
+                rel = leg_release(rec, leg, end_t)
+                # the vehicle's own report at once; a guess from the track (every copy of its text
+                # lost) once the last copy would have come and a position after it is in (the
+                # nearest sample is then the report's too), or when the flight is over
+                if rel is not None and (rel.said or final
+                                        or rec.track[-1].t_s >= rel.t_s + RELEASE_REPEATS * RELEASE_REPEAT_S):
                     self._released.add(leg.index)
-                    self._publish_release(rec, leg, rel_t)
+                    self._publish_release(leg, rel)
             start = end_t
             if start is None:
                 break
 
-    def _publish_release(self, rec: FlightRecorder, leg, rel_t: float) -> None:
-        pos = offset = None
-        if rec.track:
-            times = np.array([s.t_s for s in rec.track])
-            p = rec.track[int(np.argmin(np.abs(times - rel_t)))].position_m
-            pos = tuple(float(v) for v in p)
-            offset = float(np.linalg.norm(p - leg.target_m))
-        self.bus.publish(ParcelReleased(self.vehicle_id, t_s=rel_t, target=leg.name.split("->")[-1],
-                                        position_m=pos, offset_m=offset,
-                                        delivered=offset is not None and offset <= self._tolerance_m))
+    def _publish_release(self, leg, rel: LegRelease) -> None:
+        offset = float(np.linalg.norm(rel.position_m - leg.target_m))
+        self.bus.publish(ParcelReleased(self.vehicle_id, t_s=rel.t_s, target=leg.name.split("->")[-1],
+                                        position_m=tuple(float(v) for v in rel.position_m), offset_m=offset,
+                                        delivered=offset <= self._tolerance_m))
 
     def _link(self) -> None:
         now = time.monotonic()
