@@ -571,19 +571,13 @@ def _truck(r: _Reader, truck_t: dict, data: dict) -> Truck:
 
 
 def _vectors(r: _Reader, data: dict, key: str, n: int, default) -> list[tuple]:
-    """An array of ``n``-number vectors (``key = [[...], ...]``), each named in errors."""
+    """An array of ``n``-number vectors (``key = [[...], ...]``), each named in errors (``key[i]``)."""
     if key not in data:
         return list(default)
     v = data[key]
     if not isinstance(v, list):
         raise _fail(r.src, f"truck.{key}", v, f"must be a list of [{n} numbers] lists")
-    return [r.vector({key: x}, key, "truck.", n=n) if isinstance(x, list) else
-            _raise(_fail(r.src, f"truck.{key}[{i}]", x, f"must be a list of {n} numbers"))
-            for i, x in enumerate(v)]
-
-
-def _raise(e: Exception):
-    raise e
+    return [r.vector({f"{key}[{i}]": x}, f"{key}[{i}]", "truck.", n=n) for i, x in enumerate(v)]
 
 
 def _battery(r: _Reader, data: dict, limits_t: dict) -> BatteryPack:
@@ -678,9 +672,11 @@ def check_points(s: Scenario) -> None:
             raise _fail(s.source, f"truck.holding_m[{i}]", list(s.truck.holding_m[i]),
                         "outside the city bounds")
         hold_need_m = s.limits.vehicle_radius_m + s.limits.safety_margin_m
-        if world.clearance_m(h) < hold_need_m:
+        k, c = world.nearest(h)
+        if world.building_containing(h) >= 0 or c < hold_need_m:
             raise _fail(s.source, f"truck.holding_m[{i}]", list(s.truck.holding_m[i]),
-                        f"only {world.clearance_m(h):.2f} m from an obstacle (a drone holds there: "
+                        f"only {max(c, 0.0):.2f} m from an obstacle "
+                        f"({describe_obstacle(world.obstacles[k], k)}) (a drone holds there: "
                         f"needs {hold_need_m:.2f} m)")
     for i, t in enumerate(s.targets):
         name = f"targets[{i}].position_m"

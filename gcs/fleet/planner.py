@@ -299,8 +299,7 @@ def audit(plan: FleetPlan, planner: FleetPlanner, timing_scale: Sequence[float] 
                 least = min(least, float(d[outside].min()))
             los += _episodes(outside & (d < rules.min_separation_m))
             hits += _episodes(d < 2 * radius)
-    world = planner.world.with_radius(1e-3)
-    clearance = min(world.path_clearance_m(f.mission.polyline_m[1:-1].tolist()) for f in plan.flights)
+    clearance = min(planner.world.path_clearance_m(f.mission.polyline_m[1:-1].tolist()) for f in plan.flights)
     return SeparationAudit(least, los, hits, clearance)
 
 
