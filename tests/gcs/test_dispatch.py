@@ -120,7 +120,8 @@ def test_leg_table_costs_match_the_built_mission_and_cache(small):
     k = stop_key(stop)
     assert len(table.legs) == 6 * 5 + 2 * 6
     s = sortie_from_table(sc, table, stop, sc.targets[:2], 1)
-    mission, preds = build_mission(dataclasses.replace(sc, targets=sc.targets[:2]), s.route, check_budget=False)
+    sub = dataclasses.replace(sc, targets=sc.targets[:2])
+    mission, preds = build_mission(sub, s.route, check_budget=False)
     names = [k, sc.targets[0].name, sc.targets[1].name, k]
     t_table = sum(table.time_s(a, b) for a, b in zip(names[:-1], names[1:], strict=True))
     assert abs(t_table - sum(p.time_s for p in preds)) < 0.05 * len(preds)
@@ -142,7 +143,8 @@ def test_optimised_never_worse_than_in_order_and_within_the_pack(small):
         base = in_order(sc, table, stop, n)
         opt = optimised(sc, table, stop, n, SolverSettings(time_limit_s=1.0), base)
         assert opt.makespan_s <= base.makespan_s + 1e-6
-        assert sorted(t.name for f in opt.flights for t in f.sortie.targets) == sorted(t.name for t in sc.targets)
+        flown = sorted(t.name for f in opt.flights for t in f.sortie.targets)
+        assert flown == sorted(t.name for t in sc.targets)
         for f in opt.flights:
             assert f.sortie.energy_wh <= usable
             assert f.sortie.payload_kg <= sc.payload_limit_kg + 1e-9
@@ -201,8 +203,8 @@ position_m = [100.0, 70.0, 20.0]
     ("window_s = [-5.0, 10.0]", "", r"targets\[0\]\.window_s.*earliest >= 0"),
     ("", "candidates = 3", r"truck\.candidates.*array of tables"),
     ("", "[[truck.candidates]]\nwhere = 1", r"truck\.candidates\[0\]\.where"),
-    ("", "[[truck.candidates]]\nposition_m = [60.0, 60.0, 0.5]", r"truck\.candidates\[0\]\.position_m.*obstacle"),
-    ("", "[[truck.candidates]]\nposition_m = [900.0, 0.0, 0.5]", r"truck\.candidates\[0\]\.position_m.*bounds"),
+    ("", "[[truck.candidates]]\nposition_m = [60.0, 60.0, 0.5]", r"candidates\[0\]\.position_m.*obstacle"),
+    ("", "[[truck.candidates]]\nposition_m = [900.0, 0.0, 0.5]", r"candidates\[0\]\.position_m.*bounds"),
 ])
 def test_scenario_parsing_errors(tmp_path, target_extra, truck_extra, message):
     # [[truck.candidates]] must follow [truck]'s keys, before the next table
