@@ -171,7 +171,8 @@ def format_output(r: dict) -> str:
         sep = "-" if row.get("min_separation_m") is None else f"{row['min_separation_m']:.1f}"
         lines.append(f"{row['drones']:>2} {row['dispatch']:<10} {row['sorties']:>7} "
                      f"{row['makespan_s']:>10.0f} "
-                     f"{-gain:>10.1f}% {row['max_sortie_energy_wh']:>7.2f} {row['usable_energy_wh']:>6.1f} "
+                     f"{(f'{-gain:.1f}%' if row['dispatch'] == 'optimised' else '-'):>11} "
+                     f"{row['max_sortie_energy_wh']:>7.2f} {row['usable_energy_wh']:>6.1f} "
                      f"{row.get('fleet_makespan_s', float('nan')):>12.0f} {row.get('collisions', '-'):>4} "
                      f"{row.get('losses_of_separation', '-'):>3} {sep:>9} {row['solve_s']:>7.2f}")
     for row in r["rows"]:

@@ -249,8 +249,8 @@ def dispatch(scenario: Scenario, table: LegTable, stop_m, n_drones: int, mode: s
 def dispatch_table(scenario: Scenario, d: Dispatch) -> tuple[str, dict]:
     """Per drone: its sorties, parcels, predicted times and energies; the stop and the totals."""
     usable = usable_energy_wh(scenario)
-    head = (f"{'drone':>5} {'sortie':>6} {'parcels':<22} {'kg':>5} {'takeoff s':>9} {'landed s':>9} "
-            f"{'flight s':>8} {'Wh':>6} {'of usable':>9}")
+    head = (f"{'drone':>5} {'pad':>3} {'sortie':>6} {'parcels':<22} {'kg':>5} {'takeoff s':>9} "
+            f"{'landed s':>9} {'flight s':>8} {'Wh':>6} {'of usable':>9}")
     lines = [f"dispatch {d.mode}: {len(d.flights)} sorties on {d.n_drones} drone(s), truck stop "
              f"{_fmt(d.stop_m)}" + (f" ({d.note})" if d.note else ""), head, "-" * len(head)]
     rows = []
@@ -258,8 +258,8 @@ def dispatch_table(scenario: Scenario, d: Dispatch) -> tuple[str, dict]:
         for f in [f for f in d.flights if f.drone == drone]:
             s = f.sortie
             names = " ".join(t.name for t in s.targets)
-            lines.append(f"{drone + 1:>5} {s.index:>6} {names:<22} {s.payload_kg:5.2f} {f.takeoff_s:9.0f} "
-                         f"{f.landed_s:9.0f} {s.time_s:8.0f} {s.energy_wh:6.2f} "
+            lines.append(f"{drone + 1:>5} {drone:>3} {s.index:>6} {names:<22} {s.payload_kg:5.2f} "
+                         f"{f.takeoff_s:9.0f} {f.landed_s:9.0f} {s.time_s:8.0f} {s.energy_wh:6.2f} "
                          f"{100 * s.energy_wh / usable:8.0f}%")
             rows.append({"drone": drone + 1, "sortie": s.index, "pad": drone,
                          "targets": [t.name for t in s.targets], "payload_kg": s.payload_kg,
