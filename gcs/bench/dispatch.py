@@ -85,6 +85,65 @@ def _fleet(scenario, d, n: int) -> dict:
             "min_building_clearance_m": round(a.min_building_clearance_m, 2)}
 
 
+def fly_dispatch(scenario_path: str, scenario, d, n: int, out: Path, speedup: float = 10.0,
+                 timeout_s: float = 3600.0) -> dict:
+    """Fly the dispatch in the sitl: N vehicles (system ids 1..N on pads 0..N-1), the fleet flier
+    (``gcs.flight.fleet.fly_fleet``) on the fleet plan that keeps the dispatch's queues.
+
+    The flown makespan is each drone's last release on the plan's clock plus its flown flight
+    time, the latest of those plus the pack swap (the flier releases on the plan's clock)."""
+    from gcs.events import EventBus
+    from gcs.fleet.planner import FleetPlanner
+    from gcs.fleet.routes import replanner
+    from gcs.flight.delivery import scenario_ref
+    from gcs.flight.fleet import FleetOptions, fly_fleet
+    from gcs.flight.fly import LinkConfig
+    from gcs.flight.sitl_launcher import SitlLauncher
+
+    out.mkdir(parents=True, exist_ok=True)
+    sitls = [SitlLauncher(scenario_path, out / f"sitl{i + 1}.log", speedup=f"{speedup:g}", seed=1 + i,
+                          start_timeout_s=180.0,
+                          extra_args=("--wait-gcs", "--telemetry-wall-hz", "25", "--sysid", str(i + 1),
+                                      "--pad", str(i)))
+             for i in range(n)]
+    for p in sitls:
+        p.launch()
+    try:
+        ports = [p.wait_port() for p in sitls]
+        links = [LinkConfig(f"udpout:127.0.0.1:{port}", heartbeat_timeout_s=60.0) for port in ports]
+        options = FleetOptions(out, scenario_ref(scenario_path), speedup=speedup, flight_timeout_s=timeout_s)
+        queues = d.queues()
+        planner = FleetPlanner(scenario, replan=replanner(scenario), replans=options.replans,
+                               assign=lambda sorties, k, pads, swap: queues)
+        plan = planner.plan(d.sorties, n)
+        result = fly_fleet(scenario, d.sorties, links, EventBus(), options, plan=plan)
+    finally:
+        for p in sitls:
+            p.stop()
+    sorties, ends = [], []
+    for f in plan.flights:
+        flown = [r for r in result.sorties.get(f.vehicle, []) if r.sortie == f.sortie.index]
+        rep = flown[0].report if flown else None
+        t = rep.flight_time_s if rep is not None else None
+        if t is not None:
+            ends.append(f.release_s + t)
+        sorties.append({"drone": f.vehicle + 1, "sortie": f.sortie.index,
+                        "predicted_time_s": round(f.landed_s - f.release_s, 1),
+                        "flown_time_s": None if t is None else round(t, 1),
+                        "predicted_energy_wh": round(f.energy_wh, 2),
+                        "used_energy_wh": None if rep is None or rep.energy_used_wh is None
+                        else round(rep.energy_used_wh, 2),
+                        "collisions": None if rep is None else rep.collisions})
+    s = result.summary
+    return {"success": result.success, "parcels_delivered": s["parcels_delivered"],
+            "parcels_planned": s["parcels_planned"],
+            "flown_makespan_s": round(max(ends) + scenario.truck.pack_swap_s, 1) if ends else None,
+            "planned_makespan_s": s["planned_makespan_s"], "least_separation_m": s["least_separation_m"],
+            "losses_of_separation": s["losses_of_separation"],
+            "collisions": sum(x["collisions"] or 0 for x in sorties), "wall_s": s["wall_time_s"],
+            "sorties": sorties}
+
+
 def _row(scenario, d, n: int, fleet: bool) -> dict:
     usable = usable_energy_wh(scenario)
     worst = max(f.sortie.energy_wh for f in d.flights)
@@ -99,7 +158,8 @@ def _row(scenario, d, n: int, fleet: bool) -> dict:
 
 def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s: float = 5.0,
         legs: LegSettings | None = None, cache_dir: Path | None = None, stops: int = 12,
-        big: int = 50, fleet: bool = True, log=None) -> dict:
+        big: int = 50, fleet: bool = True, fly_dir: Path | None = None, speedup: float = 10.0,
+        log=None) -> dict:
     from gcs.dispatch.truck_stop import choose_stop
     from protocol.scenario import load_scenario
 
@@ -118,6 +178,13 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
         base = dispatch(sc, table, own, n, "in-order")
         opt = dispatch(sc, table, own, n, "optimised", settings)
         rows += [_row(sc, opt, n, fleet), _row(sc, base, n, fleet)]
+        if fly_dir is not None:
+            for row, d in ((rows[-2], opt), (rows[-1], base)):
+                row["flown"] = fly_dispatch(scenario_path, sc, d, n, Path(fly_dir) / f"{row['dispatch']}_{n}",
+                                            speedup)
+                if log is not None:
+                    log(f"N={n} {row['dispatch']} flown: makespan {row['flown']['flown_makespan_s']} s, "
+                        f"{row['flown']['parcels_delivered']}/{row['flown']['parcels_planned']} parcels")
         if log is not None:
             log(f"N={n}: optimised {opt.makespan_s:.0f} s, in-order {base.makespan_s:.0f} s")
     out: dict = {"scenario": sc.name, "balconies": len(sc.targets), "solver": "ortools routing",
@@ -175,6 +242,17 @@ def format_output(r: dict) -> str:
                      f"{row['max_sortie_energy_wh']:>7.2f} {row['usable_energy_wh']:>6.1f} "
                      f"{row.get('fleet_makespan_s', float('nan')):>12.0f} {row.get('collisions', '-'):>4} "
                      f"{row.get('losses_of_separation', '-'):>3} {sep:>9} {row['solve_s']:>7.2f}")
+    flown = [row for row in r["rows"] if "flown" in row]
+    if flown:
+        lines.append(f"{'N':>2} {'dispatch':<10} {'pred span s':>11} {'flown span s':>12} {'parcels':>7} "
+                     f"{'coll':>4} {'LoS':>3} {'least sep m':>11} {'success':>7}")
+        for row in flown:
+            f = row["flown"]
+            lines.append(f"{row['drones']:>2} {row['dispatch']:<10} {f['planned_makespan_s']:>11.0f} "
+                         f"{(f['flown_makespan_s'] or float('nan')):>12.0f} "
+                         f"{f['parcels_delivered']:>3}/{f['parcels_planned']:<3} {f['collisions']:>4} "
+                         f"{f['losses_of_separation']:>3} {(f['least_separation_m'] or float('nan')):>11.1f} "
+                         f"{str(f['success']):>7}")
     for row in r["rows"]:
         if row["note"]:
             lines.append(f"N={row['drones']} {row['dispatch']}: {row['note']}")

@@ -193,7 +193,11 @@ def add_dispatch_bench_args(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--no-fleet", action="store_true",
                         help="skip the fleet plan (column, deconfliction, separation audit) per dispatch")
     parser.add_argument("--fly", action="store_true",
-                        help="also fly every dispatch in the sitl (not built yet: refused)")
+                        help="also fly every dispatch in the sitl: N sitl vehicles and the fleet flier per "
+                             "dispatch and N (slow: the makespans at --speedup)")
+    parser.add_argument("--speedup", type=positive_float, default=10.0, metavar="X",
+                        help="with --fly: simulated seconds per wall second of the fleet (default 10)")
+    parser.add_argument("--out", default="out/bench-dispatch", help="with --fly: the flights' folders")
     add_dispatch_args(parser, dispatch=False)
     parser.add_argument("--json", action="store_true", help="print JSON instead of the table")
 
@@ -204,12 +208,11 @@ def run_dispatch(args) -> int:
     from gcs.commands.args import dispatch_settings, leg_cache_dir, leg_settings
     from protocol.scenario import ScenarioError
 
-    if args.fly:
-        raise CliError("gcs bench dispatch --fly: flying the dispatches in the sitl is not built yet; "
-                       "the table is predicted (fly one with gcs fly --dispatch ... --connect A --connect B)")
+    fly_dir = make_out_dir(Path(args.out)) if args.fly else None
     try:
         out = run(args.scenario, parse_sizes(args.drones), dispatch_settings(args).time_limit_s,
-                  leg_settings(args), leg_cache_dir(args), args.stops, args.big, not args.no_fleet, log=info)
+                  leg_settings(args), leg_cache_dir(args), args.stops, args.big, not args.no_fleet,
+                  fly_dir, args.speedup, log=info)
     except (ValueError, ScenarioError) as e:
         raise CliError(str(e)) from None
     if args.json:

@@ -239,3 +239,37 @@ def test_cli_plan_dispatch(tmp_path):
     bad = subprocess.run([*cmd[:-2], "--out", str(tmp_path / "o2"), "--drones", "9"], capture_output=True,
                          text=True, env=env, timeout=120)
     assert bad.returncode != 0 and "--drones 9" in bad.stderr
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_fly_dispatch_with_two_sitl_vehicles(tmp_path):
+    """gcs fly --dispatch optimised with two real sitl processes: every parcel delivered, reports written."""
+    from gcs.flight.sitl_launcher import SitlLauncher
+
+    sitls = [SitlLauncher(FLEET, tmp_path / f"sitl{i + 1}.log", speedup="10", seed=1 + i,
+                          start_timeout_s=180.0, extra_args=("--wait-gcs", "--telemetry-wall-hz", "25", "--sysid", str(i + 1),
+                                      "--pad", str(i)))
+             for i in range(2)]
+    for p in sitls:
+        p.launch()
+    try:
+        ports = [p.wait_port() for p in sitls]
+        env = dict(os.environ, PYTHONPATH=str(ROOT))
+        cmd = [sys.executable, "-m", "gcs.cli", "fly", str(FLEET), "--targets", "4",
+               "--dispatch", "optimised", "--leg-cache", str(tmp_path / "legs"), "--leg-candidates", "1", "--solve-time", "1",
+               "--speedup", "10", "--timeout", "60", "--json", "--out", str(tmp_path / "out")]
+        for port in ports:
+            cmd += ["--connect", f"udpout:127.0.0.1:{port}"]
+        r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=540)
+    finally:
+        for p in sitls:
+            p.stop()
+    assert r.returncode == 0, r.stderr[-3000:]
+    summary = json.loads(r.stdout)
+    assert summary["parcels_delivered"] == summary["parcels_planned"] == 4
+    assert summary["losses_of_separation"] == 0
+    assert "dispatch optimised" in r.stderr and "dispatch in-order" in r.stderr
+    for row in summary["rows"]:
+        if row["sorties_planned"]:
+            assert (tmp_path / "out" / f"vehicle{row['vehicle']}" / "report.txt").is_file()
