@@ -248,7 +248,8 @@ def test_fly_dispatch_with_two_sitl_vehicles(tmp_path):
     from gcs.flight.sitl_launcher import SitlLauncher
 
     sitls = [SitlLauncher(FLEET, tmp_path / f"sitl{i + 1}.log", speedup="10", seed=1 + i,
-                          start_timeout_s=180.0, extra_args=("--wait-gcs", "--telemetry-wall-hz", "25", "--sysid", str(i + 1),
+                          start_timeout_s=180.0,
+                          extra_args=("--wait-gcs", "--telemetry-wall-hz", "25", "--sysid", str(i + 1),
                                       "--pad", str(i)))
              for i in range(2)]
     for p in sitls:
@@ -257,7 +258,8 @@ def test_fly_dispatch_with_two_sitl_vehicles(tmp_path):
         ports = [p.wait_port() for p in sitls]
         env = dict(os.environ, PYTHONPATH=str(ROOT))
         cmd = [sys.executable, "-m", "gcs.cli", "fly", str(FLEET), "--targets", "4",
-               "--dispatch", "optimised", "--leg-cache", str(tmp_path / "legs"), "--leg-candidates", "1", "--solve-time", "1",
+               "--dispatch", "optimised", "--leg-cache", str(tmp_path / "legs"), "--leg-candidates", "1",
+               "--solve-time", "1",
                "--speedup", "10", "--timeout", "60", "--json", "--out", str(tmp_path / "out")]
         for port in ports:
             cmd += ["--connect", f"udpout:127.0.0.1:{port}"]
