@@ -21,6 +21,10 @@ between the two (hover power grows like m^1.5, so the chord is above the
 curve: conservative by < 0.2 % here). Sorties the dispatch keeps are built
 into real missions and predicted exactly.
 
+Only the legs that matter are planned: two balconies whose parcels together
+exceed the payload limit never follow each other in a sortie, so their pair is
+left out (about half the pairs with parcels of 0.05-0.15 kg and a 0.2 kg limit).
+
 Cached in memory and on disk (one JSON file per key: the scenario's city,
 balconies, parcels, limits, pack, wind and the planner settings; truck stops
 are entries within it, so a new stop plans only its own legs).
@@ -127,6 +131,10 @@ class LegTable:
     def leg(self, a: str, b: str) -> Leg:
         return self.legs[(a, b)]
 
+    def has(self, a: str, b: str) -> bool:
+        """False for a balcony pair whose parcels never fit in one sortie (not planned)."""
+        return (a, b) in self.legs
+
     def time_s(self, a: str, b: str) -> float:
         return self.legs[(a, b)].time_s
 
@@ -215,9 +223,16 @@ def build_leg_table(scenario: Scenario, stops_m: Sequence[Sequence[float]],
     return table
 
 
+def pair_matters(scenario: Scenario, a, b) -> bool:
+    """Two balconies can follow each other in a sortie only when their parcels fit together."""
+    return a.parcel_kg + b.parcel_kg <= scenario.payload_limit_kg + 1e-9
+
+
 def _needed(scenario: Scenario, stops_m) -> list[tuple[str, str]]:
+    """The legs that matter: every stop <-> balcony, and balcony pairs whose parcels fit together."""
     names = [t.name for t in scenario.targets]
-    out = [(a, b) for a in names for b in names if a != b]
+    out = [(a.name, b.name) for a in scenario.targets for b in scenario.targets
+           if a.name != b.name and pair_matters(scenario, a, b)]
     for s in stops_m:
         k = stop_key(s)
         out += [(k, n) for n in names] + [(n, k) for n in names]
@@ -260,7 +275,7 @@ def _fill(table: LegTable, scenario: Scenario, stops_m, missing, settings: LegSe
 
     for i, a in enumerate(names):
         for b in names[i + 1:]:
-            if (a, b) not in todo and (b, a) not in todo:
+            if (a, b) not in todo and (b, a) not in todo:  # cached, or the parcels never fit together
                 continue
             paths = plan(planner, approach[a], approach[b], [index[a], index[b]], f"{a}->{b}")
             there, back = [], []

@@ -155,9 +155,22 @@ def routing_problem(scenario: Scenario, table: LegTable, stop_m, n_drones: int) 
     k = stop_key(stop_m)
     names = [k, *(t.name for t in scenario.targets)]
     n = len(names)
-    time_s = [[0.0 if a == b else table.time_s(a, b) for b in names] for a in names]
-    e0 = [[0.0 if a == b else table.leg(a, b).energy_empty_wh for b in names] for a in names]
-    e1 = [[0.0 if a == b else table.leg(a, b).energy_full_wh for b in names] for a in names]
+    # a pair left out of the table (parcels never fit together) is never flown: the payload
+    # dimension forbids it anyway, and a cost beyond the pack keeps the search away from it
+    big = (1e6, 1e6, 1e6)
+
+    def cost(a, b):
+        if a == b:
+            return (0.0, 0.0, 0.0)
+        if not table.has(a, b):
+            return big
+        leg = table.leg(a, b)
+        return (leg.time_s, leg.energy_empty_wh, leg.energy_full_wh)
+
+    c = [[cost(a, b) for b in names] for a in names]
+    time_s = [[x[0] for x in row] for row in c]
+    e0 = [[x[1] for x in row] for row in c]
+    e1 = [[x[2] for x in row] for row in c]
     assert len(time_s) == n
     return RoutingProblem(time_s, e0, e1, [t.parcel_kg for t in scenario.targets], scenario.payload_limit_kg,
                           usable_energy_wh(scenario), scenario.truck.pack_swap_s, n_drones,

@@ -43,6 +43,8 @@ from ortools.constraint_solver import pywrapcp, routing_enums_pb2
 
 OBJECTIVES = ("makespan", "sum")
 TIME_UNIT_S = 0.1
+FORBIDDEN_S = 1e5
+"""A leg this long or longer is one never to fly (a pair left out of the leg table)."""
 ENERGY_UNIT_WH = 0.001
 
 
@@ -149,7 +151,7 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
     routing.AddDimension(m_i, 0, int(math.floor(p.payload_limit_kg * 1000.0 + 1e-6)), True, "payload")
     routing.AddDimension(e_i, 0, int(math.floor(p.usable_wh / ENERGY_UNIT_WH)), True, "energy")
     swap = int(round(p.pack_swap_s / TIME_UNIT_S))
-    longest = max(max(r) for r in tu)
+    longest = max(v for r in tu for v in r if v < FORBIDDEN_S / TIME_UNIT_S)
     horizon = (n + 1) * (2 * longest + swap) + int(max((w[1] for w in p.windows_s if w), default=0)
                                                    / TIME_UNIT_S) + 1
     routing.AddDimension(t_i, horizon, horizon, False, "time")

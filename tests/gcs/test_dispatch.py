@@ -118,14 +118,23 @@ def test_leg_table_costs_match_the_built_mission_and_cache(small):
     sc, table, cache = small
     stop = sc.truck.position_m
     k = stop_key(stop)
-    assert len(table.legs) == 6 * 5 + 2 * 6
-    s = sortie_from_table(sc, table, stop, sc.targets[:2], 1)
-    sub = dataclasses.replace(sc, targets=sc.targets[:2])
+    # every stop leg, and the balcony pairs whose parcels fit together (both directions)
+    fit = sum(1 for a in sc.targets for b in sc.targets
+              if a.name != b.name and a.parcel_kg + b.parcel_kg <= sc.payload_limit_kg + 1e-9)
+    assert 0 < fit < 6 * 5
+    assert len(table.legs) == fit + 2 * 6
+    heavy = next((a, b) for a in sc.targets for b in sc.targets
+                 if a.name != b.name and a.parcel_kg + b.parcel_kg > sc.payload_limit_kg)
+    assert not table.has(heavy[0].name, heavy[1].name)
+    pair = next([a, b] for a in sc.targets for b in sc.targets
+                if a.name != b.name and a.parcel_kg + b.parcel_kg <= sc.payload_limit_kg)
+    s = sortie_from_table(sc, table, stop, pair, 1)
+    sub = dataclasses.replace(sc, targets=tuple(pair))
     mission, preds = build_mission(sub, s.route, check_budget=False)
-    names = [k, sc.targets[0].name, sc.targets[1].name, k]
+    names = [k, pair[0].name, pair[1].name, k]
     t_table = sum(table.time_s(a, b) for a, b in zip(names[:-1], names[1:], strict=True))
     assert abs(t_table - sum(p.time_s for p in preds)) < 0.05 * len(preds)
-    on_board = [sc.targets[0].parcel_kg + sc.targets[1].parcel_kg, sc.targets[1].parcel_kg, 0.0]
+    on_board = [pair[0].parcel_kg + pair[1].parcel_kg, pair[1].parcel_kg, 0.0]
     e_table = sum(table.energy_wh(a, b, m) for (a, b), m in zip(zip(names[:-1], names[1:], strict=True),
                                                                 on_board, strict=True))
     e_exact = sum(p.energy_wh for p in preds)
