@@ -75,15 +75,16 @@ def plan_dispatch(args, scenario, n_drones: int):
     best_stop = getattr(args, "truck_stop", "scenario") == "best"
     stops = candidate_stops(scenario) if best_stop else [(tuple(scenario.truck.position_m), "scenario")]
     try:
+        memory: dict = {}  # the leg table planned once for both dispatches, with or without a disk cache
         choices = choose_stop(scenario, n_drones, args.dispatch, dispatch_settings(args), leg_settings(args),
-                              leg_cache_dir(args), {}, stops=stops, log=info)
+                              leg_cache_dir(args), memory, stops=stops, log=info)
         if not choices:
             raise CliError("no truck stop can serve every balcony with the reserve", EXIT_FAILED)
         best = choices[0]
         from gcs.dispatch.legs import build_leg_table
         from gcs.dispatch.plan import dispatch
 
-        table = build_leg_table(scenario, [best.stop_m], leg_settings(args), leg_cache_dir(args))
+        table = build_leg_table(scenario, [best.stop_m], leg_settings(args), leg_cache_dir(args), memory)
         other_mode = next(m for m in DISPATCHES if m != args.dispatch)
         other = dispatch(scenario, table, best.stop_m, n_drones, other_mode, dispatch_settings(args))
     except (ValueError, RuntimeError) as e:
