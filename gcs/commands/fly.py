@@ -50,6 +50,7 @@ def register(sub) -> None:
     add_city_args(sp)
     add_wind_args(sp, "the forecast planned with")
     add_dispatch_args(sp, truck_stop=False)
+    add_web_arg(sp)
     sp.set_defaults(func=run)
 
     sp = sub.add_parser("demo", help="start a sitl vehicle and fly the reference route on it")
@@ -80,7 +81,41 @@ def register(sub) -> None:
     add_signing_arg(sp, " between this ground station and the sitl it starts (both get the key)")
     add_wind_args(sp, "the forecast planned with and the air the sitl flies in")
     add_dispatch_args(sp, truck_stop=False)
+    add_web_arg(sp)
     sp.set_defaults(func=run_demo)
+
+
+def web_address(text: str) -> str:
+    """An argparse type: ``HOST:PORT``, ``:PORT``, ``PORT`` or ``HOST`` (checked, kept as text)."""
+    import argparse
+
+    from gcs.web.server import parse_web_address
+
+    try:
+        parse_web_address(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e).removeprefix("--web ")) from None
+    return text
+
+
+def add_web_arg(sp) -> None:
+    sp.add_argument("--web", nargs="?", const="", type=web_address, metavar="HOST:PORT",
+                    help="serve the live 3-D map of the flight at HOST:PORT (default 127.0.0.1 and a free "
+                    "port; the URL is printed on start); the terminal status line stays")
+
+
+def start_web(args, scenario, bus):
+    """The live map's server following ``bus`` (None without --web); the city is shown while planning."""
+    if getattr(args, "web", None) is None:
+        return None
+    from gcs.web.launch import start_live
+    from gcs.web.scene import scene_dict
+    from gcs.web.server import WebError
+
+    try:
+        return start_live(args.web, bus, scene=scene_dict(scenario))
+    except (WebError, ValueError) as e:
+        raise CliError(str(e)) from None
 
 
 class TerminalView:
@@ -103,8 +138,8 @@ class TerminalView:
             self.status.on_event(event)
 
 
-def plan_for_flight(args, scenario, out: Path, n_drones: int = 1):
-    """Plan the sorties, print their table, write their mission files; the sorties.
+def plan_for_flight(args, scenario, out: Path, bus=None, n_drones: int = 1):
+    """Plan the sorties, print their table, write their mission files; the sorties (PlanReady on ``bus``).
 
     With ``--dispatch``: the dispatch's sorties at the scenario's truck stop (the vehicles stand
     there), its table and the other dispatch's printed; ``args.dispatch_queues`` its per-drone queues."""
@@ -114,16 +149,19 @@ def plan_for_flight(args, scenario, out: Path, n_drones: int = 1):
     if getattr(args, "dispatch", None) is not None:
         from gcs.commands.plan import plan_dispatch
         from gcs.dispatch.plan import dispatch_table
+        from gcs.events import PlanReady
 
         d, other, _ = plan_dispatch(args, scenario, n_drones)
         info(dispatch_table(scenario, d)[0])
         info(dispatch_table(scenario, other)[0])
         args.dispatch_queues = d.queues()
         sorties = d.sorties if n_drones > 1 else d.queues()[0]
+        if bus is not None:
+            bus.publish(PlanReady(0, scenario=scenario, sorties=tuple(sorties)))
         make_out_dir(out)
         write_sortie_missions(out, sorties)
         return sorties
-    sorties = plan_delivery(scenario, plan_options(args), log=info)
+    sorties = plan_delivery(scenario, plan_options(args), log=info, bus=bus)
     table, _ = sorties_table(sorties, scenario)
     info(table)
     make_out_dir(out)
@@ -132,15 +170,17 @@ def plan_for_flight(args, scenario, out: Path, n_drones: int = 1):
 
 
 def fly_and_print(args, scenario, sorties, scenario_path: str, connect: str, out: Path,
-                  timeout_s: float) -> int:
-    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed."""
+                  timeout_s: float, bus=None) -> int:
+    """Fly the delivery (:func:`gcs.flight.delivery.fly_delivery`) with the terminal subscribed
+    (on ``bus`` when given: the live map may follow it too)."""
     from gcs.events import EventBus
     from gcs.flight.delivery import FlyOptions, fly_delivery, scenario_ref
     from gcs.flight.fly import LinkConfig
 
     make_out_dir(out)
     config = LinkConfig(connect, heartbeat_timeout_s=args.timeout, signing=signing_config(args))
-    bus = EventBus()
+    if bus is None:
+        bus = EventBus()
     view = TerminalView()
     bus.subscribe(view)
     try:
@@ -171,12 +211,20 @@ def run(args) -> int:
     scenario = load_scenario_of(args)
     if len(args.connect) > 1:
         _check_fleet(scenario, len(args.connect), args.scenario)
-    sorties = plan_for_flight(args, scenario, Path(args.out), len(args.connect))
-    if len(args.connect) > 1:
-        return fly_fleet_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
-                                   args.flight_timeout, args.speedup)
-    return fly_and_print(args, scenario, sorties, args.scenario, args.connect[0], Path(args.out),
-                         args.flight_timeout)
+    from gcs.events import EventBus
+
+    bus = EventBus()
+    web = start_web(args, scenario, bus)
+    try:
+        sorties = plan_for_flight(args, scenario, Path(args.out), bus, n_drones=len(args.connect))
+        if len(args.connect) > 1:
+            return fly_fleet_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
+                                       args.flight_timeout, args.speedup)
+        return fly_and_print(args, scenario, sorties, args.scenario, args.connect[0], Path(args.out),
+                             args.flight_timeout, bus)
+    finally:
+        if web is not None:
+            web.stop()
 
 
 def _check_fleet(scenario, n: int, path: str) -> None:
@@ -264,14 +312,21 @@ def run_demo(args) -> int:
               "--turbulence", f"{w.turbulence_mps:g}"]
     sitl = SitlLauncher(args.scenario, out / "sitl.log", speedup=args.speedup, seed=args.seed,
                        extra_args=tuple(extra))
+    from gcs.events import EventBus
+
+    bus = EventBus()
+    web = None
     sitl.launch()
     try:
-        sorties = plan_for_flight(args, scenario, out)
+        web = start_web(args, scenario, bus)
+        sorties = plan_for_flight(args, scenario, out, bus)
         port = sitl.wait_port()
         info(f"sitl vehicle listening on udpin:127.0.0.1:{port} (pid {sitl.proc.pid})")
         code = fly_and_print(args, scenario, sorties, args.scenario, f"udpout:127.0.0.1:{port}", out,
-                             args.flight_timeout)
+                             args.flight_timeout, bus)
     finally:
+        if web is not None:
+            web.stop()
         rc = sitl.stop()
         info(f"sitl stopped (exit code {rc})")
     info(f"demo finished in {time.monotonic() - t0:.1f} s wall")
@@ -303,7 +358,7 @@ def _run_fleet_demo(args, scenario) -> int:
     for p in sitls:
         p.launch()
     try:
-        sorties = plan_for_flight(args, scenario, out, args.fleet)
+        sorties = plan_for_flight(args, scenario, out, n_drones=args.fleet)
         ports = [p.wait_port() for p in sitls]
         for i, (p, port) in enumerate(zip(sitls, ports, strict=True)):
             info(f"sitl vehicle {i + 1} (system id {i + 1}, pad {i}) listening on udpin:127.0.0.1:{port} "
