@@ -14,7 +14,8 @@ def register(sub) -> None:
 
     sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
     sp.add_argument("log", nargs="+", help=".tlog file(s) written by gcs fly/demo/upload (several: --web), "
-                    "or a fleet flight's folder (its fleet.json: every vehicle's reports and the separation again)")
+                    "or a fleet flight's folder (its fleet.json: every vehicle's reports and the "
+                    "separation again)")
     from gcs.commands.fly import web_address
 
     sp.add_argument("--web", nargs="?", const="", type=web_address, metavar="HOST:PORT",
