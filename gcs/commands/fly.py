@@ -163,6 +163,7 @@ def plan_for_flight(args, scenario, out: Path, bus=None, n_drones: int = 1):
         make_out_dir(out)
         write_sortie_missions(out, sorties)
         return sorties
+
     info(f"planning the delivery to {len(scenario.targets)} balconies")
     sorties = plan_delivery(scenario, plan_options(args), log=info, bus=bus)
     table, _ = sorties_table(sorties, scenario)
@@ -243,17 +244,17 @@ def _fly(args, ctrl_c: CtrlC) -> int:
     signing_config(args)  # a bad key fails before planning
     make_out_dir(Path(args.out))
     scenario = load_scenario_of(args)
-    if len(args.connect) > 1:
-        _check_fleet(scenario, len(args.connect), args.scenario)
     from gcs.events import EventBus
 
     bus = EventBus()
     web = start_web(args, scenario, bus)
     try:
+        if len(args.connect) > 1:
+            _check_fleet(scenario, len(args.connect), args.scenario)
         sorties = plan_for_flight(args, scenario, Path(args.out), bus, n_drones=len(args.connect))
         if len(args.connect) > 1:
             return fly_fleet_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
-                                       args.flight_timeout, args.speedup)
+                                       args.flight_timeout, args.speedup, bus)
         return fly_and_print(args, scenario, sorties, args.scenario, args.connect[0], Path(args.out),
                              args.flight_timeout, ctrl_c, bus)
     finally:
@@ -293,7 +294,7 @@ class FleetView:
 
 
 def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, out: Path, timeout_s: float,
-                        speedup: float) -> int:
+                        speedup: float, bus=None) -> int:
     """Fly the delivery with a fleet (:func:`gcs.flight.fleet.fly_fleet`), the terminal subscribed."""
     from gcs.events import EventBus
     from gcs.flight.delivery import scenario_ref
@@ -302,7 +303,8 @@ def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, o
 
     make_out_dir(out)
     links = [LinkConfig(c, heartbeat_timeout_s=args.timeout, signing=signing_config(args)) for c in connects]
-    bus = EventBus()
+    if bus is None:
+        bus = EventBus()
     bus.subscribe(FleetView())
     options = FleetOptions(out, scenario_ref(scenario_path), speedup=speedup, flight_timeout_s=timeout_s)
     plan = None
@@ -371,7 +373,7 @@ def _demo(args, ctrl_c: CtrlC) -> int:
 
 def _run_fleet_demo(args, scenario) -> int:
     """``gcs demo --fleet N``: N sitl processes (sysid i+1, pad i, own port), one fleet flight."""
-    from gcs.flight.sitl_launcher import SitlLauncher
+    from gcs.flight.sitl_launcher import SitlLauncher, detach_from_ctrl_c
 
     _check_fleet(scenario, args.fleet, args.scenario)
     out = make_out_dir(Path(args.out))
@@ -380,14 +382,13 @@ def _run_fleet_demo(args, scenario) -> int:
     t0 = time.monotonic()
     w = scenario.wind
     common = ["--telemetry-wall-hz", f"{args.telemetry_hz or 25.0:g}", "--wait-gcs",
-              "--wind-speed", f"{w.speed_mps:g}", "--wind-from", f"{w.from_deg:g}",
-              "--turbulence", f"{w.turbulence_mps:g}"]
+              *wind_flags(w.speed_mps, w.from_deg, w.turbulence_mps)]
     if args.ardupilot_fidelity:
         common.append("--ardupilot-fidelity")
     if args.signing_key is not None:
         common += ["--signing-key", sitl_signing_spec(args.signing_key)]
     sitls = [SitlLauncher(args.scenario, out / f"sitl{i + 1}.log", speedup=f"{speedup:g}", seed=args.seed + i,
-                         start_timeout_s=180.0,
+                         start_timeout_s=180.0, preexec_fn=detach_from_ctrl_c,
                          extra_args=tuple(common + ["--sysid", str(i + 1), "--pad", str(i)]))
              for i in range(args.fleet)]
     for p in sitls:

@@ -151,10 +151,9 @@ class FlyOptions:
 
 def fly_sortie(scenario, sortie, link: LinkConfig, bus: EventBus, *, out_dir: Path, scenario_ref: str,
                sorties_planned: int = 1, deadline: float | None = None,
-               defer_map: DeferMap | None = None,
+               defer_map: DeferMap | None = None, stop: threading.Event | None = None,
                on_vehicle: Callable[[object], None] | None = None, pack_swap: bool | None = None,
-               control: Callable[[GroundStation, FlightRecorder], None] | None = None,
-               stop: threading.Event | None = None) -> SortieResult:
+               control: Callable[[GroundStation, FlightRecorder], None] | None = None) -> SortieResult:
     """Connect, [pack swap], upload, arm, fly ``sortie`` to touchdown; report and write its files.
 
     A vehicle that does not answer or refuses before anything flew raises
