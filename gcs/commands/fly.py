@@ -254,7 +254,7 @@ def _fly(args, ctrl_c: CtrlC) -> int:
         sorties = plan_for_flight(args, scenario, Path(args.out), bus, n_drones=len(args.connect))
         if len(args.connect) > 1:
             return fly_fleet_and_print(args, scenario, sorties, args.scenario, args.connect, Path(args.out),
-                                       args.flight_timeout, args.speedup, bus)
+                                       args.flight_timeout, args.speedup, bus, ctrl_c=ctrl_c)
         return fly_and_print(args, scenario, sorties, args.scenario, args.connect[0], Path(args.out),
                              args.flight_timeout, ctrl_c, bus)
     finally:
@@ -294,7 +294,7 @@ class FleetView:
 
 
 def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, out: Path, timeout_s: float,
-                        speedup: float, bus=None) -> int:
+                        speedup: float, bus=None, ctrl_c: CtrlC | None = None) -> int:
     """Fly the delivery with a fleet (:func:`gcs.flight.fleet.fly_fleet`), the terminal subscribed."""
     from gcs.events import EventBus
     from gcs.flight.delivery import scenario_ref
@@ -316,7 +316,16 @@ def fly_fleet_and_print(args, scenario, sorties, scenario_path: str, connects, o
         planner = FleetPlanner(scenario, replan=replanner(scenario), replans=options.replans,
                                assign=lambda s, n, pads, swap: queues)
         plan = planner.plan(sorties, len(links), log=info)
-    result = fly_fleet(scenario, sorties, links, bus, options, plan=plan)
+    if ctrl_c is not None:
+        if ctrl_c.stop.is_set():  # a Ctrl-C during planning that Python dropped (see gcs.commands.ctrl_c)
+            raise KeyboardInterrupt
+        ctrl_c.flying = True
+    result = fly_fleet(scenario, sorties, links, bus, options, plan=plan,
+                       stop=ctrl_c.stop if ctrl_c is not None else None)
+    if ctrl_c is not None and ctrl_c.stop.is_set():
+        info("fleet flight stopped by Ctrl-C: every vehicle in the air was sent home (RTL)")
+        return EXIT_INTERRUPTED if not any(r.interrupted for rs in result.sorties.values() for r in rs) \
+            else EXIT_FAILED
     if args.json:
         print(json.dumps(result.summary | {"files": {"fleet_json": str(out / "fleet.json"),
                                                      "fleet_txt": str(out / "fleet.txt")}}, indent=2))
@@ -332,7 +341,7 @@ def _demo(args, ctrl_c: CtrlC) -> int:
     signing_config(args)  # a bad key fails before anything starts
     scenario = load_scenario_of(args)
     if args.fleet:
-        return _run_fleet_demo(args, scenario)
+        return _run_fleet_demo(args, scenario, ctrl_c)
     out = make_out_dir(Path(args.out))
     args.timeout = 30.0
     t0 = time.monotonic()
@@ -371,7 +380,7 @@ def _demo(args, ctrl_c: CtrlC) -> int:
     return code
 
 
-def _run_fleet_demo(args, scenario) -> int:
+def _run_fleet_demo(args, scenario, ctrl_c: CtrlC) -> int:
     """``gcs demo --fleet N``: N sitl processes (sysid i+1, pad i, own port), one fleet flight."""
     from gcs.flight.sitl_launcher import SitlLauncher, detach_from_ctrl_c
 
@@ -401,7 +410,7 @@ def _run_fleet_demo(args, scenario) -> int:
                  f"(pid {p.proc.pid}); MAVProxy: mavproxy.py --master udpout:127.0.0.1:{port}")
         code = fly_fleet_and_print(args, scenario, sorties, args.scenario,
                                    [f"udpout:127.0.0.1:{port}" for port in ports], out, args.flight_timeout,
-                                   speedup)
+                                   speedup, ctrl_c=ctrl_c)
     finally:
         for i, p in enumerate(sitls):
             info(f"sitl {i + 1} stopped (exit code {p.stop()})")

@@ -45,7 +45,7 @@ from gcs.fleet.planner import FleetPlan, FleetPlanner
 from gcs.fleet.routes import replanner
 from gcs.fleet.supervisor import Command, DroneState, FleetSupervisor
 from gcs.flight.delivery import SortieResult, fly_sortie
-from gcs.flight.fly import GroundStation, LinkConfig, VehicleError
+from gcs.flight.fly import GroundStation, LinkConfig, StopRequested, VehicleError
 from gcs.logs.report import FlightRecorder, format_sorties, sorties_summary
 
 SUPERVISOR_PERIOD_S = 0.2
@@ -91,7 +91,8 @@ class _Fleet:
     """The threads of one fleet flight and what they share."""
 
     def __init__(self, scenario, plan: FleetPlan, links: Sequence[LinkConfig], bus: EventBus,
-                 options: FleetOptions, supervisor: FleetSupervisor):
+                 options: FleetOptions, supervisor: FleetSupervisor,
+                 user_stop: threading.Event | None = None):
         self.scenario, self.plan, self.links, self.bus, self.options = scenario, plan, links, bus, options
         self.sup = supervisor
         self.lock = threading.Lock()
@@ -104,6 +105,9 @@ class _Fleet:
         self.results: dict[int, list[SortieResult]] = {i: [] for i in range(len(links))}
         self.errors: dict[int, str] = {}
         self.stop = threading.Event()
+        """The flight is over: the supervisor and the waiting vehicles stop."""
+        self.user_stop = user_stop or threading.Event()
+        """Ctrl-C (gcs.commands.ctrl_c): no vehicle takes off again, every one in the air goes home."""
         self.maps: list = []
         """Map pictures, drawn after the flight: matplotlib in a vehicle's thread holds the interpreter for
         seconds, long enough for the other vehicles' GCS failsafe (5 s without our heartbeat)."""
@@ -167,11 +171,11 @@ class _Fleet:
         out.mkdir(parents=True, exist_ok=True)
         flights = self.plan.by_vehicle(i)
         for k, f in enumerate(flights):
-            while self.clock_s() < f.release_s and not self.stop.is_set():
+            while self.clock_s() < f.release_s and not self._stopping():
                 time.sleep(0.02)
-            while not self._takeoff_granted(i, f.vehicle) and not self.stop.is_set():
+            while not self._stopping() and not self._takeoff_granted(i, f.vehicle):
                 time.sleep(0.02)
-            if self.stop.is_set() or time.monotonic() > self.deadline:
+            if self._stopping() or time.monotonic() > self.deadline:
                 break
             preds = tuple(f.mission.predict(self.scenario.limits))
             sortie = dataclasses.replace(f.sortie, mission=f.mission, predictions=preds)
@@ -182,7 +186,12 @@ class _Fleet:
                                scenario_ref=self.options.scenario_ref, sorties_planned=max(2, len(flights)),
                                deadline=self.deadline, control=self.control(i), pack_swap=k > 0,
                                defer_map=self.maps.append,
-                               on_vehicle=lambda v, i=i: self._known(i, v.system_id))
+                               on_vehicle=lambda v, i=i: self._known(i, v.system_id), stop=self.user_stop)
+            except StopRequested as e:  # Ctrl-C before this vehicle took off: it stays disarmed
+                self.bus.publish(Notice(self.sysid.get(i, 0), text=str(e)))
+                with self.lock:
+                    self.sup.end_sortie(i)
+                break
             except VehicleError as e:
                 self.errors[i] = str(e)
                 with self.lock:
@@ -207,6 +216,9 @@ class _Fleet:
                 self.errors[i] = why or "sortie did not deliver"
                 break
 
+    def _stopping(self) -> bool:
+        return self.stop.is_set() or self.user_stop.is_set()
+
     def _takeoff_granted(self, i: int, pad: int) -> bool:
         with self.lock:
             return self.sup.request_takeoff(i, pad)
@@ -223,8 +235,11 @@ class _Fleet:
 
 
 def fly_fleet(scenario, sorties: Sequence, links: Sequence[LinkConfig], bus: EventBus, options: FleetOptions,
-              plan: FleetPlan | None = None) -> FleetResult:
-    """Plan the fleet (unless given), fly it, write the fleet's files (module docstring)."""
+              plan: FleetPlan | None = None, stop: threading.Event | None = None) -> FleetResult:
+    """Plan the fleet (unless given), fly it, write the fleet's files (module docstring).
+
+    ``stop`` set (Ctrl-C): no vehicle takes off again, every vehicle in the air is sent home
+    and the flight ends when they have landed (:func:`gcs.flight.fly.fly_mission`)."""
     t0 = time.monotonic()
     n = len(links)
     planner = FleetPlanner(scenario, replan=replanner(scenario), replans=options.replans)
@@ -232,7 +247,7 @@ def fly_fleet(scenario, sorties: Sequence, links: Sequence[LinkConfig], bus: Eve
         plan = planner.plan(sorties, n, log=lambda t: bus.publish(Notice(0, text=t)))
     options.out_dir.mkdir(parents=True, exist_ok=True)
     sup = FleetSupervisor(scenario, planner.rules, status_period_s=SUPERVISOR_PERIOD_S * options.speedup)
-    fleet = _Fleet(scenario, plan, links, bus, options, sup)
+    fleet = _Fleet(scenario, plan, links, bus, options, sup, user_stop=stop)
     threads = [threading.Thread(target=fleet.fly_queue, args=(i,), name=f"vehicle{i + 1}", daemon=True)
                for i in range(n)]
     watcher = threading.Thread(target=fleet.supervise, name="fleet-supervisor", daemon=True)

@@ -254,3 +254,25 @@ def test_ctrl_c_while_the_maps_are_drawn_ends_with_the_outputs_written(tmp_path)
     for k in (1, 2):
         assert (tmp_path / "o" / f"sortie{k}_map.png").read_bytes().startswith(b"\x89PNG")
     assert (tmp_path / "o" / "report.txt").is_file()
+
+
+@pytest.mark.timeout(400)
+def test_ctrl_c_in_a_fleet_flight_sends_every_airborne_vehicle_home(tmp_path):
+    fleet_city = ROOT / "tests" / "gcs" / "data" / "fleet_two_pads.toml"
+    out = tmp_path / "o"
+    g = Gcs(["demo", "--fleet", "2", "--scenario", str(fleet_city), "--candidates", "1", "--speedup", "10",
+             "--out", str(out), "--json"])
+    try:
+        g.wait_line(lambda ln: ln.startswith("[vehicle ") and "AUTO, mission started" in ln, 300)
+        g.ctrl_c()
+        code, _, err = g.finish(300)
+    finally:
+        g.kill()
+    assert code == 1, err[-3000:]
+    assert "fleet flight stopped by Ctrl-C" in err
+    reports = [json.loads(p.read_text()) for p in sorted(out.glob("vehicle*/sortie*_report.json"))]
+    assert reports and all(r["landed"] for r in reports), err[-3000:]
+    assert any("RTL" in r["modes"] for r in reports)
+    fleet = json.loads((out / "fleet.json").read_text())
+    flown = sum(r["sorties_flown"] for r in fleet["rows"])
+    assert flown < len(fleet["plan"]), "the fleet flew on after the Ctrl-C"
