@@ -637,23 +637,28 @@ class MavLink:
         now = time.time()
         good: list[Any] = []
         with self._lock:
-            try:
-                msgs = self._mav.parse_buffer(data) or []
-            except Exception:
-                msgs = []
-                self.stats.rx_bad += 1
-            for m in msgs:
-                if isinstance(m, mavlink.MAVLink_bad_data):
-                    if "signature" in str(getattr(m, "reason", "")):
-                        self.stats.rx_rejected_signature += 1
-                    else:
-                        self.stats.rx_bad += 1
-                    continue
-                m._timestamp = now
-                good.append(m)
-                self.stats.rx_packets += 1
-                self._call_hook("rx", bytes(m.get_msgbuf()), now)
+            self._parse_into(data, now, good)
         self._deliver(good)
+
+    def _parse_into(self, data: bytes, now: float, good: list[Any]) -> None:
+        """Parse ``data`` with the link's parser (lock held): good messages stamped, logged and
+        appended to ``good``; bad data and bad signatures counted."""
+        try:
+            msgs = self._mav.parse_buffer(data) or []
+        except Exception:
+            msgs = []
+            self.stats.rx_bad += 1
+        for m in msgs:
+            if isinstance(m, mavlink.MAVLink_bad_data):
+                if "signature" in str(getattr(m, "reason", "")):
+                    self.stats.rx_rejected_signature += 1
+                else:
+                    self.stats.rx_bad += 1
+                continue
+            m._timestamp = now
+            good.append(m)
+            self.stats.rx_packets += 1
+            self._call_hook("rx", bytes(m.get_msgbuf()), now)
 
     def _reset_parser(self) -> None:
         """Start each datagram with an empty parser, so one bad datagram cannot poison the next.
@@ -677,22 +682,7 @@ class MavLink:
             pending = data
             for _ in range(_MAX_RESYNCS_PER_DATAGRAM):
                 self._reset_parser()
-                try:
-                    msgs = self._mav.parse_buffer(pending) or []
-                except Exception:
-                    msgs = []
-                    self.stats.rx_bad += 1
-                for m in msgs:
-                    if isinstance(m, mavlink.MAVLink_bad_data):
-                        if "signature" in str(getattr(m, "reason", "")):
-                            self.stats.rx_rejected_signature += 1
-                        else:
-                            self.stats.rx_bad += 1
-                        continue
-                    m._timestamp = now
-                    good.append(m)
-                    self.stats.rx_packets += 1
-                    self._call_hook("rx", bytes(m.get_msgbuf()), now)
+                self._parse_into(pending, now, good)
                 left = self._mav.buf_len()
                 if left <= 0:
                     break
