@@ -64,6 +64,14 @@ def _instance_free(i: int) -> bool:
     return True
 
 
+def free_instance(first: int = 20, last: int = 400) -> int:
+    """An ArduCopter SITL instance (``-I``) whose ports are free: TCP 5760..5763 + 10 I, UDP 5501 + 10 I."""
+    for i in range(first, last):
+        if _instance_free(i):
+            return i
+    raise RuntimeError(f"no free ArduCopter SITL instance between {first} and {last}")
+
+
 def measure_arducopter_rtf(binary: str | Path, speedup: int = 1000, seconds: float = 15.0,
                            defaults: str | None = None) -> ArduCopterRtf:
     """Run ``binary`` idle at ``speedup`` and measure simulated seconds per wall second."""
@@ -71,7 +79,7 @@ def measure_arducopter_rtf(binary: str | Path, speedup: int = 1000, seconds: flo
     if not binary.is_file():
         raise ValueError(f"--arducopter {binary}: no such file")
     parm = defaults or str(binary.parent / "copter.parm")
-    instance = next(i for i in range(90, 400) if _instance_free(i))
+    instance = free_instance(90)
     with tempfile.TemporaryDirectory(prefix="arducopter-rtf-") as scratch, \
             MavLink("udpin:127.0.0.1:0") as link:
         cmd = [str(binary), "--model", "+", "--speedup", str(speedup), "-w", f"-I{instance}",

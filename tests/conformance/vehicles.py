@@ -20,6 +20,7 @@ from pathlib import Path
 
 from gcs.flight.sitl_launcher import SitlLauncher
 from protocol.scenario import load_scenario
+from sitl.arducopter_rtf import free_instance
 
 ROOT = Path(__file__).resolve().parents[2]
 DATA = Path(__file__).resolve().parent / "data"
@@ -31,19 +32,25 @@ ARDUCOPTER_SPEEDUP = 20
 FIDELITY_SPEEDUP = "20"
 
 
-def _repository_roots() -> list[Path]:
-    """This checkout, and the main one when this is a git worktree (its ../shared is the team's)."""
-    roots = [ROOT]
+def _git(*args: str) -> str | None:
     try:
-        common = subprocess.run(["git", "-C", str(ROOT), "rev-parse", "--path-format=absolute",
-                                 "--git-common-dir"], capture_output=True, text=True, timeout=10)
-        if common.returncode == 0:
-            main = Path(common.stdout.strip()).parent
-            if main != ROOT:
-                roots.append(main)
+        r = subprocess.run(["git", "-C", str(ROOT), *args], capture_output=True, text=True, timeout=10)
     except (OSError, subprocess.TimeoutExpired):
-        pass
-    return roots
+        return None
+    return r.stdout.strip() if r.returncode == 0 and r.stdout.strip() else None
+
+
+def _repository_roots() -> list[Path]:
+    """This checkout, the main one when this is a git worktree, and the local repository this one
+    was cloned from (a clean clone in a scratch folder): the team's ../shared is beside those."""
+    roots = [ROOT]
+    common = _git("rev-parse", "--path-format=absolute", "--git-common-dir")
+    if common is not None:
+        roots.append(Path(common).parent)
+    origin = _git("config", "--get", "remote.origin.url")
+    if origin is not None and "://" not in origin and Path(origin).is_dir():
+        roots.append(Path(origin).resolve())
+    return list(dict.fromkeys(roots))
 
 
 def _default_binaries() -> list[Path]:
@@ -69,24 +76,6 @@ def free_udp_port() -> int:
     with socket.socket(socket.AF_INET, socket.SOCK_DGRAM) as s:
         s.bind(("127.0.0.1", 0))
         return s.getsockname()[1]
-
-
-def _free(kind: int, port: int) -> bool:
-    with socket.socket(socket.AF_INET, kind) as s:
-        try:
-            s.bind(("0.0.0.0", port))
-        except OSError:
-            return False
-    return True
-
-
-def free_instance(first: int = 20, last: int = 400) -> int:
-    """An ArduCopter SITL instance whose ports are free: TCP 5760..5763 + 10 I, UDP 5501 + 10 I."""
-    for i in range(first, last):
-        tcp = all(_free(socket.SOCK_STREAM, 5760 + 10 * i + k) for k in range(4))
-        if tcp and _free(socket.SOCK_DGRAM, 5501 + 10 * i):
-            return i
-    raise RuntimeError(f"no free ArduCopter SITL instance between {first} and {last}")
 
 
 @dataclass
