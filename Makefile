@@ -33,7 +33,7 @@ test: $(STAMP) $(WEB_STAMP)
 
 # everything but the tests marked slow (real clients, Dask campaigns, whole flights, browsers)
 test-fast: $(STAMP)
-	$(BIN)/python -m pytest -q -m "not slow"
+	$(BIN)/python -m pytest -q -n 2 -m "not slow"
 
 lint: $(STAMP)
 	$(BIN)/ruff check .

@@ -333,7 +333,14 @@ def test_crash_into_a_wall_is_reported_over_mavlink(city_file):
         assert txt is not None and txt.severity == M.MAV_SEVERITY_EMERGENCY and "CRASH" in txt.text
         hb = _wait(link, lambda m: m.get_type() == "HEARTBEAT" and m.type == M.MAV_TYPE_QUADROTOR, 3)
         assert hb.system_status == M.MAV_STATE_EMERGENCY and not hb.base_mode & M.MAV_MODE_FLAG_SAFETY_ARMED
-        g = _wait(link, lambda m: m.get_type() == "GLOBAL_POSITION_INT", 3)
+        # The position the vehicle reports is its estimate, which overshoots in the crash's sudden
+        # stop; at rest against the wall its GPS fixes bring it back: judge the last one of 2 s.
+        g, end = None, time.monotonic() + 2.0
+        while time.monotonic() < end:
+            m = link.recv(0.2)
+            if m is not None and m.get_type() == "GLOBAL_POSITION_INT":
+                g = m
+        assert g is not None
         from .conftest import HOME
         x = HOME.from_int(g.lat, g.lon, 0)[0]
         assert abs(x - (WALL_X_M - 0.3)) < 1.0  # stopped at the wall
