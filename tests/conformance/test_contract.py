@@ -33,7 +33,7 @@ from protocol.wpl import read_wpl
 from .conftest import KINDS, gcs
 from .vehicles import SCENARIO
 
-pytestmark = pytest.mark.timeout(180)
+pytestmark = [pytest.mark.timeout(180), pytest.mark.slow]  # real vehicle processes, both kinds
 
 MODE_STABILIZE = 0
 

@@ -70,7 +70,7 @@ def test_plan_refuses_a_mission_over_the_battery(capsys, tmp_path):
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(120)  # includes the session's sitl and plan fixtures when this test is the first to ask
 def test_upload_command_verifies_against_a_vehicle(capsys, five_plan, sitl_port):
     mission = five_plan / "mission.waypoints"
     code, out, err = run_main(capsys, "upload", str(mission), "--connect", f"udpout:127.0.0.1:{sitl_port}")
@@ -102,6 +102,7 @@ def test_vehicle_that_does_not_answer(capsys, two_target_plan):
 
 
 @pytest.mark.timeout(30)
+@pytest.mark.slow
 def test_rejected_upload_names_the_mission_ack(capsys, five_plan, sitl_port, tmp_path):
     import dataclasses
 

@@ -144,6 +144,7 @@ def test_leg_table_costs_match_the_built_mission_and_cache(small):
     assert again.legs == table.legs
 
 
+@pytest.mark.slow
 def test_optimised_never_worse_than_in_order_and_within_the_pack(small):
     sc, table, _ = small
     stop = sc.truck.position_m
@@ -173,6 +174,7 @@ def test_dispatch_meets_a_time_window(small):
     assert 600.0 <= rel[late.name] <= 2000.0
 
 
+@pytest.mark.slow
 def test_truck_stop_choice_is_the_least_makespan(small):
     sc, _, cache = small
     x, y, z = sc.truck.position_m
@@ -233,6 +235,7 @@ def test_scenario_parses_windows_and_candidates(tmp_path):
 
 
 @pytest.mark.timeout(300)
+@pytest.mark.slow
 def test_cli_plan_dispatch(tmp_path):
     env = dict(os.environ, PYTHONPATH=str(ROOT))
     cmd = [sys.executable, "-m", "gcs.cli", "plan", str(FLEET), "--targets", "6", "--dispatch", "optimised",

@@ -155,6 +155,7 @@ def test_assignment_gives_every_sortie_once_in_delivery_order_and_balances_the_q
 
 # -- the fleet plan ---------------------------------------------------------
 
+@pytest.mark.slow
 def test_the_fleet_plan_books_the_column_once_at_a_time_and_keeps_its_volumes_apart(fleet):
     scenario, sorties = fleet
     planner = FleetPlanner(scenario)

@@ -27,6 +27,7 @@ def items(five_plan):
 
 
 @pytest.mark.timeout(60)
+@pytest.mark.slow
 def test_upload_through_30_percent_loss_arrives_identical(items, sitl_port):
     with UdpRelay(("127.0.0.1", sitl_port), WEAK_RADIO, seed=3) as relay:
         with GroundStation(LinkConfig(f"udpout:127.0.0.1:{relay.port}")) as gs:
@@ -41,6 +42,7 @@ def test_upload_through_30_percent_loss_arrives_identical(items, sitl_port):
 
 
 @pytest.mark.timeout(60)
+@pytest.mark.slow
 def test_an_upload_the_vehicle_cancels_is_started_again(items):
     """Cut the uplink mid-upload until the vehicle gives up: the GCS starts again and gets through."""
     from .fake_vehicle import FakeVehicle
@@ -63,6 +65,7 @@ def test_an_upload_the_vehicle_cancels_is_started_again(items):
 
 
 @pytest.mark.timeout(90)
+@pytest.mark.slow
 def test_gcs_relay_command_carries_an_upload_and_counts_the_faults(five_plan, sitl_port, capsys):
     cmd = [sys.executable, "-m", "gcs.cli", "relay", "--to", f"udpout:127.0.0.1:{sitl_port}",
            "--listen", "udpin:127.0.0.1:0", "--drop", "0.2", "--dup", "0.1", "--seed", "5"]

@@ -105,6 +105,7 @@ def test_report_of_a_clean_flight(tmp_path, manhattan, mission):
     assert r.collisions > 0 and not r.success and "DELIVERY FAILED" in text
 
 
+@pytest.mark.slow
 def test_energy_of_a_sortie_whose_pre_takeoff_report_still_shows_the_old_pack(tmp_path, manhattan, mission):
     """After a pack swap the counter restarts at zero; a battery report sent before the reset
     took effect is the last one before arming. The energy used is the new pack's, not negative."""
@@ -115,6 +116,7 @@ def test_energy_of_a_sortie_whose_pre_takeoff_report_still_shows_the_old_pack(tm
     assert stale.legs[0].energy_used_wh == pytest.approx(clean.legs[0].energy_used_wh, abs=0.01)
 
 
+@pytest.mark.slow
 def test_energy_ignores_late_battery_reports_and_a_second_battery(tmp_path, manhattan, mission):
     """A reordered older report is not a reset (its counter is just behind), and a second
     battery's counter is not the first one's."""

@@ -114,6 +114,7 @@ def test_silent_vehicle_is_a_bounded_wait():
 
 
 @pytest.mark.timeout(30)
+@pytest.mark.slow
 def test_vehicle_silent_mid_transfer_is_a_bounded_error(items):
     """Total silence after the HEARTBEAT: only the fake vehicle can be made to do that."""
     from .fake_vehicle import FakeVehicle

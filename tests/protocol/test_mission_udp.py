@@ -99,6 +99,7 @@ def test_rejection_names_the_vehicle_result(gcs, vehicle):
     assert e.value.result == mavlink.MAV_MISSION_UNSUPPORTED_FRAME
 
 
+@pytest.mark.slow
 def test_vehicle_that_vanishes_mid_upload_fails_in_bounded_time(vehicle, gcs):
     old = make_items(4, seed=9)
     upload_mission(gcs, old)

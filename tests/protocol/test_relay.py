@@ -109,6 +109,7 @@ def _exchange(c: socket.socket, echo: Echo, payload: bytes) -> bytes | None:
         t.join()
 
 
+@pytest.mark.slow
 def test_relay_forwards_both_ways_and_gives_each_client_its_own_upstream_port():
     echo = Echo()
     with UdpRelay(("127.0.0.1", echo.port)) as relay:

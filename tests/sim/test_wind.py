@@ -14,6 +14,7 @@ def test_steady_wind_blows_from_where_it_is_named_from():
     assert not f.turbulent
 
 
+@pytest.mark.slow
 def test_turbulence_has_its_variance_and_correlation_length_and_is_seeded():
     w = Wind(speed_mps=5.0, from_deg=270.0, turbulence_mps=0.7, turbulence_length_m=100.0, seed=4)
     f = WindField(w)

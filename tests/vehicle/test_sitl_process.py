@@ -191,6 +191,7 @@ def test_telemetry_streams_unasked_and_autopilot_version_capabilities(city_file)
 
 
 @pytest.mark.timeout(60)
+@pytest.mark.slow
 def test_param_protocol_list_read_set(city_file):
     with SitlProc(city_file(), "--quiet") as s:
         link = _gcs(s.port)
@@ -219,6 +220,7 @@ def test_param_protocol_list_read_set(city_file):
 
 
 @pytest.mark.timeout(90)
+@pytest.mark.slow
 def test_mission_uploaded_over_udp_flies_and_completes(city_file):
     with SitlProc(city_file()) as s:
         link = _gcs(s.port)

@@ -18,6 +18,7 @@ W = M.MAV_CMD_NAV_WAYPOINT
 
 
 @pytest.mark.timeout(90)
+@pytest.mark.slow
 def test_battery_failsafe_after_a_loop_flies_the_shortcut_home_round_the_building():
     from sitl.process import Vehicle
 
