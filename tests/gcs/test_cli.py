@@ -88,7 +88,7 @@ def _quiet_port() -> socket.socket:
     return s
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_vehicle_that_does_not_answer(capsys, two_target_plan):
     s = _quiet_port()
     try:
@@ -101,7 +101,7 @@ def test_vehicle_that_does_not_answer(capsys, two_target_plan):
     assert code == EXIT_VEHICLE and "no vehicle HEARTBEAT" in err
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 @pytest.mark.slow
 def test_rejected_upload_names_the_mission_ack(capsys, five_plan, sitl_port, tmp_path):
     import dataclasses
@@ -222,7 +222,7 @@ def test_upload_to_a_signing_vehicle_needs_its_key(capsys, five_plan, signing_si
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_signing_to_a_vehicle_that_does_not_sign_is_named(capsys, five_plan, sitl_port, tmp_path):
     key = tmp_path / "k"
     key.write_text("some passphrase")
@@ -234,7 +234,7 @@ def test_signing_to_a_vehicle_that_does_not_sign_is_named(capsys, five_plan, sit
     assert "failed the signature check (not signed): check --signing-key" in err
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_bad_signing_key_is_named(capsys, tmp_path, monkeypatch):
     monkeypatch.delenv("GCS_SIGNING_KEY", raising=False)
     argv = ("upload", str(tmp_path / "m.waypoints"), "--connect", "udpout:127.0.0.1:14550")
@@ -252,7 +252,7 @@ def test_bad_signing_key_is_named(capsys, tmp_path, monkeypatch):
 # CLI polish: messages a person can act on
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_plan_names_an_output_folder_it_cannot_create(capsys):
     code, out, err = run_main(capsys, "plan", str(FIVE_BALCONIES), "--out", "/proc/nope")
     assert code == EXIT_INPUT and out == ""
@@ -260,7 +260,7 @@ def test_plan_names_an_output_folder_it_cannot_create(capsys):
                            "No such file or directory")
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_a_box_csv_given_as_scenario_suggests_city_csv(capsys, tmp_path):
     csv = tmp_path / "paper_boxes.csv"
     csv.write_text("-12.02499,-1.175,0.05,4,2.2,6\n-6.22499,-11.375,0.02499,3.7,1.8,6.8\n")

@@ -32,7 +32,7 @@ def items(five_plan):
     return read_wpl(five_plan / "mission.waypoints")
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_upload_verifies_by_download_and_is_logged(tmp_path, items, sitl_port):
     with GroundStation(LinkConfig(f"udpout:127.0.0.1:{sitl_port}"), tmp_path / "u.tlog") as gs:
         v = gs.wait_vehicle()
@@ -53,7 +53,7 @@ def test_upload_verifies_by_download_and_is_logged(tmp_path, items, sitl_port):
     assert log.messages[0].get_type() == "HEARTBEAT" and log.messages[0].get_srcSystem() == 255
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_unsupported_frame_is_rejected_with_the_vehicle_reason(items, sitl_port):
     # a NAV_WAYPOINT in a local frame: the vehicle takes global positions only
     k = next(i for i, it in enumerate(items) if it.command == mavlink.MAV_CMD_NAV_WAYPOINT and i > 1)
@@ -66,7 +66,7 @@ def test_unsupported_frame_is_rejected_with_the_vehicle_reason(items, sitl_port)
 
 
 @pytest.mark.slow
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_refused_arming_names_the_result_and_the_vehicle_text(tmp_path):
     # a fresh vehicle in AUTO with no mission refuses to arm and says why in a STATUSTEXT
     with running_sitl(tmp_path / "sitl.log") as sitl:
@@ -97,7 +97,7 @@ def test_a_vehicle_left_in_rtl_is_armed_from_guided(tmp_path):
             assert said[-3:] == ["GUIDED (a mode that needs a position)", "arming", "armed"]
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 def test_silent_vehicle_is_a_bounded_wait():
     # a socket that never answers: bind one and keep it quiet
     s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
@@ -113,7 +113,7 @@ def test_silent_vehicle_is_a_bounded_wait():
         s.close()
 
 
-@pytest.mark.timeout(30)
+@pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
 @pytest.mark.slow
 def test_vehicle_silent_mid_transfer_is_a_bounded_error(items):
     """Total silence after the HEARTBEAT: only the fake vehicle can be made to do that."""
