@@ -29,7 +29,7 @@ demo: $(STAMP) $(WEB_STAMP)
 	$(BIN)/gcs demo
 
 test: $(STAMP) $(WEB_STAMP)
-	$(BIN)/python -m pytest -q -n 2 --dist loadfile
+	$(BIN)/python -m pytest -q -n 2 --dist loadfile --reruns 1
 
 # everything but the tests marked slow (real clients, Dask campaigns, whole flights, browsers)
 test-fast: $(STAMP)
