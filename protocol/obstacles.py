@@ -96,8 +96,11 @@ def _first_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, h: _FirstHit) -
 class ObstacleSet:
     """Exact clearance, sphere-contact and swept-sphere queries against a set of obstacles."""
 
-    def __init__(self, obstacles: Iterable[Obstacle], mesh_triangles=load_mesh_triangles):
-        """``mesh_triangles`` reads an OBJ/STL obstacle (:class:`ObstacleCache` passes a memo)."""
+    def __init__(self, obstacles: Iterable[Obstacle], mesh_triangles=load_mesh_triangles,
+                 merged_bvhs: dict | None = None):
+        """``mesh_triangles`` reads an OBJ/STL obstacle and ``merged_bvhs`` holds merged BVHs of
+        the same meshes (:class:`ObstacleCache` passes both, so the sets with and without the
+        truck pad build the city's BVH once)."""
         self.obstacles = tuple(obstacles)
         # Mesh triangles read once (an OBJ file is parsed here, not again for the merged BVH).
         tri_data = {i: (mesh_triangles(o) if isinstance(o, MeshObstacle) else
@@ -127,11 +130,21 @@ class ObstacleSet:
         self._merged = None
         managed = [ob for ob in self.objects if ob is not None]
         if merge:
-            verts = np.concatenate([tri_data[i][0] for i in meshes]).astype(float)
-            offs = np.cumsum([0] + [len(tri_data[i][0]) for i in meshes])
-            tris = np.concatenate([tri_data[i][1] + o for i, o in zip(meshes, offs, strict=False)])
-            self._triangle_owner = np.repeat(np.array(meshes), [len(tri_data[i][1]) for i in meshes])
-            model = _bvh(verts, tris.astype(np.int32))
+            # Keyed by the meshes' identities and places, checked on the way out (an id can be reused
+            # once its object is gone; the stored tuple keeps these alive, so a match is them).
+            key = tuple((i, id(self.obstacles[i])) for i in meshes)
+            shared = merged_bvhs.get(key) if merged_bvhs is not None else None
+            mine = tuple(self.obstacles[i] for i in meshes)
+            if shared is not None and all(a is b for a, b in zip(shared[0], mine, strict=True)):
+                _, model, self._triangle_owner = shared
+            else:
+                verts = np.concatenate([tri_data[i][0] for i in meshes]).astype(float)
+                offs = np.cumsum([0] + [len(tri_data[i][0]) for i in meshes])
+                tris = np.concatenate([tri_data[i][1] + o for i, o in zip(meshes, offs, strict=False)])
+                self._triangle_owner = np.repeat(np.array(meshes), [len(tri_data[i][1]) for i in meshes])
+                model = _bvh(verts, tris.astype(np.int32))
+                if merged_bvhs is not None:
+                    merged_bvhs[key] = (mine, model, self._triangle_owner)
             self._merged = model
             managed.append(fcl.CollisionObject(model, fcl.Transform()))
         self.manager = fcl.DynamicAABBTreeCollisionManager()
@@ -271,6 +284,7 @@ class ObstacleCache:
         self._entries: list[tuple[tuple, tuple, ObstacleSet]] = []
         self._max = max_entries
         self._mesh_files: dict[MeshObstacle, tuple[np.ndarray, np.ndarray]] = {}
+        self._merged_bvhs: dict = {}
 
     def _triangles(self, m: MeshObstacle) -> tuple[np.ndarray, np.ndarray]:
         """An OBJ/STL obstacle read once (the sets with and without the truck pad share it)."""
@@ -282,6 +296,9 @@ class ObstacleCache:
         for base, ext, oset in self._entries:
             if base is obstacles and ext == extra:
                 return oset
-        oset = ObstacleSet((*obstacles, *extra), mesh_triangles=self._triangles)
+        oset = ObstacleSet((*obstacles, *extra), mesh_triangles=self._triangles,
+                           merged_bvhs=self._merged_bvhs)
         self._entries = [(obstacles, extra, oset), *self._entries][: self._max]
+        alive = {id(o) for base, ext, _ in self._entries for o in (*base, *ext)}
+        self._merged_bvhs = {k: v for k, v in self._merged_bvhs.items() if all(i in alive for _, i in k)}
         return oset

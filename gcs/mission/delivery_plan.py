@@ -145,13 +145,15 @@ def apply_wind(scenario, wind: WindOptions):
 
 
 def plan_mission(scenario, seed: int, candidates: int = 1, log: Log | None = None,
-                 time_limit_s: float | None = 30.0):
+                 time_limit_s: float | None = 30.0, memo=None):
     """Plan every leg (funnel RRT*) and build the mission; (route, mission, predictions, seed).
 
     The planner minimises path length, but a shorter path that climbs over a
     building can cost more time and energy (the vehicle climbs at 2.5 m/s and
     descends at 1.5 m/s against 10 m/s cruise), so with ``candidates`` > 1 the
-    route with the least predicted energy among that many seeds is kept.
+    route with the least predicted energy among that many seeds is kept. ``memo`` (a
+    :class:`gcs.planning.leg_memo.LegMemo`) replays legs an earlier call planned with the same
+    inputs (same result, see there).
     """
     from gcs.mission.builder import build_mission
     from gcs.planning.funnel_rrt_star import PlannerConfig
@@ -161,7 +163,7 @@ def plan_mission(scenario, seed: int, candidates: int = 1, log: Log | None = Non
     tried = []
     config = PlannerConfig(time_limit_s=time_limit_s)
     for k in range(candidates):
-        route = plan_route(scenario, config, seed + k)
+        route = plan_route(scenario, config, seed + k, memo=memo)
         mission, preds = build_mission(scenario, route, check_budget=False)
         energy = sum(p.energy_wh for p in preds)
         tried.append((seed + k, energy))
@@ -180,13 +182,15 @@ def plan_delivery(scenario, options: PlanOptions | None = None, *, log: Log | No
 
     Publishes :class:`~gcs.events.PlanReady` (vehicle_id 0) on ``bus`` when given."""
     from gcs.mission.sorties import plan_sorties
+    from gcs.planning.leg_memo import LegMemo
 
     opt = options or PlanOptions()
+    memo = LegMemo()  # the groupings share their first legs (truck -> B1 with the same seed ...)
 
     def plan(sub, round_index):
         # round r plans seeds seed + r * candidates ..: fresh ones in every round
         return plan_mission(sub, opt.seed + round_index * opt.candidates, opt.candidates,
-                            time_limit_s=opt.time_limit_s)
+                            time_limit_s=opt.time_limit_s, memo=memo)
 
     sorties = plan_sorties(scenario, plan, log=log)
     if bus is not None:

@@ -2,7 +2,7 @@
 
 Public API (stable; the mission builder and the reports build on it)::
 
-    plan_route(scenario, config=PlannerConfig(), seed=0) -> RoutePlan
+    plan_route(scenario, config=PlannerConfig(), seed=0, memo=None) -> RoutePlan
 
     RoutePlan (frozen, plain data)
       legs: tuple[PlannedLeg, ...]   # "S->G1", "G1->G2", ..., "Gn->S"
@@ -49,6 +49,7 @@ from gcs.planning.funnel_rrt_star import (
     UnreachableError,
     check_endpoint,
 )
+from gcs.planning.leg_memo import LegMemo
 from protocol.geometry import polyline_length_m
 from protocol.obstacle_types import describe_obstacle
 from protocol.scenario import Scenario
@@ -217,8 +218,13 @@ def _fmt1(p: Sequence[float]) -> str:
     return "(" + ", ".join(f"{v:.1f}" for v in p) + ")"
 
 
-def plan_route(scenario: Scenario, config: PlannerConfig | None = None, seed: int = 0) -> RoutePlan:
-    """Plan every leg of the scenario's delivery route (see the module docstring)."""
+def plan_route(scenario: Scenario, config: PlannerConfig | None = None, seed: int = 0,
+               memo: LegMemo | None = None) -> RoutePlan:
+    """Plan every leg of the scenario's delivery route (see the module docstring).
+
+    With a :class:`~gcs.planning.leg_memo.LegMemo` shared by the routes of one delivery, a leg
+    (or approach point) planned before with the same inputs is replayed: the same route, sooner.
+    """
     config = config or PlannerConfig()
     lim = scenario.limits
     if not scenario.targets:
@@ -232,7 +238,10 @@ def plan_route(scenario: Scenario, config: PlannerConfig | None = None, seed: in
     approach: dict[str, Point] = {}
     for t in scenario.targets:
         try:
-            approach[t.name] = find_approach_point(world, t.position_m, lim.approach_distance_m, balcony_r)
+            approach[t.name] = (
+                find_approach_point(world, t.position_m, lim.approach_distance_m, balcony_r) if memo is None
+                else memo.approach_point(world, t.position_m, lim.approach_distance_m, balcony_r,
+                                         find_approach_point))
         except PlanningError as e:
             raise PlanningError(f"target {t.name}: {e}") from None
 
@@ -248,7 +257,7 @@ def plan_route(scenario: Scenario, config: PlannerConfig | None = None, seed: in
         s = a_app if a_app is not None else a
         g = b_app if b_app is not None else b
         try:
-            plan = planner.plan(s, g, seed=rng)
+            plan = planner.plan(s, g, seed=rng) if memo is None else memo.plan(planner, s, g, rng)
         except UnreachableError as e:
             end_name, end = (b_name, b) if e.which == "goal" else (a_name, a)
             what = f"target {end_name} {_fmt1(end)}"
