@@ -1,13 +1,17 @@
 """The argparse number types both command lines use (``gcs`` and ``sitl``): one of each.
 
-Each raises ``argparse.ArgumentTypeError`` naming the text and what it must be (argparse
-turns it into a usage error, exit 2).
+Also the ``--signing-key`` metavar (here, not in :mod:`protocol.link`, so that building a
+parser does not import pymavlink). Each type raises ``argparse.ArgumentTypeError`` naming
+the text and what it must be (argparse turns it into a usage error, exit 2).
 """
 
 from __future__ import annotations
 
 import argparse
 import math
+
+SIGNING_KEY_SPEC = "FILE|env|env:VAR"
+"""The metavar of a ``--signing-key`` option that :func:`protocol.link.signing_key_from_spec` reads."""
 
 
 def _number(text: str) -> float:

@@ -3,7 +3,9 @@
 Frames as everywhere in the project: local ENU metres, body FLU, quaternions
 ``[w, x, y, z]`` rotating body vectors into the world. Rotations go through
 ``scipy.spatial.transform.Rotation`` (scalar-last), converted here at the
-boundary; numba kernels keep their own inline arithmetic because they cannot
+boundary, and imported where used: ``scipy.spatial`` costs about 0.3 s to
+import and most users of this module (``gcs plan``'s scenario loader) rotate
+nothing; numba kernels keep their own inline arithmetic because they cannot
 call scipy.
 
 The simulator's truth does not use these helpers for its sensor models
@@ -18,7 +20,6 @@ from collections.abc import Callable, Sequence
 from typing import TypeVar
 
 import numpy as np
-from scipy.spatial.transform import Rotation
 
 P = TypeVar("P")
 
@@ -31,12 +32,16 @@ def yaw_from_quaternion(q: Sequence[float]) -> float:
 
 def quaternion_to_matrix(q: Sequence[float]) -> np.ndarray:
     """Rotation matrix (body -> world) of a quaternion [w, x, y, z]."""
+    from scipy.spatial.transform import Rotation
+
     w, x, y, z = (float(v) for v in q)
     return Rotation.from_quat([x, y, z, w]).as_matrix()
 
 
 def matrix_to_quaternion(matrix: np.ndarray) -> np.ndarray:
     """[w, x, y, z] (w >= 0) of a rotation matrix."""
+    from scipy.spatial.transform import Rotation
+
     x, y, z, w = Rotation.from_matrix(np.asarray(matrix, dtype=float)).as_quat()
     q = np.array([w, x, y, z])
     return -q if q[0] < 0 else q
@@ -44,6 +49,8 @@ def matrix_to_quaternion(matrix: np.ndarray) -> np.ndarray:
 
 def rpy_deg_to_matrix(rpy_deg: Sequence[float]) -> np.ndarray:
     """Roll, pitch, yaw (degrees; R = Rz(yaw) Ry(pitch) Rx(roll)) -> rotation matrix body -> world."""
+    from scipy.spatial.transform import Rotation
+
     return Rotation.from_euler("xyz", [float(v) for v in rpy_deg], degrees=True).as_matrix()
 
 

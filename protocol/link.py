@@ -72,6 +72,8 @@ os.environ["MAVLINK20"] = "1"
 from pymavlink import mavutil  # noqa: E402
 from pymavlink.dialects.v20 import ardupilotmega as mavlink  # noqa: E402
 
+from protocol.arg_types import SIGNING_KEY_SPEC as _SIGNING_KEY_SPEC  # noqa: E402
+
 __all__ = [
     "GCS_HEARTBEAT",
     "GCS_UNSIGNED_OK",
@@ -223,7 +225,7 @@ def load_signing_key(path: str | os.PathLike[str] | None = None, env_var: str | 
         raise ValueError(f"{where}: {e}") from None
 
 
-SIGNING_KEY_SPEC = "FILE|env|env:VAR"
+SIGNING_KEY_SPEC = _SIGNING_KEY_SPEC
 """The metavar of a ``--signing-key`` option that :func:`signing_key_from_spec` reads."""
 
 

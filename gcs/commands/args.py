@@ -123,7 +123,7 @@ def plan_options(args):
 
 
 def add_signing_arg(sp: argparse.ArgumentParser, what: str = "", help_text: str | None = None) -> None:
-    from protocol.link import SIGNING_KEY_SPEC
+    from protocol.arg_types import SIGNING_KEY_SPEC
 
     sp.add_argument("--signing-key", metavar=SIGNING_KEY_SPEC,
                     help=help_text or f"MAVLink 2 signing{what}: a passphrase file (hashed as MAVProxy's "

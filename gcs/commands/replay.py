@@ -10,7 +10,7 @@ from gcs.commands.common import EXIT_FAILED, CliError, info, make_out_dir
 
 
 def register(sub) -> None:
-    from protocol.link import SIGNING_KEY_SPEC
+    from protocol.arg_types import SIGNING_KEY_SPEC
 
     sp = sub.add_parser("replay", help="rebuild the report and map from a tlog; optionally re-stream it")
     sp.add_argument("log", nargs="+", help=".tlog file(s) written by gcs fly/demo/upload (several: --web), "

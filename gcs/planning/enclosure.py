@@ -22,6 +22,9 @@ point of it is within ``r`` of a point of the solid: sound, a little less
 complete than for boxes. Anything else (oriented boxes, OBJ/STL meshes, open
 meshes) is treated as free, which keeps the proof sound; the window around
 the point grows until the pocket is closed or ``max_voxels`` is reached.
+
+``scipy.ndimage`` (labelling, distance transform) is imported where used: most
+plans never need a proof, and it costs about 0.3 s to import.
 """
 
 from __future__ import annotations
@@ -30,7 +33,6 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy import ndimage
 
 from protocol.mesh_solid import voxel_centres_inside
 from protocol.obstacle_types import describe_obstacle
@@ -107,6 +109,8 @@ def _pocket_around(world, p: Point, other: Point, r: float, max_voxels: int) -> 
         near = ((mesh_hi + r >= wlo) & (mesh_lo - r <= whi)).all(axis=1)
         if near.any():
             blocked |= _blocked_by_meshes([meshes[j] for j in np.nonzero(near)[0]], wlo, v, shape, r)
+        from scipy import ndimage
+
         labels, _ = ndimage.label(~blocked)
         ip = tuple(np.clip(((pa - wlo) / v).astype(int), 0, shape - 1))
         lab = labels[ip]
@@ -170,11 +174,15 @@ def _blocked_by_meshes(meshes, wlo: np.ndarray, v: np.ndarray, shape: np.ndarray
         solid |= voxel_centres_inside(o.vertices_m, o.triangles, wlo, v, shape)
     if not solid.any():
         return solid
+    from scipy import ndimage
+
     d = ndimage.distance_transform_edt(~solid, sampling=v)
     return d <= r - 0.5 * float(np.linalg.norm(v))
 
 
 def _describe(comp: np.ndarray, wlo: np.ndarray, v: np.ndarray, r: float, boxes, p: Point) -> Pocket:
+    from scipy import ndimage
+
     idx = np.argwhere(comp)
     cmin = wlo + idx.min(axis=0) * v
     cmax = wlo + (idx.max(axis=0) + 1) * v

@@ -11,6 +11,8 @@ samples of one search call, drawn before the call starts: one KD-tree query
 for all of them at the start, then one vectorised update over the samples
 still to come per node added, instead of one nearest-neighbour query per
 iteration (most iterations add no node: in a city most steered edges collide).
+The KD-tree is imported when a tree first outgrows brute force (``scipy.spatial``
+costs about 0.3 s to import; many a city's legs never need it).
 """
 
 from __future__ import annotations
@@ -18,7 +20,6 @@ from __future__ import annotations
 from collections.abc import Sequence
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 
 class NodeIndex:
@@ -28,7 +29,7 @@ class NodeIndex:
         self.pos = np.empty((max(capacity, 4), 3))
         """Node positions; rows ``[0, n)`` are in use."""
         self.n = 0
-        self._kd: cKDTree | None = None
+        self._kd = None  # a scipy cKDTree over rows [0, _kd_n)
         self._kd_n = 0
 
     def add(self, p: Sequence[float]) -> int:
@@ -38,6 +39,8 @@ class NodeIndex:
         self.pos[self.n] = p
         self.n += 1
         if self.n - self._kd_n > max(256, self._kd_n):
+            from scipy.spatial import cKDTree
+
             self._kd = cKDTree(self.pos[: self.n])
             self._kd_n = self.n
         return self.n - 1
@@ -75,6 +78,8 @@ class PendingNearest:
             node = d2all.argmin(axis=1)
             d2 = d2all[np.arange(len(samples)), node]
         else:
+            from scipy.spatial import cKDTree
+
             dk, node = cKDTree(pos[:n0]).query(samples)
             d2 = dk * dk
         self.node = node.astype(np.intp)
