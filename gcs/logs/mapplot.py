@@ -14,9 +14,8 @@ from pathlib import Path
 
 import numpy as np
 import shapely
-from matplotlib.collections import PatchCollection
+from matplotlib.collections import PathCollection
 from matplotlib.figure import Figure
-from matplotlib.patches import PathPatch
 from matplotlib.path import Path as MplPath
 from shapely.geometry.polygon import orient
 
@@ -103,7 +102,13 @@ def _outlines(o: Obstacle) -> tuple[list[MplPath], list[MplPath]] | None:
     c = _corners(o)
     if len(c) < 3:
         return None
-    return ([MplPath(_hull_2d(c[:, :2]), closed=True)], [MplPath(_hull_2d(c[:, [0, 2]]), closed=True)])
+    return ([_closed_path(_hull_2d(c[:, :2]))], [_closed_path(_hull_2d(c[:, [0, 2]]))])
+
+
+def _closed_path(ring: np.ndarray) -> MplPath:
+    """A ring (first point not repeated) as a closed path: ``closed=True`` ignores the last vertex,
+    so the first is appended for it (without it a box's hull was drawn as a triangle)."""
+    return MplPath(np.concatenate([ring, ring[:1]]) if len(ring) else ring, closed=True)
 
 
 def footprints(obstacles: Sequence[Obstacle]) -> list:
@@ -120,15 +125,53 @@ def footprints(obstacles: Sequence[Obstacle]) -> list:
     return out
 
 
+def _mesh_hulls(meshes: Sequence[BuildingMesh], axes: tuple[int, int]) -> list[MplPath | None]:
+    """Every building's convex hull projected on two axes, in one vectorised shapely call.
+
+    The same outline :func:`_hull_2d` draws (a city of hundreds costs a Python hull each);
+    a building whose projection is not a polygon (a line or a point) gets None here and is
+    left to :func:`_hull_2d`."""
+    if not meshes:
+        return []
+    xy = np.concatenate([np.asarray(m.vertices_m, dtype=float)[:, list(axes)] for m in meshes])
+    owner = np.repeat(np.arange(len(meshes)), [len(m.vertices_m) for m in meshes])
+    hulls = shapely.convex_hull(shapely.multipoints(xy, indices=owner))
+    out: list[MplPath | None] = []
+    for h in hulls:
+        if h.geom_type == "Polygon" and not h.is_empty:
+            out.append(MplPath(np.asarray(h.exterior.coords), closed=True))
+        else:
+            out.append(None)
+    return out
+
+
+def _all_outlines(obstacles: Sequence[Obstacle]) -> list[tuple[list[MplPath], list[MplPath]]]:
+    """:func:`_outlines` of every obstacle (building meshes' hulls computed together)."""
+    meshes = [o for o in obstacles if isinstance(o, BuildingMesh)]
+    top, side = iter(_mesh_hulls(meshes, (0, 1))), iter(_mesh_hulls(meshes, (0, 2)))
+    out = []
+    for o in obstacles:
+        if isinstance(o, BuildingMesh):
+            t, s = next(top), next(side)
+            if t is not None and s is not None:
+                out.append(([t], [s]))
+                continue
+        ol = _outlines(o)
+        if ol is not None:
+            out.append(ol)
+    return out
+
+
 def _draw_obstacles(ax_top, ax_side, obstacles: Sequence[Obstacle]) -> None:
-    # One collection per view: a patch per building makes a city of hundreds render for seconds.
-    outlines = [ol for ol in map(_outlines, obstacles) if ol is not None]
+    # One collection of bare paths per view: a patch per building makes a city of hundreds
+    # render for seconds, and even a Patch object per building costs a tenth of a second.
+    outlines = _all_outlines(obstacles)
     if not outlines:
         return
     style = dict(facecolors="0.82", edgecolors="0.45", linewidths=0.5, zorder=1)
-    ax_top.add_collection(PatchCollection([PathPatch(p) for t, _ in outlines for p in t], **style))
-    ax_side.add_collection(PatchCollection([PathPatch(p) for _, s in outlines for p in s], alpha=0.5,
-                                           **style))
+    ax_top.add_collection(PathCollection([p for t, _ in outlines for p in t], sizes=None, **style))
+    ax_side.add_collection(PathCollection([p for _, s in outlines for p in s], sizes=None, alpha=0.5,
+                                          **style))
 
 
 def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, targets=(),
@@ -181,6 +224,10 @@ def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, t
         ax.autoscale_view()
     if title:
         fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
+    # Fixed margins, not tight_layout (which lays every tick label out once more: about a third of
+    # the drawing); these are what it chooses for the reference cities, with room for longer labels.
+    fig.subplots_adjust(left=0.062, right=0.975, bottom=0.078, top=0.909, wspace=0.15)
+    # zlib level 1: a map of hundreds of buildings is about as small as at the default 6 and
+    # encodes in a third of the time.
+    fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
     return path
