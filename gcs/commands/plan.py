@@ -35,21 +35,32 @@ def load_scenario_of(args):
 
 
 def run(args) -> int:
-    from gcs.mission.delivery_plan import plan_delivery, sorties_table, write_plan_map, write_sortie_missions
+    from gcs.logs.map_process import MapError
+    from gcs.mission.delivery_plan import (
+        plan_delivery,
+        sorties_table,
+        start_plan_map,
+        write_plan_map,
+        write_sortie_missions,
+    )
     from gcs.mission.sorties import SortieError
 
     out = make_out_dir(Path(args.out))  # before planning: fail fast
     scenario = load_scenario_of(args)
     if args.dispatch is not None:
         return run_dispatch(args, scenario, out)
-    try:
-        sorties = plan_delivery(scenario, plan_options(args), log=info)
-    except SortieError as e:
-        raise CliError(f"mission refused: {e}", EXIT_FAILED) from None
-    table, data = sorties_table(sorties, scenario)
-    files = write_sortie_missions(out, sorties)
-    files["map"] = str(out / "map.png")
-    write_plan_map(out / "map.png", sorties, scenario, data["total_length_m"])
+    with start_plan_map(scenario) as city_map:  # the city drawn meanwhile, on the other core
+        try:
+            sorties = plan_delivery(scenario, plan_options(args), log=info)
+        except SortieError as e:
+            raise CliError(f"mission refused: {e}", EXIT_FAILED) from None
+        table, data = sorties_table(sorties, scenario)
+        files = write_sortie_missions(out, sorties)
+        files["map"] = str(out / "map.png")
+        try:
+            write_plan_map(out / "map.png", sorties, scenario, data["total_length_m"], city_map)
+        except MapError as e:
+            raise CliError(str(e), EXIT_FAILED) from None
     data.update(files=files, refused=None, items=sum(len(s.mission.items) for s in sorties),
                 seed=sorties[0].seed)
     if args.json:

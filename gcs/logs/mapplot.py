@@ -178,12 +178,36 @@ def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, t
              planned_m: np.ndarray | None = None, flown_m: np.ndarray | None = None,
              title: str = "", bounds=None) -> Path:
     """Write the two-view PNG; ``targets`` is a sequence of (name, position_m)."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    # A bare Figure (no pyplot): no global state, so a map can be drawn on a worker thread.
-    fig = Figure(figsize=(15, 7.5))
-    ax_top, ax_side = fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.15]})
-    _draw_obstacles(ax_top, ax_side, obstacles)
+    return CityMap(obstacles).save(path, truck_m=truck_m, targets=targets, planned_m=planned_m,
+                                   flown_m=flown_m, title=title, bounds=bounds)
+
+
+class CityMap:
+    """The map picture in two steps: the city (the costly part) first, then the route and the file.
+
+    So a caller can draw the city while it plans the route (:mod:`gcs.logs.map_process`);
+    :func:`plot_map` does both at once.
+    """
+
+    def __init__(self, obstacles: Sequence[Obstacle]):
+        # A bare Figure (no pyplot): no global state, so a map can be drawn on a worker thread.
+        self.fig = Figure(figsize=(15, 7.5))
+        self.axes = self.fig.subplots(1, 2, gridspec_kw={"width_ratios": [1, 1.15]})
+        _draw_obstacles(*self.axes, obstacles)
+
+    def save(self, path: str | Path, *, truck_m=None, targets=(), planned_m: np.ndarray | None = None,
+             flown_m: np.ndarray | None = None, title: str = "", bounds=None) -> Path:
+        """Add the route, the truck and the balconies and write the PNG (once per map)."""
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        _finish(self.fig, *self.axes, truck_m, targets, planned_m, flown_m, title, bounds)
+        # zlib level 1: a map of hundreds of buildings is about as small as at the default 6 and
+        # encodes in a third of the time.
+        self.fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
+        return path
+
+
+def _finish(fig, ax_top, ax_side, truck_m, targets, planned_m, flown_m, title: str, bounds) -> None:
     if planned_m is not None and len(planned_m):
         p = np.asarray(planned_m)
         for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
@@ -227,7 +251,3 @@ def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, t
     # Fixed margins, not tight_layout (which lays every tick label out once more: about a third of
     # the drawing); these are what it chooses for the reference cities, with room for longer labels.
     fig.subplots_adjust(left=0.062, right=0.975, bottom=0.078, top=0.909, wspace=0.15)
-    # zlib level 1: a map of hundreds of buildings is about as small as at the default 6 and
-    # encodes in a third of the time.
-    fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
-    return path

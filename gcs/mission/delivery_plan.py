@@ -292,17 +292,27 @@ def write_sortie_missions(out: Path, sorties: Sequence) -> dict[str, str]:
     return files
 
 
-def write_plan_map(path: Path, sorties: Sequence, scenario, total_length_m: float) -> None:
-    """The map picture of the planned sorties over the city."""
+def start_plan_map(scenario):
+    """The map picture's city, drawn from now on in a child process while the caller plans
+    (:class:`gcs.logs.map_process.BackgroundMap`; pass it to :func:`write_plan_map`, close it)."""
+    from gcs.logs.map_process import BackgroundMap
+
+    return BackgroundMap(scenario.obstacles)
+
+
+def write_plan_map(path: Path, sorties: Sequence, scenario, total_length_m: float, city_map=None) -> None:
+    """The map picture of the planned sorties over the city (``city_map``: from :func:`start_plan_map`)."""
     import numpy as np
 
-    from gcs.logs.mapplot import plot_map
+    if city_map is None:
+        from gcs.logs.mapplot import CityMap
 
+        city_map = CityMap(scenario.obstacles)
     planned = np.vstack([s.mission.polyline_m for s in sorties])
-    plot_map(path, scenario.obstacles, truck_m=sorties[0].mission.truck_m,
-             targets=[(t.name, t.position_m) for t in scenario.targets], planned_m=planned,
-             title=f"{scenario.name}: {len(sorties)} sortie(s), {total_length_m:.0f} m",
-             bounds=scenario.bounds)
+    city_map.save(path, truck_m=sorties[0].mission.truck_m,
+                  targets=[(t.name, t.position_m) for t in scenario.targets], planned_m=planned,
+                  title=f"{scenario.name}: {len(sorties)} sortie(s), {total_length_m:.0f} m",
+                  bounds=scenario.bounds)
 
 
 def scenario_facts(paths: Sequence[str], targets: int | None, seed: int, candidates: int = 1) -> list:
