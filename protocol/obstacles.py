@@ -76,17 +76,24 @@ class _FirstHit:
     and the first hit are enough.
     """
 
-    __slots__ = ("request", "result", "hit")
+    __slots__ = ("request", "mesh_request", "result", "hit")
 
     def __init__(self) -> None:
-        # The independent GJK solver is a little faster than libccd for capsules vs boxes.
+        # The independent GJK solver is a little faster than libccd for capsules vs boxes; against
+        # a triangle mesh libccd takes half the time (a real city's 13 787 planner queries: 0.31 s
+        # against 0.57 s, the same answer to every one).
         self.request = fcl.CollisionRequest(gjk_solver_type=fcl.GJKSolverType.GST_INDEP)
+        self.mesh_request = fcl.CollisionRequest(gjk_solver_type=fcl.GJKSolverType.GST_LIBCCD)
         self.result = fcl.CollisionResult()
         self.hit = False
 
 
+_OT_BVH = fcl.OBJECT_TYPE.OT_BVH
+
+
 def _first_hit(o1: fcl.CollisionObject, o2: fcl.CollisionObject, h: _FirstHit) -> bool:
-    if fcl.collide(o1, o2, h.request, h.result):  # returns the number of contacts
+    mesh = o1.getObjectType() == _OT_BVH or o2.getObjectType() == _OT_BVH
+    if fcl.collide(o1, o2, h.mesh_request if mesh else h.request, h.result):  # the number of contacts
         h.hit = True
         h.result.contacts.clear()  # python-fcl appends to it; keep it from growing
         return True  # the manager stops here
