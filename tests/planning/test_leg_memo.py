@@ -38,10 +38,11 @@ def test_memo_routes_are_the_routes_planned_afresh():
 @pytest.mark.timeout(60)
 def test_a_leg_after_a_replayed_one_sees_the_generator_as_planned():
     scenario = load_scenario(ROOT / "missions" / "manhattan.toml")
-    two = dataclasses.replace(scenario, targets=scenario.targets[:2])
+    two = dataclasses.replace(scenario, targets=scenario.targets[1:3])  # G2, G3
     memo = LegMemo()
-    plan_route(dataclasses.replace(scenario, targets=scenario.targets[:1]), seed=3, memo=memo)
-    # S->G1 is replayed, so G1->G2 starts from the generator state S->G1 left, as it would afresh.
+    one = plan_route(dataclasses.replace(scenario, targets=scenario.targets[1:2]), seed=3, memo=memo)
+    assert one.legs[0].stats.method != "straight"  # S->G2 draws samples: the generator moves on
+    # S->G2 is replayed, so G2->G3 starts from the generator state S->G2 left, as it would afresh.
     replayed = plan_route(two, seed=3, memo=memo)
     fresh = plan_route(two, seed=3)
     assert memo.hits == 1
