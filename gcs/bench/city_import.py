@@ -5,11 +5,15 @@ The real city (default: the OpenStreetMap extract of central Helsinki in
 ``gcs city import`` (the truck and five balconies it proposes); larger
 cities are built by **tiling the real one** (copies side by side, a 30 m
 street between tiles, the same truck and balconies in the middle tile), cut
-to the requested number of buildings nearest the centre. For each size a
-fresh ``gcs plan`` process plans the delivery: its wall time and peak memory
-(the child's ``ru_maxrss``) are measured, with the route length so that
-speed is not bought with worse routes. Printed with ``uptime``: the machine is
-shared, compare on a quiet one.
+to the requested number of buildings nearest the centre. For each size
+fresh ``gcs plan`` processes (``repeat`` of them, the median reported) plan
+the delivery: wall time from process start to exit, CPU time and peak memory
+(``wait4``'s ``ru_utime + ru_stime`` and ``ru_maxrss``: they include the
+child that draws the map while the route is planned), with the route length
+and sortie count so that speed is not bought with worse routes (every run of
+a size must give the same length: the planner is seeded). Printed with the
+load average before each size and ``uptime``: the machine is shared, compare
+on a quiet one.
 """
 
 from __future__ import annotations
@@ -60,16 +64,32 @@ def _plan(scenario: Path, out: Path) -> dict:
     proc.stdout.close()
     proc.stderr.close()
     code = os.waitstatus_to_exitcode(status)
-    length = None
+    length, sorties = None, 0
     for line in stdout.splitlines():
         if line.startswith("total"):
             length = (length or 0.0) + float(line.split()[1])
+            sorties += 1
     return {"plan_wall_s": wall, "plan_cpu_s": usage.ru_utime + usage.ru_stime,
-            "peak_rss_mb": usage.ru_maxrss / 1024.0, "exit": code,
-            "route_length_m": length, "error": stderr.strip().splitlines()[-1] if code else None}
+            "peak_rss_mb": usage.ru_maxrss / 1024.0, "exit": code, "route_length_m": length,
+            "sorties": sorties, "error": stderr.strip().splitlines()[-1] if code else None}
 
 
-def run_bench(file: str | Path, sizes: list, say=print) -> dict:
+def _plan_median(scenario: Path, out: Path, repeat: int) -> dict:
+    """``repeat`` plans of one scenario: the median wall and CPU time, the largest peak memory."""
+    runs = [_plan(scenario, out) for _ in range(repeat)]
+    lengths = {None if r["route_length_m"] is None else round(r["route_length_m"], 3) for r in runs}
+    if len(lengths) > 1:
+        raise RuntimeError(f"{scenario}: route lengths differ between runs {sorted(lengths, key=str)}: "
+                           "the seeded planner should repeat itself")
+    med = runs[0] | {"plan_wall_s": float(np.median([r["plan_wall_s"] for r in runs])),
+                     "plan_cpu_s": float(np.median([r["plan_cpu_s"] for r in runs])),
+                     "peak_rss_mb": max(r["peak_rss_mb"] for r in runs),
+                     "plan_wall_runs_s": [r["plan_wall_s"] for r in runs],
+                     "exit": max(r["exit"] for r in runs)}
+    return med
+
+
+def run_bench(file: str | Path, sizes: list, say=print, repeat: int = 3) -> dict:
     """Import ``file`` once, then plan the delivery at each size (module docstring); the results."""
     from gcs.city.pipeline import import_to_directory
     from protocol.city_file import read_city, write_city
@@ -99,24 +119,29 @@ def run_bench(file: str | Path, sizes: list, say=print) -> dict:
                                                        float(hi[2] + 60)],
                                       "buildings": "city.npz"})
             (d / "scenario.toml").write_text(tomli_w.dumps(sc))
-            r = _plan(d / "scenario.toml", d / "plan")
+            load = os.getloadavg()[0]
+            r = _plan_median(d / "scenario.toml", d / "plan", repeat)
             tris = int(sum(len(b.triangles) for b in buildings))
-            rows.append({"buildings": len(buildings), "triangles": tris, "tiled": n != "real", **r})
+            rows.append({"buildings": len(buildings), "triangles": tris, "tiled": n != "real",
+                         "load_1min": load, **r})
     uptime = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()
     return {"file": str(file), "real_buildings": len(real), "read_s": t_read, "import_s": t_import,
-            "targets": [t["name"] for t in scenario["targets"]], "rows": rows, "uptime": uptime}
+            "targets": [t["name"] for t in scenario["targets"]], "rows": rows, "repeat": repeat,
+            "uptime": uptime}
 
 
 def format_table(res: dict) -> str:
     lines = [f"{Path(res['file']).name}: {res['real_buildings']} real buildings; read {res['read_s']:.2f} s, "
              f"gcs city import (read, project, triangulate, truck, balconies, write) {res['import_s']:.2f} s",
-             f"delivery: truck -> {' '.join(res['targets'])} -> truck (gcs plan, its own process)",
+             f"delivery: truck -> {' '.join(res['targets'])} -> truck (gcs plan, its own process; "
+             f"median of {res['repeat']}, wall from process start to exit)",
              f"{'buildings':>9} {'triangles':>9} {'tiled':>5} {'plan s':>7} {'cpu s':>6} {'peak MB':>8} "
-             f"{'route m':>8}"]
+             f"{'route m':>8} {'sorties':>7} {'load':>5}"]
     for r in res["rows"]:
         route = f"{r['route_length_m']:.0f}" if r["route_length_m"] else "-"
         lines.append(f"{r['buildings']:>9} {r['triangles']:>9} {'yes' if r['tiled'] else 'no':>5} "
-                     f"{r['plan_wall_s']:>7.2f} {r['plan_cpu_s']:>6.2f} {r['peak_rss_mb']:>8.0f} {route:>8}"
+                     f"{r['plan_wall_s']:>7.2f} {r['plan_cpu_s']:>6.2f} {r['peak_rss_mb']:>8.0f} {route:>8} "
+                     f"{r['sorties']:>7} {r['load_1min']:>5.2f}"
                      + (f"  error: {r['error']}" if r["error"] else ""))
     lines.append(f"uptime: {res['uptime']}")
     return "\n".join(lines)

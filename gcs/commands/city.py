@@ -18,6 +18,7 @@ import math
 from pathlib import Path
 
 from gcs.commands.common import EXIT_FAILED, CliError, info
+from protocol.arg_types import positive_int
 from protocol.scenario_error import ScenarioError
 
 STOREYS_DEFAULT = "2,3,4"
@@ -153,6 +154,8 @@ def register_bench(bench_subparsers) -> None:
     bp.add_argument("--sizes", default=",".join(DEFAULT_SIZES), metavar="N,N",
                     help="building counts: 'real' (the file's own city) or N (the real city tiled and "
                     "cut to N nearest the centre); default real,500,2000,5000")
+    bp.add_argument("--repeat", type=positive_int, default=3, metavar="N",
+                    help="gcs plan runs per size, the median reported (default 3)")
     bp.add_argument("--json", action="store_true", help="print JSON instead of the table")
     bp.set_defaults(func=cmd_bench_city_import)
 
@@ -168,6 +171,6 @@ def cmd_bench_city_import(args) -> int:
         raise CliError(f"--sizes {args.sizes!r}: 'real' or building counts, comma-separated") from None
     if any(s != "real" and s < 1 for s in sizes):
         raise CliError(f"--sizes {args.sizes!r}: building counts must be positive")
-    res = run_bench(args.file, sizes, say=info)
+    res = run_bench(args.file, sizes, say=info, repeat=args.repeat)
     print(json.dumps(res, indent=2) if args.json else format_table(res))
     return 0 if all(r["exit"] == 0 for r in res["rows"]) else EXIT_FAILED
