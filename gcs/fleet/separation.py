@@ -83,12 +83,16 @@ class SeparationMonitor:
     _in_loss: set = field(default_factory=set)
     _resumed: dict = field(default_factory=dict)
 
-    def update(self, fixes: Mapping[int, Fix], rank: Mapping[int, float], t_s: float
-               ) -> list[SeparationEvent]:
-        """New holds and resumes (and losses) for the latest fixes; ``rank``: higher = priority."""
+    def update(self, fixes: Mapping[int, Fix], rank: Mapping[int, float], t_s: float,
+               lookahead_s: float | None = None) -> list[SeparationEvent]:
+        """New holds and resumes (and losses) for the latest fixes; ``rank``: higher = priority.
+
+        ``lookahead_s`` (default the rules'): how far ahead to predict this time; the supervisor
+        lengthens it when its looks come further apart than planned (a loaded ground station)."""
         out: list[SeparationEvent] = []
         ids = sorted(v for v, f in fixes.items() if f.airborne)
         rules = self.rules
+        horizon_s = max(rules.lookahead_s, lookahead_s or 0.0)
         for i, a_id in enumerate(ids):
             for b_id in ids[i + 1:]:
                 a, b = fixes[a_id], fixes[b_id]
@@ -104,7 +108,7 @@ class SeparationMonitor:
                         out.append(SeparationEvent("loss", low, high, t_s, d_now))
                 else:
                     self._in_loss.discard(pair)
-                d_pred, _ = closest_approach_m(a, b, rules.lookahead_s)
+                d_pred, _ = closest_approach_m(a, b, horizon_s)
                 cooling = (t_s - self._resumed.get(low, -math.inf) < self.rehold_after_s
                            and d_now >= rules.min_separation_m + rules.resume_margin_m)
                 if (d_pred < rules.min_separation_m and low not in self.held and high not in self.held
@@ -122,7 +126,7 @@ class SeparationMonitor:
                 if o_id == v or not o.airborne:
                     continue
                 d_now = math.dist(fixes[v].position_m, o.position_m)
-                d_pred, _ = closest_approach_m(fixes[v], o, rules.lookahead_s, a_still=True)
+                d_pred, _ = closest_approach_m(fixes[v], o, horizon_s, a_still=True)
                 if min(d_now, d_pred) < worst:
                     worst, worst_id = min(d_now, d_pred), o_id
                 if min(d_now, d_pred) < rules.min_separation_m + rules.resume_margin_m:

@@ -14,7 +14,12 @@ while any reason holds it, and continued when none does:
   The column is given back when the drone is out of the protection zone
   (takeoff) or reported disarmed on its pad (landing). The flier looks every
   ``status_period_s`` of fleet time: the column is asked for that much flight
-  earlier and the separation look-ahead is at least two periods.
+  earlier and the separation look-ahead is at least two periods. A loaded ground
+  station looks less often than planned: the supervisor measures the actual gap
+  between its looks on the fleet clock (the largest of the last
+  ``GAP_MEMORY`` looks, at most ``MAX_LOOK_STRETCH`` periods) and uses it in place
+  of the period where it is larger, so a hold is still decided a look before the
+  pair can close the distance.
 * **separation**: :class:`gcs.fleet.separation.SeparationMonitor` (predicted
   closest approach under the minimum: hold the lower-priority drone). Priority:
   a drone in the column first, then the drone whose sortie was released first
@@ -36,6 +41,13 @@ from protocol.scenario import Scenario
 
 BRAKE_MPS2 = 2.5
 """The guidance's braking (``protocol.flight_model.FlightModel.accel_mps2``)."""
+
+GAP_MEMORY = 25
+"""Looks over which the largest gap between two looks is remembered (5 s of wall at 5 Hz)."""
+
+MAX_LOOK_STRETCH = 5.0
+"""A measured gap counts up to this many planned periods: beyond that the station was not looking
+at all (a stall), and a constant-velocity prediction further ahead than that says nothing."""
 
 
 @dataclass(frozen=True)
@@ -103,6 +115,19 @@ class FleetSupervisor:
         self._lost: dict[int, float] = {}
         """Vehicles whose link is lost -> until when (fleet clock) their column stays theirs."""
         self._sep_info: dict[int, tuple[int | None, float | None]] = {}
+        self._last_look_s: float | None = None
+        self._gaps_s: list[float] = []
+
+    @property
+    def look_period_s(self) -> float:
+        """Fleet seconds between looks as measured lately (never less than the planned period)."""
+        return min(max([self.status_period_s, *self._gaps_s]), MAX_LOOK_STRETCH * self.status_period_s)
+
+    def _note_look(self, t_s: float) -> None:
+        if self._last_look_s is not None and t_s > self._last_look_s:
+            self._gaps_s.append(t_s - self._last_look_s)
+            del self._gaps_s[:-GAP_MEMORY]
+        self._last_look_s = t_s
 
     # -- sorties --------------------------------------------------------------
     def request_takeoff(self, vehicle: int, pad: int) -> bool:
@@ -149,6 +174,7 @@ class FleetSupervisor:
     def update(self, states: dict[int, DroneState], t_s: float) -> list[Command]:
         """The commands to send for the latest states (``t_s``: the fleet's clock)."""
         out: list[Command] = []
+        self._note_look(t_s)
         for vid, until in list(self._lost.items()):
             if t_s >= until:
                 del self._lost[vid]
@@ -169,7 +195,7 @@ class FleetSupervisor:
                              airborne, inside)
             first = d.phase == "landing" or (d.phase == "takeoff" and inside)
             rank[vid] = (1e9 if first else 0.0) - d.released_s
-        events = self.monitor.update(fixes, rank, t_s)
+        events = self.monitor.update(fixes, rank, t_s, lookahead_s=2.0 * self.look_period_s)
         for e in events:
             d = self._drones.get(e.vehicle)
             if d is None:
@@ -219,7 +245,7 @@ class FleetSupervisor:
         if d.phase == "cruise" and d.hold_to_go_m is not None and s.leg_index == d.last_leg \
                 and s.to_go_m is not None:
             v = math.hypot(*(s.velocity_mps or (0.0, 0.0, 0.0))[:2])
-            brake_m = v * v / (2 * BRAKE_MPS2) + 5.0 + v * self.status_period_s
+            brake_m = v * v / (2 * BRAKE_MPS2) + 5.0 + v * self.look_period_s
             if s.to_go_m <= d.hold_to_go_m + brake_m:
                 d.phase = "home"
         if d.phase == "landing" and not s.armed:

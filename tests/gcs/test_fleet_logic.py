@@ -318,3 +318,32 @@ def test_a_drone_lost_in_flight_keeps_its_column_until_it_should_be_down(fleet):
     assert not sup.request_takeoff(2, 2)
     sup.update({}, 500.0)
     assert sup.request_takeoff(2, 2)
+
+
+def test_a_ground_station_that_looks_less_often_than_planned_predicts_further_ahead(fleet):
+    """Under load the supervisor's looks come further apart than its 5 Hz: it measures the gap and
+    holds a look earlier, where the planned look-ahead would have seen the crossing too late."""
+    from gcs.fleet.supervisor import MAX_LOOK_STRETCH, DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario, status_period_s=1.0)
+    for v in (1, 2):
+        m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
+        sup.start_sortie(v, v - 1, m, released_s=float(v))
+    # crossing far from the truck, both at 10 m/s, at the same point at t = 13 s
+    meet = np.array([300.0, 300.0, 80.0])
+    va, vb = np.array([10.0, 0.0, 0.0]), np.array([0.0, 10.0, 0.0])
+    pauses = []
+    for t in (0.0, 5.0, 10.0):
+        pa, pb = meet + va * (t - 13.0), meet + vb * (t - 13.0)
+        cmds = sup.update({1: DroneState(t, tuple(pa), tuple(va), True, 0, 900.0),
+                           2: DroneState(t, tuple(pb), tuple(vb), True, 0, 900.0)}, t)
+        pauses += [(c.t_s, c.vehicle) for c in cmds if c.action == "pause"]
+    assert sup.look_period_s == 5.0
+    assert pauses[0] == (5.0, 2)  # drone 2 (released later) held 8 s before the crossing
+    # the planned 6 s look-ahead would not have seen it at t = 5 s, only 3 s before (braking takes 4 s)
+    at5 = (Fix(1, 5, tuple(meet - 8 * va), tuple(va)), Fix(2, 5, tuple(meet - 8 * vb), tuple(vb)))
+    assert closest_approach_m(*at5, RULES.lookahead_s)[0] > RULES.min_separation_m
+    # a stall counts only up to MAX_LOOK_STRETCH periods
+    sup.update({}, 200.0)
+    assert sup.look_period_s == MAX_LOOK_STRETCH * 1.0
