@@ -9,7 +9,10 @@ tried from the cheapest (:func:`gcs.fleet.deconfliction.resolve`); for each
 release the takeoff needs the column from the release until the drone is out
 of the column's protection zone, and the landing needs it from leaving the
 holding point to touchdown, the drone holding at its holding point until the
-column is free (:mod:`gcs.fleet.column`). The volume filed includes that hold.
+column is free (:mod:`gcs.fleet.column`). The volume filed includes that hold,
+and so does the sortie's energy (hovering empty at the flight model's hover
+power): a release whose hold would take the pack below its reserve is not
+filed, and a later one (waiting on the pad, where waiting costs nothing) is.
 """
 
 from __future__ import annotations
@@ -66,6 +69,7 @@ class FlightPlan:
     track: Track
     """Absolute times, the hold included."""
     energy_wh: float
+    """Predicted for the mission, the hold at the holding point included."""
 
     @property
     def parcels(self) -> int:
@@ -207,6 +211,8 @@ class FleetPlanner:
         by_candidate = {id(c): o for c, o in options}
         made: dict[int, tuple[float, float, Track]] = {}
         inside = self.in_column(d)
+        usable = usable_energy_wh(self.scenario)
+        hover_wh_per_s = self.model.hover_power_w() / 3600.0
 
         def file_volume(c: Candidate, release_s: float) -> Volume | None:
             o = by_candidate[id(c)]
@@ -221,6 +227,8 @@ class FleetPlanner:
                 if not column.is_free(d, begin, landing_s) or _overlaps(start, o.takeoff_s, begin, landing_s):
                     return None
                 hold = begin - at_hold
+                if hold > 0.0 and o.energy_wh + hold * hover_wh_per_s > max(usable, o.energy_wh):
+                    return None  # holding that long would eat the reserve: wait on the pad instead
                 track = o.track.with_stop(o.hold_vertex, hold)
             v = volume(d, f"drone {d + 1} {sortie.name}", track, start, self.rules, inside)
             made[id(v)] = (start, hold, track.shifted(start))
@@ -238,7 +246,7 @@ class FleetPlanner:
         else:
             landing = Booking(landed, landed, d, "landing")
         return FlightPlan(d, sortie, o.mission, res, ready_s, start, hold, landed, takeoff, landing, track,
-                          o.energy_wh)
+                          o.energy_wh + hold * hover_wh_per_s)
 
     @staticmethod
     def _file(f: FlightPlan, column: ColumnSchedule, filed: list[Volume]) -> None:

@@ -199,6 +199,36 @@ def test_a_returning_drone_holds_at_its_holding_point_while_the_column_is_booked
     assert f.landing.start_s >= second.landing.start_s + 55.0 - 1e-6
 
 
+
+def test_a_hold_that_would_eat_the_reserve_is_waited_out_on_the_pad(fleet):
+    from gcs.mission.builder import usable_energy_wh
+
+    scenario, sorties = fleet
+    planner = FleetPlanner(scenario)
+    plan = planner.plan(sorties[:2], 2)
+    first, second = sorted(plan.flights, key=lambda f: f.landing.start_s)
+
+    def column():
+        col = ColumnSchedule(planner.groups)
+        col.book(0, first.takeoff.start_s, first.takeoff.end_s - first.takeoff.start_s, 0, "takeoff")
+        col.book(0, second.landing.start_s - 5.0, 60.0, 0, "landing")
+        return col
+
+    held = planner._release(second.vehicle, second.sortie, second.ready_s, column(), [])
+    hover_wh_per_s = planner.model.hover_power_w() / 3600.0
+    assert held.hold_s > 50.0  # with the pack as it is, the drone holds in the air
+    assert held.energy_wh == pytest.approx(second.energy_wh + held.hold_s * hover_wh_per_s, rel=1e-6)
+    # a pack with room for only 10 s of that hold: the release waits on the pad instead
+    room_wh = second.energy_wh + 10.0 * hover_wh_per_s
+    reserve = scenario.limits.battery_reserve_pct / 100.0
+    mah = room_wh / (1.0 - reserve) / scenario.battery.nominal_voltage_v * 1000.0
+    small = dataclasses.replace(scenario, battery=dataclasses.replace(scenario.battery, capacity_mah=mah))
+    tight = FleetPlanner(small)
+    assert usable_energy_wh(small) == pytest.approx(room_wh)
+    f = tight._release(second.vehicle, second.sortie, second.ready_s, column(), [])
+    assert f.hold_s <= 10.0 + 1e-6 and f.energy_wh <= usable_energy_wh(small) + 1e-9
+    assert f.release_s > second.ready_s + 40.0  # the waiting moved to the pad
+
 # -- tactical separation ----------------------------------------------------
 
 def test_closest_approach_of_two_drones_head_on():
