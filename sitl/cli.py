@@ -157,6 +157,9 @@ def build_parser() -> argparse.ArgumentParser:
                    "them (item 0 = home, cm altitudes, Copter's params), float MISSION_ITEM for a legacy "
                    "MISSION_REQUEST, 1 s re-requests")
     p.add_argument("--quiet", action="store_true", help="print only the listening line")
+    p.add_argument("--no-warm-up", action="store_true",
+                   help="skip the warm-up hop that compiles the vehicle's numba kernels before listening "
+                        "(then a cold cache compiles them in flight, stalling the vehicle for seconds)")
     p.add_argument("--wait-gcs", action="store_true",
                    help="hold the simulation (time 0) until a ground station's first packet arrives")
     p.add_argument("--gps-outage", type=_outage, metavar="START_S:DURATION_S",
@@ -232,11 +235,15 @@ def main(argv: list[str] | None = None) -> int:
     from sitl.process import ProcessConfig, SitlProcess, Vehicle, VehicleConfig, print_log
 
     host, port = args.listen
-    vehicle = Vehicle(scenario, VehicleConfig(seed=args.seed, system_id=args.sysid,
-                                              telemetry_wall_cap_hz=args.telemetry_wall_hz, wind=wind,
-                                              battery_start_pct=args.battery_pct,
-                                              ardupilot_fidelity=args.ardupilot_fidelity,
-                                              position_floor_sim_hz=args.position_floor_hz))
+    config = VehicleConfig(seed=args.seed, system_id=args.sysid, telemetry_wall_cap_hz=args.telemetry_wall_hz,
+                           wind=wind, battery_start_pct=args.battery_pct,
+                           ardupilot_fidelity=args.ardupilot_fidelity,
+                           position_floor_sim_hz=args.position_floor_hz)
+    if not args.no_warm_up:
+        from sitl.warmup import warm_up
+
+        warm_up(scenario, config)  # compile the kernels now, not in the air (sitl/warmup.py)
+    vehicle = Vehicle(scenario, config)
     log = None if args.quiet else print_log
     try:
         proc = SitlProcess(vehicle, ProcessConfig(host=host, port=port, speedup=args.speedup, signing=signing,

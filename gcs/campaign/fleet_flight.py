@@ -32,9 +32,52 @@ from gcs.campaign.flight import (
     warm_sitl,
 )
 from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
+from protocol.vehicle_texts import ParcelReleasedText, parse, parse_console_line
 
 FLEET_SPEEDUP = 10
 """Simulated seconds per wall second of every vehicle of a fleet flight (the fleet clock's rate)."""
+
+
+class _ConsoleLinkLoss:
+    """The link_loss fault of a fleet flight: its ``gcs fly`` is another process, so the blackout
+    starts when drone 1's console (its sitl log, the vehicle-text contract) says its k-th parcel is
+    released; the relay then drops drone 1's uplink for the fault's wall seconds
+    (:class:`gcs.campaign.flight._LinkLoss` does the dropping and the timer)."""
+
+    def __init__(self, spec: FlightSpec, sitl_log: Path, relay):
+        self.loss = _LinkLoss(spec, relay)
+        self.sitl_log = sitl_log
+        self._offset = 0
+
+    @property
+    def how(self) -> str:
+        return self.loss.how
+
+    @property
+    def started_wall(self) -> float | None:
+        return self.loss.started_wall
+
+    def poll(self, _now: float) -> None:
+        if self.loss.started_wall is not None:
+            return
+        try:
+            with open(self.sitl_log, encoding="utf-8", errors="replace") as f:
+                f.seek(self._offset)
+                chunk = f.read()
+        except OSError:
+            return
+        complete = chunk[:chunk.rfind("\n") + 1]
+        self._offset += len(complete.encode("utf-8"))
+        for line in complete.splitlines():
+            said = parse_console_line(line)
+            text = parse(said[2]) if said is not None else None
+            # the vehicle repeats each release text: its count, not the lines, says which parcel
+            if isinstance(text, ParcelReleasedText) and text.count >= self.loss.after_parcel:
+                self.loss.start()
+                return
+
+    def end(self) -> None:
+        self.loss.end()
 
 
 def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
@@ -92,7 +135,7 @@ def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
             gcs = subprocess.Popen(cmd, stdout=so, stderr=se, stdin=subprocess.DEVNULL,
                                    preexec_fn=die_with_parent)
             if f.kind == "link_loss":
-                loss = _LinkLoss(spec, out / "sitl1.log", relay)
+                loss = _ConsoleLinkLoss(spec, out / "sitl1.log", relay)
             end = time.monotonic() + spec.flight_timeout_s + 600.0
             while time.monotonic() < end:
                 try:

@@ -117,12 +117,21 @@ class _LinkLoss:
             return
         with self._lock:
             self.released += 1
-            if self.released == self.after_parcel and self.started_wall is None:
-                self._set(True)
-                self.started_wall = time.monotonic()
-                self._timer = threading.Timer(self.duration_s, self.end)
-                self._timer.daemon = True
-                self._timer.start()
+            if self.released == self.after_parcel:
+                self._start()
+
+    def start(self) -> None:
+        """Drop the uplink now, for ``duration_s`` wall seconds (once)."""
+        with self._lock:
+            self._start()
+
+    def _start(self) -> None:
+        if self.started_wall is None:
+            self._set(True)
+            self.started_wall = time.monotonic()
+            self._timer = threading.Timer(self.duration_s, self.end)
+            self._timer.daemon = True
+            self._timer.start()
 
     def end(self) -> None:
         """Give the link back (also when the flight ends during the blackout)."""
