@@ -38,3 +38,22 @@ def test_a_fleet_campaign_flight_is_judged_per_vehicle_and_by_separation(tmp_pat
     # the flight's folder: both vehicles' logs and the fleet summary
     out = Path(res["out"])
     assert (out / "fleet.json").is_file() and (out / "vehicle1").is_dir() and (out / "vehicle2").is_dir()
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_a_fleet_campaign_link_loss_sends_drone_1_home_on_its_failsafe_and_the_other_delivers(tmp_path):
+    r = subprocess.run([sys.executable, "-m", "gcs.cli", "campaign", str(FLEET_CITY), "--fleet", "2",
+                        "--flights", "1", "--faults", "link_loss", "--workers", "1", "--candidates", "1",
+                        "--out", str(tmp_path / "c"), "--json"],
+                       capture_output=True, text=True, timeout=550, cwd=ROOT)
+    assert r.returncode == 0, r.stderr[-3000:]
+    d = json.loads(r.stdout)
+    res = d["results"][0]
+    assert not d["failed"] and d["collisions"] == 0, res
+    assert res["link_loss_started"] and res["link_loss_how"] == "relay uplink dropped"
+    v1, v2 = res["vehicles"]
+    assert v1["fault"] == "link_loss" and v2["fault"] == "none"
+    assert v2["verdict"] == "delivered" and v2["on_pad"]
+    assert v1["verdict"] in ("returned", "delivered") and v1["on_pad"]  # home on its own, or done first
+    assert res["losses_of_separation"] == 0
