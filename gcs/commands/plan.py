@@ -55,10 +55,11 @@ def run(args) -> int:
         except SortieError as e:
             raise CliError(f"mission refused: {e}", EXIT_FAILED) from None
         table, data = sorties_table(sorties, scenario)
-        files = write_sortie_missions(out, sorties)
+        write_plan_map(out / "map.png", sorties, scenario, data["total_length_m"], city_map)
+        files = write_sortie_missions(out, sorties)  # while the child finishes the picture
         files["map"] = str(out / "map.png")
         try:
-            write_plan_map(out / "map.png", sorties, scenario, data["total_length_m"], city_map)
+            city_map.result()
         except MapError as e:
             raise CliError(str(e), EXIT_FAILED) from None
     data.update(files=files, refused=None, items=sum(len(s.mission.items) for s in sorties),

@@ -55,6 +55,7 @@ class BackgroundMap:
     def __init__(self, obstacles: Sequence):
         self._proc = self._conn = None
         self._inline = None
+        self._path: Path | None = None
         if "fork" not in multiprocessing.get_all_start_methods():
             from gcs.logs.mapplot import CityMap
 
@@ -71,28 +72,44 @@ class BackgroundMap:
 
     def save(self, path: str | Path, **kwargs) -> Path:
         """Add the route (``CityMap.save``'s keywords) and write the PNG; returns when it is written."""
+        self.submit(path, **kwargs)
+        return self.result()
+
+    def submit(self, path: str | Path, **kwargs) -> None:
+        """Hand over the route and return at once (the caller writes its other files meanwhile);
+        :meth:`result` waits for the picture."""
+        self._path = Path(path)
         if self._inline is not None:
-            return self._inline.save(path, **kwargs)
+            self._inline.save(path, **kwargs)
+            return
         try:
             self._conn.send((str(path), kwargs))
+        except (BrokenPipeError, ConnectionResetError):
+            pass  # the child is gone: result() says so
+
+    def result(self) -> Path:
+        """The written picture's path, once it is written; :class:`MapError` if it could not be."""
+        if self._inline is not None:
+            return self._path
+        try:
             error = self._conn.recv()
-        except (EOFError, BrokenPipeError, ConnectionResetError):
+        except (EOFError, ConnectionResetError):
             self._proc.join(timeout=10.0)
             error = f"the drawing process ended unexpectedly (exit code {self._proc.exitcode})"
         finally:
             self.close()
         if error is not None:
-            raise MapError(f"map picture {path}: {error}")
-        return Path(path)
+            raise MapError(f"map picture {self._path}: {error}")
+        return self._path
 
     def close(self) -> None:
-        """End the child: after :meth:`save` it has finished; otherwise (nothing planned) it is
-        stopped at once. Safe to call again."""
+        """End the child: once a route was submitted it is let finish its picture (no half-written
+        file); otherwise (nothing planned) it is stopped at once. Safe to call again."""
         if self._conn is not None:
             self._conn.close()
             self._conn = None
         if self._proc is not None:
-            self._proc.join(timeout=0.0 if self._proc.is_alive() else None)
+            self._proc.join(timeout=10.0 if self._path is not None else 0.0)
             if self._proc.is_alive():
                 self._proc.terminate()
                 self._proc.join()

@@ -301,7 +301,8 @@ def start_plan_map(scenario):
 
 
 def write_plan_map(path: Path, sorties: Sequence, scenario, total_length_m: float, city_map=None) -> None:
-    """The map picture of the planned sorties over the city (``city_map``: from :func:`start_plan_map`)."""
+    """The map picture of the planned sorties over the city (``city_map``: from :func:`start_plan_map`,
+    whose ``submit`` then only hands the route over: its ``result()`` waits for the picture)."""
     import numpy as np
 
     if city_map is None:
@@ -309,10 +310,11 @@ def write_plan_map(path: Path, sorties: Sequence, scenario, total_length_m: floa
 
         city_map = CityMap(scenario.obstacles)
     planned = np.vstack([s.mission.polyline_m for s in sorties])
-    city_map.save(path, truck_m=sorties[0].mission.truck_m,
-                  targets=[(t.name, t.position_m) for t in scenario.targets], planned_m=planned,
-                  title=f"{scenario.name}: {len(sorties)} sortie(s), {total_length_m:.0f} m",
-                  bounds=scenario.bounds)
+    draw = getattr(city_map, "submit", city_map.save)
+    draw(path, truck_m=sorties[0].mission.truck_m,
+         targets=[(t.name, t.position_m) for t in scenario.targets], planned_m=planned,
+         title=f"{scenario.name}: {len(sorties)} sortie(s), {total_length_m:.0f} m",
+         bounds=scenario.bounds)
 
 
 def scenario_facts(paths: Sequence[str], targets: int | None, seed: int, candidates: int = 1) -> list:
