@@ -22,7 +22,8 @@ link, ``MAV_CMD_DO_PAUSE_CONTINUE``) and publishes :class:`~gcs.events.Hold` /
 a crash) ends its own queue and gives its column back; the others fly on.
 
 Files: ``vehicleN/sortieK_*`` (tlog, report, map) per sortie, ``vehicleN/report.*``
-per vehicle, and the fleet's ``fleet.json`` / ``fleet.txt`` (plan, per-vehicle rows,
+per vehicle, the fleet's map ``fleet_map.png`` (every vehicle's flown tracks, one colour
+each), and the fleet's ``fleet.json`` / ``fleet.txt`` (plan, per-vehicle rows,
 every hold and resume with both vehicles, the distance and the time, the least
 separation seen, losses of separation).
 """
@@ -263,10 +264,31 @@ def fly_fleet(scenario, sorties: Sequence, links: Sequence[LinkConfig], bus: Eve
         watcher.join(2.0)
         for job in fleet.maps:  # every vehicle is down (or gone): now the pictures
             job()
+        _fleet_map(scenario, fleet, options.out_dir / "fleet_map.png")
     result = _result(scenario, plan, fleet, sup, time.monotonic() - t0, options)
     (options.out_dir / "fleet.json").write_text(json.dumps(result.summary, indent=2) + "\n", encoding="utf-8")
     (options.out_dir / "fleet.txt").write_text(result.text + "\n", encoding="utf-8")
     return result
+
+
+def _fleet_map(scenario, fleet: _Fleet, path: Path) -> None:
+    """One map of every vehicle's flown tracks (all its sorties), one colour per vehicle."""
+    import numpy as np
+
+    from gcs.logs.mapplot import plot_map
+
+    tracks = []
+    for i, results in sorted(fleet.results.items()):
+        pts = [s.position_m for r in results if r.recorder is not None for s in r.recorder.track]
+        if pts:
+            tracks.append((f"vehicle {fleet.sysid.get(i, i + 1)} (pad {i})", np.vstack(pts)))
+    if not tracks:
+        return
+    n = sum(len(r) for r in fleet.results.values())
+    plot_map(path, scenario.obstacles, truck_m=scenario.truck.position_m,
+             targets=[(t.name, t.position_m) for t in scenario.targets], tracks=tracks,
+             bounds=scenario.bounds,
+             title=f"{scenario.name}: fleet of {len(fleet.links)}, {n} sortie(s) flown")
 
 
 def _result(scenario, plan: FleetPlan, fleet: _Fleet, sup: FleetSupervisor, wall_s: float,
@@ -294,6 +316,7 @@ def _result(scenario, plan: FleetPlan, fleet: _Fleet, sup: FleetSupervisor, wall
                "distance_m": None if c.distance_m is None else round(c.distance_m, 1)} for c in sup.commands]
     losses = [e for e in sup.monitor.events if e.kind == "loss"]
     least = sup.monitor.least_m
+    fleet_map = options.out_dir / "fleet_map.png"
     summary = {
         "vehicles": len(fleet.links), "speedup": options.speedup,
         "parcels_planned": plan.parcels,
@@ -313,6 +336,7 @@ def _result(scenario, plan: FleetPlan, fleet: _Fleet, sup: FleetSupervisor, wall
                   "resolution": f.resolution.strategy, "planned_hold_s": round(f.hold_s, 1),
                   "planned_landing_s": round(f.landed_s, 1)} for f in plan.flights],
         "rows": rows,
+        "map": str(fleet_map) if fleet_map.is_file() else None,
         "wall_time_s": round(wall_s, 1),
     }
     result = FleetResult(plan, fleet.results, dict(sysid), list(sup.commands), losses,

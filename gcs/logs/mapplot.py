@@ -133,8 +133,9 @@ def _draw_obstacles(ax_top, ax_side, obstacles: Sequence[Obstacle]) -> None:
 
 def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, targets=(),
              planned_m: np.ndarray | None = None, flown_m: np.ndarray | None = None,
-             title: str = "", bounds=None) -> Path:
-    """Write the two-view PNG; ``targets`` is a sequence of (name, position_m)."""
+             title: str = "", bounds=None, tracks: Sequence[tuple[str, np.ndarray]] = ()) -> Path:
+    """Write the two-view PNG; ``targets`` is a sequence of (name, position_m); ``tracks`` more flown
+    tracks as (label, positions), each in its own colour (a fleet: one per vehicle)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
     # A bare Figure (no pyplot): no global state, so a map can be drawn on a worker thread.
@@ -151,6 +152,13 @@ def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, t
         f = np.asarray(flown_m)
         for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
             ax.plot(f[:, i], f[:, j], "-", color="tab:red", lw=0.9, label="flown", zorder=4)
+    colours = ("tab:red", "tab:purple", "tab:cyan", "tab:brown", "tab:pink", "tab:olive", "tab:gray")
+    for k, (label, pts) in enumerate(tracks):
+        f = np.asarray(pts)
+        if not len(f):
+            continue
+        for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
+            ax.plot(f[:, i], f[:, j], "-", color=colours[k % len(colours)], lw=0.9, label=label, zorder=4)
     if truck_m is not None:
         t = np.asarray(truck_m)
         for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):

@@ -63,6 +63,9 @@ def test_two_sitl_vehicles_deliver_everything_from_one_gcs_with_separation_kept(
             assert hb is not None and hb.get_srcSystem() == row["system_id"] and hb.get_srcComponent() == 1
         assert (out / f"vehicle{row['vehicle']}" / "report.json").is_file()
     assert (out / "fleet.json").is_file() and "plan:" in (out / "fleet.txt").read_text()
+    # one map of the whole fleet: a PNG beside the summary
+    assert d["map"] == str(out / "fleet_map.png")
+    assert (out / "fleet_map.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     # the event stream: each vehicle's lines, one process
     assert "[vehicle 1]" in r.stderr and "[vehicle 2]" in r.stderr
 
