@@ -176,10 +176,11 @@ def _draw_obstacles(ax_top, ax_side, obstacles: Sequence[Obstacle]) -> None:
 
 def plot_map(path: str | Path, obstacles: Sequence[Obstacle], *, truck_m=None, targets=(),
              planned_m: np.ndarray | None = None, flown_m: np.ndarray | None = None,
-             title: str = "", bounds=None) -> Path:
-    """Write the two-view PNG; ``targets`` is a sequence of (name, position_m)."""
+             title: str = "", bounds=None, tracks: Sequence[tuple[str, np.ndarray]] = ()) -> Path:
+    """Write the two-view PNG; ``targets`` is a sequence of (name, position_m); ``tracks`` more flown
+    tracks as (label, positions), each in its own colour (a fleet: one per vehicle)."""
     return CityMap(obstacles).save(path, truck_m=truck_m, targets=targets, planned_m=planned_m,
-                                   flown_m=flown_m, title=title, bounds=bounds)
+                                   flown_m=flown_m, title=title, bounds=bounds, tracks=tracks)
 
 
 class CityMap:
@@ -196,18 +197,20 @@ class CityMap:
         _draw_obstacles(*self.axes, obstacles)
 
     def save(self, path: str | Path, *, truck_m=None, targets=(), planned_m: np.ndarray | None = None,
-             flown_m: np.ndarray | None = None, title: str = "", bounds=None) -> Path:
+             flown_m: np.ndarray | None = None, title: str = "", bounds=None,
+             tracks: Sequence[tuple[str, np.ndarray]] = ()) -> Path:
         """Add the route, the truck and the balconies and write the PNG (once per map)."""
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        _finish(self.fig, *self.axes, truck_m, targets, planned_m, flown_m, title, bounds)
+        _finish(self.fig, *self.axes, truck_m, targets, planned_m, flown_m, title, bounds, tracks)
         # zlib level 1: a map of hundreds of buildings is about as small as at the default 6 and
         # encodes in a third of the time.
         self.fig.savefig(path, dpi=110, pil_kwargs={"compress_level": 1})
         return path
 
 
-def _finish(fig, ax_top, ax_side, truck_m, targets, planned_m, flown_m, title: str, bounds) -> None:
+def _finish(fig, ax_top, ax_side, truck_m, targets, planned_m, flown_m, title: str, bounds, tracks) -> None:
+    """Everything but the city: the route, the tracks, truck, balconies, limits, labels, margins."""
     if planned_m is not None and len(planned_m):
         p = np.asarray(planned_m)
         for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
@@ -218,6 +221,13 @@ def _finish(fig, ax_top, ax_side, truck_m, targets, planned_m, flown_m, title: s
         f = np.asarray(flown_m)
         for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
             ax.plot(f[:, i], f[:, j], "-", color="tab:red", lw=0.9, label="flown", zorder=4)
+    colours = ("tab:red", "tab:purple", "tab:cyan", "tab:brown", "tab:pink", "tab:olive", "tab:gray")
+    for k, (label, pts) in enumerate(tracks):
+        f = np.asarray(pts)
+        if not len(f):
+            continue
+        for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
+            ax.plot(f[:, i], f[:, j], "-", color=colours[k % len(colours)], lw=0.9, label=label, zorder=4)
     if truck_m is not None:
         t = np.asarray(truck_m)
         for ax, (i, j) in ((ax_top, (0, 1)), (ax_side, (0, 2))):
