@@ -22,6 +22,9 @@ import sys
 from collections.abc import Sequence
 from pathlib import Path
 
+RESULT_TIMEOUT_S = 300.0
+"""Longest wait for the picture after the route is handed over (a 5 000-building city: about 2 s)."""
+
 
 class MapError(RuntimeError):
     """The child could not draw or write the picture (the message says why)."""
@@ -92,7 +95,10 @@ class BackgroundMap:
         if self._inline is not None:
             return self._path
         try:
-            error = self._conn.recv()
+            if self._conn.poll(RESULT_TIMEOUT_S):
+                error = self._conn.recv()
+            else:  # never hang a command on its picture
+                error = f"not drawn within {RESULT_TIMEOUT_S:.0f} s"
         except (EOFError, ConnectionResetError):
             self._proc.join(timeout=10.0)
             error = f"the drawing process ended unexpectedly (exit code {self._proc.exitcode})"
@@ -109,7 +115,7 @@ class BackgroundMap:
             self._conn.close()
             self._conn = None
         if self._proc is not None:
-            self._proc.join(timeout=10.0 if self._path is not None else 0.0)
+            self._proc.join(timeout=10.0 if self._path is not None else 0.0)  # a timed-out child: stopped
             if self._proc.is_alive():
                 self._proc.terminate()
                 self._proc.join()
