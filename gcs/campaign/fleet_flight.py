@@ -190,6 +190,7 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
     truck = scenario.truck
     half = np.asarray(truck.pad_size_m, float) / 2.0
     vehicles, reasons, collisions, clearances, on_pads = [], [], 0, [], 0
+    predicted_wh, used_wh, offsets, all_completed = 0.0, 0.0, [], True
     for row in fleet["rows"]:
         i = row["vehicle"] - 1
         reports = []
@@ -206,6 +207,13 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
             pos = _touchdown_from_log(Path(row["files"][-1]["tlog"]), scenario)
             on_pad = pos is not None and bool(np.all(np.abs(pos[:2] - pad[:2]) <= half)
                                               and abs(pos[2] - pad[2]) < 1.0)
+            if pos is not None:
+                offsets.append(float(np.hypot(*(pos[:2] - pad[:2]))))
+        predicted_wh += sum(r.get("predicted_energy_wh") or 0.0 for r in reports)
+        if used_wh is not None and all(r.get("energy_used_wh") is not None for r in reports):
+            used_wh += sum(r["energy_used_wh"] for r in reports)
+        else:
+            used_wh = None
         on_pads += on_pad
         sitl_lines = (out / f"sitl{i + 1}.log").read_text(encoding="utf-8", errors="replace").splitlines()
         fs = failsafes_in([*(w for r in reports for w in r.get("vehicle_warnings") or []), *sitl_lines])
@@ -220,6 +228,7 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
         vehicles.append({"vehicle": row["vehicle"], "fault": kind, "verdict": verdict, "reason": reason,
                          "parcels_planned": planned, "parcels_delivered": row["parcels_delivered"],
                          "on_pad": on_pad, "failsafes": fs})
+        all_completed = all_completed and completed
         if verdict == "failed":
             reasons.append(f"vehicle {row['vehicle']}: {reason}")
     if fleet["losses_of_separation"]:
@@ -236,6 +245,11 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
         "losses_of_separation": fleet["losses_of_separation"],
         "min_clearance_m": min(clearances) if clearances else None,
         "failsafes": sorted({x for v in vehicles for x in v["failsafes"]}),
+        # every vehicle's sorties together; the error only when every mission was completed
+        "energy_predicted_wh": round(predicted_wh, 3), "energy_used_wh": used_wh and round(used_wh, 3),
+        "energy_error_pct": (round(100.0 * (used_wh - predicted_wh) / predicted_wh, 2)
+                             if used_wh is not None and predicted_wh > 0 and all_completed else None),
+        "landing_offset_m": round(max(offsets), 3) if offsets else None,  # the worst vehicle, from its pad
     }
 
 

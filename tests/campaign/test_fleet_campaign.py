@@ -35,6 +35,10 @@ def test_a_fleet_campaign_flight_is_judged_per_vehicle_and_by_separation(tmp_pat
     assert [v["fault"] for v in res["vehicles"]] == ["gps_outage", "none"]
     assert all(v["verdict"] == "delivered" and v["on_pad"] for v in res["vehicles"])
     assert res["parcels_delivered"] == res["parcels_planned"] == 5
+    # the fleet's energy and landings, as a one-vehicle flight reports them (the outage's EKF hold
+    # costs energy the plan did not have: more than predicted, never much less)
+    assert res["energy_used_wh"] > 0 and -10.0 < res["energy_error_pct"] < 30.0
+    assert res["landing_offset_m"] < 0.5
     # the flight's folder: both vehicles' logs and the fleet summary
     out = Path(res["out"])
     assert (out / "fleet.json").is_file() and (out / "vehicle1").is_dir() and (out / "vehicle2").is_dir()
