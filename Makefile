@@ -25,14 +25,19 @@ $(WEB_STAMP): web/package.json web/package-lock.json
 
 web: $(WEB_STAMP)
 
+# the vehicle's numba kernels compiled once (about 30 s on a fresh checkout, 1 s after), not by
+# every sitl process at its own start (sitl/warmup.py)
 demo: $(STAMP) $(WEB_STAMP)
+	$(BIN)/python -m sitl.warmup
 	$(BIN)/gcs demo
 
 test: $(STAMP) $(WEB_STAMP)
+	$(BIN)/python -m sitl.warmup
 	$(BIN)/python -m pytest -q -n 2 --dist loadfile --reruns 1
 
 # everything but the tests marked slow (real clients, Dask campaigns, whole flights, browsers)
 test-fast: $(STAMP)
+	$(BIN)/python -m sitl.warmup
 	$(BIN)/python -m pytest -q -n 2 -m "not slow"
 
 lint: $(STAMP)

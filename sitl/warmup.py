@@ -74,4 +74,27 @@ def warm_up(scenario: Scenario, config) -> float:
     return time.monotonic() - t0
 
 
-__all__ = ["warm_up"]
+def main(argv: list[str] | None = None) -> int:
+    """``python -m sitl.warmup [SCENARIO]``: compile the kernels once (``make test`` and ``make demo``
+    do, so parallel test workers and fleets do not each compile them on a fresh checkout)."""
+    import sys
+
+    from protocol.scenario import ScenarioError, load_scenario
+    from sitl.process import VehicleConfig
+
+    args = sys.argv[1:] if argv is None else argv
+    path = args[0] if args else "missions/manhattan.toml"
+    try:
+        scenario = load_scenario(path)
+    except (ScenarioError, OSError) as e:
+        print(f"sitl.warmup: {e}", file=sys.stderr)
+        return 2
+    print(f"sitl kernels ready in {warm_up(scenario, VehicleConfig()):.1f} s")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
+
+
+__all__ = ["main", "warm_up"]
