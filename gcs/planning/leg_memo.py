@@ -11,7 +11,8 @@ leaves the generator where planning it would have, and every later leg (and
 the route) is the same bit for bit. A leg the time limit cut short depends
 on the clock, not only on those inputs, so it is never stored; nor is a
 failure. Balcony approach points (a deterministic search of the world) are
-remembered the same way.
+remembered the same way. A replayed leg keeps the statistics of its planning
+(``planning_time_s`` is what planning it took then, not the replay).
 """
 
 from __future__ import annotations
