@@ -14,8 +14,12 @@ time, widened
 
 Two volumes meet when some point of one and some point of the other are
 closer than that distance at planned times whose uncertainty windows overlap.
-Points where both drones are inside the truck's column protection zone are
-left to the column's booking (:mod:`gcs.fleet.column`): one drone at a time.
+Pairs of points where both drones are *anchored* are left to the truck's geometry
+and the column's booking (:mod:`gcs.fleet.column`): a drone is anchored in the
+column itself (one drone at a time there) or at its own holding point (holding
+points are 15 m apart and at least 15 m outside the column). A drone moving
+through the column's protection zone (to or from its holding point) is checked
+like any other point: that is where two drones' paths near the truck cross.
 
 A conflicting sortie is resolved by the cheapest of: waiting (a later
 release), another altitude (cruise points raised) or another route (a
@@ -46,7 +50,7 @@ class Volume:
     uncertainty_s: np.ndarray
     """Timing uncertainty at each sample."""
     in_column: np.ndarray
-    """Sample inside the truck's column protection zone (left to the column booking)."""
+    """Sample anchored: in the truck's column or at the drone's holding point (module docstring)."""
 
     @property
     def start_s(self) -> float:
@@ -96,7 +100,7 @@ def first_conflict(a: Volume, b: Volume, rules: SeparationRules) -> Conflict | N
         if not overlap.any():
             continue
         d = np.linalg.norm(pa[:, None, :] - b.points_m[None, :, :], axis=2)
-        both_in_column = ca[:, None] & b.in_column[None, :]
+        both_in_column = ca[:, None] & b.in_column[None, :]  # both anchored
         hit = overlap & (d < reach) & ~both_in_column
         if hit.any():
             rows = np.flatnonzero(hit.any(axis=1))

@@ -33,6 +33,9 @@ from gcs.planning.collision_world import CollisionWorld
 from protocol.flight_model import FlightModel
 from protocol.scenario import Scenario
 
+ANCHOR_M = 2.0
+"""A drone this close to its own holding point is holding there (the tracking error is ~1 m)."""
+
 
 @dataclass(frozen=True)
 class Option:
@@ -129,6 +132,19 @@ class FleetPlanner:
         return lambda p: in_protection_zone(self.scenario.truck, pads, p, self.column_top_m,
                                             self.rules.strategic_distance_m)
 
+    def in_column_cylinder(self, pad: int) -> Callable[[np.ndarray], bool]:
+        """Inside the column itself (not its protection zone): where separation is the booking's job."""
+        pads = tuple(i for i, g in enumerate(self.groups) if g == self.groups[pad])
+        return lambda p: in_protection_zone(self.scenario.truck, pads, p, self.column_top_m, 0.0)
+
+    def anchored(self, pad: int) -> Callable[[np.ndarray], bool]:
+        """In the column, or within ``ANCHOR_M`` of pad ``pad``'s holding point (deconfliction's waiver)."""
+        column = self.in_column_cylinder(pad)
+        hold = holding_point_m(self.scenario, pad)
+        if hold is None:
+            return column
+        return lambda p: column(p) or float(np.linalg.norm(np.asarray(p, float) - hold)) <= ANCHOR_M
+
     def option(self, mission: Mission, pad: int) -> Option:
         cruise = self.scenario.limits.cruise_speed_mps
         track = mission_track(mission, self.model, cruise)
@@ -210,7 +226,7 @@ class FleetPlanner:
         options = self.candidates(sortie, d)
         by_candidate = {id(c): o for c, o in options}
         made: dict[int, tuple[float, float, Track]] = {}
-        inside = self.in_column(d)
+        inside = self.anchored(d)
         usable = usable_energy_wh(self.scenario)
         hover_wh_per_s = self.model.hover_power_w() / 3600.0
 
@@ -288,7 +304,7 @@ def audit(plan: FleetPlan, planner: FleetPlanner, timing_scale: Sequence[float] 
         sh = 0.0 if release_shift_s is None else release_shift_s[i]
         t0 = f.release_s
         tracks.append((f.vehicle, Track(t0 + sh + (f.track.times_s - t0) * s, f.track.points_m)))
-    zone = [planner.in_column(f.vehicle) for f in plan.flights]
+    zone = [planner.in_column_cylinder(f.vehicle) for f in plan.flights]
     least, los, hits = float("inf"), 0, 0
     for i in range(len(tracks)):
         for j in range(i):

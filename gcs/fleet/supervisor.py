@@ -170,6 +170,14 @@ class FleetSupervisor:
         return in_protection_zone(self.scenario.truck, pads, p, self.column_top_m,
                                   self.rules.strategic_distance_m)
 
+    def in_column_cylinder(self, vehicle: int, p) -> bool:
+        """Is ``p`` inside the column of ``vehicle``'s pad (the cylinder itself, not its zone)?"""
+        d = self._drones.get(vehicle)
+        if d is None or p is None:
+            return False
+        pads = tuple(i for i, g in enumerate(self.groups) if g == self.groups[d.pad])
+        return in_protection_zone(self.scenario.truck, pads, p, self.column_top_m, 0.0)
+
     # -- telemetry ------------------------------------------------------------
     def update(self, states: dict[int, DroneState], t_s: float) -> list[Command]:
         """The commands to send for the latest states (``t_s``: the fleet's clock)."""
@@ -191,8 +199,10 @@ class FleetSupervisor:
                 continue
             inside = self.in_column(vid, s.position_m)
             airborne = s.armed and s.position_m[2] > self.scenario.truck.position_m[2] + 1.0
+            # separation is waived only inside the column itself (its booking keeps one drone there),
+            # not in its wider protection zone, where the holding points and their approaches are
             fixes[vid] = Fix(vid, s.t_s, tuple(s.position_m), tuple(s.velocity_mps or (0.0, 0.0, 0.0)),
-                             airborne, inside)
+                             airborne, self.in_column_cylinder(vid, s.position_m))
             first = d.phase == "landing" or (d.phase == "takeoff" and inside)
             rank[vid] = (1e9 if first else 0.0) - d.released_s
         events = self.monitor.update(fixes, rank, t_s, lookahead_s=2.0 * self.look_period_s)

@@ -85,8 +85,10 @@ def replay_fleet(folder: str | Path, scenario_path: str | None = None) -> FleetR
             gap_a = np.interp(t, ta[1:, 0], np.diff(ta[:, 0])) > 2.0
             gap_b = np.interp(t, tb[1:, 0], np.diff(tb[:, 0])) > 2.0
             up = (pa[:, 2] > ground) & (pb[:, 2] > ground) & ~gap_a & ~gap_b
-            col = np.array([in_protection_zone(truck, pads, p, top, rules.strategic_distance_m)
-                            and in_protection_zone(truck, pads, q, top, rules.strategic_distance_m)
+            # waived only with both inside the column itself (the cylinder its booking keeps to one
+            # drone), not in its protection zone, where the holding points and their approaches are
+            col = np.array([in_protection_zone(truck, pads, p, top, 0.0)
+                            and in_protection_zone(truck, pads, q, top, 0.0)
                             for p, q in zip(pa, pb, strict=True)])
             d = np.linalg.norm(pa - pb, axis=1)
             ok = up & ~col

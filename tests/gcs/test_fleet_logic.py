@@ -377,3 +377,57 @@ def test_a_ground_station_that_looks_less_often_than_planned_predicts_further_ah
     # a stall counts only up to MAX_LOOK_STRETCH periods
     sup.update({}, 200.0)
     assert sup.look_period_s == MAX_LOOK_STRETCH * 1.0
+
+
+def test_near_the_truck_only_anchored_drones_are_left_to_the_column(fleet):
+    """Two drones moving through the column's protection zone (one from its holding point into the
+    column, one to its own holding point) are deconflicted like any pair: a flight of an earlier
+    build passed 6.6 m apart there. Two drones holding at their points, or one holding while the
+    other is in the column, are the truck's geometry's job (15 m apart by construction), and two in
+    the one column the booking's."""
+    scenario, _ = fleet
+    planner = FleetPlanner(scenario)
+    h = [holding_point_m(scenario, i) for i in range(3)]
+    pad = np.asarray(scenario.truck.pad_position_m(2), float)
+    above = pad + [0.0, 0.0, scenario.limits.takeoff_altitude_m]
+    # drone 3 leaves its holding point for the column while drone 2 arrives at its own across that path
+    mid = 0.5 * (h[2] + above)
+    leave = _line(h[2], above, speed_mps=3.0)
+    start = mid + 0.5 * (mid - h[1])  # drone 2 passes mid when drone 3 does
+    arrive = _line(start, h[1], speed_mps=3.0,
+                   t0=leave.duration_s / 2.0 - float(np.linalg.norm(start - mid)) / 3.0)
+    assert planner.in_column(1)(mid) and planner.in_column(2)(mid)  # inside both protection zones
+    assert not planner.anchored(1)(mid) and not planner.anchored(2)(mid)
+    va = volume(2, "drone 3 landing", leave, 0.0, planner.rules, planner.anchored(2))
+    vb = volume(1, "drone 2 arriving", arrive, 0.0, planner.rules, planner.anchored(1))
+    assert first_conflict(va, vb, planner.rules) is not None
+    # both anchored (in the one column above their pads 3.5 m apart): the booking's job, not a conflict
+    above_2 = np.asarray(scenario.truck.pad_position_m(1), float) + [0.0, 0.0, 5.0]
+    in_3 = Track(np.array([0.0, 60.0]), np.vstack([above, above]))
+    in_2 = Track(np.array([0.0, 60.0]), np.vstack([above_2, above_2]))
+    assert np.linalg.norm(above - above_2) < planner.rules.min_separation_m
+    va = volume(2, "a", in_3, 0.0, planner.rules, planner.anchored(2))
+    vb = volume(1, "b", in_2, 0.0, planner.rules, planner.anchored(1))
+    assert first_conflict(va, vb, planner.rules) is None
+    # a drone holding at its point is anchored too
+    assert planner.anchored(1)(h[1]) and not planner.anchored(1)(h[1] + [0.0, 3.0, 0.0])
+
+
+def test_the_supervisor_watches_drones_in_the_protection_zone_outside_the_column(fleet):
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario)
+    for v in (1, 2):
+        m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
+        sup.start_sortie(v, v - 1, m, released_s=float(v))
+    # 12 m beside the column, 6 m apart: both in the column's protection zone, neither in the column
+    h2 = np.asarray(scenario.truck.pad_position_m(0), float) + [12.0, 0.0, 10.0]
+    p1 = h2 + [0.0, 6.0, 0.0]
+    assert sup.in_column(1, p1) and sup.in_column(2, h2)
+    assert not sup.in_column_cylinder(1, p1) and not sup.in_column_cylinder(2, h2)
+    sup.update({1: DroneState(10.0, tuple(p1), (0.0, 0.0, 0.0), True, 0, 900.0),
+                2: DroneState(10.0, tuple(h2), (0.0, 0.0, 0.0), True, 0, 900.0)}, 10.0)
+    losses = [e for e in sup.monitor.events if e.kind == "loss"]
+    assert len(losses) == 1 and losses[0].distance_m == pytest.approx(6.0, abs=0.01)
+    assert sup.monitor.least_m == pytest.approx(6.0, abs=0.01)
