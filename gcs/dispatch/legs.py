@@ -33,8 +33,10 @@ are entries within it, so a new stop plans only its own legs).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
+import math
 import os
 import time
 from collections.abc import Callable, Sequence
@@ -65,10 +67,20 @@ class LegSettings:
     """Paths planned per leg (fresh seeds); the one of least predicted energy is kept, as
     ``gcs.mission.delivery_plan.plan_mission`` keeps its least-energy route (one seed's path
     may climb over a block where another goes round it: up to 2x the time)."""
+    straight_ratio: float = 1.05
+    """No further candidates once one path is at most this times the straight line between its
+    ends (another seed can then save at most that much length)."""
+    neighbours: int | None = None
+    """Balcony pairs planned only between each balcony's k nearest (:func:`useful_pairs`); None:
+    every pair that can be flown. Not part of the cache key (it chooses legs, not their costs)."""
 
     def __post_init__(self) -> None:
         if self.candidates < 1:
             raise ValueError(f"LegSettings.candidates = {self.candidates}: need at least one")
+        if not self.straight_ratio >= 1.0:
+            raise ValueError(f"LegSettings.straight_ratio = {self.straight_ratio}: must be at least 1")
+        if self.neighbours is not None and self.neighbours < 1:
+            raise ValueError(f"LegSettings.neighbours = {self.neighbours}: need at least one (or None: all)")
 
 
 @dataclass(frozen=True)
@@ -105,7 +117,7 @@ def table_key(scenario: Scenario, settings: LegSettings, model: FlightModel) -> 
         "targets": [(t.name, t.position_m, t.parcel_kg) for t in scenario.targets],
         "wind": repr(scenario.wind),
         "model": repr(model),
-        "settings": repr(settings),
+        "settings": repr(dataclasses.replace(settings, neighbours=None)),
         "hold_s": MissionConfig().hold_s,
     }
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:24]
@@ -132,7 +144,7 @@ class LegTable:
         return self.legs[(a, b)]
 
     def has(self, a: str, b: str) -> bool:
-        """False for a balcony pair whose parcels never fit in one sortie (not planned)."""
+        """False for a leg not planned (:func:`useful_pairs`): a dispatch never flies it."""
         return (a, b) in self.legs
 
     def time_s(self, a: str, b: str) -> float:
@@ -188,10 +200,13 @@ def truck_at(scenario: Scenario, stop_m: Sequence[float]) -> Scenario:
 
 def build_leg_table(scenario: Scenario, stops_m: Sequence[Sequence[float]],
                     settings: LegSettings | None = None, cache_dir: Path | None = None,
-                    memory: dict | None = None, log: Callable[[str], None] | None = None) -> LegTable:
-    """Every leg between the truck stops ``stops_m`` and the balconies, and between balconies.
+                    memory: dict | None = None, log: Callable[[str], None] | None = None,
+                    workers: int | None = None) -> LegTable:
+    """Every leg between the truck stops ``stops_m`` and the balconies, and between the balconies
+    of every useful pair (:func:`useful_pairs`).
 
-    ``cache_dir`` None: no disk cache; ``memory`` a dict kept by the caller (key -> legs)."""
+    ``cache_dir`` None: no disk cache; ``memory`` a dict kept by the caller (key -> legs);
+    ``workers``: processes planning legs (None: one per core, 1: this process only)."""
     settings = settings or LegSettings()
     model = FlightModel.for_scenario(scenario)
     key = table_key(scenario, settings, model)
@@ -205,12 +220,12 @@ def build_leg_table(scenario: Scenario, stops_m: Sequence[Sequence[float]],
         except (OSError, ValueError, KeyError, TypeError):
             legs = {}  # a damaged cache file is planned again and rewritten
     table = LegTable(scenario, model, dict(legs))
-    need = _needed(scenario, stops_m)
+    need = _needed(scenario, stops_m, settings.neighbours, model)
     missing = [n for n in need if n not in table.legs]
     table.cached = len(need) - len(missing)
     if missing:
         t0 = time.perf_counter()
-        _fill(table, scenario, stops_m, missing, settings)
+        _fill(table, scenario, stops_m, missing, settings, workers)
         table.fill_s = time.perf_counter() - t0
         table.planned = len(missing)
         if log is not None:
@@ -228,26 +243,206 @@ def pair_matters(scenario: Scenario, a, b) -> bool:
     return a.parcel_kg + b.parcel_kg <= scenario.payload_limit_kg + 1e-9
 
 
-def _needed(scenario: Scenario, stops_m) -> list[tuple[str, str]]:
-    """The legs that matter: every stop <-> balcony, and balcony pairs whose parcels fit together."""
+@functools.lru_cache(maxsize=32)
+def min_path_energy_per_m_wh(model: FlightModel, cruise_speed_mps: float, payload_limit_kg: float) -> float:
+    """A lower bound of the energy per metre of any "path" segment the flight model predicts.
+
+    A segment of length ``L`` in direction ``u`` is flown at the speed ``s(u) <= cruise`` the
+    vertical limits allow, so it costs ``P(s u) L / s``; the least of ``P(s u) / s`` over
+    directions on a 3-degree grid of the sphere plus the two elevations where a vertical limit
+    starts to slow the segment (the least is at the descent one: a shallow glide at cruise
+    speed), for the vehicle empty and with the payload limit, times :data:`LOWER_BOUND_MARGIN`
+    (on that grid the least is within 0.01 % of a 0.25-degree grid's). Corners and
+    accelerations only add."""
+    best = math.inf
+    lim = FlightModel.path_segment_time_s
+    kinks = [-math.asin(min(1.0, model.descent_speed_mps / cruise_speed_mps)),
+             math.asin(min(1.0, model.climb_speed_mps / cruise_speed_mps))]
+    for az in np.radians(np.arange(0.0, 360.0, 3.0)):
+        for el in [*np.radians(np.arange(-90.0, 90.1, 3.0)), *kinks]:
+            u = np.array([math.cos(el) * math.cos(az), math.cos(el) * math.sin(az), math.sin(el)])
+            speed = 1.0 / lim(model, (0.0, 0.0, 0.0), u, cruise_speed_mps)
+            for m in (0.0, payload_limit_kg):
+                best = min(best, model.power_w(model.empty_mass_kg + m, speed * u) / speed)
+    return LOWER_BOUND_MARGIN * best / 3600.0
+
+
+LOWER_BOUND_MARGIN = 0.95
+"""Below the grid minimum of :func:`min_path_energy_per_m_wh` (documented in docs/DISPATCH.md)."""
+
+
+def pair_energy_bound_wh(scenario: Scenario, model: FlightModel, stop_m: Sequence[float], a: Point, b: Point,
+                         per_m_wh: float) -> float:
+    """A lower bound of the energy of the sortie stop -> a -> b -> stop, whatever paths it flies.
+
+    The takeoff and the landing (vertical, predicted empty: power grows with the mass), two
+    balcony holds at the empty hover power, and :func:`min_path_energy_per_m_wh` times the
+    straight-line lengths takeoff point -> a -> b -> takeoff point (any path is at least that
+    long; a sortie through more balconies only adds by the triangle inequality)."""
+    lim = scenario.limits
+    truck = np.asarray(stop_m, float)
+    top = truck + np.array([0.0, 0.0, lim.takeoff_altitude_m])
+    _, e_up = model.predict(np.vstack([truck, top]), ["takeoff"], lim.cruise_speed_mps)
+    _, e_down = model.predict(np.vstack([top, truck]), ["land"], lim.cruise_speed_mps)
+    hold_wh = 2.0 * (MissionConfig().hold_s + model.stop_overhead_s) * model.hover_power_w() / 3600.0
+    a_, b_ = np.asarray(a, float), np.asarray(b, float)
+    length = float(np.linalg.norm(a_ - top) + np.linalg.norm(b_ - a_) + np.linalg.norm(top - b_))
+    return e_up + e_down + hold_wh + per_m_wh * length
+
+
+def useful_pairs(scenario: Scenario, stops_m, neighbours: int | None = None,
+                 model: FlightModel | None = None) -> set[tuple[str, str]]:
+    """Unordered balcony pairs (name order as in the scenario) worth a leg (module docstring).
+
+    Provably useless, never planned: the two parcels exceed the payload limit, or the lower
+    bound :func:`pair_energy_bound_wh` of stop -> a -> b -> stop exceeds the usable pack (its
+    reserve off) from every stop. Of the rest, with ``neighbours`` = k: a pair is kept when
+    either balcony is among the other's k nearest (straight line), or the two follow each
+    other in the delivery order (the in-order baseline flies those)."""
+    from gcs.mission.builder import usable_energy_wh
+
+    model = model or FlightModel.for_scenario(scenario)
+    targets = list(scenario.targets)
+    usable = usable_energy_wh(scenario)
+    per_m = min_path_energy_per_m_wh(model, scenario.limits.cruise_speed_mps, scenario.payload_limit_kg)
+    ok: set[tuple[int, int]] = set()
+    for i, a in enumerate(targets):
+        for j in range(i + 1, len(targets)):
+            b = targets[j]
+            if not pair_matters(scenario, a, b):
+                continue
+            if all(pair_energy_bound_wh(scenario, model, s, a.position_m, b.position_m, per_m) > usable
+                   for s in stops_m):
+                continue
+            ok.add((i, j))
+    if neighbours is not None:
+        pos = np.array([t.position_m for t in targets], float)
+        keep = {(i, i + 1) for i in range(len(targets) - 1)} & ok
+        for i in range(len(targets)):
+            cands = sorted((float(np.linalg.norm(pos[i] - pos[j])), j) for j in range(len(targets))
+                           if j != i and (min(i, j), max(i, j)) in ok)
+            keep |= {(min(i, j), max(i, j)) for _, j in cands[:neighbours]}
+        ok = keep
+    return {(targets[i].name, targets[j].name) for i, j in ok}
+
+
+def _needed(scenario: Scenario, stops_m, neighbours: int | None = None,
+            model: FlightModel | None = None) -> list[tuple[str, str]]:
+    """The legs that matter: every stop <-> balcony, both directions of every useful pair."""
     names = [t.name for t in scenario.targets]
-    out = [(a.name, b.name) for a in scenario.targets for b in scenario.targets
-           if a.name != b.name and pair_matters(scenario, a, b)]
+    pairs = useful_pairs(scenario, stops_m, neighbours, model)
+    out = [(a, b) for a in names for b in names if (a, b) in pairs or (b, a) in pairs]
     for s in stops_m:
         k = stop_key(s)
         out += [(k, n) for n in names] + [(n, k) for n in names]
     return out
 
 
-def _fill(table: LegTable, scenario: Scenario, stops_m, missing, settings: LegSettings) -> None:
+def path_detour_ratio(wp: np.ndarray) -> float:
+    """Polyline length over the straight line between its ends."""
+    straight = float(np.linalg.norm(wp[-1] - wp[0]))
+    length = float(np.linalg.norm(np.diff(wp, axis=0), axis=1).sum())
+    return length / straight if straight > 1e-9 else 1.0
+
+
+class _LegPlanner:
+    """Plans and costs one leg task (a balcony pair, or a stop and a balcony): the python-fcl
+    world and the planner built once per process (per truck stop), reused for every task."""
+
+    def __init__(self, scenario: Scenario, settings: LegSettings, model: FlightModel,
+                 approach: dict[str, Point]) -> None:
+        self.scenario, self.settings, self.model, self.approach = scenario, settings, model, approach
+        self.config = PlannerConfig(time_limit_s=settings.time_limit_s)
+        self.index = {t.name: i for i, t in enumerate(scenario.targets)}
+        self.pos = {t.name: tuple(map(float, t.position_m)) for t in scenario.targets}
+        self._planners: dict[str | None, FunnelRRTStar] = {}
+
+    def planner(self, stop: Point | None) -> FunnelRRTStar:
+        key = None if stop is None else stop_key(stop)
+        if key not in self._planners:
+            sc = self.scenario if stop is None else truck_at(self.scenario, stop)
+            self._planners[key] = FunnelRRTStar(CollisionWorld.from_scenario(sc), self.config)
+        return self._planners[key]
+
+    def paths(self, pl: FunnelRRTStar, a: Point, b: Point, seed_key: list[int], what: str):
+        """Up to ``settings.candidates`` paths a -> b (seeded by the leg), each (waypoints, planning s);
+        no more once one is within ``settings.straight_ratio`` of the straight line."""
+        out = []
+        for c in range(self.settings.candidates):
+            rng = np.random.default_rng([self.settings.seed, c, *seed_key])
+            t0 = time.perf_counter()
+            try:
+                p = pl.plan(a, b, seed=rng)
+            except (UnreachableError, PlanningError) as e:
+                raise PlanningError(f"leg {what}: {e}") from None
+            wp = np.asarray(p.waypoints, float)
+            out.append((wp, time.perf_counter() - t0))
+            if path_detour_ratio(wp) <= self.settings.straight_ratio:
+                break
+        return out
+
+    def run(self, task: tuple) -> list[tuple[tuple[str, str], Leg]]:
+        def best(legs: list[Leg]) -> Leg:
+            return min(legs, key=lambda g: (g.energy_full_wh, g.time_s))
+
+        sc, model, pos = self.scenario, self.model, self.pos
+        if task[0] == "pair":
+            _, a, b = task
+            paths = self.paths(self.planner(None), self.approach[a], self.approach[b],
+                               [self.index[a], self.index[b]], f"{a}->{b}")
+            there, back = [], []
+            for mid, dt in paths:
+                wp = np.vstack([pos[a], mid, pos[b]])
+                there.append(_make_leg(model, sc, wp, "between", None, dt))
+                back.append(_make_leg(model, sc, wp[::-1].copy(), "between", None, dt))
+            return [((a, b), best(there)), ((b, a), best(back))]
+        _, truck, n = task
+        lim = sc.limits
+        at = truck_at(sc, truck)
+        k = stop_key(truck)
+        takeoff = (truck[0], truck[1], truck[2] + lim.takeoff_altitude_m)
+        sk = [int(round(v * 1000)) % (2**31) for v in truck]
+        paths = self.paths(self.planner(truck), takeoff, self.approach[n], [*sk, self.index[n]],
+                           f"truck stop {list(truck)} -> {n}")
+        out, back = [], []
+        for mid, dt in paths:
+            wp = np.vstack([mid, pos[n]])
+            out.append(_make_leg(model, at, wp, "out", truck, dt))
+            back.append(_make_leg(model, at, wp[::-1].copy(), "back", truck, dt))
+        return [((k, n), best(out)), ((n, k), best(back))]
+
+
+_worker: list[_LegPlanner] = []
+"""The one leg planner of a pool worker process (set by its initializer; empty in the parent)."""
+
+
+def _init_worker(planner: _LegPlanner) -> None:
+    _worker.append(planner)
+    planner.planner(None)  # the collision world built once, before the first task
+
+
+def _run_task(task: tuple) -> list[tuple[tuple[str, str], Leg]]:
+    return _worker[0].run(task)
+
+
+def default_workers() -> int:
+    """The cores this process may run on."""
+    try:
+        return max(1, len(os.sched_getaffinity(0)))
+    except AttributeError:  # not on Linux
+        return max(1, os.cpu_count() or 1)
+
+
+PARALLEL_MIN_TASKS = 24
+"""Fewer leg tasks than this are planned in this process (a pool costs more than it saves)."""
+
+
+def _fill(table: LegTable, scenario: Scenario, stops_m, missing, settings: LegSettings,
+          workers: int | None = None) -> None:
     lim = scenario.limits
     balcony_r = lim.vehicle_radius_m + lim.balcony_margin_m
     world = CollisionWorld.from_scenario(scenario)
-    config = PlannerConfig(time_limit_s=settings.time_limit_s)
-    planner = FunnelRRTStar(world, config)
     names = [t.name for t in scenario.targets]
-    index = {n: i for i, n in enumerate(names)}
-    pos = {t.name: tuple(map(float, t.position_m)) for t in scenario.targets}
     approach = {}
     for t in scenario.targets:
         try:
@@ -255,54 +450,33 @@ def _fill(table: LegTable, scenario: Scenario, stops_m, missing, settings: LegSe
         except PlanningError as e:
             raise PlanningError(f"target {t.name}: {e}") from None
     todo = set(missing)
-    model = table.model
-
-    def plan(pl: FunnelRRTStar, a: Point, b: Point, seed_key: list[int], what: str):
-        """``settings.candidates`` paths a -> b (seeded by the leg), each (waypoints, planning s)."""
-        out = []
-        for c in range(settings.candidates):
-            rng = np.random.default_rng([settings.seed, c, *seed_key])
-            t0 = time.perf_counter()
-            try:
-                p = pl.plan(a, b, seed=rng)
-            except (UnreachableError, PlanningError) as e:
-                raise PlanningError(f"leg {what}: {e}") from None
-            out.append((np.asarray(p.waypoints, float), time.perf_counter() - t0))
-        return out
-
-    def best(legs: list[Leg]) -> Leg:
-        return min(legs, key=lambda g: (g.energy_full_wh, g.time_s))
-
+    tasks: list[tuple] = []
     for i, a in enumerate(names):
         for b in names[i + 1:]:
-            if (a, b) not in todo and (b, a) not in todo:  # cached, or the parcels never fit together
-                continue
-            paths = plan(planner, approach[a], approach[b], [index[a], index[b]], f"{a}->{b}")
-            there, back = [], []
-            for mid, dt in paths:
-                wp = np.vstack([pos[a], mid, pos[b]])
-                there.append(_make_leg(model, scenario, wp, "between", None, dt))
-                back.append(_make_leg(model, scenario, wp[::-1].copy(), "between", None, dt))
-            table.legs[(a, b)] = best(there)
-            table.legs[(b, a)] = best(back)
+            if (a, b) in todo or (b, a) in todo:  # not cached, and useful
+                tasks.append(("pair", a, b))
     for s in stops_m:
-        k = stop_key(s)
-        if not any((k, n) in todo or (n, k) in todo for n in names):
-            continue
-        at = truck_at(scenario, s)
-        pl = FunnelRRTStar(CollisionWorld.from_scenario(at), config)
         truck = tuple(float(v) for v in s)
-        takeoff = (truck[0], truck[1], truck[2] + lim.takeoff_altitude_m)
-        sk = [int(round(v * 1000)) % (2**31) for v in truck]
-        for n in names:
-            paths = plan(pl, takeoff, approach[n], [*sk, index[n]], f"truck stop {list(truck)} -> {n}")
-            out, back = [], []
-            for mid, dt in paths:
-                wp = np.vstack([mid, pos[n]])
-                out.append(_make_leg(model, at, wp, "out", truck, dt))
-                back.append(_make_leg(model, at, wp[::-1].copy(), "back", truck, dt))
-            table.legs[(k, n)] = best(out)
-            table.legs[(n, k)] = best(back)
+        k = stop_key(s)
+        tasks += [("stop", truck, n) for n in names if (k, n) in todo or (n, k) in todo]
+    leg_planner = _LegPlanner(scenario, settings, table.model, approach)
+    w = min(default_workers() if workers is None else max(1, workers), len(tasks))
+    if w <= 1 or len(tasks) < PARALLEL_MIN_TASKS:
+        results = [leg_planner.run(t) for t in tasks]
+    else:
+        import multiprocessing
+        from concurrent.futures import ProcessPoolExecutor
+
+        # fork: a worker starts with this process's python-fcl objects and imports, no pickling
+        # of the scenario; "spawn" would re-import numpy, fcl and the planner per worker
+        ctx = multiprocessing.get_context("fork" if "fork" in multiprocessing.get_all_start_methods()
+                                          else "spawn")
+        with ProcessPoolExecutor(w, mp_context=ctx, initializer=_init_worker,
+                                 initargs=(leg_planner,)) as pool:
+            results = list(pool.map(_run_task, tasks, chunksize=max(1, len(tasks) // (8 * w))))
+    for legs in results:
+        for key, leg in legs:
+            table.legs[key] = leg
 
 
 def _read(path: Path) -> dict[tuple[str, str], Leg]:
@@ -323,5 +497,6 @@ def _write(path: Path, legs: dict[tuple[str, str], Leg]) -> None:
     tmp.replace(path)
 
 
-__all__ = ["Leg", "LegSettings", "LegTable", "build_leg_table", "default_cache_dir", "stop_key",
-           "table_key", "truck_at"]
+__all__ = ["Leg", "LegSettings", "LegTable", "build_leg_table", "default_cache_dir", "default_workers",
+           "min_path_energy_per_m_wh", "pair_energy_bound_wh", "path_detour_ratio", "stop_key", "table_key",
+           "truck_at", "useful_pairs"]

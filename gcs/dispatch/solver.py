@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -79,7 +80,10 @@ class RoutingProblem:
 class SolverSettings:
     objective: str = "makespan"
     time_limit_s: float = 5.0
-    """Wall time of the guided local search."""
+    """Wall time of the guided local search, at most."""
+    stall_s: float | None = 1.0
+    """Stop the search once its best solution has not improved for this long (wall seconds);
+    None: always search for ``time_limit_s``."""
     trips_per_drone: int | None = None
     """None: enough for one parcel per trip shared evenly, plus two."""
 
@@ -88,6 +92,8 @@ class SolverSettings:
             raise ValueError(f"objective {self.objective!r}: expected one of {', '.join(OBJECTIVES)}")
         if not self.time_limit_s > 0:
             raise ValueError(f"time_limit_s = {self.time_limit_s}: must be positive")
+        if self.stall_s is not None and not self.stall_s > 0:
+            raise ValueError(f"stall_s = {self.stall_s}: must be positive (or None)")
 
 
 def leg_energy_estimate_wh(p: RoutingProblem, i: int, j: int) -> float:
@@ -164,6 +170,10 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
             lo, hi = int(math.ceil(w[0] / TIME_UNIT_S)), int(math.floor(w[1] / TIME_UNIT_S))
             time_dim.CumulVar(idx).SetRange(lo, hi)
     solver = routing.solver()
+    for i in range(1, n + 1):  # a leg not in the table (FORBIDDEN_S) is no arc at all
+        for j in range(1, n + 1):
+            if i != j and p.time_s[i][j] >= FORBIDDEN_S:
+                routing.NextVar(manager.NodeToIndex(i)).RemoveValue(manager.NodeToIndex(j))
     for d in range(0 if work else nd):
         for k in range(1, trips):
             prev, cur = d * trips + k - 1, d * trips + k
@@ -184,6 +194,8 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     params.time_limit.FromMilliseconds(int(s.time_limit_s * 1000))
+    if s.stall_s is not None:
+        _stop_when_stalled(routing, s.stall_s)
     start = None
     if initial is not None:
         routes = []
@@ -214,6 +226,19 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
                 drone.append(seq)
         out.append(drone)
     return out
+
+
+def _stop_when_stalled(routing: pywrapcp.RoutingModel, stall_s: float) -> None:
+    """A search limit: stop once the best objective has not improved for ``stall_s`` wall seconds."""
+    best = [math.inf, time.perf_counter()]
+
+    def at_solution() -> None:
+        v = routing.CostVar().Max()
+        if v < best[0]:
+            best[0], best[1] = v, time.perf_counter()
+
+    routing.AddAtSolutionCallback(at_solution)
+    routing.AddSearchMonitor(routing.solver().CustomLimit(lambda: time.perf_counter() - best[1] > stall_s))
 
 
 __all__ = ["OBJECTIVES", "DispatchSolveError", "RoutingProblem", "SolverSettings", "leg_energy_estimate_wh",
