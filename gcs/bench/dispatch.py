@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.dispatch.legs import LegSettings, build_leg_table
+from gcs.dispatch.legs import LegSettings, build_leg_table, default_workers
 from gcs.dispatch.plan import dispatch
 from gcs.dispatch.solver import SolverSettings
 from gcs.mission.builder import usable_energy_wh
@@ -159,17 +159,17 @@ def _row(scenario, d, n: int, fleet: bool) -> dict:
 def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s: float = 5.0,
         legs: LegSettings | None = None, cache_dir: Path | None = None, stops: int = 12,
         big: int = 50, fleet: bool = True, fly_dir: Path | None = None, speedup: float = 10.0,
-        log=None) -> dict:
+        log=None, stall_s: float | None = SolverSettings.stall_s, workers: int | None = None) -> dict:
     from gcs.dispatch.truck_stop import choose_stop
     from protocol.scenario import load_scenario
 
     legs = legs or LegSettings()
-    settings = SolverSettings(time_limit_s=time_limit_s)
+    settings = SolverSettings(time_limit_s=time_limit_s, stall_s=stall_s)
     sc = load_scenario(scenario_path)
     own = sc.truck.position_m
     memory: dict = {}
     t0 = time.perf_counter()
-    table = build_leg_table(sc, [own], legs, cache_dir, memory, log)
+    table = build_leg_table(sc, [own], legs, cache_dir, memory, log, workers)
     table_s = time.perf_counter() - t0
     rows = []
     for n in sizes:
@@ -188,7 +188,9 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
         if log is not None:
             log(f"N={n}: optimised {opt.makespan_s:.0f} s, in-order {base.makespan_s:.0f} s")
     out: dict = {"scenario": sc.name, "balconies": len(sc.targets), "solver": "ortools routing",
-                 "time_limit_s": time_limit_s, "leg_settings": dataclasses.asdict(legs),
+                 "time_limit_s": time_limit_s, "stall_s": stall_s,
+                 "leg_workers": workers or default_workers(),
+                 "leg_settings": dataclasses.asdict(legs),
                  "leg_table": {"legs": len(table.legs), "planned": table.planned, "cached": table.cached,
                                "fill_s": round(table.fill_s, 2), "wall_s": round(table_s, 2)},
                  "rows": rows}
@@ -199,7 +201,8 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
     if stops:
         t0 = time.perf_counter()
         quick = dataclasses.replace(settings, time_limit_s=min(2.0, time_limit_s))
-        choices = choose_stop(sc, nmax, "optimised", quick, legs, cache_dir, memory, count=stops, log=log)
+        choices = choose_stop(sc, nmax, "optimised", quick, legs, cache_dir, memory, count=stops, log=log,
+                              workers=workers)
         mine = next(c for c in choices if c.source == "scenario")
         out["truck_stop"] = {"drones": nmax, "candidates": len(choices) - 1,
                              "chosen_m": list(choices[0].stop_m), "chosen_source": choices[0].source,
@@ -214,7 +217,7 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
         with tempfile.TemporaryDirectory() as tmp:  # cold: an empty disk cache; then read back from it
             for label in ("cold", "cached"):
                 t0 = time.perf_counter()
-                tb = build_leg_table(gen, [own], legs, Path(tmp), None, log)
+                tb = build_leg_table(gen, [own], legs, Path(tmp), None, log, workers)
                 t1 = time.perf_counter()
                 d = dispatch(gen, tb, own, 4, "optimised", settings)
                 t2 = time.perf_counter()

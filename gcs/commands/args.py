@@ -217,17 +217,54 @@ def add_dispatch_args(sp: argparse.ArgumentParser, dispatch: bool = True, truck_
                     help="what the optimised dispatch minimises: the makespan or the sum of delivery "
                          "times (default makespan)")
     sp.add_argument("--solve-time", type=positive_float, default=5.0, metavar="S",
-                    help="wall seconds of the routing search per dispatch (default 5)")
+                    help="wall seconds of the routing search per dispatch, at most (default 5)")
+    sp.add_argument("--solve-stall", default=None, metavar="S",
+                    help="stop the routing search once its best has not improved for S wall seconds "
+                         f"(default {_solver_default('stall_s')}; 'none': always search --solve-time)")
     sp.add_argument("--leg-candidates", type=int, default=3, metavar="N",
-                    help="paths planned per leg of the leg table, least energy kept (default 3)")
+                    help="paths planned per leg of the leg table, least energy kept (default 3; one "
+                         "once a path is within --leg-straight of the straight line)")
+    sp.add_argument("--leg-straight", type=float, default=None, metavar="R",
+                    help="no more candidates once a leg's path is at most R x its straight line "
+                         f"(default {_leg_default('straight_ratio')}; 1: always --leg-candidates)")
+    sp.add_argument("--leg-neighbours", default=None, metavar="K",
+                    help="plan balcony pairs only between each balcony's K nearest (and delivery-order "
+                         f"neighbours); 'all': every pair that can share a sortie (default "
+                         f"{_leg_default('neighbours') or 'all'})")
+    sp.add_argument("--leg-workers", type=int, default=None, metavar="N",
+                    help="processes planning the leg table (default: one per core; 1: no pool)")
     sp.add_argument("--leg-cache", default=None, metavar="DIR",
                     help="disk cache of the leg table (default ~/.cache/gcs/legs; 'none': no disk cache)")
+
+
+def _solver_default(name: str):
+    from gcs.dispatch.solver import SolverSettings
+
+    return getattr(SolverSettings(), name)
+
+
+def _leg_default(name: str):
+    from gcs.dispatch.legs import LegSettings
+
+    return getattr(LegSettings(), name)
 
 
 def dispatch_settings(args):
     from gcs.dispatch.solver import SolverSettings
 
-    return SolverSettings(objective=args.objective, time_limit_s=args.solve_time)
+    stall = _solver_default("stall_s")
+    if args.solve_stall is not None:
+        if args.solve_stall.lower() == "none":
+            stall = None
+        else:
+            try:
+                stall = float(args.solve_stall)
+            except ValueError:
+                stall = -1.0
+            if not stall > 0:
+                raise CliError(f"--solve-stall {args.solve_stall}: expected a positive number of seconds "
+                               "or 'none'")
+    return SolverSettings(objective=args.objective, time_limit_s=args.solve_time, stall_s=stall)
 
 
 def leg_settings(args):
@@ -235,7 +272,31 @@ def leg_settings(args):
 
     if args.leg_candidates < 1:
         raise CliError(f"--leg-candidates {args.leg_candidates}: need at least 1")
-    return LegSettings(candidates=args.leg_candidates)
+    kw: dict = {"candidates": args.leg_candidates}
+    straight = getattr(args, "leg_straight", None)
+    if straight is not None:
+        if not straight >= 1.0:
+            raise CliError(f"--leg-straight {straight}: must be at least 1")
+        kw["straight_ratio"] = straight
+    k = getattr(args, "leg_neighbours", None)
+    if k is not None:
+        if k.lower() == "all":
+            kw["neighbours"] = None
+        else:
+            try:
+                kw["neighbours"] = int(k)
+            except ValueError:
+                kw["neighbours"] = 0
+            if kw["neighbours"] < 1:
+                raise CliError(f"--leg-neighbours {k}: expected a positive whole number or 'all'")
+    return LegSettings(**kw)
+
+
+def leg_workers(args) -> int | None:
+    w = getattr(args, "leg_workers", None)
+    if w is not None and w < 1:
+        raise CliError(f"--leg-workers {w}: need at least 1")
+    return w
 
 
 def leg_cache_dir(args):

@@ -221,14 +221,15 @@ def add_dispatch_bench_args(parser: argparse.ArgumentParser) -> None:
 def run_dispatch(args) -> int:
     from gcs.bench.dispatch import format_output, run
     from gcs.bench.fleet import parse_sizes
-    from gcs.commands.args import dispatch_settings, leg_cache_dir, leg_settings
+    from gcs.commands.args import dispatch_settings, leg_cache_dir, leg_settings, leg_workers
     from protocol.scenario import ScenarioError
 
     fly_dir = make_out_dir(Path(args.out)) if args.fly else None
     try:
-        out = run(args.scenario, parse_sizes(args.drones), dispatch_settings(args).time_limit_s,
+        solver = dispatch_settings(args)
+        out = run(args.scenario, parse_sizes(args.drones), solver.time_limit_s,
                   leg_settings(args), leg_cache_dir(args), args.stops, args.big, not args.no_fleet,
-                  fly_dir, args.speedup, log=info)
+                  fly_dir, args.speedup, log=info, stall_s=solver.stall_s, workers=leg_workers(args))
     except (ValueError, ScenarioError) as e:
         raise CliError(str(e)) from None
     if args.json:

@@ -63,7 +63,7 @@ def run(args) -> int:
 
 def plan_dispatch(args, scenario, n_drones: int):
     """Both dispatches (the asked one first) at the chosen truck stop; (asked, other, stop choices)."""
-    from gcs.commands.args import dispatch_settings, leg_cache_dir, leg_settings
+    from gcs.commands.args import dispatch_settings, leg_cache_dir, leg_settings, leg_workers
     from gcs.dispatch.plan import DISPATCHES
     from gcs.dispatch.truck_stop import candidate_stops, choose_stop
 
@@ -77,14 +77,15 @@ def plan_dispatch(args, scenario, n_drones: int):
     try:
         memory: dict = {}  # the leg table planned once for both dispatches, with or without a disk cache
         choices = choose_stop(scenario, n_drones, args.dispatch, dispatch_settings(args), leg_settings(args),
-                              leg_cache_dir(args), memory, stops=stops, log=info)
+                              leg_cache_dir(args), memory, stops=stops, log=info, workers=leg_workers(args))
         if not choices:
             raise CliError("no truck stop can serve every balcony with the reserve", EXIT_FAILED)
         best = choices[0]
         from gcs.dispatch.legs import build_leg_table
         from gcs.dispatch.plan import dispatch
 
-        table = build_leg_table(scenario, [best.stop_m], leg_settings(args), leg_cache_dir(args), memory)
+        table = build_leg_table(scenario, [best.stop_m], leg_settings(args), leg_cache_dir(args), memory,
+                                workers=leg_workers(args))
         other_mode = next(m for m in DISPATCHES if m != args.dispatch)
         other = dispatch(scenario, table, best.stop_m, n_drones, other_mode, dispatch_settings(args))
     except (ValueError, RuntimeError) as e:

@@ -84,10 +84,11 @@ def choose_stop(scenario: Scenario, n_drones: int, mode: str = "optimised",
                 settings: SolverSettings | None = None, legs: LegSettings | None = None,
                 cache_dir=None, memory: dict | None = None, count: int = 12,
                 stops: Sequence[tuple[tuple[float, float, float], str]] | None = None,
-                log: Callable[[str], None] | None = None) -> list[StopChoice]:
-    """Every candidate stop dispatched; best (least makespan) first."""
+                log: Callable[[str], None] | None = None, workers: int | None = None) -> list[StopChoice]:
+    """Every candidate stop dispatched; best (least makespan) first (``workers``: see
+    :func:`gcs.dispatch.legs.build_leg_table`)."""
     stops = list(stops) if stops is not None else candidate_stops(scenario, count)
-    table = build_leg_table(scenario, [s for s, _ in stops], legs, cache_dir, memory, log)
+    table = build_leg_table(scenario, [s for s, _ in stops], legs, cache_dir, memory, log, workers)
     out = []
     for s, source in stops:
         try:
