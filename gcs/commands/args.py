@@ -229,8 +229,9 @@ def add_dispatch_args(sp: argparse.ArgumentParser, dispatch: bool = True, truck_
                          f"(default {_leg_default('straight_ratio')}; 1: always --leg-candidates)")
     sp.add_argument("--leg-neighbours", default=None, metavar="K",
                     help="plan balcony pairs only between each balcony's K nearest (and delivery-order "
-                         f"neighbours); 'all': every pair that can share a sortie (default "
-                         f"{_leg_default('neighbours') or 'all'})")
+                         "neighbours); 'all': every pair that can share a sortie (default: "
+                         f"{_leg_default('neighbours')} nearest above {_leg_default('neighbours_above')} "
+                         "balconies, all below)")
     sp.add_argument("--leg-workers", type=int, default=None, metavar="N",
                     help="processes planning the leg table (default: one per core; 1: no pool)")
     sp.add_argument("--leg-cache", default=None, metavar="DIR",
@@ -284,7 +285,7 @@ def leg_settings(args):
             kw["neighbours"] = None
         else:
             try:
-                kw["neighbours"] = int(k)
+                kw["neighbours"], kw["neighbours_above"] = int(k), 0
             except ValueError:
                 kw["neighbours"] = 0
             if kw["neighbours"] < 1:

@@ -70,9 +70,13 @@ class LegSettings:
     straight_ratio: float = 1.05
     """No further candidates once one path is at most this times the straight line between its
     ends (another seed can then save at most that much length)."""
-    neighbours: int | None = None
-    """Balcony pairs planned only between each balcony's k nearest (:func:`useful_pairs`); None:
-    every pair that can be flown. Not part of the cache key (it chooses legs, not their costs)."""
+    neighbours: int | None = 10
+    """With more than ``neighbours_above`` balconies, balcony pairs are planned only between each
+    balcony's k nearest (:func:`useful_pairs`); None: every pair that can be flown. Not part of
+    the cache key (it chooses legs, not their costs)."""
+    neighbours_above: int = 30
+    """Up to this many balconies every pair that can be flown is planned (20 balconies: 384 legs,
+    k = 10 would cost 0.6 % of the one-drone makespan there, docs/DISPATCH.md)."""
 
     def __post_init__(self) -> None:
         if self.candidates < 1:
@@ -81,6 +85,12 @@ class LegSettings:
             raise ValueError(f"LegSettings.straight_ratio = {self.straight_ratio}: must be at least 1")
         if self.neighbours is not None and self.neighbours < 1:
             raise ValueError(f"LegSettings.neighbours = {self.neighbours}: need at least one (or None: all)")
+        if self.neighbours_above < 0:
+            raise ValueError(f"LegSettings.neighbours_above = {self.neighbours_above}: must not be negative")
+
+    def neighbours_for(self, balconies: int) -> int | None:
+        """The k of :func:`useful_pairs` for a scenario with this many balconies (None: all pairs)."""
+        return self.neighbours if balconies > self.neighbours_above else None
 
 
 @dataclass(frozen=True)
@@ -117,7 +127,7 @@ def table_key(scenario: Scenario, settings: LegSettings, model: FlightModel) -> 
         "targets": [(t.name, t.position_m, t.parcel_kg) for t in scenario.targets],
         "wind": repr(scenario.wind),
         "model": repr(model),
-        "settings": repr(dataclasses.replace(settings, neighbours=None)),
+        "settings": repr(dataclasses.replace(settings, neighbours=None, neighbours_above=0)),
         "hold_s": MissionConfig().hold_s,
     }
     return hashlib.sha256(json.dumps(parts, sort_keys=True).encode()).hexdigest()[:24]
@@ -220,7 +230,7 @@ def build_leg_table(scenario: Scenario, stops_m: Sequence[Sequence[float]],
         except (OSError, ValueError, KeyError, TypeError):
             legs = {}  # a damaged cache file is planned again and rewritten
     table = LegTable(scenario, model, dict(legs))
-    need = _needed(scenario, stops_m, settings.neighbours, model)
+    need = _needed(scenario, stops_m, settings.neighbours_for(len(scenario.targets)), model)
     missing = [n for n in need if n not in table.legs]
     table.cached = len(need) - len(missing)
     if missing:

@@ -81,7 +81,7 @@ class SolverSettings:
     objective: str = "makespan"
     time_limit_s: float = 5.0
     """Wall time of the guided local search, at most."""
-    stall_s: float | None = 1.0
+    stall_s: float | None = 0.5
     """Stop the search once its best solution has not improved for this long (wall seconds);
     None: always search for ``time_limit_s``."""
     trips_per_drone: int | None = None
