@@ -176,8 +176,11 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
         if n > len(sc.truck.pads_m):
             raise ValueError(f"--drones {n}: the truck has {len(sc.truck.pads_m)} pads")
         base = dispatch(sc, table, own, n, "in-order")
+        t1 = time.perf_counter()
         opt = dispatch(sc, table, own, n, "optimised", settings)
+        wall_opt = time.perf_counter() - t1
         rows += [_row(sc, opt, n, fleet), _row(sc, base, n, fleet)]
+        rows[-2]["dispatch_wall_s"] = round(wall_opt, 2)
         if fly_dir is not None:
             for row, d in ((rows[-2], opt), (rows[-1], base)):
                 row["flown"] = fly_dispatch(scenario_path, sc, d, n, Path(fly_dir) / f"{row['dispatch']}_{n}",
@@ -194,10 +197,14 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
                  "leg_table": {"legs": len(table.legs), "planned": table.planned, "cached": table.cached,
                                "fill_s": round(table.fill_s, 2), "wall_s": round(table_s, 2)},
                  "rows": rows}
+    nmax = max(sizes)
+    last = next(r for r in rows if r["drones"] == nmax and r["dispatch"] == "optimised")
+    solve_s = last["dispatch_wall_s"]
+    out["timing"] = {"drones": nmax, "leg_table_s": round(table_s, 2), "legs_planned": table.planned,
+                     "solve_s": solve_s, "total_s": round(table_s + solve_s, 2)}
     out["makespan_s"] = {r["dispatch"]: {} for r in rows}
     for r in rows:
         out["makespan_s"][r["dispatch"]][str(r["drones"])] = r["makespan_s"]
-    nmax = max(sizes)
     if stops:
         t0 = time.perf_counter()
         quick = dataclasses.replace(settings, time_limit_s=min(2.0, time_limit_s))
@@ -232,7 +239,9 @@ def format_output(r: dict) -> str:
     head = (f"{'N':>2} {'dispatch':<10} {'sorties':>7} {'makespan s':>10} {'vs in-order':>11} "
             f"{'max Wh':>7} {'usable':>6} {'fleet span s':>12} {'coll':>4} {'LoS':>3} {'min sep m':>9} "
             f"{'solve s':>7}")
-    lines = [f"{r['scenario']}: {r['balconies']} balconies, solver {r['solver']} ({r['time_limit_s']:g} s), "
+    stall = "" if r.get("stall_s") is None else f", stopped after {r['stall_s']:g} s without improvement"
+    lines = [f"{r['scenario']}: {r['balconies']} balconies, solver {r['solver']} "
+             f"(at most {r['time_limit_s']:g} s{stall}), leg workers {r.get('leg_workers', 1)}, "
              f"leg table {r['leg_table']['legs']} legs ({r['leg_table']['planned']} planned in "
              f"{r['leg_table']['fill_s']:.1f} s, {r['leg_table']['cached']} cached)", head, "-" * len(head)]
     base = {row["drones"]: row["makespan_s"] for row in r["rows"] if row["dispatch"] == "in_order"}
@@ -259,6 +268,12 @@ def format_output(r: dict) -> str:
     for row in r["rows"]:
         if row["note"]:
             lines.append(f"N={row['drones']} {row['dispatch']}: {row['note']}")
+    tm = r.get("timing")
+    if tm:
+        label = "cold" if tm["legs_planned"] else "cached"
+        lines.append(f"{r['balconies']} balconies, N={tm['drones']}, {label} leg table: {tm['legs_planned']} "
+                     f"legs planned in {tm['leg_table_s']:.1f} s, solve {tm['solve_s']:.1f} s, "
+                     f"total {tm['total_s']:.1f} s")
     ts = r.get("truck_stop")
     if ts:
         lines.append(f"truck stop (N={ts['drones']}, optimised): chosen {ts['chosen_source']} "
