@@ -219,7 +219,7 @@ def add_dispatch_args(sp: argparse.ArgumentParser, dispatch: bool = True, truck_
     sp.add_argument("--solve-time", type=positive_float, default=5.0, metavar="S",
                     help="wall seconds of the routing search per dispatch, at most (default 5)")
     sp.add_argument("--solve-stall", default=None, metavar="S",
-                    help="stop the routing search once its best has not improved for S wall seconds "
+                    help="stop the routing search once its best has not improved for S seconds of CPU time "
                          f"(default {_solver_default('stall_s')}; 'none': always search --solve-time)")
     sp.add_argument("--leg-candidates", type=int, default=3, metavar="N",
                     help="paths planned per leg of the leg table, least energy kept (default 3; one "

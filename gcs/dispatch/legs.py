@@ -21,9 +21,18 @@ between the two (hover power grows like m^1.5, so the chord is above the
 curve: conservative by < 0.2 % here). Sorties the dispatch keeps are built
 into real missions and predicted exactly.
 
-Only the legs that matter are planned: two balconies whose parcels together
-exceed the payload limit never follow each other in a sortie, so their pair is
-left out (about half the pairs with parcels of 0.05-0.15 kg and a 0.2 kg limit).
+Only the legs that can be used are planned (:func:`useful_pairs`): two
+balconies whose parcels together exceed the payload limit never follow each
+other in a sortie, nor two whose sortie stop -> a -> b -> stop cannot fit the
+usable pack even along straight lines at the flight model's least energy per
+metre (:func:`pair_energy_bound_wh`, a true lower bound of any planned path);
+above ``LegSettings.neighbours_above`` balconies, only each balcony's
+``neighbours`` nearest (and its delivery-order neighbours, which the in-order
+baseline flies). A leg not planned is no arc of the routing model
+(``gcs.dispatch.solver``): never guessed, never flown. Per leg, no further
+candidate once one path is within ``straight_ratio`` of the straight line.
+The legs are planned in a process pool (one worker per core, the python-fcl
+world built once per worker); results do not depend on the worker count.
 
 Cached in memory and on disk (one JSON file per key: the scenario's city,
 balconies, parcels, limits, pack, wind and the planner settings; truck stops

@@ -82,8 +82,9 @@ class SolverSettings:
     time_limit_s: float = 5.0
     """Wall time of the guided local search, at most."""
     stall_s: float | None = 0.5
-    """Stop the search once its best solution has not improved for this long (wall seconds);
-    None: always search for ``time_limit_s``."""
+    """Stop the search once its best solution has not improved for this long: seconds of this
+    process's CPU time (the search is single-threaded), so a loaded machine does not cut it
+    short; None: always search for ``time_limit_s``."""
     trips_per_drone: int | None = None
     """None: enough for one parcel per trip shared evenly, plus two."""
 
@@ -229,16 +230,17 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
 
 
 def _stop_when_stalled(routing: pywrapcp.RoutingModel, stall_s: float) -> None:
-    """A search limit: stop once the best objective has not improved for ``stall_s`` wall seconds."""
-    best = [math.inf, time.perf_counter()]
+    """A search limit: stop once the best objective has not improved for ``stall_s`` seconds of
+    this process's CPU time."""
+    best = [math.inf, time.process_time()]
 
     def at_solution() -> None:
         v = routing.CostVar().Max()
         if v < best[0]:
-            best[0], best[1] = v, time.perf_counter()
+            best[0], best[1] = v, time.process_time()
 
     routing.AddAtSolutionCallback(at_solution)
-    routing.AddSearchMonitor(routing.solver().CustomLimit(lambda: time.perf_counter() - best[1] > stall_s))
+    routing.AddSearchMonitor(routing.solver().CustomLimit(lambda: time.process_time() - best[1] > stall_s))
 
 
 __all__ = ["OBJECTIVES", "DispatchSolveError", "RoutingProblem", "SolverSettings", "leg_energy_estimate_wh",
