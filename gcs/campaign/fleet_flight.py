@@ -32,9 +32,52 @@ from gcs.campaign.flight import (
     warm_sitl,
 )
 from gcs.campaign.matrix import FlightSpec, failsafes_in, judge
+from protocol.vehicle_texts import ParcelReleasedText, parse, parse_console_line
 
 FLEET_SPEEDUP = 10
 """Simulated seconds per wall second of every vehicle of a fleet flight (the fleet clock's rate)."""
+
+
+class _ConsoleLinkLoss:
+    """The link_loss fault of a fleet flight: its ``gcs fly`` is another process, so the blackout
+    starts when drone 1's console (its sitl log, the vehicle-text contract) says its k-th parcel is
+    released; the relay then drops drone 1's uplink for the fault's wall seconds
+    (:class:`gcs.campaign.flight._LinkLoss` does the dropping and the timer)."""
+
+    def __init__(self, spec: FlightSpec, sitl_log: Path, relay):
+        self.loss = _LinkLoss(spec, relay)
+        self.sitl_log = sitl_log
+        self._offset = 0
+
+    @property
+    def how(self) -> str:
+        return self.loss.how
+
+    @property
+    def started_wall(self) -> float | None:
+        return self.loss.started_wall
+
+    def poll(self, _now: float) -> None:
+        if self.loss.started_wall is not None:
+            return
+        try:
+            with open(self.sitl_log, encoding="utf-8", errors="replace") as f:
+                f.seek(self._offset)
+                chunk = f.read()
+        except OSError:
+            return
+        complete = chunk[:chunk.rfind("\n") + 1]
+        self._offset += len(complete.encode("utf-8"))
+        for line in complete.splitlines():
+            said = parse_console_line(line)
+            text = parse(said[2]) if said is not None else None
+            # the vehicle repeats each release text: its count, not the lines, says which parcel
+            if isinstance(text, ParcelReleasedText) and text.count >= self.loss.after_parcel:
+                self.loss.start()
+                return
+
+    def end(self) -> None:
+        self.loss.end()
 
 
 def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
@@ -92,7 +135,7 @@ def run_fleet_flight(spec_dict: dict, out_root: str, n: int) -> dict:
             gcs = subprocess.Popen(cmd, stdout=so, stderr=se, stdin=subprocess.DEVNULL,
                                    preexec_fn=die_with_parent)
             if f.kind == "link_loss":
-                loss = _LinkLoss(spec, out / "sitl1.log", relay)
+                loss = _ConsoleLinkLoss(spec, out / "sitl1.log", relay)
             end = time.monotonic() + spec.flight_timeout_s + 600.0
             while time.monotonic() < end:
                 try:
@@ -147,6 +190,7 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
     truck = scenario.truck
     half = np.asarray(truck.pad_size_m, float) / 2.0
     vehicles, reasons, collisions, clearances, on_pads = [], [], 0, [], 0
+    predicted_wh, used_wh, offsets, all_completed = 0.0, 0.0, [], True
     for row in fleet["rows"]:
         i = row["vehicle"] - 1
         reports = []
@@ -163,6 +207,13 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
             pos = _touchdown_from_log(Path(row["files"][-1]["tlog"]), scenario)
             on_pad = pos is not None and bool(np.all(np.abs(pos[:2] - pad[:2]) <= half)
                                               and abs(pos[2] - pad[2]) < 1.0)
+            if pos is not None:
+                offsets.append(float(np.hypot(*(pos[:2] - pad[:2]))))
+        predicted_wh += sum(r.get("predicted_energy_wh") or 0.0 for r in reports)
+        if used_wh is not None and all(r.get("energy_used_wh") is not None for r in reports):
+            used_wh += sum(r["energy_used_wh"] for r in reports)
+        else:
+            used_wh = None
         on_pads += on_pad
         sitl_lines = (out / f"sitl{i + 1}.log").read_text(encoding="utf-8", errors="replace").splitlines()
         fs = failsafes_in([*(w for r in reports for w in r.get("vehicle_warnings") or []), *sitl_lines])
@@ -177,6 +228,7 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
         vehicles.append({"vehicle": row["vehicle"], "fault": kind, "verdict": verdict, "reason": reason,
                          "parcels_planned": planned, "parcels_delivered": row["parcels_delivered"],
                          "on_pad": on_pad, "failsafes": fs})
+        all_completed = all_completed and completed
         if verdict == "failed":
             reasons.append(f"vehicle {row['vehicle']}: {reason}")
     if fleet["losses_of_separation"]:
@@ -193,6 +245,11 @@ def judge_fleet(spec: FlightSpec, scenario, out: Path, code: int | None, n: int)
         "losses_of_separation": fleet["losses_of_separation"],
         "min_clearance_m": min(clearances) if clearances else None,
         "failsafes": sorted({x for v in vehicles for x in v["failsafes"]}),
+        # every vehicle's sorties together; the error only when every mission was completed
+        "energy_predicted_wh": round(predicted_wh, 3), "energy_used_wh": used_wh and round(used_wh, 3),
+        "energy_error_pct": (round(100.0 * (used_wh - predicted_wh) / predicted_wh, 2)
+                             if used_wh is not None and predicted_wh > 0 and all_completed else None),
+        "landing_offset_m": round(max(offsets), 3) if offsets else None,  # the worst vehicle, from its pad
     }
 
 

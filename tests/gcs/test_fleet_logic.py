@@ -199,6 +199,36 @@ def test_a_returning_drone_holds_at_its_holding_point_while_the_column_is_booked
     assert f.landing.start_s >= second.landing.start_s + 55.0 - 1e-6
 
 
+
+def test_a_hold_that_would_eat_the_reserve_is_waited_out_on_the_pad(fleet):
+    from gcs.mission.builder import usable_energy_wh
+
+    scenario, sorties = fleet
+    planner = FleetPlanner(scenario)
+    plan = planner.plan(sorties[:2], 2)
+    first, second = sorted(plan.flights, key=lambda f: f.landing.start_s)
+
+    def column():
+        col = ColumnSchedule(planner.groups)
+        col.book(0, first.takeoff.start_s, first.takeoff.end_s - first.takeoff.start_s, 0, "takeoff")
+        col.book(0, second.landing.start_s - 5.0, 60.0, 0, "landing")
+        return col
+
+    held = planner._release(second.vehicle, second.sortie, second.ready_s, column(), [])
+    hover_wh_per_s = planner.model.hover_power_w() / 3600.0
+    assert held.hold_s > 50.0  # with the pack as it is, the drone holds in the air
+    assert held.energy_wh == pytest.approx(second.energy_wh + held.hold_s * hover_wh_per_s, rel=1e-6)
+    # a pack with room for only 10 s of that hold: the release waits on the pad instead
+    room_wh = second.energy_wh + 10.0 * hover_wh_per_s
+    reserve = scenario.limits.battery_reserve_pct / 100.0
+    mah = room_wh / (1.0 - reserve) / scenario.battery.nominal_voltage_v * 1000.0
+    small = dataclasses.replace(scenario, battery=dataclasses.replace(scenario.battery, capacity_mah=mah))
+    tight = FleetPlanner(small)
+    assert usable_energy_wh(small) == pytest.approx(room_wh)
+    f = tight._release(second.vehicle, second.sortie, second.ready_s, column(), [])
+    assert f.hold_s <= 10.0 + 1e-6 and f.energy_wh <= usable_energy_wh(small) + 1e-9
+    assert f.release_s > second.ready_s + 40.0  # the waiting moved to the pad
+
 # -- tactical separation ----------------------------------------------------
 
 def test_closest_approach_of_two_drones_head_on():
@@ -318,3 +348,32 @@ def test_a_drone_lost_in_flight_keeps_its_column_until_it_should_be_down(fleet):
     assert not sup.request_takeoff(2, 2)
     sup.update({}, 500.0)
     assert sup.request_takeoff(2, 2)
+
+
+def test_a_ground_station_that_looks_less_often_than_planned_predicts_further_ahead(fleet):
+    """Under load the supervisor's looks come further apart than its 5 Hz: it measures the gap and
+    holds a look earlier, where the planned look-ahead would have seen the crossing too late."""
+    from gcs.fleet.supervisor import MAX_LOOK_STRETCH, DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario, status_period_s=1.0)
+    for v in (1, 2):
+        m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
+        sup.start_sortie(v, v - 1, m, released_s=float(v))
+    # crossing far from the truck, both at 10 m/s, at the same point at t = 13 s
+    meet = np.array([300.0, 300.0, 80.0])
+    va, vb = np.array([10.0, 0.0, 0.0]), np.array([0.0, 10.0, 0.0])
+    pauses = []
+    for t in (0.0, 5.0, 10.0):
+        pa, pb = meet + va * (t - 13.0), meet + vb * (t - 13.0)
+        cmds = sup.update({1: DroneState(t, tuple(pa), tuple(va), True, 0, 900.0),
+                           2: DroneState(t, tuple(pb), tuple(vb), True, 0, 900.0)}, t)
+        pauses += [(c.t_s, c.vehicle) for c in cmds if c.action == "pause"]
+    assert sup.look_period_s == 5.0
+    assert pauses[0] == (5.0, 2)  # drone 2 (released later) held 8 s before the crossing
+    # the planned 6 s look-ahead would not have seen it at t = 5 s, only 3 s before (braking takes 4 s)
+    at5 = (Fix(1, 5, tuple(meet - 8 * va), tuple(va)), Fix(2, 5, tuple(meet - 8 * vb), tuple(vb)))
+    assert closest_approach_m(*at5, RULES.lookahead_s)[0] > RULES.min_separation_m
+    # a stall counts only up to MAX_LOOK_STRETCH periods
+    sup.update({}, 200.0)
+    assert sup.look_period_s == MAX_LOOK_STRETCH * 1.0
