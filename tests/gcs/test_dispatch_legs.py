@@ -197,3 +197,25 @@ def test_leg_settings_refuse_bad_values():
     assert LegSettings().neighbours_for(20) is None and LegSettings().neighbours_for(50) == 10
     with pytest.raises(ValueError, match="stall_s"):
         SolverSettings(stall_s=0.0)
+
+
+@pytest.mark.parametrize("flag,value,message", [
+    ("--leg-neighbours", "0", "--leg-neighbours 0: expected a positive whole number or 'all'"),
+    ("--leg-neighbours", "many", "--leg-neighbours many: expected"),
+    ("--solve-stall", "-1", "--solve-stall -1: expected a positive number of seconds or 'none'"),
+    ("--solve-stall", "soon", "--solve-stall soon: expected"),
+    ("--leg-straight", "0.5", "--leg-straight 0.5: must be at least 1"),
+    ("--leg-workers", "0", "--leg-workers 0: need at least 1"),
+])
+def test_cli_refuses_bad_leg_and_search_settings(flag, value, message):
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ, PYTHONPATH=str(ROOT))
+    cmd = [sys.executable, "-m", "gcs.cli", "plan", str(FLEET), "--dispatch", "optimised",
+           "--leg-cache", "none",
+           flag, value]
+    r = subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=60)
+    assert r.returncode == 2
+    assert message in r.stderr
