@@ -299,14 +299,23 @@ def pair_energy_bound_wh(scenario: Scenario, model: FlightModel, stop_m: Sequenc
     straight-line lengths takeoff point -> a -> b -> takeoff point (any path is at least that
     long; a sortie through more balconies only adds by the triangle inequality)."""
     lim = scenario.limits
-    truck = np.asarray(stop_m, float)
-    top = truck + np.array([0.0, 0.0, lim.takeoff_altitude_m])
-    _, e_up = model.predict(np.vstack([truck, top]), ["takeoff"], lim.cruise_speed_mps)
-    _, e_down = model.predict(np.vstack([top, truck]), ["land"], lim.cruise_speed_mps)
-    hold_wh = 2.0 * (MissionConfig().hold_s + model.stop_overhead_s) * model.hover_power_w() / 3600.0
+    stop = tuple(float(v) for v in stop_m)
+    top = np.asarray(stop) + np.array([0.0, 0.0, lim.takeoff_altitude_m])
     a_, b_ = np.asarray(a, float), np.asarray(b, float)
     length = float(np.linalg.norm(a_ - top) + np.linalg.norm(b_ - a_) + np.linalg.norm(top - b_))
-    return e_up + e_down + hold_wh + per_m_wh * length
+    return _fixed_sortie_wh(model, stop, lim.takeoff_altitude_m, lim.cruise_speed_mps) + per_m_wh * length
+
+
+@functools.lru_cache(maxsize=256)
+def _fixed_sortie_wh(model: FlightModel, stop: Point, takeoff_altitude_m: float,
+                     cruise_speed_mps: float) -> float:
+    """The takeoff, the landing and two balcony holds of :func:`pair_energy_bound_wh` (per stop)."""
+    truck = np.asarray(stop, float)
+    top = truck + np.array([0.0, 0.0, takeoff_altitude_m])
+    _, e_up = model.predict(np.vstack([truck, top]), ["takeoff"], cruise_speed_mps)
+    _, e_down = model.predict(np.vstack([top, truck]), ["land"], cruise_speed_mps)
+    hold_wh = 2.0 * (MissionConfig().hold_s + model.stop_overhead_s) * model.hover_power_w() / 3600.0
+    return e_up + e_down + hold_wh
 
 
 def useful_pairs(scenario: Scenario, stops_m, neighbours: int | None = None,
@@ -492,7 +501,8 @@ def _fill(table: LegTable, scenario: Scenario, stops_m, missing, settings: LegSe
                                           else "spawn")
         with ProcessPoolExecutor(w, mp_context=ctx, initializer=_init_worker,
                                  initargs=(leg_planner,)) as pool:
-            results = list(pool.map(_run_task, tasks, chunksize=max(1, len(tasks) // (8 * w))))
+            # small chunks: the tasks take 1-100 ms, a big last chunk would keep one worker alone
+            results = list(pool.map(_run_task, tasks, chunksize=max(1, len(tasks) // (32 * w))))
     for legs in results:
         for key, leg in legs:
             table.legs[key] = leg

@@ -195,8 +195,6 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
     params.first_solution_strategy = routing_enums_pb2.FirstSolutionStrategy.PATH_CHEAPEST_ARC
     params.local_search_metaheuristic = routing_enums_pb2.LocalSearchMetaheuristic.GUIDED_LOCAL_SEARCH
     params.time_limit.FromMilliseconds(int(s.time_limit_s * 1000))
-    if s.stall_s is not None:
-        _stop_when_stalled(routing, s.stall_s)
     start = None
     if initial is not None:
         routes = []
@@ -205,6 +203,8 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
             routes += [list(dt[k]) if k < len(dt) else [] for k in range(trips)]
         routing.CloseModelWithParameters(params)
         start = routing.ReadAssignmentFromRoutes(routes, True)
+    if s.stall_s is not None:
+        _stop_when_stalled(routing, s.stall_s, started=start is not None)
     sol = routing.SolveFromAssignmentWithParameters(start, params) if start is not None \
         else routing.SolveWithParameters(params)
     if sol is None:
@@ -229,9 +229,10 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
     return out
 
 
-def _stop_when_stalled(routing: pywrapcp.RoutingModel, stall_s: float) -> None:
+def _stop_when_stalled(routing: pywrapcp.RoutingModel, stall_s: float, started: bool) -> None:
     """A search limit: stop once the best objective has not improved for ``stall_s`` seconds of
-    this process's CPU time."""
+    this process's CPU time, counted from the search's start when it starts from a solution
+    (``started``), else from its first solution (never before one: no answer at all)."""
     best = [math.inf, time.process_time()]
 
     def at_solution() -> None:
@@ -239,8 +240,11 @@ def _stop_when_stalled(routing: pywrapcp.RoutingModel, stall_s: float) -> None:
         if v < best[0]:
             best[0], best[1] = v, time.process_time()
 
+    def stalled() -> bool:
+        return (started or best[0] < math.inf) and time.process_time() - best[1] > stall_s
+
     routing.AddAtSolutionCallback(at_solution)
-    routing.AddSearchMonitor(routing.solver().CustomLimit(lambda: time.process_time() - best[1] > stall_s))
+    routing.AddSearchMonitor(routing.solver().CustomLimit(stalled))
 
 
 __all__ = ["OBJECTIVES", "DispatchSolveError", "RoutingProblem", "SolverSettings", "leg_energy_estimate_wh",
