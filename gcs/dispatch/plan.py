@@ -155,8 +155,8 @@ def routing_problem(scenario: Scenario, table: LegTable, stop_m, n_drones: int) 
     k = stop_key(stop_m)
     names = [k, *(t.name for t in scenario.targets)]
     n = len(names)
-    # a pair left out of the table (parcels never fit together) is never flown: the payload
-    # dimension forbids it anyway, and a cost beyond the pack keeps the search away from it
+    # a pair left out of the table (gcs.dispatch.legs.useful_pairs) is never flown: a time of
+    # FORBIDDEN_S or more removes the arc from the routing model (gcs.dispatch.solver)
     big = (1e6, 1e6, 1e6)
 
     def cost(a, b):
