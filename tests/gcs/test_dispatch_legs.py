@@ -117,6 +117,7 @@ def test_k_nearest_keeps_each_balconys_nearest_and_the_delivery_order(eight):
     assert useful_pairs(sc, [stop], neighbours=len(names)) == fits
 
 
+@pytest.mark.slow
 def test_solver_never_flies_an_unplanned_leg(eight):
     """k = 1: most pairs unplanned; every sortie of both dispatches flies planned legs only, and
     they still deliver every parcel within the pack."""
@@ -156,7 +157,7 @@ def test_routing_model_has_no_arc_for_a_forbidden_leg():
     assert 1e6 >= FORBIDDEN_S
     p = RoutingProblem(t, e0, e1, [0.04] * n, 0.2, 100.0, 30.0, 1, [])
     for objective in ("makespan", "sum"):
-        routes = solve(p, SolverSettings(objective=objective, time_limit_s=1.0, stall_s=None))
+        routes = solve(p, SolverSettings(objective=objective, time_limit_s=1.0))
         assert sorted(j for d in routes for trip in d for j in trip) == list(range(1, n + 1))
         for d in routes:
             for trip in d:
