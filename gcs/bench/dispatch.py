@@ -22,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from gcs.dispatch.legs import LegSettings, build_leg_table
+from gcs.dispatch.legs import LegSettings, build_leg_table, default_workers
 from gcs.dispatch.plan import dispatch
 from gcs.dispatch.solver import SolverSettings
 from gcs.mission.builder import usable_energy_wh
@@ -159,25 +159,28 @@ def _row(scenario, d, n: int, fleet: bool) -> dict:
 def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s: float = 5.0,
         legs: LegSettings | None = None, cache_dir: Path | None = None, stops: int = 12,
         big: int = 50, fleet: bool = True, fly_dir: Path | None = None, speedup: float = 10.0,
-        log=None) -> dict:
+        log=None, stall_s: float | None = SolverSettings.stall_s, workers: int | None = None) -> dict:
     from gcs.dispatch.truck_stop import choose_stop
     from protocol.scenario import load_scenario
 
     legs = legs or LegSettings()
-    settings = SolverSettings(time_limit_s=time_limit_s)
+    settings = SolverSettings(time_limit_s=time_limit_s, stall_s=stall_s)
     sc = load_scenario(scenario_path)
     own = sc.truck.position_m
     memory: dict = {}
     t0 = time.perf_counter()
-    table = build_leg_table(sc, [own], legs, cache_dir, memory, log)
+    table = build_leg_table(sc, [own], legs, cache_dir, memory, log, workers)
     table_s = time.perf_counter() - t0
     rows = []
     for n in sizes:
         if n > len(sc.truck.pads_m):
             raise ValueError(f"--drones {n}: the truck has {len(sc.truck.pads_m)} pads")
         base = dispatch(sc, table, own, n, "in-order")
+        t1 = time.perf_counter()
         opt = dispatch(sc, table, own, n, "optimised", settings)
+        wall_opt = time.perf_counter() - t1
         rows += [_row(sc, opt, n, fleet), _row(sc, base, n, fleet)]
+        rows[-2]["dispatch_wall_s"] = round(wall_opt, 2)
         if fly_dir is not None:
             for row, d in ((rows[-2], opt), (rows[-1], base)):
                 row["flown"] = fly_dispatch(scenario_path, sc, d, n, Path(fly_dir) / f"{row['dispatch']}_{n}",
@@ -188,18 +191,25 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
         if log is not None:
             log(f"N={n}: optimised {opt.makespan_s:.0f} s, in-order {base.makespan_s:.0f} s")
     out: dict = {"scenario": sc.name, "balconies": len(sc.targets), "solver": "ortools routing",
-                 "time_limit_s": time_limit_s, "leg_settings": dataclasses.asdict(legs),
+                 "time_limit_s": time_limit_s, "stall_s": stall_s,
+                 "leg_workers": workers or default_workers(),
+                 "leg_settings": dataclasses.asdict(legs),
                  "leg_table": {"legs": len(table.legs), "planned": table.planned, "cached": table.cached,
                                "fill_s": round(table.fill_s, 2), "wall_s": round(table_s, 2)},
                  "rows": rows}
+    nmax = max(sizes)
+    last = next(r for r in rows if r["drones"] == nmax and r["dispatch"] == "optimised")
+    solve_s = last["dispatch_wall_s"]
+    out["timing"] = {"drones": nmax, "leg_table_s": round(table_s, 2), "legs_planned": table.planned,
+                     "solve_s": solve_s, "total_s": round(table_s + solve_s, 2)}
     out["makespan_s"] = {r["dispatch"]: {} for r in rows}
     for r in rows:
         out["makespan_s"][r["dispatch"]][str(r["drones"])] = r["makespan_s"]
-    nmax = max(sizes)
     if stops:
         t0 = time.perf_counter()
         quick = dataclasses.replace(settings, time_limit_s=min(2.0, time_limit_s))
-        choices = choose_stop(sc, nmax, "optimised", quick, legs, cache_dir, memory, count=stops, log=log)
+        choices = choose_stop(sc, nmax, "optimised", quick, legs, cache_dir, memory, count=stops, log=log,
+                              workers=workers)
         mine = next(c for c in choices if c.source == "scenario")
         out["truck_stop"] = {"drones": nmax, "candidates": len(choices) - 1,
                              "chosen_m": list(choices[0].stop_m), "chosen_source": choices[0].source,
@@ -214,7 +224,7 @@ def run(scenario_path: str = str(FLEET_SCENARIO), sizes=(1, 2, 4), time_limit_s:
         with tempfile.TemporaryDirectory() as tmp:  # cold: an empty disk cache; then read back from it
             for label in ("cold", "cached"):
                 t0 = time.perf_counter()
-                tb = build_leg_table(gen, [own], legs, Path(tmp), None, log)
+                tb = build_leg_table(gen, [own], legs, Path(tmp), None, log, workers)
                 t1 = time.perf_counter()
                 d = dispatch(gen, tb, own, 4, "optimised", settings)
                 t2 = time.perf_counter()
@@ -229,7 +239,9 @@ def format_output(r: dict) -> str:
     head = (f"{'N':>2} {'dispatch':<10} {'sorties':>7} {'makespan s':>10} {'vs in-order':>11} "
             f"{'max Wh':>7} {'usable':>6} {'fleet span s':>12} {'coll':>4} {'LoS':>3} {'min sep m':>9} "
             f"{'solve s':>7}")
-    lines = [f"{r['scenario']}: {r['balconies']} balconies, solver {r['solver']} ({r['time_limit_s']:g} s), "
+    stall = "" if r.get("stall_s") is None else f", stopped after {r['stall_s']:g} s without improvement"
+    lines = [f"{r['scenario']}: {r['balconies']} balconies, solver {r['solver']} "
+             f"(at most {r['time_limit_s']:g} s{stall}), leg workers {r.get('leg_workers', 1)}, "
              f"leg table {r['leg_table']['legs']} legs ({r['leg_table']['planned']} planned in "
              f"{r['leg_table']['fill_s']:.1f} s, {r['leg_table']['cached']} cached)", head, "-" * len(head)]
     base = {row["drones"]: row["makespan_s"] for row in r["rows"] if row["dispatch"] == "in_order"}
@@ -256,6 +268,12 @@ def format_output(r: dict) -> str:
     for row in r["rows"]:
         if row["note"]:
             lines.append(f"N={row['drones']} {row['dispatch']}: {row['note']}")
+    tm = r.get("timing")
+    if tm:
+        label = "cold" if tm["legs_planned"] else "cached"
+        lines.append(f"{r['balconies']} balconies, N={tm['drones']}, {label} leg table: {tm['legs_planned']} "
+                     f"legs planned in {tm['leg_table_s']:.1f} s, solve {tm['solve_s']:.1f} s, "
+                     f"total {tm['total_s']:.1f} s")
     ts = r.get("truck_stop")
     if ts:
         lines.append(f"truck stop (N={ts['drones']}, optimised): chosen {ts['chosen_source']} "

@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -79,7 +80,11 @@ class RoutingProblem:
 class SolverSettings:
     objective: str = "makespan"
     time_limit_s: float = 5.0
-    """Wall time of the guided local search."""
+    """Wall time of the guided local search, at most."""
+    stall_s: float | None = 0.5
+    """Stop the search once its best solution has not improved for this long: seconds of this
+    process's CPU time (the search is single-threaded), so a loaded machine does not cut it
+    short; None: always search for ``time_limit_s``."""
     trips_per_drone: int | None = None
     """None: enough for one parcel per trip shared evenly, plus two."""
 
@@ -88,6 +93,8 @@ class SolverSettings:
             raise ValueError(f"objective {self.objective!r}: expected one of {', '.join(OBJECTIVES)}")
         if not self.time_limit_s > 0:
             raise ValueError(f"time_limit_s = {self.time_limit_s}: must be positive")
+        if self.stall_s is not None and not self.stall_s > 0:
+            raise ValueError(f"stall_s = {self.stall_s}: must be positive (or None)")
 
 
 def leg_energy_estimate_wh(p: RoutingProblem, i: int, j: int) -> float:
@@ -164,6 +171,10 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
             lo, hi = int(math.ceil(w[0] / TIME_UNIT_S)), int(math.floor(w[1] / TIME_UNIT_S))
             time_dim.CumulVar(idx).SetRange(lo, hi)
     solver = routing.solver()
+    for i in range(1, n + 1):  # a leg not in the table (FORBIDDEN_S) is no arc at all
+        for j in range(1, n + 1):
+            if i != j and p.time_s[i][j] >= FORBIDDEN_S:
+                routing.NextVar(manager.NodeToIndex(i)).RemoveValue(manager.NodeToIndex(j))
     for d in range(0 if work else nd):
         for k in range(1, trips):
             prev, cur = d * trips + k - 1, d * trips + k
@@ -192,6 +203,8 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
             routes += [list(dt[k]) if k < len(dt) else [] for k in range(trips)]
         routing.CloseModelWithParameters(params)
         start = routing.ReadAssignmentFromRoutes(routes, True)
+    if s.stall_s is not None:
+        _stop_when_stalled(routing, s.stall_s, started=start is not None)
     sol = routing.SolveFromAssignmentWithParameters(start, params) if start is not None \
         else routing.SolveWithParameters(params)
     if sol is None:
@@ -214,6 +227,24 @@ def solve(p: RoutingProblem, settings: SolverSettings | None = None,
                 drone.append(seq)
         out.append(drone)
     return out
+
+
+def _stop_when_stalled(routing: pywrapcp.RoutingModel, stall_s: float, started: bool) -> None:
+    """A search limit: stop once the best objective has not improved for ``stall_s`` seconds of
+    this process's CPU time, counted from the search's start when it starts from a solution
+    (``started``), else from its first solution (never before one: no answer at all)."""
+    best = [math.inf, time.process_time()]
+
+    def at_solution() -> None:
+        v = routing.CostVar().Max()
+        if v < best[0]:
+            best[0], best[1] = v, time.process_time()
+
+    def stalled() -> bool:
+        return (started or best[0] < math.inf) and time.process_time() - best[1] > stall_s
+
+    routing.AddAtSolutionCallback(at_solution)
+    routing.AddSearchMonitor(routing.solver().CustomLimit(stalled))
 
 
 __all__ = ["OBJECTIVES", "DispatchSolveError", "RoutingProblem", "SolverSettings", "leg_energy_estimate_wh",
