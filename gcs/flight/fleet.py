@@ -182,8 +182,12 @@ class _Fleet:
             sortie = dataclasses.replace(f.sortie, mission=f.mission, predictions=preds)
             with self.lock:
                 self.sup.start_sortie(i, f.vehicle, f.mission, self.clock_s())
+            # from its second sortie on, only this vehicle's system id is this vehicle: the port a
+            # new link gets may be one another vehicle still answers (its earlier sortie's)
+            this_link = (dataclasses.replace(link, expect_system_id=self.sysid[i]) if i in self.sysid
+                         and link.expect_system_id is None else link)
             try:
-                r = fly_sortie(self.scenario, sortie, link, self.bus, out_dir=out,
+                r = fly_sortie(self.scenario, sortie, this_link, self.bus, out_dir=out,
                                scenario_ref=self.options.scenario_ref, sorties_planned=max(2, len(flights)),
                                deadline=self.deadline, control=self.control(i), pack_swap=k > 0,
                                defer_map=self.maps.append,

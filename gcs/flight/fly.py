@@ -109,6 +109,9 @@ class LinkConfig:
     """No message from the vehicle for this long (wall) during a flight: give up."""
     signing: SigningConfig | None = None
     """MAVLink 2 signing (a vehicle that signs drops our unsigned commands)."""
+    expect_system_id: int | None = None
+    """Fly only the vehicle with this system id: another vehicle's HEARTBEAT is not taken for it
+    (a fleet's later sorties; None: the first vehicle that answers)."""
 
 
 @dataclass(frozen=True)
@@ -165,6 +168,9 @@ class GroundStation:
         self.landed_state_available: bool | None = None
         """The vehicle accepted to send EXTENDED_SYS_STATE (None: not asked yet)."""
         self._pending: list = []
+        self.stray_messages = 0
+        """Messages from another vehicle (another system id) heard on this link, not recorded: a
+        vehicle still answering an address this link's port had before (a fleet's earlier sortie)."""
         self._last_position_wall = 0.0
         self._last_streams_wall = 0.0
         self._last_timesync_wall = 0.0
@@ -202,7 +208,8 @@ class GroundStation:
                 continue
             self._pending.append(m)  # the recorder sees every message, these too
             if (m.get_type() == "HEARTBEAT" and m.autopilot != mavlink.MAV_AUTOPILOT_INVALID
-                    and m.type != mavlink.MAV_TYPE_GCS):
+                    and m.type != mavlink.MAV_TYPE_GCS
+                    and self.config.expect_system_id in (None, m.get_srcSystem())):
                 signed = bool(m.get_header().incompat_flags & mavlink.MAVLINK_IFLAG_SIGNED)
                 ok = bool(getattr(m, "_signed", False)) if self.config.signing is not None else None
                 self.vehicle = VehicleIdentity(m.get_srcSystem(), m.get_srcComponent(), signed, ok)
@@ -390,15 +397,31 @@ class GroundStation:
         n = 0
         pending, self._pending = self._pending, []
         for m in pending:
-            rec.add(m)
+            if self._ours(m, rec):
+                rec.add(m)
             n += 1
         m = self.sub.recv(0.0 if n else timeout_s)
         while m is not None:
-            self._saw(m)
-            rec.add(m)
+            if self._ours(m, rec):
+                self._saw(m)
+                rec.add(m)
             n += 1
             m = self.sub.recv(0.0)
         return n
+
+    def _ours(self, m, rec: FlightRecorder) -> bool:
+        """From the vehicle we fly, or a ground station (us, another one on the link): what is
+        recorded. Another vehicle's messages are counted in ``stray_messages`` and dropped, as a
+        multi-vehicle ground station keeps each system id to itself."""
+        v = self.vehicle
+        src = m.get_srcSystem()
+        if v is None or src == v.system_id or src == self.config.system_id or src in rec.gcs_sources:
+            return True
+        if m.get_type() == "HEARTBEAT" and (m.type == mavlink.MAV_TYPE_GCS
+                                            or m.autopilot == mavlink.MAV_AUTOPILOT_INVALID):
+            return True
+        self.stray_messages += 1
+        return False
 
     def _on_link_message(self, m) -> None:
         """TIMESYNC (answer the vehicle's requests, learn the round trip) and position freshness."""
