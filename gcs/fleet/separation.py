@@ -16,8 +16,11 @@ drone standing still are at least ``min_separation_m + resume_margin_m``; for
 
 Priority is the caller's ranking, given each update (the fleet's supervisor
 ranks a drone in the column first, then the drone released earlier, whose
-volume was filed first). Every hold, resume and loss of separation (actual distance
-under the minimum outside the column) is an event with both vehicles, the
+volume was filed first); when stopping the lower-priority drone would not keep
+the pair apart and stopping the other would (the lower one already stands,
+e.g. held at its holding point for the column), the other one is held. Every
+hold, resume and loss of separation (actual distance under the minimum outside
+the column) is an event with both vehicles, the
 distance and the time.
 """
 
@@ -113,6 +116,14 @@ class SeparationMonitor:
                            and d_now >= rules.min_separation_m + rules.resume_margin_m)
                 if (d_pred < rules.min_separation_m and low not in self.held and high not in self.held
                         and not cooling):
+                    # hold the lower-priority drone if its stopping keeps them apart; a drone already
+                    # standing (held for the column, or hovering) gains nothing from a hold, so then
+                    # the other one stops
+                    fl, fh = fixes[low], fixes[high]
+                    if (closest_approach_m(fl, fh, horizon_s, a_still=True)[0] < rules.min_separation_m
+                            and closest_approach_m(fh, fl, horizon_s, a_still=True)[0]
+                            >= rules.min_separation_m):
+                        low, high = high, low
                     self.held[low] = (t_s, high)
                     out.append(SeparationEvent("hold", low, high, t_s, d_now, d_pred))
         for v, (since, other) in list(self.held.items()):

@@ -431,3 +431,15 @@ def test_the_supervisor_watches_drones_in_the_protection_zone_outside_the_column
     losses = [e for e in sup.monitor.events if e.kind == "loss"]
     assert len(losses) == 1 and losses[0].distance_m == pytest.approx(6.0, abs=0.01)
     assert sup.monitor.least_m == pytest.approx(6.0, abs=0.01)
+
+
+def test_a_drone_flying_at_one_standing_at_its_holding_point_is_the_one_held():
+    """The lower-priority drone stands (held at its holding point for the column); the other flies
+    straight at it. Holding the standing one changes nothing: the flying one is stopped (a campaign
+    flight of an earlier build passed 2.9 m from a drone holding at its point)."""
+    mon = SeparationMonitor(RULES, min_hold_s=1.0)
+    events = _fly_pair(mon, (0, 0, 70), (10, 0, 0), (60, 1, 70), (0, 0, 0), rank={1: 2.0, 2: 1.0},
+                       until_s=10.0)
+    holds = [(e.vehicle, e.other) for e in events if e.kind == "hold"]
+    assert holds and holds[0] == (1, 2)
+    assert mon.losses == 0 and mon.least_m >= RULES.min_separation_m

@@ -16,8 +16,8 @@ from gcs.flight.fly import GroundStation, LinkConfig
 from gcs.logs.report import FlightRecorder
 from protocol.link import HeartbeatFields, MavLink
 
-ARMED_AUTO = HeartbeatFields(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
-                             mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED, 3)
+ARMED = mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | mavlink.MAV_MODE_FLAG_SAFETY_ARMED
+ARMED_AUTO = HeartbeatFields(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA, ARMED, 3)
 DISARMED = HeartbeatFields(mavlink.MAV_TYPE_QUADROTOR, mavlink.MAV_AUTOPILOT_ARDUPILOTMEGA,
                            mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 5)
 
