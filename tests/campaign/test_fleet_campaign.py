@@ -17,15 +17,20 @@ ROOT = Path(__file__).resolve().parents[2]
 FLEET_CITY = ROOT / "tests" / "gcs" / "data" / "fleet_two_pads.toml"
 
 
-@pytest.mark.slow
-@pytest.mark.timeout(600)
-def test_a_fleet_campaign_flight_is_judged_per_vehicle_and_by_separation(tmp_path):
+def _campaign_of_one(tmp_path: Path, fault: str) -> dict:
+    """``gcs campaign --fleet 2`` of one flight with ``fault`` on drone 1: its JSON summary."""
     r = subprocess.run([sys.executable, "-m", "gcs.cli", "campaign", str(FLEET_CITY), "--fleet", "2",
-                        "--flights", "1", "--faults", "gps_outage", "--workers", "1", "--candidates", "1",
+                        "--flights", "1", "--faults", fault, "--workers", "1", "--candidates", "1",
                         "--out", str(tmp_path / "c"), "--json"],
                        capture_output=True, text=True, timeout=550, cwd=ROOT)
     assert r.returncode == 0, r.stderr[-3000:]
-    d = json.loads(r.stdout)
+    return json.loads(r.stdout)
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(600)
+def test_a_fleet_campaign_flight_is_judged_per_vehicle_and_by_separation(tmp_path):
+    d = _campaign_of_one(tmp_path, "gps_outage")
     assert d["flights"] == 1 and not d["failed"] and d["collisions"] == 0
     sep = d["separation"]
     assert sep["losses_of_separation"] == 0 and sep["least_separation_m"] >= 10.0
@@ -47,12 +52,7 @@ def test_a_fleet_campaign_flight_is_judged_per_vehicle_and_by_separation(tmp_pat
 @pytest.mark.slow
 @pytest.mark.timeout(600)
 def test_a_fleet_campaign_link_loss_sends_drone_1_home_on_its_failsafe_and_the_other_delivers(tmp_path):
-    r = subprocess.run([sys.executable, "-m", "gcs.cli", "campaign", str(FLEET_CITY), "--fleet", "2",
-                        "--flights", "1", "--faults", "link_loss", "--workers", "1", "--candidates", "1",
-                        "--out", str(tmp_path / "c"), "--json"],
-                       capture_output=True, text=True, timeout=550, cwd=ROOT)
-    assert r.returncode == 0, r.stderr[-3000:]
-    d = json.loads(r.stdout)
+    d = _campaign_of_one(tmp_path, "link_loss")
     res = d["results"][0]
     assert not d["failed"] and d["collisions"] == 0, res
     assert res["link_loss_started"] and res["link_loss_how"] == "relay uplink dropped"
