@@ -17,7 +17,7 @@ import fcl
 import numpy as np
 
 from protocol.geometry import capsule_pose, in_free_box, rpy_deg_to_matrix
-from protocol.mesh_solid import points_inside
+from protocol.mesh_solid import is_closed_surface, points_inside
 from protocol.obstacle_types import Box, BuildingMesh, MeshObstacle, Obstacle, OrientedBox
 
 
@@ -129,8 +129,13 @@ class ObstacleSet:
         # python-fcl's distance result names the nearest geometry: map it back to the obstacle.
         self._geometries = [pg[0] for pg in placed if pg is not None]  # alive while their ids are keys
         self._index_of_geometry = {id(pg[0]): i for i, pg in enumerate(placed) if pg is not None}
+        # Solids for the inside test: an imported city's closed buildings, and every OBJ/STL mesh
+        # (``[[city.meshes]]``), whose closedness is decided when a point first falls in its box.
         self._buildings = [(i, o) for i, o in enumerate(self.obstacles)
                            if isinstance(o, BuildingMesh) and o.closed]
+        self._buildings += [(i, BuildingMesh(o.path.name, *tri_data[i], closed=False))
+                            for i, o in enumerate(self.obstacles) if isinstance(o, MeshObstacle)]
+        self._mesh_closed: dict[int, bool] = {}
         self._building_boxes = (np.array([o.vertices_m.min(axis=0) for _, o in self._buildings]),
                                 np.array([o.vertices_m.max(axis=0) for _, o in self._buildings])
                                 ) if self._buildings else None
@@ -209,9 +214,21 @@ class ObstacleSet:
         lo, hi = self._building_boxes
         for j in np.nonzero(((lo <= p) & (p <= hi)).all(axis=1))[0]:
             i, b = self._buildings[j]
+            if not b.closed and not self._closed_mesh_file(i, b):
+                continue  # an open surface (a facade, a roof alone) has no inside
             if points_inside(b.vertices_m, b.triangles, p[None, :])[0]:
                 return i
         return -1
+
+    def _closed_mesh_file(self, i: int, b: BuildingMesh) -> bool:
+        """Is mesh file obstacle ``i`` a closed solid? (trimesh's watertight test, else the
+        ray-parity one of :func:`protocol.mesh_solid.is_closed_surface`; decided once.)"""
+        if i not in self._mesh_closed:
+            import trimesh
+
+            mesh = trimesh.Trimesh(b.vertices_m, b.triangles, process=True)
+            self._mesh_closed[i] = bool(mesh.is_watertight) or is_closed_surface(b.vertices_m, b.triangles)
+        return self._mesh_closed[i]
 
     def sphere_collides(self, point, radius_m: float) -> bool:
         """True when a sphere of ``radius_m`` at ``point`` touches an obstacle."""

@@ -222,3 +222,26 @@ def test_fleet_truck_has_its_pads_bed_and_holding_points_and_a_pad_view():
     assert min(world.clearance_m(h) for h in t.holding_points_m) >= 5.3
     ref = load_scenario(MANHATTAN)  # the reference keeps its single pad and five balconies
     assert ref.truck.pads_m == ((0.0, 0.0),) and len(ref.targets) == 5
+
+
+def test_a_target_inside_a_closed_mesh_file_is_refused_naming_the_file(tmp_path):
+    """``[[city.meshes]]`` OBJ buildings get the inside test of imported cities: FCL's distance is
+    to a mesh's surface, so a balcony 8 m deep inside a 20 m block looked 8 m clear of it."""
+    import trimesh
+
+    block = trimesh.creation.box(extents=(20.0, 20.0, 40.0))
+    block.apply_translation((60.0, 0.0, 20.0))
+    block.export(tmp_path / "block.obj")
+    facade = trimesh.Trimesh([[50, -30, 0], [50, 30, 0], [50, 30, 40], [50, -30, 40]], [[0, 1, 2], [0, 2, 3]])
+    facade.export(tmp_path / "facade.obj")
+    data = _minimal()
+    data["city"]["boxes"] = []
+    data["city"]["meshes"] = [{"file": "block.obj"}]
+    data["targets"] = [{"name": "A", "position_m": [58.0, 0.0, 20.0]}]  # 8 m inside the block
+    with pytest.raises(ScenarioError, match=r"targets\[0\]\.position_m.*inside an obstacle.*block\.obj"):
+        load_scenario(_write(tmp_path, data))
+    # an open surface (a facade alone) has no inside: a point behind it is judged by its distance
+    data["city"]["meshes"] = [{"file": "facade.obj"}]
+    data["targets"] = [{"name": "A", "position_m": [58.0, 0.0, 20.0]}]
+    s = load_scenario(_write(tmp_path, data, "open.toml"))
+    assert s.obstacle_set(include_truck_pad=False).building_containing((58.0, 0.0, 20.0)) == -1
