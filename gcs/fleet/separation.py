@@ -18,7 +18,9 @@ Priority is the caller's ranking, given each update (the fleet's supervisor
 ranks a drone in the column first, then the drone released earlier, whose
 volume was filed first); when stopping the lower-priority drone would not keep
 the pair apart and stopping the other would (the lower one already stands,
-e.g. held at its holding point for the column), the other one is held. Every
+e.g. held at its holding point for the column), the other one is held; a drone
+that would refuse a pause (returning on a failsafe: RTL) is never the one held.
+Every
 hold, resume and loss of separation (actual distance under the minimum outside
 the column) is an event with both vehicles, the
 distance and the time.
@@ -45,6 +47,9 @@ class Fix:
     velocity_mps: tuple[float, float, float]
     airborne: bool = True
     in_column: bool = False
+    holdable: bool = True
+    """A pause would be obeyed: flying its mission (AUTO). A drone returning on a failsafe (RTL,
+    LAND) refuses it, as ArduCopter does; the other drone of a pair then yields."""
 
 
 @dataclass(frozen=True)
@@ -120,10 +125,14 @@ class SeparationMonitor:
                     # standing (held for the column, or hovering) gains nothing from a hold, so then
                     # the other one stops
                     fl, fh = fixes[low], fixes[high]
-                    if (closest_approach_m(fl, fh, horizon_s, a_still=True)[0] < rules.min_separation_m
-                            and closest_approach_m(fh, fl, horizon_s, a_still=True)[0]
-                            >= rules.min_separation_m):
+                    minimum = rules.min_separation_m
+                    if not fl.holdable or (
+                            fh.holdable
+                            and closest_approach_m(fl, fh, horizon_s, a_still=True)[0] < minimum
+                            and closest_approach_m(fh, fl, horizon_s, a_still=True)[0] >= minimum):
                         low, high = high, low
+                    if not fixes[low].holdable:
+                        continue  # neither can be paused (both on a failsafe): a loss, if any, is reported
                     self.held[low] = (t_s, high)
                     out.append(SeparationEvent("hold", low, high, t_s, d_now, d_pred))
         for v, (since, other) in list(self.held.items()):

@@ -86,6 +86,8 @@ class DroneState:
     armed: bool
     leg_index: int
     to_go_m: float | None
+    mode: str = "AUTO"
+    """ArduCopter mode name: only a drone in AUTO obeys a pause (RTL, LAND refuse it)."""
 
 
 class FleetSupervisor:
@@ -202,7 +204,7 @@ class FleetSupervisor:
             # separation is waived only inside the column itself (its booking keeps one drone there),
             # not in its wider protection zone, where the holding points and their approaches are
             fixes[vid] = Fix(vid, s.t_s, tuple(s.position_m), tuple(s.velocity_mps or (0.0, 0.0, 0.0)),
-                             airborne, self.in_column_cylinder(vid, s.position_m))
+                             airborne, self.in_column_cylinder(vid, s.position_m), s.mode == "AUTO")
             first = d.phase == "landing" or (d.phase == "takeoff" and inside)
             rank[vid] = (1e9 if first else 0.0) - d.released_s
         events = self.monitor.update(fixes, rank, t_s, lookahead_s=2.0 * self.look_period_s)

@@ -124,7 +124,7 @@ class _Fleet:
             if i is not None:
                 with self.lock:
                     self.states[i] = DroneState(e.t_s, e.position_m, e.velocity_mps, e.armed, e.leg_index,
-                                                e.to_go_m)
+                                                e.to_go_m, e.mode)
 
     # -- the supervisor thread ------------------------------------------------
     def supervise(self) -> None:

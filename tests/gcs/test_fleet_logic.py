@@ -443,3 +443,22 @@ def test_a_drone_flying_at_one_standing_at_its_holding_point_is_the_one_held():
     holds = [(e.vehicle, e.other) for e in events if e.kind == "hold"]
     assert holds and holds[0] == (1, 2)
     assert mon.losses == 0 and mon.least_m >= RULES.min_separation_m
+
+
+def test_a_drone_returning_on_its_failsafe_is_never_the_one_held():
+    """A drone in RTL refuses a pause (ArduCopter: "Failed to pause in RTL"): the other drone of the
+    pair is held, whatever the priority (a campaign flight's low-battery return came 6.9 m close)."""
+    mon = SeparationMonitor(RULES, min_hold_s=1.0)
+    events, t = [], 0.0
+    pa, va = np.array([0.0, 0.0, 50.0]), np.array([10.0, 0.0, 0.0])  # returning in RTL, low priority
+    pb, vb = np.array([40.0, -40.0, 50.0]), np.array([0.0, 10.0, 0.0])
+    while t < 20.0:
+        fixes = {1: Fix(1, t, tuple(pa), tuple(va), holdable=False),
+                 2: Fix(2, t, tuple(pb), tuple(np.zeros(3) if 2 in mon.held else vb))}
+        events += mon.update(fixes, {1: 1.0, 2: 2.0}, t)
+        pa = pa + va * 0.2
+        pb = pb + (0 if 2 in mon.held else 1) * vb * 0.2
+        t += 0.2
+    holds = [(e.vehicle, e.other) for e in events if e.kind == "hold"]
+    assert holds and all(h == (2, 1) for h in holds)
+    assert mon.losses == 0 and mon.least_m >= RULES.min_separation_m
