@@ -20,6 +20,9 @@ while any reason holds it, and continued when none does:
   ``GAP_MEMORY`` looks, at most ``MAX_LOOK_STRETCH`` periods) and uses it in place
   of the period where it is larger, so a hold is still decided a look before the
   pair can close the distance.
+* **failsafe return**: a drone in RTL, SMART_RTL or LAND (its battery failsafe,
+  say) comes home on its own and refuses a pause; it claims its pad's column
+  as a landing as soon as the column is free, so no takeoff meets it there.
 * **separation**: :class:`gcs.fleet.separation.SeparationMonitor` (predicted
   closest approach under the minimum: hold the lower-priority drone). Priority:
   a drone in the column first, then the drone whose sortie was released first
@@ -41,6 +44,9 @@ from protocol.scenario import Scenario
 
 BRAKE_MPS2 = 2.5
 """The guidance's braking (``protocol.flight_model.FlightModel.accel_mps2``)."""
+
+RETURN_MODES = frozenset({"RTL", "SMART_RTL", "LAND"})
+"""Modes a drone returns to its pad in on its own (a failsafe): it claims its column."""
 
 GAP_MEMORY = 25
 """Looks over which the largest gap between two looks is remembered (5 s of wall at 5 Hz)."""
@@ -249,6 +255,13 @@ class FleetSupervisor:
         return other, dist
 
     def _column(self, d: _Drone, s: DroneState, t_s: float) -> None:
+        if s.mode in RETURN_MODES and s.armed and d.phase in ("cruise", "home"):
+            # Returning on its own failsafe: it lands on its pad whatever the plan says and cannot be
+            # paused, so it takes its column as soon as it is free and no takeoff is let in meanwhile.
+            d.reasons.discard("column")
+            if self.gate.request(d.vehicle, d.pad, "landing"):
+                d.phase = "landing"
+            return
         if d.phase == "takeoff":
             if not self.in_column(d.vehicle, s.position_m) and s.position_m[2] > self.column_top_m - 1.0:
                 self.gate.release(d.vehicle)

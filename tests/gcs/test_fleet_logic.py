@@ -462,3 +462,23 @@ def test_a_drone_returning_on_its_failsafe_is_never_the_one_held():
     holds = [(e.vehicle, e.other) for e in events if e.kind == "hold"]
     assert holds and all(h == (2, 1) for h in holds)
     assert mon.losses == 0 and mon.least_m >= RULES.min_separation_m
+
+
+def test_a_drone_returning_on_its_failsafe_claims_its_column_and_keeps_takeoffs_out(fleet):
+    """A low-battery RTL comes home off the plan: the column is its own once free, so a drone due to
+    take off waits (a campaign flight's takeoff met an RTL coming in, 6.2 m)."""
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario)
+    m = mission_for_pad(sorties[0].mission, scenario, 0)
+    assert sup.request_takeoff(1, 0)
+    sup.start_sortie(1, 0, m, released_s=0.0)
+    far = (float(scenario.truck.position_m[0]) + 300.0, float(scenario.truck.position_m[1]), 80.0)
+    sup.update({1: DroneState(20.0, far, (8.0, 0.0, 0.0), True, 1, 900.0)}, 20.0)  # out: column free
+    assert sup.gate.held_by(0) is None
+    sup.update({1: DroneState(60.0, far, (-8.0, 0.0, 0.0), True, 1, 900.0, mode="RTL")}, 60.0)
+    assert sup.gate.held_by(0) == (1, "landing") and not sup.request_takeoff(2, 1)
+    pad = tuple(scenario.truck.pad_position_m(0))
+    sup.update({1: DroneState(120.0, pad, (0.0, 0.0, 0.0), False, 1, 0.0, mode="RTL")}, 120.0)
+    assert sup.request_takeoff(2, 1)  # down and disarmed: the column is free again
