@@ -33,7 +33,8 @@ def test_a_fleet_campaign_flight_is_judged_per_vehicle_and_by_separation(tmp_pat
     d = _campaign_of_one(tmp_path, "gps_outage")
     assert d["flights"] == 1 and not d["failed"] and d["collisions"] == 0
     sep = d["separation"]
-    assert sep["losses_of_separation"] == 0 and sep["least_separation_m"] >= 10.0
+    assert sep["losses_of_separation"] == 0 and (sep["least_separation_m"] is None
+                                                 or sep["least_separation_m"] >= 10.0)
     assert sep["landed_on_pads"] == sep["vehicles"] == 2
     res = d["results"][0]
     assert res["drones"] == 2 and res["fault"]["kind"] == "gps_outage"

@@ -48,7 +48,10 @@ def test_two_sitl_vehicles_deliver_everything_from_one_gcs_with_separation_kept(
     assert d["success"] and d["parcels_delivered"] == d["parcels_planned"] == 5
     assert sorted(row["system_id"] for row in d["rows"]) == [1, 2]
     assert all(row["sorties_flown"] == row["sorties_planned"] >= 1 for row in d["rows"])
-    assert d["losses_of_separation"] == 0 and d["least_separation_m"] >= 10.0
+    # in this small city the near-truck paths of the one column's two pads conflict for most of a
+    # short sortie, so the plan may fly them one after the other (None: never both up at once)
+    assert d["losses_of_separation"] == 0 and (d["least_separation_m"] is None
+                                               or d["least_separation_m"] >= 10.0)
     for e in d["events"]:  # every hold and resume names its vehicle, why, and when
         assert e["vehicle"] in (1, 2) and e["reason"] in ("column", "separation") and e["t_s"] >= 0
         if e["action"] == "pause":
@@ -81,8 +84,12 @@ def test_replay_of_the_fleet_folder_agrees_with_the_live_flight(fleet_demo):
     assert rep.returncode == 0, rep.stderr[-2000:]
     d = json.loads(rep.stdout)
     assert d["parcels_delivered"] == live["parcels_delivered"] == 5
-    assert d["losses_of_separation"] == 0 and d["least_separation_m"] >= 10.0
-    assert abs(d["least_separation_m"] - live["least_separation_m"]) < 5.0
+    assert d["losses_of_separation"] == 0
+    if live["least_separation_m"] is None:  # never both airborne outside the column at once
+        assert d["least_separation_m"] is None or d["least_separation_m"] >= 10.0
+    else:
+        assert d["least_separation_m"] >= 10.0
+        assert abs(d["least_separation_m"] - live["least_separation_m"]) < 5.0
 
 
 @pytest.mark.slow
