@@ -43,14 +43,18 @@ def _pairs_fitting(sc):
             if a.parcel_kg + b.parcel_kg <= sc.payload_limit_kg + 1e-9}
 
 
+def _bound_inputs(sc):
+    """(truck stop, flight model, least energy per metre, targets by name) for the energy bound."""
+    model = FlightModel.for_scenario(sc)
+    per_m = min_path_energy_per_m_wh(model, sc.limits.cruise_speed_mps, sc.payload_limit_kg)
+    return sc.truck.position_m, model, per_m, {t.name: t for t in sc.targets}
+
+
 def test_energy_bound_is_below_every_planned_sortie(eight):
     """The straight-line bound is below the exact prediction of the real planned sortie, both
     orders, with the parcels on board."""
     sc, table = eight
-    stop = sc.truck.position_m
-    model = FlightModel.for_scenario(sc)
-    per_m = min_path_energy_per_m_wh(model, sc.limits.cruise_speed_mps, sc.payload_limit_kg)
-    by = {t.name: t for t in sc.targets}
+    stop, model, per_m, by = _bound_inputs(sc)
     pairs = _pairs_fitting(sc)
     assert len(pairs) >= 10
     for a, b in pairs:
@@ -64,10 +68,7 @@ def test_pair_left_out_only_when_its_sortie_cannot_fit_the_pack(eight):
     """With a pack small enough that some pairs' bound exceeds it, exactly those are left out,
     and each one's real planned sortie is indeed over the usable pack."""
     sc, full = eight
-    stop = sc.truck.position_m
-    model = FlightModel.for_scenario(sc)
-    per_m = min_path_energy_per_m_wh(model, sc.limits.cruise_speed_mps, sc.payload_limit_kg)
-    by = {t.name: t for t in sc.targets}
+    stop, model, per_m, by = _bound_inputs(sc)
     fits = _pairs_fitting(sc)
     bounds = {p: pair_energy_bound_wh(sc, model, stop, by[p[0]].position_m, by[p[1]].position_m, per_m)
               for p in fits}
