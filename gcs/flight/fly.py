@@ -53,6 +53,11 @@ POSITION_QUIET_S = 1.0
 """A wait for the position shorter than this (the HOME_POSITION asked for) is not announced."""
 HOME_REQUEST_S = 2.0
 """While waiting for a position, ask for HOME_POSITION this often (MAV_CMD_REQUEST_MESSAGE)."""
+BATTERY_WAIT_S = 5.0
+"""Before arming, wait this long (wall) at most for a first BATTERY_STATUS, asked for with
+MAV_CMD_REQUEST_MESSAGE each ``HOME_REQUEST_S``: the report's energy counts from the last one
+before take-off. A fast sitl thins its 1 Hz battery stream to one in many simulated seconds
+(autopilot/node/streams.py), so a sortie's fresh connection can reach take-off without one."""
 
 # What the GCS asks for (an ArduCopter streams nothing until asked; MAVProxy and QGC ask too),
 # at the rates this project's vehicle sends by default, so reports read the same either way.
@@ -556,6 +561,7 @@ def fly_mission(gs: GroundStation, mission: Mission, rec: FlightRecorder, *,
     _settle(gs, rec)
     ready_by = time.monotonic() + armable_timeout_s
     wait_position(gs, rec, ready_by, log, stop)
+    wait_battery(gs, rec, log, stop)
     check("before arming")
     arm_with_position(gs, rec, ready_by, log, stop)
     interrupted = False
@@ -620,10 +626,35 @@ def wait_position(gs: GroundStation, rec: FlightRecorder, deadline: float,
             said = missing
         if not rec.home_seen and now >= next_home:
             next_home = now + HOME_REQUEST_S
-            with gs._link_errors():  # fire and forget: its COMMAND_ACK goes to the recorder
-                gs.link.send(mavlink.MAVLink_command_long_message(
-                    v.system_id, v.component_id, mavlink.MAV_CMD_REQUEST_MESSAGE, 0,
-                    float(mavlink.MAVLINK_MSG_ID_HOME_POSITION), 0, 0, 0, 0, 0, 0))
+            _request_message(gs, v, mavlink.MAVLINK_MSG_ID_HOME_POSITION)
+
+
+def _request_message(gs: GroundStation, v, msg_id: int) -> None:
+    """MAV_CMD_REQUEST_MESSAGE, fire and forget: its COMMAND_ACK and the message go to the recorder."""
+    with gs._link_errors():
+        gs.link.send(mavlink.MAVLink_command_long_message(
+            v.system_id, v.component_id, mavlink.MAV_CMD_REQUEST_MESSAGE, 0, float(msg_id),
+            0, 0, 0, 0, 0, 0))
+
+
+def wait_battery(gs: GroundStation, rec: FlightRecorder, log: Callable[[str], None],
+                 stop: threading.Event | None = None, wait_s: float = BATTERY_WAIT_S) -> bool:
+    """Hear one BATTERY_STATUS before arming (see ``BATTERY_WAIT_S``); False (said) when none came:
+    the flight goes on, its report's energy unknown, as for a vehicle without a battery monitor."""
+    v = gs._need_vehicle()
+    end = time.monotonic() + wait_s
+    next_ask = 0.0
+    while not rec.battery:
+        now = time.monotonic()
+        if now >= end or (stop is not None and stop.is_set()):
+            log(f"no BATTERY_STATUS in {wait_s:.0f} s: the energy used will not be reported")
+            return False
+        if now >= next_ask:
+            next_ask = now + HOME_REQUEST_S
+            _request_message(gs, v, mavlink.MAVLINK_MSG_ID_BATTERY_STATUS)
+        gs.pump(rec, 0.05)
+        gs.keep_link()
+    return True
 
 
 def _retry_until(deadline: float, step: Callable[[], None], gs: GroundStation, rec: FlightRecorder,

@@ -16,6 +16,7 @@ from gcs.flight.fly import (
     LinkConfig,
     VehicleError,
     arm_with_position,
+    wait_battery,
     wait_position,
 )
 from gcs.logs.report import FlightRecorder
@@ -95,6 +96,26 @@ def test_a_vehicle_left_in_rtl_is_armed_from_guided(tmp_path):
             wait_position(gs, rec, deadline, said.append)
             arm_with_position(gs, rec, deadline, said.append)
             assert said[-3:] == ["GUIDED (a mode that needs a position)", "arming", "armed"]
+
+
+@pytest.mark.slow
+@pytest.mark.timeout(60)
+def test_the_battery_is_asked_for_before_arming_when_its_stream_is_silent(tmp_path):
+    # a fast sitl thins BATTERY_STATUS to one in many simulated seconds; here it is switched off:
+    # the energy baseline before take-off is asked for (MAV_CMD_REQUEST_MESSAGE), not waited for
+    with running_sitl(tmp_path / "sitl.log") as sitl:
+        with GroundStation(LinkConfig(f"udpout:127.0.0.1:{sitl.port}")) as gs:
+            gs.wait_vehicle()
+            gs.command(mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, float(mavlink.MAVLINK_MSG_ID_BATTERY_STATUS),
+                       -1.0, what="battery stream off")
+            drain = FlightRecorder(origin=load_scenario(FIVE_BALCONIES).home)
+            gs.pump(drain, 0.5)
+            rec = FlightRecorder(origin=drain.origin)
+            gs.pump(rec, 1.0)
+            assert not rec.battery  # the stream is off
+            said: list[str] = []
+            assert wait_battery(gs, rec, said.append)
+            assert rec.battery and said == []
 
 
 @pytest.mark.timeout(90)  # includes the session fixtures (a sitl, a plan) when first to ask
