@@ -17,6 +17,7 @@ filed, and a later one (waiting on the pad, where waiting costs nothing) is.
 
 from __future__ import annotations
 
+import heapq
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
@@ -73,6 +74,8 @@ class FlightPlan:
     """Absolute times, the hold included."""
     energy_wh: float
     """Predicted for the mission, the hold at the holding point included."""
+    option: Option | None = None
+    """The way flown, without the hold (the audit's replay re-times it)."""
 
     @property
     def parcels(self) -> int:
@@ -84,6 +87,8 @@ class FleetPlan:
     n_drones: int
     flights: list[FlightPlan] = field(default_factory=list)
     pack_swap_s: float = 0.0
+    column_groups: tuple[int, ...] = ()
+    """Column group of each drone's pad (drone i on pad i; :func:`gcs.fleet.column.column_groups`)."""
 
     @property
     def parcels(self) -> int:
@@ -199,7 +204,7 @@ class FleetPlanner:
         truck = self.scenario.truck
         queues = self.assign(sorties, n_drones, truck.pads_m, truck.pack_swap_s)
         column = ColumnSchedule(self.groups)
-        plan = FleetPlan(n_drones, pack_swap_s=truck.pack_swap_s)
+        plan = FleetPlan(n_drones, pack_swap_s=truck.pack_swap_s, column_groups=self.groups)
         filed: list[Volume] = []
         ready = [0.0] * n_drones
         nxt = [0] * n_drones
@@ -246,7 +251,10 @@ class FleetPlanner:
                 if hold > 0.0 and o.energy_wh + hold * hover_wh_per_s > max(usable, o.energy_wh):
                     return None  # holding that long would eat the reserve: wait on the pad instead
                 track = o.track.with_stop(o.hold_vertex, hold)
-            v = volume(d, f"drone {d + 1} {sortie.name}", track, start, self.rules, inside)
+            books = [(start, start + o.takeoff_s)]
+            if o.hold_vertex is not None:
+                books.append((at_hold + hold, start + track.duration_s))
+            v = volume(d, f"drone {d + 1} {sortie.name}", track, start, self.rules, inside, books)
             made[id(v)] = (start, hold, track.shifted(start))
             return v
 
@@ -262,7 +270,7 @@ class FleetPlanner:
         else:
             landing = Booking(landed, landed, d, "landing")
         return FlightPlan(d, sortie, o.mission, res, ready_s, start, hold, landed, takeoff, landing, track,
-                          o.energy_wh + hold * hover_wh_per_s)
+                          o.energy_wh + hold * hover_wh_per_s, o)
 
     @staticmethod
     def _file(f: FlightPlan, column: ColumnSchedule, filed: list[Volume]) -> None:
@@ -291,19 +299,89 @@ class SeparationAudit:
     """Least clearance of any planned path to the city (swept-sphere exact, python-fcl)."""
 
 
+@dataclass(frozen=True)
+class Replayed:
+    """One flight as :func:`replay_column` flies it."""
+
+    track: Track
+    """Absolute times, from the takeoff (the wait on the pad left out) to touchdown."""
+    takeoff: tuple[float, float]
+    """When it held the column for its takeoff (start, end)."""
+    landing: tuple[float, float]
+    """When it held the column for its landing (from leaving its holding point to touchdown)."""
+    hold_s: float
+    """At its holding point, waiting for the column."""
+
+
+def replay_column(plan: FleetPlan, timing_scale: Sequence[float] | None = None,
+                  release_shift_s: Sequence[float] | None = None) -> list[Replayed]:
+    """Every flight's track as the ground station would fly the plan if each sortie were released
+    ``release_shift_s`` later and flown ``timing_scale`` slower, the column given live as in flight
+    (:class:`gcs.fleet.column.ColumnGate`, first come first served): a takeoff waits on the pad until
+    the column is free, a returning drone holds at its holding point until it is, and a drone's next
+    sortie waits for its landing and pack swap. With neither given it is the plan's tracks."""
+    n = len(plan.flights)
+    scale = np.ones(n) if timing_scale is None else np.asarray(timing_scale, float)
+    shift = np.zeros(n) if release_shift_s is None else np.asarray(release_shift_s, float)
+    groups = plan.column_groups or (0,) * plan.n_drones  # unknown: one column for all (the stricter)
+    busy_until: dict[int, float] = {}
+    order = {v: [i for i, f in enumerate(plan.flights) if f.vehicle == v] for v in range(plan.n_drones)}
+    events: list[tuple[float, int, int, str]] = []  # (request time, flight, tie, what)
+    tie = 0
+
+    def push(t: float, i: int, what: str) -> None:
+        nonlocal tie
+        heapq.heappush(events, (t, tie, i, what))
+        tie += 1
+
+    for v, idx in order.items():
+        if idx:
+            push(plan.flights[idx[0]].release_s + shift[idx[0]], idx[0], "takeoff")
+    start = [0.0] * n
+    takeoff: list[tuple[float, float]] = [(0.0, 0.0)] * n
+    out: list[Replayed | None] = [None] * n
+    while events:
+        t, _, i, what = heapq.heappop(events)
+        f = plan.flights[i]
+        o = f.option
+        base = o.track if o is not None else f.track.shifted(-f.release_s)
+        g = groups[f.vehicle]
+        grant = max(t, busy_until.get(g, -np.inf))
+        if what == "takeoff":
+            start[i] = grant
+            busy_until[g] = grant + scale[i] * (o.takeoff_s if o is not None else f.takeoff.end_s - f.release_s)
+            takeoff[i] = (grant, busy_until[g])
+            if o is not None and o.hold_vertex is not None:
+                push(grant + scale[i] * base.time_at_vertex(o.hold_vertex), i, "landing")
+                continue
+            track = Track(grant + scale[i] * base.times_s, base.points_m)
+            landing = (float(track.times_s[-1]), float(track.times_s[-1]))
+        else:  # at the holding point: hold there until the column is free, then land
+            hv = o.hold_vertex
+            hold = grant - t
+            busy_until[g] = grant + scale[i] * (base.duration_s - base.time_at_vertex(hv))
+            held = base.with_stop(hv, hold / scale[i]) if hold > 0 else base
+            track = Track(start[i] + scale[i] * held.times_s, held.points_m)
+            landing = (grant, busy_until[g])
+        out[i] = Replayed(track, takeoff[i], landing, grant - t if what == "landing" else 0.0)
+        k = order[f.vehicle].index(i)
+        if k + 1 < len(order[f.vehicle]):
+            j = order[f.vehicle][k + 1]
+            push(max(plan.flights[j].release_s + shift[j], float(track.times_s[-1]) + plan.pack_swap_s),
+                 j, "takeoff")
+    return [r for r in out if r is not None]
+
+
 def audit(plan: FleetPlan, planner: FleetPlanner, timing_scale: Sequence[float] | None = None,
           release_shift_s: Sequence[float] | None = None) -> SeparationAudit:
-    """Sample every pair of planned tracks (optionally each flown ``timing_scale`` slower and
-    ``release_shift_s`` later, to test the volumes' margins) and count what the plan promises."""
+    """Sample every pair of tracks as the plan would be flown (:func:`replay_column`: optionally each
+    sortie released ``release_shift_s`` later and flown ``timing_scale`` slower, to test the volumes'
+    margins, the column given live as in flight) and count what the plan promises."""
     rules = planner.rules
     dt = 0.25
     radius = planner.scenario.limits.vehicle_radius_m
-    tracks = []
-    for i, f in enumerate(plan.flights):
-        s = 1.0 if timing_scale is None else timing_scale[i]
-        sh = 0.0 if release_shift_s is None else release_shift_s[i]
-        t0 = f.release_s
-        tracks.append((f.vehicle, Track(t0 + sh + (f.track.times_s - t0) * s, f.track.points_m)))
+    tracks = [(f.vehicle, r.track) for f, r in zip(plan.flights, replay_column(plan, timing_scale,
+                                                                              release_shift_s), strict=True)]
     zone = [planner.in_column_cylinder(f.vehicle) for f in plan.flights]
     least, los, hits = float("inf"), 0, 0
     for i in range(len(tracks)):
@@ -332,4 +410,4 @@ def _episodes(mask: np.ndarray) -> int:
     return int(((m[1:] - m[:-1]) == 1).sum() + (m[0] if len(m) else 0))
 
 
-__all__ = ["FleetPlan", "FleetPlanner", "FlightPlan", "Option", "SeparationAudit", "audit"]
+__all__ = ["FleetPlan", "FleetPlanner", "FlightPlan", "Option", "SeparationAudit", "Replayed", "audit", "replay_column"]

@@ -18,7 +18,7 @@ from gcs.fleet.assignment import assign_sorties
 from gcs.fleet.column import ColumnGate, ColumnSchedule, column_groups
 from gcs.fleet.deconfliction import Candidate, DeconflictionError, first_conflict, resolve, volume
 from gcs.fleet.pad_mission import holding_point_m, mission_for_pad
-from gcs.fleet.planner import FleetPlanner, audit
+from gcs.fleet.planner import FleetPlanner, audit, replay_column
 from gcs.fleet.routes import fleet_sorties
 from gcs.fleet.rules import SeparationRules
 from gcs.fleet.separation import Fix, SeparationMonitor, closest_approach_m
@@ -411,6 +411,56 @@ def test_near_the_truck_only_anchored_drones_are_left_to_the_column(fleet):
     assert first_conflict(va, vb, planner.rules) is None
     # a drone holding at its point is anchored too
     assert planner.anchored(1)(h[1]) and not planner.anchored(1)(h[1] + [0.0, 3.0, 0.0])
+
+
+def test_two_drones_in_their_column_bookings_are_left_to_the_live_column(fleet):
+    """One climbing out through the protection zone (its takeoff booking), one leaving its holding
+    point for the column (its landing booking): the ground station gives the column to one at a time,
+    so the two are never flown at once, however late either is. Without the booking (a drone flying to
+    its holding point) the same pair is a conflict."""
+    scenario, _ = fleet
+    planner = FleetPlanner(scenario)
+    top = scenario.limits.takeoff_altitude_m
+    pad3 = np.asarray(scenario.truck.pad_position_m(2), float)
+    out = _line(pad3 + [0.0, 0.0, top], pad3 + [20.0, 0.0, top], speed_mps=4.0)  # leaving east
+    h2 = holding_point_m(scenario, 1)
+    pad2_top = np.asarray(scenario.truck.pad_position_m(1), float) + [0.0, 0.0, top]
+    leave = _line(h2, pad2_top, speed_mps=4.0)
+    assert min(np.linalg.norm(p - q) for p in out.sampled(0.5)[1] for q in leave.sampled(0.5)[1]) \
+        < planner.rules.strategic_distance_m
+    va = volume(2, "drone 3 takeoff", out, 0.0, planner.rules, planner.anchored(2), [(0.0, out.duration_s)])
+    vb = volume(1, "drone 2 landing", leave, 0.0, planner.rules, planner.anchored(1), [(0.0, leave.duration_s)])
+    assert first_conflict(va, vb, planner.rules) is None
+    unbooked = volume(1, "drone 2 arriving", leave, 0.0, planner.rules, planner.anchored(1))
+    assert first_conflict(va, unbooked, planner.rules) is not None
+
+
+@pytest.mark.slow
+def test_the_audit_replays_the_plan_with_the_column_given_live(fleet):
+    """Unperturbed, the replay is the plan; released early or late and flown slower or faster, a
+    takeoff waits on its pad and a returning drone at its holding point while another holds the
+    column, so no two column uses overlap and each drone's next sortie follows its landing and swap."""
+    scenario, sorties = fleet
+    planner = FleetPlanner(scenario)
+    plan = planner.plan(sorties[:6], 4)
+    for f, r in zip(plan.flights, replay_column(plan), strict=True):
+        assert np.allclose(r.track.times_s, f.track.times_s) and np.allclose(r.track.points_m, f.track.points_m)
+    rng = np.random.default_rng(3)
+    n = len(plan.flights)
+    waited = 0
+    for _ in range(10):
+        shift = rng.uniform(-60.0, 60.0, n)  # far beyond the volumes' 5 s: the column must sort it out
+        scale = 1.0 + rng.uniform(-0.1, 0.1, n)
+        flown = replay_column(plan, scale, shift)
+        uses = sorted(u for r in flown for u in (r.takeoff, r.landing) if u[1] > u[0])
+        for a, b in zip(uses, uses[1:], strict=False):
+            assert a[1] <= b[0] + 1e-6, (a, b)
+        for k, (f, r) in enumerate(zip(plan.flights, flown, strict=True)):
+            assert r.track.times_s[0] >= f.release_s + shift[k] - 1e-6
+            waited += r.track.times_s[0] > f.release_s + shift[k] + 1e-6 or r.hold_s > 0
+            later = [j for j, g in enumerate(plan.flights) if g.vehicle == f.vehicle and g.release_s > f.release_s]
+            assert all(flown[j].track.times_s[0] >= r.track.times_s[-1] + plan.pack_swap_s - 1e-6 for j in later)
+    assert waited  # the column did sort some out
 
 
 def test_the_supervisor_watches_drones_in_the_protection_zone_outside_the_column(fleet):
