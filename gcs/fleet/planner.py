@@ -334,7 +334,7 @@ def replay_column(plan: FleetPlan, timing_scale: Sequence[float] | None = None,
         heapq.heappush(events, (t, tie, i, what))
         tie += 1
 
-    for v, idx in order.items():
+    for idx in order.values():
         if idx:
             push(plan.flights[idx[0]].release_s + shift[idx[0]], idx[0], "takeoff")
     start = [0.0] * n
@@ -349,7 +349,8 @@ def replay_column(plan: FleetPlan, timing_scale: Sequence[float] | None = None,
         grant = max(t, busy_until.get(g, -np.inf))
         if what == "takeoff":
             start[i] = grant
-            busy_until[g] = grant + scale[i] * (o.takeoff_s if o is not None else f.takeoff.end_s - f.release_s)
+            up_s = o.takeoff_s if o is not None else f.takeoff.end_s - f.release_s
+            busy_until[g] = grant + scale[i] * up_s
             takeoff[i] = (grant, busy_until[g])
             if o is not None and o.hold_vertex is not None:
                 push(grant + scale[i] * base.time_at_vertex(o.hold_vertex), i, "landing")
@@ -410,4 +411,5 @@ def _episodes(mask: np.ndarray) -> int:
     return int(((m[1:] - m[:-1]) == 1).sum() + (m[0] if len(m) else 0))
 
 
-__all__ = ["FleetPlan", "FleetPlanner", "FlightPlan", "Option", "SeparationAudit", "Replayed", "audit", "replay_column"]
+__all__ = ["FleetPlan", "FleetPlanner", "FlightPlan", "Option", "Replayed", "SeparationAudit", "audit",
+           "replay_column"]

@@ -23,6 +23,11 @@ while any reason holds it, and continued when none does:
 * **failsafe return**: a drone in RTL, SMART_RTL or LAND (its battery failsafe,
   say) comes home on its own and refuses a pause; it claims its pad's column
   as a landing as soon as the column is free, so no takeoff meets it there.
+* **give way**: a drone the station stopped (at its holding point, say) that stands in the
+  way home of a drone on its failsafe is sent straight up out of it and back to its mission
+  when the way is clear (:mod:`gcs.fleet.give_way`): ``reposition`` (the flier sends
+  ``MAV_CMD_DO_REPOSITION``, GUIDED) and ``auto`` (``DO_SET_MODE`` AUTO, the mission resumes
+  at its current item; if the column is still taken it is paused again there).
 * **separation**: :class:`gcs.fleet.separation.SeparationMonitor` (predicted
   closest approach under the minimum: hold the lower-priority drone). Priority:
   a drone in the column first, then the drone whose sortie was released first
@@ -32,11 +37,13 @@ while any reason holds it, and continued when none does:
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from gcs.fleet.column import ColumnGate, column_groups, in_protection_zone
+from gcs.fleet.give_way import GiveWay, distance_to_way_m, give_way_point, way_home
 from gcs.fleet.pad_mission import holding_point_m
 from gcs.fleet.rules import SeparationRules
 from gcs.fleet.separation import Fix, SeparationEvent, SeparationMonitor
@@ -59,13 +66,16 @@ at all (a stall), and a constant-velocity prediction further ahead than that say
 @dataclass(frozen=True)
 class Command:
     action: str
-    """"pause" or "continue"."""
+    """"pause" or "continue" (``DO_PAUSE_CONTINUE``), "reposition" (``DO_REPOSITION`` to ``target_m``,
+    GUIDED) or "auto" (back to AUTO: the mission resumes at its current item)."""
     vehicle: int
     reason: str
-    """"column" or "separation"."""
+    """"column", "separation" or "give way"."""
     other: int | None = None
     distance_m: float | None = None
     t_s: float = 0.0
+    target_m: tuple[float, float, float] | None = None
+    """ENU m, for "reposition"."""
 
 
 @dataclass
@@ -100,10 +110,12 @@ class FleetSupervisor:
     """Column gate + separation monitor over the drones in the air (module docstring)."""
 
     def __init__(self, scenario: Scenario, rules: SeparationRules | None = None,
-                 status_period_s: float = 1.0):
+                 status_period_s: float = 1.0,
+                 segment_free: Callable[[np.ndarray, np.ndarray], bool] | None = None):
         """``status_period_s``: fleet-clock seconds between two looks (the flier's 5 Hz wall times its
         speed-up): the column is asked for that much flight earlier, and the separation look-ahead is
-        at least two periods."""
+        at least two periods. ``segment_free(a, b)``: is the straight flight a -> b clear of the city
+        (the planner's collision world); a give-way climb is checked with it."""
         self.scenario = scenario
         rules = rules or SeparationRules(cruise_speed_mps=scenario.limits.cruise_speed_mps)
         if rules.lookahead_s < 2.0 * status_period_s:
@@ -125,6 +137,9 @@ class FleetSupervisor:
         self._sep_info: dict[int, tuple[int | None, float | None]] = {}
         self._last_look_s: float | None = None
         self._gaps_s: list[float] = []
+        self.segment_free = segment_free
+        self.giving_way: dict[int, GiveWay] = {}
+        """Drones sent off a returning drone's way (GUIDED), until they are sent back to AUTO."""
 
     @property
     def look_period_s(self) -> float:
@@ -158,6 +173,7 @@ class FleetSupervisor:
         self._drones.pop(vehicle, None)
         self._lost.pop(vehicle, None)
         self.monitor.held.pop(vehicle, None)
+        self.giving_way.pop(vehicle, None)
         return []
 
     def link_lost(self, vehicle: int, pad: int, until_s: float) -> None:
@@ -197,8 +213,8 @@ class FleetSupervisor:
                 self.gate.release(vid)
         for vid, d in self._drones.items():
             s = states.get(vid)
-            if s is None or s.position_m is None:
-                continue
+            if s is None or s.position_m is None or vid in self.giving_way:
+                continue  # a drone giving way asks for the column again once back in AUTO
             self._column(d, s, t_s)
         fixes, rank = {}, {}
         for vid, s in states.items():
@@ -224,7 +240,10 @@ class FleetSupervisor:
             elif e.kind == "resume":
                 d.reasons.discard("separation")
                 self._sep_event(e)
+        out += self._give_way(states, t_s)
         for vid, d in self._drones.items():
+            if vid in self.giving_way:
+                continue  # in GUIDED: a pause or continue means nothing there
             want = bool(d.reasons)
             if want and not d.paused:
                 d.paused = True
@@ -237,6 +256,45 @@ class FleetSupervisor:
             if want:
                 self._last_reason[vid] = "separation" if "separation" in d.reasons else "column"
         self.commands.extend(out)
+        return out
+
+    def _give_way(self, states: dict[int, DroneState], t_s: float) -> list[Command]:
+        """Send stopped drones off the way home of drones on a failsafe, and back (module docstring)."""
+        out: list[Command] = []
+        clear = self.rules.min_separation_m + self.rules.resume_margin_m
+        top = self.column_top_m
+        ways = {}
+        for vid, s in states.items():
+            d = self._drones.get(vid)
+            if (d is not None and s.position_m is not None and s.armed and s.mode in RETURN_MODES
+                    and s.position_m[2] > self.scenario.truck.position_m[2] + 1.0):
+                pad = self.scenario.truck.pad_position_m(d.pad)
+                ways[vid] = way_home(s.position_m, s.velocity_mps, pad, top)
+        for vid, g in list(self.giving_way.items()):
+            way = ways.get(g.other)
+            if way is None or distance_to_way_m(g.stand_m, way) >= clear:
+                del self.giving_way[vid]
+                d = self._drones.get(vid)
+                if d is not None:
+                    d.paused = False  # AUTO resumes the mission: paused again below if still needed
+                out.append(Command("auto", vid, "give way", g.other, None, t_s))
+        for vid, s in states.items():
+            d = self._drones.get(vid)
+            if (d is None or vid in self.giving_way or vid in ways or not d.paused or s.mode != "AUTO"
+                    or s.position_m is None or not s.armed or self.in_column_cylinder(vid, s.position_m)):
+                continue
+            for other, way in ways.items():
+                dist = distance_to_way_m(s.position_m, way)
+                if dist >= clear:
+                    continue
+                target = give_way_point(s.position_m, way, clear, self.segment_free)
+                if target is None:
+                    continue  # nowhere better straight up: the loss, if any, is reported
+                g = GiveWay(vid, other, tuple(float(v) for v in s.position_m),
+                            tuple(float(v) for v in target), dist)
+                self.giving_way[vid] = g
+                out.append(Command("reposition", vid, "give way", other, dist, t_s, g.target_m))
+                break
         return out
 
     def _sep_event(self, e: SeparationEvent) -> None:

@@ -46,7 +46,7 @@ from gcs.fleet.planner import FleetPlan, FleetPlanner
 from gcs.fleet.routes import replanner
 from gcs.fleet.supervisor import Command, DroneState, FleetSupervisor
 from gcs.flight.delivery import SortieResult, fly_sortie
-from gcs.flight.fly import GroundStation, LinkConfig, StopRequested, VehicleError
+from gcs.flight.fly import MODE_AUTO, GroundStation, LinkConfig, StopRequested, VehicleError
 from gcs.logs.report import FlightRecorder, format_sorties, sorties_summary
 
 SUPERVISOR_PERIOD_S = 0.2
@@ -153,18 +153,30 @@ class _Fleet:
                 vid = self.sysid.get(i, 0)
                 other = self.sysid.get(c.other) if c.other is not None else None
                 try:
-                    gs.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 0.0 if c.action == "pause" else 1.0,
-                               what=f"{c.action} ({c.reason})")
+                    self._send(gs, c)
                 except VehicleError as e:
                     self.bus.publish(Notice(vid, text=f"{c.action} for {c.reason} refused: {e}"))
                     continue
-                if c.action == "pause":
+                if c.action in ("pause", "reposition"):
                     self.bus.publish(Hold(vid, reason=c.reason, other_vehicle_id=other,
                                           distance_m=c.distance_m))
                 else:
                     self.bus.publish(Resume(vid, reason=c.reason))
 
         return send
+
+    def _send(self, gs: GroundStation, c: Command) -> None:
+        """One supervisor command as an operator sends it in MAVProxy or QGC."""
+        if c.action == "reposition":  # "go to location": GUIDED to the give-way point
+            lat, lon, alt = self.scenario.home.to_int(c.target_m)
+            gs.command(mavlink.MAV_CMD_DO_REPOSITION, -1.0,
+                       float(mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE),
+                       0.0, float("nan"), lat, lon, alt, what=f"reposition ({c.reason})", use_int=True)
+        elif c.action == "auto":  # back to the mission, at its current item
+            gs.set_mode(MODE_AUTO)
+        else:
+            gs.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 0.0 if c.action == "pause" else 1.0,
+                       what=f"{c.action} ({c.reason})")
 
     def fly_queue(self, i: int) -> None:
         link = self.links[i]
@@ -251,7 +263,8 @@ def fly_fleet(scenario, sorties: Sequence, links: Sequence[LinkConfig], bus: Eve
     if plan is None:
         plan = planner.plan(sorties, n, log=lambda t: bus.publish(Notice(0, text=t)))
     options.out_dir.mkdir(parents=True, exist_ok=True)
-    sup = FleetSupervisor(scenario, planner.rules, status_period_s=SUPERVISOR_PERIOD_S * options.speedup)
+    sup = FleetSupervisor(scenario, planner.rules, status_period_s=SUPERVISOR_PERIOD_S * options.speedup,
+                          segment_free=planner.world.segment_free)
     fleet = _Fleet(scenario, plan, links, bus, options, sup, user_stop=stop)
     threads = [threading.Thread(target=fleet.fly_queue, args=(i,), name=f"vehicle{i + 1}", daemon=True)
                for i in range(n)]
@@ -331,6 +344,7 @@ def _result(scenario, plan: FleetPlan, fleet: _Fleet, sup: FleetSupervisor, wall
         "holds": sum(1 for c in sup.commands if c.action == "pause"),
         "holds_column": sum(1 for c in sup.commands if c.action == "pause" and c.reason == "column"),
         "holds_separation": sum(1 for c in sup.commands if c.action == "pause" and c.reason == "separation"),
+        "give_ways": sum(1 for c in sup.commands if c.action == "reposition"),
         "losses_of_separation": len(losses),
         "losses": [{"t_s": round(e.t_s, 1), "vehicles": [sysid.get(e.vehicle), sysid.get(e.other)],
                     "distance_m": round(e.distance_m, 2)} for e in losses],
@@ -357,7 +371,7 @@ def format_fleet(s: dict) -> str:
              f"{'success' if s['success'] else 'NOT all delivered'}",
              f"separation: least {s['least_separation_m']} m between airborne drones outside the column, "
              f"{s['losses_of_separation']} losses of separation; holds: {s['holds_column']} for the column, "
-             f"{s['holds_separation']} for separation",
+             f"{s['holds_separation']} for separation, {s.get('give_ways', 0)} gave way to a failsafe return",
              "", f"{'vehicle':>7} {'sysid':>5} {'pad':>3} {'sorties':>9} {'parcels':>7}  result"]
     for r in s["rows"]:
         lines.append(f"{r['vehicle']:>7} {r['system_id'] or '-':>5} {r['pad']:>3} "

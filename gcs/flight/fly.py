@@ -32,7 +32,7 @@ from gcs.events import Event, UploadProgress, VehicleState
 from gcs.flight.monitor import STATE_EVERY_S, STATUS_EVERY_S, format_state, vehicle_state
 from gcs.logs.report import COPTER_MODE_NAMES, SCENARIO_TEXT_PREFIX, FlightRecorder
 from gcs.logs.tlog import TlogWriter
-from gcs.mission.builder import Mission
+from gcs.mission.builder import FRAME, Mission
 from gcs.mission.readback import ReadbackResult, compare_readback
 from protocol.command import CommandTimeoutError, mav_result_name, send_command
 from protocol.link import GCS_HEARTBEAT, MavLink, SigningConfig
@@ -342,14 +342,16 @@ class GroundStation:
         return check
 
     # -- commands ---------------------------------------------------------
-    def command(self, command: int, *params: float, what: str) -> None:
-        """COMMAND_LONG with retries until its COMMAND_ACK; refused -> VehicleError naming the result."""
+    def command(self, command: int, *params: float, what: str, use_int: bool = False) -> None:
+        """COMMAND_LONG (``use_int``: COMMAND_INT, params 5 and 6 lat/lon in 1e-7 degrees, 7 the altitude
+        in the missions' frame) with retries until its COMMAND_ACK; refused -> VehicleError naming the
+        result."""
         v = self._need_vehicle()
         c = self.config
         try:
             with self._link_errors():
                 result = send_command(self.link, v.system_id, v.component_id, command, *params,
-                                      timeout_s=c.command_timeout_s,
+                                      use_int=use_int, frame=FRAME, timeout_s=c.command_timeout_s,
                                       retries=self._retries(c.command_retries), notify=self.notify)
         except CommandTimeoutError as e:
             raise VehicleError(f"no answer to {what}: {e}{self.signing_hint()}") from None

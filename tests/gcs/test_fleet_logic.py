@@ -429,7 +429,8 @@ def test_two_drones_in_their_column_bookings_are_left_to_the_live_column(fleet):
     assert min(np.linalg.norm(p - q) for p in out.sampled(0.5)[1] for q in leave.sampled(0.5)[1]) \
         < planner.rules.strategic_distance_m
     va = volume(2, "drone 3 takeoff", out, 0.0, planner.rules, planner.anchored(2), [(0.0, out.duration_s)])
-    vb = volume(1, "drone 2 landing", leave, 0.0, planner.rules, planner.anchored(1), [(0.0, leave.duration_s)])
+    vb = volume(1, "drone 2 landing", leave, 0.0, planner.rules, planner.anchored(1),
+                [(0.0, leave.duration_s)])
     assert first_conflict(va, vb, planner.rules) is None
     unbooked = volume(1, "drone 2 arriving", leave, 0.0, planner.rules, planner.anchored(1))
     assert first_conflict(va, unbooked, planner.rules) is not None
@@ -444,7 +445,8 @@ def test_the_audit_replays_the_plan_with_the_column_given_live(fleet):
     planner = FleetPlanner(scenario)
     plan = planner.plan(sorties[:6], 4)
     for f, r in zip(plan.flights, replay_column(plan), strict=True):
-        assert np.allclose(r.track.times_s, f.track.times_s) and np.allclose(r.track.points_m, f.track.points_m)
+        assert np.allclose(r.track.times_s, f.track.times_s)
+        assert np.allclose(r.track.points_m, f.track.points_m)
     rng = np.random.default_rng(3)
     n = len(plan.flights)
     waited = 0
@@ -458,8 +460,10 @@ def test_the_audit_replays_the_plan_with_the_column_given_live(fleet):
         for k, (f, r) in enumerate(zip(plan.flights, flown, strict=True)):
             assert r.track.times_s[0] >= f.release_s + shift[k] - 1e-6
             waited += r.track.times_s[0] > f.release_s + shift[k] + 1e-6 or r.hold_s > 0
-            later = [j for j, g in enumerate(plan.flights) if g.vehicle == f.vehicle and g.release_s > f.release_s]
-            assert all(flown[j].track.times_s[0] >= r.track.times_s[-1] + plan.pack_swap_s - 1e-6 for j in later)
+            later = [j for j, g in enumerate(plan.flights)
+                     if g.vehicle == f.vehicle and g.release_s > f.release_s]
+            down = r.track.times_s[-1] + plan.pack_swap_s
+            assert all(flown[j].track.times_s[0] >= down - 1e-6 for j in later)
     assert waited  # the column did sort some out
 
 
@@ -532,3 +536,56 @@ def test_a_drone_returning_on_its_failsafe_claims_its_column_and_keeps_takeoffs_
     pad = tuple(scenario.truck.pad_position_m(0))
     sup.update({1: DroneState(120.0, pad, (0.0, 0.0, 0.0), False, 1, 0.0, mode="RTL")}, 120.0)
     assert sup.request_takeoff(2, 1)  # down and disarmed: the column is free again
+
+
+def test_a_stopped_drone_in_the_way_of_a_failsafe_return_climbs_out_of_it_and_back_to_its_mission(fleet):
+    """Drone 1 comes home in SMART_RTL straight over where drone 2 waits, paused before its holding
+    point for the column drone 1 has claimed. Stopping changes nothing for either (drone 1 refuses a
+    pause): drone 2 is sent straight up out of the way (DO_REPOSITION), and back to AUTO (paused
+    again there: the column is still taken) once drone 1 is past (two campaign flights of an earlier
+    build: a SmartRTL passed 9.96 m and 9.51 m from a drone waiting at its holding point)."""
+    from gcs.fleet.give_way import distance_to_way_m, way_home
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    world = CollisionWorld.from_scenario(scenario)
+    sup = FleetSupervisor(scenario, segment_free=world.segment_free)
+    for v in (1, 2):
+        m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
+        sup.start_sortie(v, v - 1, m, released_s=float(v))
+        sup._drones[v].phase = "cruise"
+    last = sup._drones[2].last_leg
+    h2 = holding_point_m(scenario, 1)
+    pad1 = np.asarray(scenario.truck.pad_position_m(0), float)
+    top = sup.column_top_m
+    toward = (pad1 + [0.0, 0.0, top - pad1[2]]) - h2
+    toward /= np.linalg.norm(toward)
+    start = h2 - 150.0 * toward  # drone 1 flies home along the line through drone 2's stand point
+    v1 = tuple(8.0 * toward)
+    stand = tuple(h2)
+    to_go = sup._drones[2].hold_to_go_m
+
+    def states(t, p1, mode2="AUTO"):
+        return {1: DroneState(t, tuple(p1), v1, True, 1, 900.0, mode="SMART_RTL"),
+                2: DroneState(t, stand, (0.0, 0.0, 0.0), True, last, to_go, mode=mode2)}
+
+    cmds = sup.update(states(10.0, start), 10.0)
+    assert sup.gate.held_by(0) == (1, "landing")
+    assert [(c.action, c.vehicle, c.reason) for c in cmds] == [("pause", 2, "column")]
+    cmds = sup.update(states(11.0, start + 8.0 * toward), 11.0)
+    (c,) = cmds
+    assert (c.action, c.vehicle, c.reason, c.other) == ("reposition", 2, "give way", 1)
+    target = np.asarray(c.target_m)
+    assert np.allclose(target[:2], h2[:2]) and target[2] > h2[2]  # straight up
+    clear = sup.rules.min_separation_m + sup.rules.resume_margin_m
+    assert distance_to_way_m(target, way_home(start + 8.0 * toward, v1, pad1, top)) >= clear
+    assert world.segment_free(h2, target)
+    # while it climbs (GUIDED) nothing else is sent to it, however the column stands
+    assert sup.update(states(12.0, start + 16.0 * toward, mode2="GUIDED"), 12.0) == []
+    # drone 1 past it, over the column: back to AUTO, paused again there for the column
+    over = pad1 + [0.0, 0.0, top - pad1[2] + 5.0]
+    cmds = sup.update({1: DroneState(40.0, tuple(over), (0.0, 0.0, -1.0), True, 1, 900.0, mode="SMART_RTL"),
+                       2: DroneState(40.0, tuple(target), (0.0, 0.0, 0.0), True, last, to_go, mode="GUIDED")},
+                      40.0)
+    assert [(c.action, c.vehicle) for c in cmds] == [("auto", 2), ("pause", 2)]
+    assert not sup.giving_way
