@@ -381,7 +381,8 @@ def format_fleet(s: dict) -> str:
         lines += ["", "holds and resumes (fleet clock, simulated s):"]
         for e in s["events"]:
             other = f" for vehicle {e['other']}" if e["other"] is not None else ""
-            dist = f", {e['distance_m']} m apart" if e["distance_m"] is not None else ""
+            dist = ("" if e["distance_m"] is None else f", its way home {e['distance_m']} m off"
+                    if e["action"] == "reposition" else f", {e['distance_m']} m apart")
             lines.append(f"  t={e['t_s']:8.1f} s  {e['action']:<8} vehicle {e['vehicle']} ({e['reason']}"
                          f"{other}{dist})")
     for e in s["losses"]:

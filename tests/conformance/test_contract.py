@@ -12,6 +12,7 @@ from __future__ import annotations
 import json
 import time
 
+import numpy as np
 import pytest
 from pymavlink.dialects.v20 import ardupilotmega as mavlink
 
@@ -36,6 +37,7 @@ from .vehicles import SCENARIO
 pytestmark = [pytest.mark.timeout(180), pytest.mark.slow]  # real vehicle processes, both kinds
 
 MODE_STABILIZE = 0
+_ACM_LAND = 9  # ArduCopter's LAND
 
 
 @pytest.mark.parametrize("kind", KINDS)
@@ -69,6 +71,57 @@ def _pump_until(gs: GroundStation, rec: FlightRecorder, done, timeout_s: float) 
         gs.pump(rec, 0.1)
         gs.keep_link()
     return bool(done())
+
+
+@pytest.mark.parametrize("kind", KINDS)
+def test_a_paused_mission_goes_guided_straight_up_and_resumes_in_auto(kind, launch):
+    """The fleet's give-way (gcs/fleet/give_way.py), as an operator does it in QGC: a mission paused
+    in AUTO (DO_PAUSE_CONTINUE 0) is sent to a point 10 m straight up (DO_REPOSITION as COMMAND_INT
+    with the change-mode flag: GUIDED), holds there without going on, and set back to AUTO resumes
+    at its current item (ArduCopter: ModeAuto::init, mission.start_or_resume)."""
+    from gcs.mission.builder import FRAME
+    from protocol.mission_items import MissionItem
+
+    scenario = load_scenario(SCENARIO)
+    home = scenario.home
+    pad = np.asarray(home.home_enu_m, float)
+
+    def item(seq, cmd, up_m, current=0):
+        lat, lon, alt = home.to_int(pad + [0.0, 0.0, up_m])
+        return MissionItem(seq=seq, command=cmd, frame=FRAME, current=current, x=lat, y=lon, z=float(alt))
+
+    items = [item(0, mavlink.MAV_CMD_NAV_WAYPOINT, 0.0, current=1),
+             item(1, mavlink.MAV_CMD_NAV_TAKEOFF, 10.0),
+             item(2, mavlink.MAV_CMD_NAV_WAYPOINT, 60.0), item(3, mavlink.MAV_CMD_NAV_WAYPOINT, 20.0)]
+    v = launch(kind)
+    rec = FlightRecorder(origin=home)
+    up = lambda: rec.track[-1].position_m[2] - pad[2] if rec.track else 0.0  # noqa: E731
+    with GroundStation(LinkConfig(v.connect, heartbeat_timeout_s=30.0)) as gs:
+        gs.wait_vehicle()
+        gs.request_streams()
+        gs.upload_and_verify(items)
+        deadline = time.monotonic() + 90.0
+        wait_position(gs, rec, deadline, lambda s: None)
+        arm_with_position(gs, rec, deadline, lambda s: None)
+        gs.set_mode(MODE_AUTO)
+        gs.mission_start()
+        assert _pump_until(gs, rec, lambda: up() > 25.0, 60.0), "no climb towards item 2"
+        gs.command(mavlink.MAV_CMD_DO_PAUSE_CONTINUE, 0.0, what="pause")
+        gs.pump(rec, 1.0)
+        target = np.asarray(rec.track[-1].position_m, float) + [0.0, 0.0, 10.0]
+        lat, lon, alt = home.to_int(target)
+        gs.command(mavlink.MAV_CMD_DO_REPOSITION, -1.0, float(mavlink.MAV_DO_REPOSITION_FLAGS_CHANGE_MODE),
+                   0.0, float("nan"), lat, lon, alt, what="reposition", use_int=True)
+        assert _pump_until(gs, rec, lambda: rec.mode == MODE_GUIDED, 10.0)
+        assert _pump_until(gs, rec, lambda: abs(up() - (target[2] - pad[2])) < 1.0, 30.0), up()
+        gs.pump(rec, 2.0)
+        assert np.linalg.norm(np.asarray(rec.track[-1].position_m) - target) < 1.5  # holds there
+        assert 2 not in rec.reached  # the mission waits
+        gs.set_mode(MODE_AUTO)
+        assert _pump_until(gs, rec, lambda: 3 in rec.reached, 60.0), "the mission did not resume"
+        assert rec.mode == MODE_AUTO and rec.reached[2] < rec.reached[3]
+        gs.set_mode(_ACM_LAND)
+        _pump_until(gs, rec, lambda: not rec.armed, 60.0)
 
 
 @pytest.mark.parametrize("kind", KINDS)
