@@ -15,8 +15,9 @@ Pure logic. The way home is predicted two ways and the nearer counts: the
 returning drone's velocity held for ``lookahead_s``, and the straight line from
 where it is to above its pad and down (RTL and SmartRTL both end above the
 launch point, a SmartRTL's shortcuts make its path close to that line near the
-truck). A standing drone nearer than ``clear_m`` to that way gives way to the
-lowest climb of ``CLIMBS_M`` that is ``clear_m`` from it (the climb itself
+truck; a LAND comes straight down where it is). A standing drone nearer than
+``clear_m`` to that way gives way to the lowest climb of ``CLIMBS_M`` that is
+``clear_m`` from it (the climb itself
 checked against the city by the caller's ``segment_free``); it returns to its
 mission when its own stand point is ``clear_m`` from what is left of the way.
 """
@@ -61,13 +62,16 @@ def segment_distance_m(p, a, b) -> float:
     return float(np.linalg.norm(p - (a + s * ab)))
 
 
-def way_home(position_m, velocity_mps, pad_m, pad_top_z_m: float, lookahead_s: float = LOOKAHEAD_S
-             ) -> list[tuple[np.ndarray, np.ndarray]]:
+def way_home(position_m, velocity_mps, pad_m, pad_top_z_m: float, lookahead_s: float = LOOKAHEAD_S,
+             landing_here: bool = False) -> list[tuple[np.ndarray, np.ndarray]]:
     """The returning drone's predicted way as segments: its velocity held ``lookahead_s``, and the
-    straight line to above its pad (at ``pad_top_z_m`` or its own height if higher) and down."""
+    straight line to above its pad (at ``pad_top_z_m`` or its own height if higher) and down;
+    ``landing_here`` (LAND: it comes down where it is): straight down to the pad's height instead."""
     p = np.asarray(position_m, float)
     v = np.asarray(velocity_mps if velocity_mps is not None else (0.0, 0.0, 0.0), float)
     pad = np.asarray(pad_m, float)
+    if landing_here:
+        return [(p, p + v * lookahead_s), (p, np.array([p[0], p[1], pad[2]]))]
     above = np.array([pad[0], pad[1], max(pad_top_z_m, p[2])])
     return [(p, p + v * lookahead_s), (p, above), (above, pad)]
 

@@ -269,7 +269,7 @@ class FleetSupervisor:
             if (d is not None and s.position_m is not None and s.armed and s.mode in RETURN_MODES
                     and s.position_m[2] > self.scenario.truck.position_m[2] + 1.0):
                 pad = self.scenario.truck.pad_position_m(d.pad)
-                ways[vid] = way_home(s.position_m, s.velocity_mps, pad, top)
+                ways[vid] = way_home(s.position_m, s.velocity_mps, pad, top, landing_here=s.mode == "LAND")
         for vid, g in list(self.giving_way.items()):
             way = ways.get(g.other)
             if way is None or distance_to_way_m(g.stand_m, way) >= clear:

@@ -589,3 +589,21 @@ def test_a_stopped_drone_in_the_way_of_a_failsafe_return_climbs_out_of_it_and_ba
                       40.0)
     assert [(c.action, c.vehicle) for c in cmds] == [("auto", 2), ("pause", 2)]
     assert not sup.giving_way
+
+
+def test_the_way_home_of_a_landing_drone_is_straight_down_and_a_give_way_climb_stops_under_a_roof():
+    from gcs.fleet.give_way import distance_to_way_m, give_way_point, way_home
+
+    pad = (0.0, 0.0, 50.0)
+    rtl = way_home((100.0, 0.0, 80.0), (0.0, 0.0, 0.0), pad, 60.0)
+    land = way_home((100.0, 0.0, 80.0), (0.0, 0.0, 0.0), pad, 60.0, landing_here=True)
+    halfway = (50.0, 0.0, 80.0)
+    assert distance_to_way_m(halfway, rtl) < 1.0 and distance_to_way_m(halfway, land) == pytest.approx(50.0)
+    # standing 5 m under the RTL's line: the lowest climb 15 m clear of it
+    stand = np.array([50.0, 0.0, 75.0])
+    q = give_way_point(stand, rtl, 15.0)
+    assert q is not None and np.allclose(q, stand + [0.0, 0.0, 20.0])
+    # a roof 12 m above: no climb reaches 15 m clear; the best reachable one (10 m up) is taken
+    roofed = give_way_point(stand, rtl, 15.0, segment_free=lambda a, b: b[2] - stand[2] < 12.0)
+    assert roofed is not None and np.allclose(roofed, stand + [0.0, 0.0, 10.0])
+    assert give_way_point(stand, rtl, 15.0, segment_free=lambda a, b: False) is None
