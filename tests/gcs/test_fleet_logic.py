@@ -603,7 +603,9 @@ def test_the_way_home_of_a_landing_drone_is_straight_down_and_a_give_way_climb_s
     stand = np.array([50.0, 0.0, 75.0])
     q = give_way_point(stand, rtl, 15.0)
     assert q is not None and np.allclose(q, stand + [0.0, 0.0, 20.0])
-    # a roof 12 m above: no climb reaches 15 m clear; the best reachable one (10 m up) is taken
-    roofed = give_way_point(stand, rtl, 15.0, segment_free=lambda a, b: b[2] - stand[2] < 12.0)
-    assert roofed is not None and np.allclose(roofed, stand + [0.0, 0.0, 10.0])
+    # a roof 17 m above: no climb reaches 15 m clear; the best reachable one (15 m up, 10 m off) is taken
+    roofed = give_way_point(stand, rtl, 15.0, segment_free=lambda a, b: b[2] - stand[2] < 17.0)
+    assert roofed is not None and np.allclose(roofed, stand + [0.0, 0.0, 15.0])
+    # under a roof 12 m above nothing reachable is farther from the way than where it stands
+    assert give_way_point(stand, rtl, 15.0, segment_free=lambda a, b: b[2] - stand[2] < 12.0) is None
     assert give_way_point(stand, rtl, 15.0, segment_free=lambda a, b: False) is None
