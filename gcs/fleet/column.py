@@ -12,8 +12,14 @@ from leaving its holding point until it has landed. Around that the pad is
 busy for ``truck.pack_swap_s`` after each landing, which does not block the
 column (the crew works on the bed).
 
-:class:`ColumnSchedule` books the column for a plan (simulated times);
-:class:`ColumnGate` grants it live to the drones of a flight.
+**Who gets a free column**: a drone waiting to land before a drone waiting to take
+off (a returning drone spends its pack waiting, one on its pad does not), drones
+waiting to land in the order they asked, a drone returning on a failsafe (it cannot
+be held) ahead of them. A drone in the column keeps it until it is out.
+
+:class:`ColumnSchedule` books the column for a plan (simulated times) and refuses
+a booking the live order would give otherwise (:meth:`ColumnSchedule.out_of_order`);
+:class:`ColumnGate` grants it live to the drones of a flight by that order.
 """
 
 from __future__ import annotations
@@ -65,6 +71,13 @@ class Booking:
     vehicle: int
     what: str
     """"takeoff" or "landing"."""
+    requested_s: float | None = None
+    """When the drone asked for the column (a landing: on reaching its holding point; None: at
+    ``start_s``)."""
+
+    @property
+    def asked_s(self) -> float:
+        return self.start_s if self.requested_s is None else self.requested_s
 
 
 @dataclass
@@ -89,11 +102,29 @@ class ColumnSchedule:
     def is_free(self, pad: int, start_s: float, duration_s: float) -> bool:
         return self.earliest_s(pad, start_s, duration_s) <= start_s
 
-    def book(self, pad: int, start_s: float, duration_s: float, vehicle: int, what: str) -> Booking:
+    def out_of_order(self, pad: int, what: str, requested_s: float, start_s: float) -> bool:
+        """Would the live gate (module docstring) order a booking of ``what`` asked for at
+        ``requested_s`` and starting at ``start_s`` otherwise than this schedule? Nothing may start
+        while a landing waits that the gate serves first (a takeoff never goes before a waiting
+        landing, a landing not before one that asked earlier), either way round."""
+        eps = 1e-6
+        for b in self.bookings.get(self.groups[pad], []):
+            # it starts while b waits to land, and b would be served first
+            if (b.what == "landing" and b.asked_s <= start_s + eps < b.start_s
+                    and (what == "takeoff" or b.asked_s < requested_s - eps)):
+                return True
+            # b starts while it waits to land, and it would be served first
+            if (what == "landing" and requested_s + eps < b.start_s < start_s - eps
+                    and (b.what == "takeoff" or b.asked_s > requested_s + eps)):
+                return True
+        return False
+
+    def book(self, pad: int, start_s: float, duration_s: float, vehicle: int, what: str,
+             requested_s: float | None = None) -> Booking:
         if not self.is_free(pad, start_s, duration_s):
             raise ValueError(f"column of pad {pad} is booked within "
                              f"{start_s:.1f}..{start_s + duration_s:.1f} s")
-        b = Booking(start_s, start_s + duration_s, vehicle, what)
+        b = Booking(start_s, start_s + duration_s, vehicle, what, requested_s)
         self.bookings.setdefault(self.groups[pad], []).append(b)
         return b
 
@@ -103,26 +134,47 @@ class ColumnSchedule:
 
 @dataclass
 class ColumnGate:
-    """Live: which drone holds each shared column. First come, first served; a landing is
-    asked for at the holding point, a takeoff on the pad."""
+    """Live: which drone holds each shared column, and who waits to land (module docstring: a
+    landing before a takeoff, landings in the order asked, an urgent one first)."""
 
     groups: tuple[int, ...]
     holder: dict[int, tuple[int, str]] = field(default_factory=dict)
     """Column group -> (vehicle, "takeoff" | "landing")."""
+    waiting: dict[int, list[int]] = field(default_factory=dict)
+    """Column group -> vehicles waiting to land, first served first."""
 
-    def request(self, vehicle: int, pad: int, what: str) -> bool:
-        """Take pad ``pad``'s column for ``vehicle`` if it is free (or already its own)."""
+    def request(self, vehicle: int, pad: int, what: str, urgent: bool = False) -> bool:
+        """Take pad ``pad``'s column for ``vehicle`` if it is its turn (or already its own). A refused
+        landing waits in line (``urgent``: at its head; a failsafe return cannot be held)."""
         g = self.groups[pad]
         cur = self.holder.get(g)
-        if cur is None or cur[0] == vehicle:
+        if cur is not None and cur[0] == vehicle:
+            self.holder[g] = (vehicle, what)
+            return True
+        line = self.waiting.setdefault(g, [])
+        if what == "landing":
+            if vehicle in line and urgent and line[0] != vehicle:
+                line.remove(vehicle)
+            if vehicle not in line:
+                line.insert(0, vehicle) if urgent else line.append(vehicle)
+            if cur is None and line[0] == vehicle:
+                line.pop(0)
+                self.holder[g] = (vehicle, what)
+                return True
+            return False
+        if cur is None and not line:
             self.holder[g] = (vehicle, what)
             return True
         return False
 
     def release(self, vehicle: int) -> None:
+        """``vehicle`` gives its column back and leaves any line it waits in."""
         for g, (v, _) in list(self.holder.items()):
             if v == vehicle:
                 del self.holder[g]
+        for line in self.waiting.values():
+            if vehicle in line:
+                line.remove(vehicle)
 
     def held_by(self, pad: int) -> tuple[int, str] | None:
         return self.holder.get(self.groups[pad])

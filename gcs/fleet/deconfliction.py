@@ -53,9 +53,11 @@ class Volume:
     """Sample anchored: in the truck's column or at the drone's holding point (module docstring)."""
     booked: np.ndarray | None = None
     """Sample in one of the drone's column bookings (its takeoff until out of the protection zone, its
-    landing from leaving the holding point): two such samples are never flown at once, whatever the
-    timing, because the ground station gives the column to one drone at a time (module docstring).
-    None: no sample is."""
+    landing from leaving the holding point): two such samples of drones sharing one column (``group``)
+    are never flown at once, whatever the timing, because the ground station gives the column to one
+    drone at a time (module docstring). None: no sample is."""
+    group: int | None = None
+    """The column group of the drone's pad (:func:`gcs.fleet.column.column_groups`)."""
 
     @property
     def start_s(self) -> float:
@@ -68,9 +70,10 @@ class Volume:
 
 def volume(vehicle: int, label: str, track: Track, release_s: float, rules: SeparationRules,
            in_column: Callable[[np.ndarray], bool] | None = None,
-           bookings: Sequence[tuple[float, float]] = ()) -> Volume:
+           bookings: Sequence[tuple[float, float]] = (), group: int | None = None) -> Volume:
     """The volume of ``track`` (times from its release) released at ``release_s``; ``bookings``:
-    its column bookings, (start, end) in absolute seconds (see :attr:`Volume.booked`)."""
+    its column bookings, (start, end) in absolute seconds, in column ``group`` (see
+    :attr:`Volume.booked`)."""
     t, p = track.shifted(release_s).sampled(rules.sample_dt_s)
     u = rules.timing_uncertainty_s + rules.timing_growth * (t - release_s)
     col = (np.array([bool(in_column(q)) for q in p]) if in_column is not None
@@ -80,7 +83,7 @@ def volume(vehicle: int, label: str, track: Track, release_s: float, rules: Sepa
         booked = np.zeros(len(t), dtype=bool)
         for b0, b1 in bookings:
             booked |= (t >= b0 - 1e-9) & (t <= b1 + 1e-9)
-    return Volume(vehicle, label, release_s, t, p, u, col, booked)
+    return Volume(vehicle, label, release_s, t, p, u, col, booked, group)
 
 
 @dataclass(frozen=True)
@@ -113,7 +116,7 @@ def first_conflict(a: Volume, b: Volume, rules: SeparationRules) -> Conflict | N
             continue
         d = np.linalg.norm(pa[:, None, :] - b.points_m[None, :, :], axis=2)
         waived = ca[:, None] & b.in_column[None, :]  # both anchored
-        if a.booked is not None and b.booked is not None:
+        if a.booked is not None and b.booked is not None and a.group == b.group:
             waived = waived | (a.booked[chunk][:, None] & b.booked[None, :])  # both in column bookings
         hit = overlap & (d < reach) & ~waived
         if hit.any():

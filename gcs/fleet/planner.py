@@ -238,15 +238,16 @@ class FleetPlanner:
         def file_volume(c: Candidate, release_s: float) -> Volume | None:
             o = by_candidate[id(c)]
             start = column.earliest_s(d, release_s, o.takeoff_s)
-            if start > release_s + 1e-9:
-                return None  # the column is busy then: a later trial covers it
+            if start > release_s + 1e-9 or column.out_of_order(d, "takeoff", start, start):
+                return None  # the column is busy then, or a landing waits: a later trial covers it
             hold, track = 0.0, o.track
             if o.hold_vertex is not None:
                 at_hold = start + o.track.time_at_vertex(o.hold_vertex)
                 landing_s = o.track.duration_s - o.track.time_at_vertex(o.hold_vertex)
                 begin = column.earliest_s(d, at_hold, landing_s)
-                if not column.is_free(d, begin, landing_s) or _overlaps(start, o.takeoff_s, begin, landing_s):
-                    return None
+                if (not column.is_free(d, begin, landing_s) or _overlaps(start, o.takeoff_s, begin, landing_s)
+                        or column.out_of_order(d, "landing", at_hold, begin)):
+                    return None  # the live gate would not land it then (ColumnSchedule.out_of_order)
                 hold = begin - at_hold
                 if hold > 0.0 and o.energy_wh + hold * hover_wh_per_s > max(usable, o.energy_wh):
                     return None  # holding that long would eat the reserve: wait on the pad instead
@@ -254,7 +255,8 @@ class FleetPlanner:
             books = [(start, start + o.takeoff_s)]
             if o.hold_vertex is not None:
                 books.append((at_hold + hold, start + track.duration_s))
-            v = volume(d, f"drone {d + 1} {sortie.name}", track, start, self.rules, inside, books)
+            v = volume(d, f"drone {d + 1} {sortie.name}", track, start, self.rules, inside, books,
+                       group=self.groups[d])
             made[id(v)] = (start, hold, track.shifted(start))
             return v
 
@@ -265,8 +267,8 @@ class FleetPlanner:
         landed = float(track.times_s[-1])
         takeoff = Booking(start, start + o.takeoff_s, d, "takeoff")
         if o.hold_vertex is not None:
-            leave = start + o.track.time_at_vertex(o.hold_vertex) + hold
-            landing = Booking(leave, landed, d, "landing")
+            at_hold = start + o.track.time_at_vertex(o.hold_vertex)
+            landing = Booking(at_hold + hold, landed, d, "landing", at_hold)
         else:
             landing = Booking(landed, landed, d, "landing")
         return FlightPlan(d, sortie, o.mission, res, ready_s, start, hold, landed, takeoff, landing, track,
@@ -277,7 +279,7 @@ class FleetPlanner:
         """Book the flight's column times and file its volume."""
         for b in (f.takeoff, f.landing):
             if b.end_s > b.start_s:
-                column.book(f.vehicle, b.start_s, b.end_s - b.start_s, f.vehicle, b.what)
+                column.book(f.vehicle, b.start_s, b.end_s - b.start_s, f.vehicle, b.what, b.requested_s)
         filed.append(f.resolution.volume)
 
 
@@ -317,59 +319,77 @@ def replay_column(plan: FleetPlan, timing_scale: Sequence[float] | None = None,
                   release_shift_s: Sequence[float] | None = None) -> list[Replayed]:
     """Every flight's track as the ground station would fly the plan if each sortie were released
     ``release_shift_s`` later and flown ``timing_scale`` slower, the column given live as in flight
-    (:class:`gcs.fleet.column.ColumnGate`, first come first served): a takeoff waits on the pad until
-    the column is free, a returning drone holds at its holding point until it is, and a drone's next
-    sortie waits for its landing and pack swap. With neither given it is the plan's tracks."""
+    (:class:`gcs.fleet.column.ColumnGate`: a free column goes to the drone that reached its holding
+    point first, else to the takeoff asked for first): a takeoff waits on the pad until the column is
+    its, a returning drone holds at its holding point, and a drone's next sortie waits for its landing
+    and pack swap. With neither given it is the plan's tracks (the plan books nothing the gate would
+    order otherwise: :meth:`gcs.fleet.column.ColumnSchedule.out_of_order`)."""
     n = len(plan.flights)
     scale = np.ones(n) if timing_scale is None else np.asarray(timing_scale, float)
     shift = np.zeros(n) if release_shift_s is None else np.asarray(release_shift_s, float)
     groups = plan.column_groups or (0,) * plan.n_drones  # unknown: one column for all (the stricter)
-    busy_until: dict[int, float] = {}
     order = {v: [i for i, f in enumerate(plan.flights) if f.vehicle == v] for v in range(plan.n_drones)}
-    events: list[tuple[float, int, int, str]] = []  # (request time, flight, tie, what)
+    asks: list[tuple[float, int, int, str]] = []  # (asked at, tie, flight, what), not yet in a line
+    lines: dict[int, dict[str, list[tuple[float, int, int]]]] = {}  # group -> what -> waiting
+    busy_until: dict[int, float] = {}
     tie = 0
 
-    def push(t: float, i: int, what: str) -> None:
+    def ask(t: float, i: int, what: str) -> None:
         nonlocal tie
-        heapq.heappush(events, (t, tie, i, what))
+        heapq.heappush(asks, (t, tie, i, what))
         tie += 1
 
     for idx in order.values():
         if idx:
-            push(plan.flights[idx[0]].release_s + shift[idx[0]], idx[0], "takeoff")
+            ask(plan.flights[idx[0]].release_s + shift[idx[0]], idx[0], "takeoff")
     start = [0.0] * n
     takeoff: list[tuple[float, float]] = [(0.0, 0.0)] * n
     out: list[Replayed | None] = [None] * n
-    while events:
-        t, _, i, what = heapq.heappop(events)
+
+    def grant(g: int, t: float, i: int, what: str, asked: float) -> None:
         f = plan.flights[i]
         o = f.option
         base = o.track if o is not None else f.track.shifted(-f.release_s)
-        g = groups[f.vehicle]
-        grant = max(t, busy_until.get(g, -np.inf))
         if what == "takeoff":
-            start[i] = grant
+            start[i] = t
             up_s = o.takeoff_s if o is not None else f.takeoff.end_s - f.release_s
-            busy_until[g] = grant + scale[i] * up_s
-            takeoff[i] = (grant, busy_until[g])
+            busy_until[g] = t + scale[i] * up_s
+            takeoff[i] = (t, busy_until[g])
             if o is not None and o.hold_vertex is not None:
-                push(grant + scale[i] * base.time_at_vertex(o.hold_vertex), i, "landing")
-                continue
-            track = Track(grant + scale[i] * base.times_s, base.points_m)
+                ask(t + scale[i] * base.time_at_vertex(o.hold_vertex), i, "landing")
+                return
+            track = Track(t + scale[i] * base.times_s, base.points_m)
             landing = (float(track.times_s[-1]), float(track.times_s[-1]))
-        else:  # at the holding point: hold there until the column is free, then land
+        else:  # held at the holding point from ``asked`` to ``t``, then down
             hv = o.hold_vertex
-            hold = grant - t
-            busy_until[g] = grant + scale[i] * (base.duration_s - base.time_at_vertex(hv))
-            held = base.with_stop(hv, hold / scale[i]) if hold > 0 else base
+            busy_until[g] = t + scale[i] * (base.duration_s - base.time_at_vertex(hv))
+            held = base.with_stop(hv, (t - asked) / scale[i]) if t > asked else base
             track = Track(start[i] + scale[i] * held.times_s, held.points_m)
-            landing = (grant, busy_until[g])
-        out[i] = Replayed(track, takeoff[i], landing, grant - t if what == "landing" else 0.0)
+            landing = (t, busy_until[g])
+        out[i] = Replayed(track, takeoff[i], landing, t - asked if what == "landing" else 0.0)
         k = order[f.vehicle].index(i)
         if k + 1 < len(order[f.vehicle]):
             j = order[f.vehicle][k + 1]
-            push(max(plan.flights[j].release_s + shift[j], float(track.times_s[-1]) + plan.pack_swap_s),
-                 j, "takeoff")
+            ask(max(plan.flights[j].release_s + shift[j], float(track.times_s[-1]) + plan.pack_swap_s),
+                j, "takeoff")
+
+    while True:
+        # the next thing that happens: an ask, or a waiting line served when its column frees
+        free = [(max(busy_until.get(g, -np.inf), min(w[0] for q in ln.values() for w in q)), g)
+                for g, ln in lines.items() if any(ln.values())]
+        t_free, g_free = min(free) if free else (np.inf, -1)
+        if asks and asks[0][0] <= t_free:
+            t, tk, i, what = heapq.heappop(asks)
+            lines.setdefault(groups[plan.flights[i].vehicle], {"landing": [], "takeoff": []})[what].append(
+                (t, tk, i))
+            continue
+        if not free:
+            break
+        ln = lines[g_free]
+        what = "landing" if ln["landing"] else "takeoff"
+        ln[what].sort()
+        asked, _, i = ln[what].pop(0)
+        grant(g_free, t_free, i, what, asked)
     return [r for r in out if r is not None]
 
 

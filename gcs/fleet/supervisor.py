@@ -132,14 +132,16 @@ class FleetSupervisor:
         self.commands: list[Command] = []
         """Every command given, in order (the fleet report lists them)."""
         self._last_reason: dict[int, str] = {}
-        self._lost: dict[int, float] = {}
-        """Vehicles whose link is lost -> until when (fleet clock) their column stays theirs."""
+        self._lost: dict[int, tuple[float, int]] = {}
+        """Vehicles whose link is lost -> (until when (fleet clock) their column stays theirs, pad)."""
         self._sep_info: dict[int, tuple[int | None, float | None]] = {}
         self._last_look_s: float | None = None
         self._gaps_s: list[float] = []
         self.segment_free = segment_free
         self.giving_way: dict[int, GiveWay] = {}
         """Drones sent off a returning drone's way (GUIDED), until they are sent back to AUTO."""
+        self._back_to_auto: dict[int, float] = {}
+        """Drones sent back to AUTO -> when (fleet clock); sent again until the telemetry shows it."""
 
     @property
     def look_period_s(self) -> float:
@@ -174,15 +176,17 @@ class FleetSupervisor:
         self._lost.pop(vehicle, None)
         self.monitor.held.pop(vehicle, None)
         self.giving_way.pop(vehicle, None)
+        self._back_to_auto.pop(vehicle, None)
         return []
 
     def link_lost(self, vehicle: int, pad: int, until_s: float) -> None:
         """``vehicle``'s link is gone mid-sortie: it flies home on its own failsafe (BRAKE, then RTL
-        to its pad), so its pad's column stays its own until ``until_s`` (fleet clock: its planned
-        landing plus a margin) or :meth:`end_sortie`; it is no longer paused (it cannot be told)."""
+        to its pad), so its pad's column is its own until ``until_s`` (fleet clock: its planned
+        landing plus a margin) or :meth:`end_sortie`, as soon as the drone in it (if any) is out and
+        before anyone waiting; it is no longer paused (it cannot be told)."""
         self.gate.release(vehicle)
-        self.gate.holder[self.groups[pad]] = (vehicle, "landing")
-        self._lost[vehicle] = until_s
+        self.gate.request(vehicle, pad, "landing", urgent=True)  # now, or next once the column is free
+        self._lost[vehicle] = (until_s, pad)
         self._drones.pop(vehicle, None)
         self.monitor.held.pop(vehicle, None)
 
@@ -207,10 +211,12 @@ class FleetSupervisor:
         """The commands to send for the latest states (``t_s``: the fleet's clock)."""
         out: list[Command] = []
         self._note_look(t_s)
-        for vid, until in list(self._lost.items()):
+        for vid, (until, pad) in list(self._lost.items()):
             if t_s >= until:
                 del self._lost[vid]
                 self.gate.release(vid)
+            else:
+                self.gate.request(vid, pad, "landing", urgent=True)  # keeps it, or takes it once free
         for vid, d in self._drones.items():
             s = states.get(vid)
             if s is None or s.position_m is None or vid in self.giving_way:
@@ -244,6 +250,10 @@ class FleetSupervisor:
         for vid, d in self._drones.items():
             if vid in self.giving_way:
                 continue  # in GUIDED: a pause or continue means nothing there
+            s = states.get(vid)
+            if s is not None and s.mode in RETURN_MODES:
+                d.paused = False  # on its own failsafe: it refuses both, and its return ends any pause
+                continue
             want = bool(d.reasons)
             if want and not d.paused:
                 d.paused = True
@@ -261,7 +271,8 @@ class FleetSupervisor:
     def _give_way(self, states: dict[int, DroneState], t_s: float) -> list[Command]:
         """Send stopped drones off the way home of drones on a failsafe, and back (module docstring)."""
         out: list[Command] = []
-        clear = self.rules.min_separation_m + self.rules.resume_margin_m
+        rules = self.rules
+        clear = rules.min_separation_m + rules.resume_margin_m
         top = self.column_top_m
         ways = {}
         for vid, s in states.items():
@@ -270,18 +281,34 @@ class FleetSupervisor:
                     and s.position_m[2] > self.scenario.truck.position_m[2] + 1.0):
                 pad = self.scenario.truck.pad_position_m(d.pad)
                 ways[vid] = way_home(s.position_m, s.velocity_mps, pad, top, landing_here=s.mode == "LAND")
+        for vid, sent in list(self._back_to_auto.items()):
+            s, d = states.get(vid), self._drones.get(vid)
+            if d is None or s is None or s.mode != "GUIDED":
+                del self._back_to_auto[vid]  # AUTO (or its own failsafe's mode) as the telemetry shows
+            elif t_s - sent >= 3.0 * self.look_period_s:  # lost or refused: again
+                self._back_to_auto[vid] = t_s
+                d.paused = False
+                out.append(Command("auto", vid, "give way", None, None, t_s))
         for vid, g in list(self.giving_way.items()):
+            d, s = self._drones.get(vid), states.get(vid)
             way = ways.get(g.other)
-            if way is None or distance_to_way_m(g.stand_m, way) >= clear:
+            if d is None:
                 del self.giving_way[vid]
-                d = self._drones.get(vid)
-                if d is not None:
-                    d.paused = False  # AUTO resumes the mission: paused again below if still needed
+                continue
+            if way is not None and distance_to_way_m(g.stand_m, way) < clear + rules.resume_margin_m:
+                continue
+            del self.giving_way[vid]
+            if s is not None and s.mode == "GUIDED":
+                d.paused = False  # AUTO resumes the mission: paused again below if still needed
+                self._back_to_auto[vid] = t_s
                 out.append(Command("auto", vid, "give way", g.other, None, t_s))
+            # still AUTO: the reposition never took, it stands paused and the column logic goes on;
+            # another mode (its own failsafe, a Ctrl-C's RTL) is left to the vehicle
         for vid, s in states.items():
             d = self._drones.get(vid)
-            if (d is None or vid in self.giving_way or vid in ways or not d.paused or s.mode != "AUTO"
-                    or s.position_m is None or not s.armed or self.in_column_cylinder(vid, s.position_m)):
+            if (d is None or vid in self.giving_way or vid in self._back_to_auto or vid in ways
+                    or not d.paused or s.mode != "AUTO" or s.position_m is None or not s.armed
+                    or self.in_column_cylinder(vid, s.position_m)):
                 continue
             for other, way in ways.items():
                 dist = distance_to_way_m(s.position_m, way)
@@ -293,6 +320,9 @@ class FleetSupervisor:
                 g = GiveWay(vid, other, tuple(float(v) for v in s.position_m),
                             tuple(float(v) for v in target), dist)
                 self.giving_way[vid] = g
+                if self.gate.held_by(d.pad) is not None and self.gate.held_by(d.pad)[0] == vid:
+                    self.gate.release(vid)  # it cannot land from there: the column is the others'
+                    d.phase = "home"  # it asks again once back in AUTO
                 out.append(Command("reposition", vid, "give way", other, dist, t_s, g.target_m))
                 break
         return out
@@ -317,7 +347,7 @@ class FleetSupervisor:
             # Returning on its own failsafe: it lands on its pad whatever the plan says and cannot be
             # paused, so it takes its column as soon as it is free and no takeoff is let in meanwhile.
             d.reasons.discard("column")
-            if self.gate.request(d.vehicle, d.pad, "landing"):
+            if self.gate.request(d.vehicle, d.pad, "landing", urgent=True):
                 d.phase = "landing"
             return
         if d.phase == "takeoff":

@@ -64,7 +64,11 @@ class FleetOptions:
     replans: int = 3
     """Alternative routes the deconfliction may take per conflicting sortie."""
     lost_column_margin_s: float = 300.0
-    """A vehicle lost in flight keeps its column this long past its planned landing (fleet clock)."""
+    """A vehicle lost in flight keeps its column this long past its planned landing (fleet clock), on top
+    of its failsafe's wait before it turns home (``lost_failsafe_wall_s``)."""
+    lost_failsafe_wall_s: float = 15.0
+    """Wall seconds a vehicle whose link is lost waits before its RTL: ``FS_GCS_TIMEOUT`` 5 s, then
+    ``FS_GCS_HOLD`` 10 s of BRAKE (autopilot/params.py); on the fleet clock times the speed-up."""
 
 
 @dataclass
@@ -217,8 +221,8 @@ class _Fleet:
             with self.lock:
                 if r.error is not None and not r.report.landed:
                     # lost in the air: it comes home on its own failsafe; its column stays its own
-                    until = f.landed_s + self.options.lost_column_margin_s
-                    until = max(until, self.clock_s() + self.options.lost_column_margin_s)
+                    wait_s = self.options.lost_failsafe_wall_s * self.options.speedup
+                    until = max(f.landed_s, self.clock_s()) + wait_s + self.options.lost_column_margin_s
                     self.sup.link_lost(i, f.vehicle, until)
                     self.bus.publish(Notice(self.sysid.get(i, 0),
                                             text=f"link lost in flight: the column of pad {f.vehicle} stays "

@@ -53,7 +53,7 @@ POSITION_QUIET_S = 1.0
 """A wait for the position shorter than this (the HOME_POSITION asked for) is not announced."""
 HOME_REQUEST_S = 2.0
 """While waiting for a position, ask for HOME_POSITION this often (MAV_CMD_REQUEST_MESSAGE)."""
-BATTERY_WAIT_S = 5.0
+BATTERY_WAIT_S = 2.0
 """Before arming, wait this long (wall) at most for a first BATTERY_STATUS, asked for with
 MAV_CMD_REQUEST_MESSAGE each ``HOME_REQUEST_S``: the report's energy counts from the last one
 before take-off. A fast sitl thins its 1 Hz battery stream to one in many simulated seconds
@@ -648,7 +648,9 @@ def wait_battery(gs: GroundStation, rec: FlightRecorder, log: Callable[[str], No
     next_ask = 0.0
     while not rec.battery:
         now = time.monotonic()
-        if now >= end or (stop is not None and stop.is_set()):
+        if stop is not None and stop.is_set():
+            return False
+        if now >= end:
             log(f"no BATTERY_STATUS in {wait_s:.0f} s: the energy used will not be reported")
             return False
         if now >= next_ask:

@@ -70,6 +70,37 @@ def test_the_live_gate_serves_the_first_drone_and_frees_on_release():
     assert gate.request(2, 1, "takeoff")
 
 
+def test_the_live_gate_lands_before_it_lets_a_takeoff_in_and_lands_in_the_order_asked():
+    gate = ColumnGate((0, 0, 0, 0))
+    assert gate.request(1, 0, "takeoff")
+    assert not gate.request(2, 1, "landing") and not gate.request(3, 2, "landing")  # in line: 2, 3
+    gate.release(1)
+    assert not gate.request(4, 3, "takeoff")  # a landing waits: no takeoff
+    assert not gate.request(3, 2, "landing")  # not its turn yet
+    assert gate.request(2, 1, "landing")
+    assert not gate.request(4, 3, "landing", urgent=True)  # a failsafe return: next, ahead of 3
+    gate.release(2)
+    assert not gate.request(3, 2, "landing") and gate.request(4, 3, "landing")
+    gate.release(4)
+    assert gate.request(3, 2, "landing")
+    gate.release(3)
+    assert gate.request(1, 0, "takeoff")
+
+
+def test_the_plan_books_nothing_the_live_gate_would_order_otherwise():
+    col = ColumnSchedule((0, 0))
+    col.book(0, 100.0, 20.0, vehicle=0, what="takeoff")
+    col.book(1, 120.0, 30.0, vehicle=1, what="landing", requested_s=105.0)  # waited 15 s at its point
+    assert col.out_of_order(0, "takeoff", 110.0, 110.0)  # the landing waits from 105: it goes first
+    # a drone that reached its point at 102 lands after the one that came at 105: the gate says first
+    assert col.out_of_order(0, "landing", 102.0, 150.0)
+    assert not col.out_of_order(0, "landing", 108.0, 150.0)  # came later: after it, as the gate does
+    # a takeoff starting while a landing waits (from 160, for a column booked until 170)
+    col.book(0, 170.0, 20.0, vehicle=0, what="landing", requested_s=160.0)
+    assert col.out_of_order(0, "takeoff", 165.0, 165.0)
+    assert not col.out_of_order(0, "takeoff", 195.0, 195.0)
+
+
 # -- pads and planned tracks ----------------------------------------------
 
 def test_a_pad_mission_takes_off_from_its_pad_returns_via_its_holding_point_and_lands_on_it(fleet):
@@ -589,6 +620,63 @@ def test_a_stopped_drone_in_the_way_of_a_failsafe_return_climbs_out_of_it_and_ba
                       40.0)
     assert [(c.action, c.vehicle) for c in cmds] == [("auto", 2), ("pause", 2)]
     assert not sup.giving_way
+    # the mode change lost: still GUIDED three looks later -> sent again (and paused again)
+    still = {1: DroneState(60.0, tuple(pad1), (0.0, 0.0, 0.0), True, 1, 900.0, mode="SMART_RTL"),
+             2: DroneState(60.0, tuple(target), (0.0, 0.0, 0.0), True, last, to_go, mode="GUIDED")}
+    assert [(c.action, c.vehicle) for c in sup.update(still, 60.0)] == [("auto", 2), ("pause", 2)]
+
+
+def test_a_drone_giving_way_gives_the_column_back_and_is_left_to_its_own_failsafe(fleet):
+    """A drone granted its landing that is stopped outside the column and then gives way cannot land
+    from up there: the column goes to the drone on its failsafe. If its own failsafe (RTL) takes it
+    while it gives way, it is not put back into AUTO."""
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario)
+    for v in (1, 2):
+        m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
+        sup.start_sortie(v, v - 1, m, released_s=float(v))
+    assert sup.gate.request(2, 1, "landing")
+    sup._drones[2].phase = "landing"
+    sup._drones[2].paused = True  # held for separation outside the column
+    h2 = holding_point_m(scenario, 1)
+    pad1 = np.asarray(scenario.truck.pad_position_m(0), float)
+    toward = pad1 + [0.0, 0.0, sup.column_top_m - pad1[2]] - h2
+    toward /= np.linalg.norm(toward)
+    p1 = h2 - 100.0 * toward
+    last = sup._drones[2].last_leg
+    cmds = sup.update({1: DroneState(10.0, tuple(p1), tuple(8.0 * toward), True, 1, 900.0, mode="RTL"),
+                       2: DroneState(10.0, tuple(h2), (0.0, 0.0, 0.0), True, last, 40.0)}, 10.0)
+    assert ("reposition", 2) in [(c.action, c.vehicle) for c in cmds]
+    assert sup.gate.held_by(0) is None  # given back ...
+    p1 = p1 + 8.0 * toward
+    sup.update({1: DroneState(11.0, tuple(p1), tuple(8.0 * toward), True, 1, 900.0, mode="RTL"),
+                2: DroneState(11.0, tuple(h2 + [0, 0, 3.0]), (0.0, 0.0, 2.0), True, last, 40.0,
+                              mode="GUIDED")},
+               11.0)
+    assert sup.gate.held_by(0) == (1, "landing")  # ... and taken by the failsafe return
+    # its own battery failsafe while it climbs: RTL; the way clears; nothing is sent to it
+    gone = {1: DroneState(60.0, tuple(pad1), (0.0, 0.0, 0.0), False, 1, 0.0, mode="RTL"),
+            2: DroneState(60.0, tuple(h2 + [0, 0, 20.0]), (0.0, 0.0, 0.0), True, last, 40.0, mode="RTL")}
+    assert [c for c in sup.update(gone, 60.0) if c.vehicle == 2 and c.action in ("auto", "continue")] == []
+    assert not sup.giving_way
+
+
+def test_a_vehicle_lost_in_the_air_gets_the_column_after_the_drone_in_it_and_before_the_line(fleet):
+    from gcs.fleet.supervisor import FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario)
+    assert sup.gate.request(2, 1, "landing")  # drone 2 is landing
+    assert not sup.gate.request(3, 2, "landing")  # drone 3 waits at its point
+    sup.link_lost(1, 0, until_s=500.0)
+    assert sup.gate.held_by(0) == (2, "landing")  # not taken from the drone in it
+    sup.gate.release(2)
+    sup.update({}, 20.0)
+    assert sup.gate.held_by(0) == (1, "landing") and not sup.gate.request(3, 2, "landing")
+    sup.update({}, 501.0)  # its margin is over
+    assert sup.gate.request(3, 2, "landing")
 
 
 def test_the_way_home_of_a_landing_drone_is_straight_down_and_a_give_way_climb_stops_under_a_roof():
