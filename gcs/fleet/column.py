@@ -142,10 +142,14 @@ class ColumnGate:
     """Column group -> (vehicle, "takeoff" | "landing")."""
     waiting: dict[int, list[int]] = field(default_factory=dict)
     """Column group -> vehicles waiting to land, first served first."""
+    urgent: set = field(default_factory=set)
+    """Vehicles in a line as failsafe returns (ahead of the others)."""
 
-    def request(self, vehicle: int, pad: int, what: str, urgent: bool = False) -> bool:
+    def request(self, vehicle: int, pad: int, what: str, urgent: bool = False, queue: bool = True) -> bool:
         """Take pad ``pad``'s column for ``vehicle`` if it is its turn (or already its own). A refused
-        landing waits in line (``urgent``: at its head; a failsafe return cannot be held)."""
+        landing waits in line if ``queue`` (a drone standing at its holding point; one still braking
+        towards it does not yet keep a takeoff out), ``urgent`` ones (a failsafe return cannot be
+        held) ahead of the others in the order they came."""
         g = self.groups[pad]
         cur = self.holder.get(g)
         if cur is not None and cur[0] == vehicle:
@@ -153,12 +157,17 @@ class ColumnGate:
             return True
         line = self.waiting.setdefault(g, [])
         if what == "landing":
-            if vehicle in line and urgent and line[0] != vehicle:
-                line.remove(vehicle)
-            if vehicle not in line:
-                line.insert(0, vehicle) if urgent else line.append(vehicle)
-            if cur is None and line[0] == vehicle:
-                line.pop(0)
+            if urgent and vehicle not in self.urgent:
+                if vehicle in line:
+                    line.remove(vehicle)
+                line.insert(sum(1 for v in line if v in self.urgent), vehicle)
+                self.urgent.add(vehicle)
+            elif vehicle not in line and queue:
+                line.append(vehicle)
+            if cur is None and (not line or line[0] == vehicle):
+                if line and line[0] == vehicle:
+                    line.pop(0)
+                self.urgent.discard(vehicle)
                 self.holder[g] = (vehicle, what)
                 return True
             return False
@@ -175,6 +184,7 @@ class ColumnGate:
         for line in self.waiting.values():
             if vehicle in line:
                 line.remove(vehicle)
+        self.urgent.discard(vehicle)
 
     def held_by(self, pad: int) -> tuple[int, str] | None:
         return self.holder.get(self.groups[pad])

@@ -53,6 +53,10 @@ BRAKE_MPS2 = 2.5
 """The guidance's braking (``protocol.flight_model.FlightModel.accel_mps2``)."""
 
 RETURN_MODES = frozenset({"RTL", "SMART_RTL", "LAND"})
+STANDING_MPS = 1.0
+"""A returning drone slower than this (stopped before its holding point) waits in the column's line:
+one still braking towards it, a look after it asked, does not yet keep a takeoff out (the plan counts
+a landing's wait from its arrival at the holding point)."""
 """Modes a drone returns to its pad in on its own (a failsafe): it claims its column."""
 
 GAP_MEMORY = 25
@@ -320,9 +324,10 @@ class FleetSupervisor:
                 g = GiveWay(vid, other, tuple(float(v) for v in s.position_m),
                             tuple(float(v) for v in target), dist)
                 self.giving_way[vid] = g
-                if self.gate.held_by(d.pad) is not None and self.gate.held_by(d.pad)[0] == vid:
+                if self.gate.held_by(d.pad) == (vid, "landing"):
                     self.gate.release(vid)  # it cannot land from there: the column is the others'
                     d.phase = "home"  # it asks again once back in AUTO
+                # (a takeoff keeps its column: it gives it back once out of the zone, as any takeoff)
                 out.append(Command("reposition", vid, "give way", other, dist, t_s, g.target_m))
                 break
         return out
@@ -366,7 +371,8 @@ class FleetSupervisor:
             d.phase = "down"
             return
         if d.phase == "home":
-            if self.gate.request(d.vehicle, d.pad, "landing"):
+            standing = math.hypot(*(s.velocity_mps or (0.0, 0.0, 0.0))) < STANDING_MPS
+            if self.gate.request(d.vehicle, d.pad, "landing", queue=standing):
                 d.reasons.discard("column")
                 d.phase = "landing"
             else:

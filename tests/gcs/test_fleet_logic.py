@@ -85,6 +85,19 @@ def test_the_live_gate_lands_before_it_lets_a_takeoff_in_and_lands_in_the_order_
     assert gate.request(3, 2, "landing")
     gate.release(3)
     assert gate.request(1, 0, "takeoff")
+    # two failsafe returns asking again and again keep their order; a drone still braking towards its
+    # holding point (queue=False) does not keep a takeoff out
+    assert not gate.request(2, 1, "landing", urgent=True) and not gate.request(3, 2, "landing", urgent=True)
+    for _ in range(3):
+        gate.request(3, 2, "landing", urgent=True)
+        gate.request(2, 1, "landing", urgent=True)
+    assert gate.waiting[0] == [2, 3]
+    for v in (1, 2, 3):
+        gate.release(v)
+    assert gate.request(1, 0, "takeoff")
+    assert not gate.request(4, 3, "landing", queue=False) and gate.waiting[0] == []
+    gate.release(1)
+    assert gate.request(2, 1, "takeoff")
 
 
 def test_the_plan_books_nothing_the_live_gate_would_order_otherwise():
@@ -661,6 +674,38 @@ def test_a_drone_giving_way_gives_the_column_back_and_is_left_to_its_own_failsaf
             2: DroneState(60.0, tuple(h2 + [0, 0, 20.0]), (0.0, 0.0, 0.0), True, last, 40.0, mode="RTL")}
     assert [c for c in sup.update(gone, 60.0) if c.vehicle == 2 and c.action in ("auto", "continue")] == []
     assert not sup.giving_way
+
+
+def test_a_drone_giving_way_while_it_climbs_out_keeps_its_takeoff_and_gives_it_back_out_of_the_zone(fleet):
+    """Stopped while climbing out (the failsafe return cannot be), it gives way; its column is still
+    its takeoff's, given back once it is out of the zone as for any takeoff, never kept as a landing."""
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario)
+    for v in (1, 2):
+        m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
+        sup.start_sortie(v, v - 1, m, released_s=float(v))
+    sup._drones[1].phase = "cruise"
+    assert sup.request_takeoff(2, 1)
+    sup._drones[2].paused = True  # held for separation, 8 m out of the column, in its zone
+    pad2 = np.asarray(scenario.truck.pad_position_m(1), float)
+    p2 = pad2 + [8.0, 0.0, sup.column_top_m - pad2[2]]
+    p1 = p2 + [120.0, 0.0, 0.0]
+    v1 = (-8.0, 0.0, 0.0)
+    cmds = sup.update({1: DroneState(10.0, tuple(p1), v1, True, 1, 900.0, mode="SMART_RTL"),
+                       2: DroneState(10.0, tuple(p2), (0.0, 0.0, 0.0), True, 1, 900.0)}, 10.0)
+    assert ("reposition", 2) in [(c.action, c.vehicle) for c in cmds]
+    assert sup.gate.held_by(1) == (2, "takeoff") and sup._drones[2].phase == "takeoff"
+    # the return down on its pad: back to AUTO, and well above the zone the takeoff's column is given back
+    high = p2 + [0.0, 0.0, 30.0]
+    pad1 = tuple(scenario.truck.pad_position_m(0))
+    sup.update({1: DroneState(60.0, pad1, (0.0, 0.0, 0.0), False, 1, 0.0, mode="LAND"),
+                2: DroneState(60.0, tuple(high), (0.0, 0.0, 0.0), True, 1, 900.0, mode="GUIDED")}, 60.0)
+    assert not sup.giving_way
+    sup.update({1: DroneState(61.0, pad1, (0.0, 0.0, 0.0), False, 1, 0.0, mode="LAND"),
+                2: DroneState(61.0, tuple(high), (0.0, 0.0, 0.0), True, 1, 900.0)}, 61.0)
+    assert sup._drones[2].phase == "cruise" and sup.gate.held_by(1) is None
 
 
 def test_a_vehicle_lost_in_the_air_gets_the_column_after_the_drone_in_it_and_before_the_line(fleet):
