@@ -144,6 +144,9 @@ class FleetSupervisor:
         self.segment_free = segment_free
         self.giving_way: dict[int, GiveWay] = {}
         """Drones sent off a returning drone's way (GUIDED), until they are sent back to AUTO."""
+        self._cannot_give_way: set[tuple[int, int]] = set()
+        """(standing drone, drone whose way it is in) with no give-way point: the other is not kept back."""
+        self._way_info: dict[int, tuple[int, float]] = {}
         self._back_to_auto: dict[int, float] = {}
         """Drones sent back to AUTO -> when (fleet clock); sent again until the telemetry shows it."""
 
@@ -181,6 +184,7 @@ class FleetSupervisor:
         self.monitor.held.pop(vehicle, None)
         self.giving_way.pop(vehicle, None)
         self._back_to_auto.pop(vehicle, None)
+        self._cannot_give_way = {p for p in self._cannot_give_way if vehicle not in p}
         return []
 
     def link_lost(self, vehicle: int, pad: int, until_s: float) -> None:
@@ -261,14 +265,14 @@ class FleetSupervisor:
             want = bool(d.reasons)
             if want and not d.paused:
                 d.paused = True
-                reason = "separation" if "separation" in d.reasons else "column"
+                reason = next(r for r in ("separation", "way", "column") if r in d.reasons)
                 other, dist = self._why(vid, reason, states)
                 out.append(Command("pause", vid, reason, other, dist, t_s))
             elif not want and d.paused:
                 d.paused = False
                 out.append(Command("continue", vid, self._last_reason.get(vid, "column"), None, None, t_s))
             if want:
-                self._last_reason[vid] = "separation" if "separation" in d.reasons else "column"
+                self._last_reason[vid] = next(r for r in ("separation", "way", "column") if r in d.reasons)
         self.commands.extend(out)
         return out
 
@@ -285,6 +289,13 @@ class FleetSupervisor:
                     and s.position_m[2] > self.scenario.truck.position_m[2] + 1.0):
                 pad = self.scenario.truck.pad_position_m(d.pad)
                 ways[vid] = way_home(s.position_m, s.velocity_mps, pad, top, landing_here=s.mode == "LAND")
+        failsafe = set(ways)
+        for vid, s in states.items():  # granted the column: its way to it is its mission's end
+            d = self._drones.get(vid)
+            if (d is not None and d.phase == "landing" and vid not in ways and s.position_m is not None
+                    and s.armed and s.mode == "AUTO"
+                    and s.position_m[2] > self.scenario.truck.position_m[2] + 1.0):
+                ways[vid] = self._landing_way(d, s)
         for vid, sent in list(self._back_to_auto.items()):
             s, d = states.get(vid), self._drones.get(vid)
             if d is None or s is None or s.mode != "GUIDED":
@@ -310,16 +321,19 @@ class FleetSupervisor:
             # another mode (its own failsafe, a Ctrl-C's RTL) is left to the vehicle
         for vid, s in states.items():
             d = self._drones.get(vid)
-            if (d is None or vid in self.giving_way or vid in self._back_to_auto or vid in ways
+            if (d is None or vid in self.giving_way or vid in self._back_to_auto or vid in failsafe
                     or not d.paused or s.mode != "AUTO" or s.position_m is None or not s.armed
                     or self.in_column_cylinder(vid, s.position_m)):
                 continue
             for other, way in ways.items():
+                if other == vid or (vid in ways and other not in failsafe):
+                    continue  # a drone granted the column gives way to a failsafe return only
                 dist = distance_to_way_m(s.position_m, way)
                 if dist >= clear:
                     continue
                 target = give_way_point(s.position_m, way, clear, self.segment_free)
                 if target is None:
+                    self._cannot_give_way.add((vid, other))
                     continue  # nowhere better straight up: the loss, if any, is reported
                 g = GiveWay(vid, other, tuple(float(v) for v in s.position_m),
                             tuple(float(v) for v in target), dist)
@@ -330,7 +344,44 @@ class FleetSupervisor:
                 # (a takeoff keeps its column: it gives it back once out of the zone, as any takeoff)
                 out.append(Command("reposition", vid, "give way", other, dist, t_s, g.target_m))
                 break
+        self._hold_for_way(ways, states, clear)
         return out
+
+    def _landing_way(self, d: _Drone, s: DroneState) -> list:
+        """A drone granted the column: from where it is to its holding point (unless past it), above
+        its pad and down."""
+        pad = np.asarray(self.scenario.truck.pad_position_m(d.pad), float)
+        above = np.array([pad[0], pad[1], self.column_top_m])
+        p = np.asarray(s.position_m, float)
+        hold = holding_point_m(self.scenario, d.pad)
+        past = hold is None or (s.to_go_m is not None and d.hold_to_go_m is not None
+                                and s.to_go_m < d.hold_to_go_m - 1.0)
+        pts = [p, above, pad] if past else [p, hold, above, pad]
+        return list(zip(pts[:-1], pts[1:], strict=True))
+
+    def _hold_for_way(self, ways: dict, states: dict[int, DroneState], clear: float) -> None:
+        """A drone granted the column does not go while a drone standing in its way (one the station
+        stopped) is still there: it climbs out first (give way), then this one goes."""
+        for vid, way in ways.items():
+            d = self._drones.get(vid)
+            if d is None or d.phase != "landing":
+                continue
+            blocker = None
+            for o_id, o in states.items():
+                od = self._drones.get(o_id)
+                if (o_id == vid or od is None or o.position_m is None or not o.armed
+                        or (o_id, vid) in self._cannot_give_way or self.in_column_cylinder(o_id, o.position_m)
+                        or not (od.paused or o_id in self.giving_way)):
+                    continue
+                dist = distance_to_way_m(o.position_m, way)
+                if dist < clear:
+                    blocker = (o_id, dist)
+                    break
+            if blocker is None:
+                d.reasons.discard("way")
+            else:
+                d.reasons.add("way")
+                self._way_info[vid] = blocker
 
     def _sep_event(self, e: SeparationEvent) -> None:
         self._sep_info[e.vehicle] = (e.other, e.distance_m)
@@ -338,6 +389,8 @@ class FleetSupervisor:
     def _why(self, vid: int, reason: str, states) -> tuple[int | None, float | None]:
         if reason == "separation":
             return self._sep_info.get(vid, (None, None))
+        if reason == "way":
+            return self._way_info.get(vid, (None, None))
         holder = self.gate.held_by(self._drones[vid].pad)
         if holder is None:
             return None, None

@@ -348,6 +348,7 @@ def _result(scenario, plan: FleetPlan, fleet: _Fleet, sup: FleetSupervisor, wall
         "holds": sum(1 for c in sup.commands if c.action == "pause"),
         "holds_column": sum(1 for c in sup.commands if c.action == "pause" and c.reason == "column"),
         "holds_separation": sum(1 for c in sup.commands if c.action == "pause" and c.reason == "separation"),
+        "holds_way": sum(1 for c in sup.commands if c.action == "pause" and c.reason == "way"),
         "give_ways": sum(1 for c in sup.commands if c.action == "reposition"),
         "losses_of_separation": len(losses),
         "losses": [{"t_s": round(e.t_s, 1), "vehicles": [sysid.get(e.vehicle), sysid.get(e.other)],
@@ -375,7 +376,8 @@ def format_fleet(s: dict) -> str:
              f"{'success' if s['success'] else 'NOT all delivered'}",
              f"separation: least {s['least_separation_m']} m between airborne drones outside the column, "
              f"{s['losses_of_separation']} losses of separation; holds: {s['holds_column']} for the column, "
-             f"{s['holds_separation']} for separation, {s.get('give_ways', 0)} gave way to a failsafe return",
+             f"{s['holds_separation']} for separation, {s.get('holds_way', 0)} for a drone in the way; "
+             f"{s.get('give_ways', 0)} gave way",
              "", f"{'vehicle':>7} {'sysid':>5} {'pad':>3} {'sorties':>9} {'parcels':>7}  result"]
     for r in s["rows"]:
         lines.append(f"{r['vehicle']:>7} {r['system_id'] or '-':>5} {r['pad']:>3} "

@@ -742,3 +742,56 @@ def test_the_way_home_of_a_landing_drone_is_straight_down_and_a_give_way_climb_s
     # under a roof 12 m above nothing reachable is farther from the way than where it stands
     assert give_way_point(stand, rtl, 15.0, segment_free=lambda a, b: b[2] - stand[2] < 12.0) is None
     assert give_way_point(stand, rtl, 15.0, segment_free=lambda a, b: False) is None
+
+
+def test_a_drone_granted_the_column_waits_while_a_stopped_drone_stands_in_its_way_which_climbs_out(fleet):
+    """Drone 1 was stopped for the column a braking distance before its own holding point, which put
+    it beside drone 3's holding point; drone 3, granted the column, would fly from there into it (a
+    campaign flight, lossy link on drone 1: 2.4 m). Drone 3 is kept back, drone 1 climbs out of its
+    way, then drone 3 goes, and drone 1 returns to its mission once drone 3 is past."""
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    world = CollisionWorld.from_scenario(scenario)
+    sup = FleetSupervisor(scenario, segment_free=world.segment_free)
+    for v in (1, 2, 3):
+        m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
+        sup.start_sortie(v, v - 1, m, released_s=float(v))
+    assert sup.request_takeoff(2, 1)  # drone 2 takes off: the column is its
+    h3 = holding_point_m(scenario, 2)
+    stand3 = h3 + [9.0, 0.0, 5.0]
+    stand1 = h3 + [-1.5, 0.3, 1.8]
+    pad2 = np.asarray(scenario.truck.pad_position_m(1), float)
+    in_col = tuple(pad2 + [0.0, 0.0, 5.0])
+
+    def st(t, p1, p2, p3, mode1="AUTO", v2=(0.0, 0.0, 2.0)):
+        return {1: DroneState(t, tuple(p1), (0.0, 0.0, 0.0), True, sup._drones[1].last_leg,
+                              sup._drones[1].hold_to_go_m + 25.0, mode=mode1),
+                2: DroneState(t, tuple(p2), v2, True, 0, 900.0),
+                3: DroneState(t, tuple(stand3), (0.0, 0.0, 0.0), True, sup._drones[3].last_leg,
+                              sup._drones[3].hold_to_go_m + 9.0)}
+
+    sup._drones[3].phase = "home"
+    sup._drones[1].phase = "cruise"
+    far1 = stand1 + [0.0, -200.0, 0.0]
+    cmds = sup.update(st(8.0, far1, in_col, stand3), 8.0)
+    assert [(c.action, c.vehicle) for c in cmds] == [("pause", 3)]  # waits for the column, first in line
+    sup._drones[1].phase = "home"
+    cmds = sup.update(st(10.0, stand1, in_col, stand3), 10.0)
+    assert [(c.action, c.vehicle) for c in cmds] == [("pause", 1)]  # second in line
+    # drone 2 out of the zone: the column is drone 3's (it came first), but drone 1 is in its way
+    out = pad2 + [0.0, 0.0, 60.0]
+    cmds = sup.update(st(12.0, stand1, out, stand3), 12.0)
+    assert sup.gate.held_by(2) == (3, "landing")
+    acts = [(c.action, c.vehicle, c.reason) for c in cmds]
+    assert ("reposition", 1, "give way") in acts and not any(a[:2] == ("continue", 3) for a in acts)
+    target = np.asarray(next(c.target_m for c in cmds if c.action == "reposition"))
+    # drone 1 up at its give-way point: drone 3 goes
+    cmds = sup.update(st(16.0, target, out, stand3, mode1="GUIDED"), 16.0)
+    assert ("continue", 3) in [(c.action, c.vehicle) for c in cmds]
+    # drone 3 past its holding point, over its pad: drone 1 goes back to its mission (and waits there)
+    above3 = np.asarray(scenario.truck.pad_position_m(2), float) + [0.0, 0.0, 8.0]
+    states = st(30.0, target, out, stand3, mode1="GUIDED")
+    states[3] = DroneState(30.0, tuple(above3), (0.0, 0.0, -1.0), True, sup._drones[3].last_leg, 8.0)
+    cmds = sup.update(states, 30.0)
+    assert [(c.action, c.vehicle) for c in cmds] == [("auto", 1), ("pause", 1)]
