@@ -373,6 +373,9 @@ class FleetSupervisor:
                         or (o_id, vid) in self._cannot_give_way or self.in_column_cylinder(o_id, o.position_m)
                         or not (od.paused or o_id in self.giving_way)):
                     continue
+                g = self.giving_way.get(o_id)
+                if g is not None and math.dist(o.position_m, g.target_m) < 2.0:
+                    continue  # up at its give-way point, as far out of the way as it could get
                 dist = distance_to_way_m(o.position_m, way)
                 if dist < clear:
                     blocker = (o_id, dist)
