@@ -94,6 +94,8 @@ class _Drone:
     """takeoff -> cruise -> home (asked for the column) -> landing -> down (disarmed on its pad)."""
     reasons: set = field(default_factory=set)
     paused: bool = False
+    climbed: bool = False
+    """Seen armed and off its pad in this sortie (a position before that may be the last sortie's)."""
 
 
 @dataclass(frozen=True)
@@ -412,7 +414,12 @@ class FleetSupervisor:
                 d.phase = "landing"
             return
         if d.phase == "takeoff":
-            if not self.in_column(d.vehicle, s.position_m) and s.position_m[2] > self.column_top_m - 1.0:
+            if s.armed and s.position_m[2] > self.scenario.truck.position_m[2] + 1.0:
+                d.climbed = True
+            # out of the zone at any height: a route may leave it descending to a low balcony (the plan's
+            # booking ends there too); a campaign flight's drone that left it at 7 m kept the column
+            # for its whole sortie while two others waited at their holding points
+            if d.climbed and not self.in_column(d.vehicle, s.position_m):
                 self.gate.release(d.vehicle)
                 d.phase = "cruise"
             return

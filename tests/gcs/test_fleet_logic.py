@@ -795,3 +795,25 @@ def test_a_drone_granted_the_column_waits_while_a_stopped_drone_stands_in_its_wa
     states[3] = DroneState(30.0, tuple(above3), (0.0, 0.0, -1.0), True, sup._drones[3].last_leg, 8.0)
     cmds = sup.update(states, 30.0)
     assert [(c.action, c.vehicle) for c in cmds] == [("auto", 1), ("pause", 1)]
+
+
+def test_a_takeoff_that_leaves_the_zone_below_the_column_top_gives_the_column_back(fleet):
+    """A route may leave the protection zone descending towards a low balcony: the column is given
+    back there, as the plan's booking ends there (a campaign drone that left it 7 m above the truck
+    kept the column for its whole sortie), but not on a position from before it took off."""
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario)
+    m = mission_for_pad(sorties[0].mission, scenario, 0)
+    assert sup.request_takeoff(1, 0)
+    sup.start_sortie(1, 0, m, released_s=0.0)
+    truck = np.asarray(scenario.truck.position_m, float)
+    far_low = tuple(truck + [80.0, -50.0, 7.0])
+    sup.update({1: DroneState(1.0, far_low, (0.0, 0.0, 0.0), False, 0, 900.0)}, 1.0)  # stale, disarmed
+    assert sup.gate.held_by(0) == (1, "takeoff")
+    climbing = tuple(np.asarray(scenario.truck.pad_position_m(0), float) + [0.0, 0.0, 5.0])
+    sup.update({1: DroneState(5.0, climbing, (0.0, 0.0, 2.0), True, 0, 900.0)}, 5.0)
+    assert sup.gate.held_by(0) == (1, "takeoff")
+    sup.update({1: DroneState(20.0, far_low, (8.0, -5.0, -0.5), True, 1, 800.0)}, 20.0)
+    assert sup.gate.held_by(0) is None and sup.request_takeoff(2, 1)
