@@ -324,9 +324,9 @@ class FleetSupervisor:
         for vid, s in states.items():
             d = self._drones.get(vid)
             if (d is None or vid in self.giving_way or vid in self._back_to_auto or vid in failsafe
-                    or not d.paused or s.mode != "AUTO" or s.position_m is None or not s.armed
-                    or self.in_column_cylinder(vid, s.position_m)):
-                continue
+                    or not (d.paused or d.reasons) or s.mode != "AUTO" or s.position_m is None
+                    or not s.armed or self.in_column_cylinder(vid, s.position_m)):
+                continue  # (one about to be stopped this look gives way now, a look earlier)
             for other, way in ways.items():
                 if other == vid or (vid in ways and other not in failsafe):
                     continue  # a drone granted the column gives way to a failsafe return only

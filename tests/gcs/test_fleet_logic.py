@@ -613,11 +613,9 @@ def test_a_stopped_drone_in_the_way_of_a_failsafe_return_climbs_out_of_it_and_ba
         return {1: DroneState(t, tuple(p1), v1, True, 1, 900.0, mode="SMART_RTL"),
                 2: DroneState(t, stand, (0.0, 0.0, 0.0), True, last, to_go, mode=mode2)}
 
-    cmds = sup.update(states(10.0, start), 10.0)
-    assert sup.gate.held_by(0) == (1, "landing")
-    assert [(c.action, c.vehicle, c.reason) for c in cmds] == [("pause", 2, "column")]
     cmds = sup.update(states(11.0, start + 8.0 * toward), 11.0)
-    (c,) = cmds
+    assert sup.gate.held_by(0) == (1, "landing")
+    (c,) = cmds  # it would be paused for the column: it gives way instead, in the same look
     assert (c.action, c.vehicle, c.reason, c.other) == ("reposition", 2, "give way", 1)
     target = np.asarray(c.target_m)
     assert np.allclose(target[:2], h2[:2]) and target[2] > h2[2]  # straight up
@@ -817,3 +815,27 @@ def test_a_takeoff_that_leaves_the_zone_below_the_column_top_gives_the_column_ba
     assert sup.gate.held_by(0) == (1, "takeoff")
     sup.update({1: DroneState(20.0, far_low, (8.0, -5.0, -0.5), True, 1, 800.0)}, 20.0)
     assert sup.gate.held_by(0) is None and sup.request_takeoff(2, 1)
+
+
+def test_a_drone_about_to_be_stopped_in_the_way_of_a_failsafe_return_gives_way_in_the_same_look(fleet):
+    """A campaign flight (low battery on drone 1): drone 2 was paused for the column its SmartRTL had
+    claimed, gave way a look later, and the RTL passed 9.97 m from it. Now the give-way goes out in the
+    look that would have paused it."""
+    from gcs.fleet.supervisor import DroneState, FleetSupervisor
+
+    scenario, sorties = fleet
+    sup = FleetSupervisor(scenario, segment_free=CollisionWorld.from_scenario(scenario).segment_free)
+    for v in (1, 2):
+        m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
+        sup.start_sortie(v, v - 1, m, released_s=float(v))
+        sup._drones[v].phase = "cruise"
+    h2 = holding_point_m(scenario, 1)
+    pad1 = np.asarray(scenario.truck.pad_position_m(0), float)
+    toward = pad1 + [0.0, 0.0, sup.column_top_m - pad1[2]] - h2
+    toward /= np.linalg.norm(toward)
+    last = sup._drones[2].last_leg
+    cmds = sup.update({1: DroneState(10.0, tuple(h2 - 60.0 * toward), tuple(8.0 * toward), True, 1, 900.0,
+                                     mode="SMART_RTL"),
+                       2: DroneState(10.0, tuple(h2), (0.0, 0.0, 0.0), True, last,
+                                     sup._drones[2].hold_to_go_m)}, 10.0)
+    assert [(c.action, c.vehicle) for c in cmds] == [("reposition", 2)]
