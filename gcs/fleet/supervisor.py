@@ -83,7 +83,9 @@ class Command:
 
 
 @dataclass
-class _Drone:
+class DroneSortie:
+    """One drone's sortie as the supervisor follows it: its pad, its phase at the truck, why it is held."""
+
     vehicle: int
     pad: int
     released_s: float
@@ -134,7 +136,7 @@ class FleetSupervisor:
         self.gate = ColumnGate(self.groups)
         self.monitor = SeparationMonitor(self.rules)
         self.column_top_m = scenario.truck.position_m[2] + scenario.limits.takeoff_altitude_m
-        self._drones: dict[int, _Drone] = {}
+        self._drones: dict[int, DroneSortie] = {}
         self.commands: list[Command] = []
         """Every command given, in order (the fleet report lists them)."""
         self._last_reason: dict[int, str] = {}
@@ -176,7 +178,11 @@ class FleetSupervisor:
             poly = mission.legs[-1].polyline_m
             k = int(np.argmin(np.linalg.norm(poly - hold, axis=1)))
             to_go = float(np.sum(np.linalg.norm(np.diff(poly[k:], axis=0), axis=1)))
-        self._drones[vehicle] = _Drone(vehicle, pad, released_s, to_go, len(mission.legs) - 1)
+        self._drones[vehicle] = DroneSortie(vehicle, pad, released_s, to_go, len(mission.legs) - 1)
+
+    def sortie(self, vehicle: int) -> DroneSortie | None:
+        """What the supervisor keeps of ``vehicle``'s sortie in flight (None: none in flight)."""
+        return self._drones.get(vehicle)
 
     def end_sortie(self, vehicle: int) -> list[Command]:
         """The sortie is over (landed, or ended otherwise): its column and holds are given back."""
@@ -349,7 +355,7 @@ class FleetSupervisor:
         self._hold_for_way(ways, states, clear)
         return out
 
-    def _landing_way(self, d: _Drone, s: DroneState) -> list:
+    def _landing_way(self, d: DroneSortie, s: DroneState) -> list:
         """A drone granted the column: from where it is to its holding point (unless past it), above
         its pad and down."""
         pad = np.asarray(self.scenario.truck.pad_position_m(d.pad), float)
@@ -405,7 +411,7 @@ class FleetSupervisor:
                 if a is not None and b is not None and a.position_m and b.position_m else None)
         return other, dist
 
-    def _column(self, d: _Drone, s: DroneState, t_s: float) -> None:
+    def _column(self, d: DroneSortie, s: DroneState, t_s: float) -> None:
         if s.mode in RETURN_MODES and s.armed and d.phase in ("cruise", "home"):
             # Returning on its own failsafe: it lands on its pad whatever the plan says and cannot be
             # paused, so it takes its column as soon as it is free and no takeoff is let in meanwhile.
@@ -442,4 +448,4 @@ class FleetSupervisor:
                 d.reasons.add("column")
 
 
-__all__ = ["BRAKE_MPS2", "Command", "DroneState", "FleetSupervisor"]
+__all__ = ["BRAKE_MPS2", "Command", "DroneSortie", "DroneState", "FleetSupervisor"]

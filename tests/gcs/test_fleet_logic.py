@@ -356,8 +356,8 @@ def test_the_supervisor_pauses_a_drone_at_its_holding_point_while_another_lands_
     # drone 1 comes home first: it reaches its holding point and takes the column to land
     h1, h2 = holding_point_m(scenario, 0), holding_point_m(scenario, 1)
     last1, last2 = len(missions[1].legs) - 1, len(missions[2].legs) - 1
-    to_go1 = sup._drones[1].hold_to_go_m
-    to_go2 = sup._drones[2].hold_to_go_m
+    to_go1 = sup.sortie(1).hold_to_go_m
+    to_go2 = sup.sortie(2).hold_to_go_m
     cmds = sup.update({1: DroneState(300.0, tuple(h1), (0.0, 0.0, 0.0), True, last1, to_go1),
                        2: DroneState(300.0, (out[0] + 200, out[1], out[2]), (5.0, 0.0, 0.0), True, 0, 900.0)},
                       300.0)
@@ -597,8 +597,8 @@ def test_a_stopped_drone_in_the_way_of_a_failsafe_return_climbs_out_of_it_and_ba
     for v in (1, 2):
         m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
         sup.start_sortie(v, v - 1, m, released_s=float(v))
-        sup._drones[v].phase = "cruise"
-    last = sup._drones[2].last_leg
+        sup.sortie(v).phase = "cruise"
+    last = sup.sortie(2).last_leg
     h2 = holding_point_m(scenario, 1)
     pad1 = np.asarray(scenario.truck.pad_position_m(0), float)
     top = sup.column_top_m
@@ -607,7 +607,7 @@ def test_a_stopped_drone_in_the_way_of_a_failsafe_return_climbs_out_of_it_and_ba
     start = h2 - 150.0 * toward  # drone 1 flies home along the line through drone 2's stand point
     v1 = tuple(8.0 * toward)
     stand = tuple(h2)
-    to_go = sup._drones[2].hold_to_go_m
+    to_go = sup.sortie(2).hold_to_go_m
 
     def states(t, p1, mode2="AUTO"):
         return {1: DroneState(t, tuple(p1), v1, True, 1, 900.0, mode="SMART_RTL"),
@@ -649,14 +649,14 @@ def test_a_drone_giving_way_gives_the_column_back_and_is_left_to_its_own_failsaf
         m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
         sup.start_sortie(v, v - 1, m, released_s=float(v))
     assert sup.gate.request(2, 1, "landing")
-    sup._drones[2].phase = "landing"
-    sup._drones[2].paused = True  # held for separation outside the column
+    sup.sortie(2).phase = "landing"
+    sup.sortie(2).paused = True  # held for separation outside the column
     h2 = holding_point_m(scenario, 1)
     pad1 = np.asarray(scenario.truck.pad_position_m(0), float)
     toward = pad1 + [0.0, 0.0, sup.column_top_m - pad1[2]] - h2
     toward /= np.linalg.norm(toward)
     p1 = h2 - 100.0 * toward
-    last = sup._drones[2].last_leg
+    last = sup.sortie(2).last_leg
     cmds = sup.update({1: DroneState(10.0, tuple(p1), tuple(8.0 * toward), True, 1, 900.0, mode="RTL"),
                        2: DroneState(10.0, tuple(h2), (0.0, 0.0, 0.0), True, last, 40.0)}, 10.0)
     assert ("reposition", 2) in [(c.action, c.vehicle) for c in cmds]
@@ -684,9 +684,9 @@ def test_a_drone_giving_way_while_it_climbs_out_keeps_its_takeoff_and_gives_it_b
     for v in (1, 2):
         m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
         sup.start_sortie(v, v - 1, m, released_s=float(v))
-    sup._drones[1].phase = "cruise"
+    sup.sortie(1).phase = "cruise"
     assert sup.request_takeoff(2, 1)
-    sup._drones[2].paused = True  # held for separation, 8 m out of the column, in its zone
+    sup.sortie(2).paused = True  # held for separation, 8 m out of the column, in its zone
     pad2 = np.asarray(scenario.truck.pad_position_m(1), float)
     p2 = pad2 + [8.0, 0.0, sup.column_top_m - pad2[2]]
     p1 = p2 + [120.0, 0.0, 0.0]
@@ -694,7 +694,7 @@ def test_a_drone_giving_way_while_it_climbs_out_keeps_its_takeoff_and_gives_it_b
     cmds = sup.update({1: DroneState(10.0, tuple(p1), v1, True, 1, 900.0, mode="SMART_RTL"),
                        2: DroneState(10.0, tuple(p2), (0.0, 0.0, 0.0), True, 1, 900.0)}, 10.0)
     assert ("reposition", 2) in [(c.action, c.vehicle) for c in cmds]
-    assert sup.gate.held_by(1) == (2, "takeoff") and sup._drones[2].phase == "takeoff"
+    assert sup.gate.held_by(1) == (2, "takeoff") and sup.sortie(2).phase == "takeoff"
     # the return down on its pad: back to AUTO, and well above the zone the takeoff's column is given back
     high = p2 + [0.0, 0.0, 30.0]
     pad1 = tuple(scenario.truck.pad_position_m(0))
@@ -703,7 +703,7 @@ def test_a_drone_giving_way_while_it_climbs_out_keeps_its_takeoff_and_gives_it_b
     assert not sup.giving_way
     sup.update({1: DroneState(61.0, pad1, (0.0, 0.0, 0.0), False, 1, 0.0, mode="LAND"),
                 2: DroneState(61.0, tuple(high), (0.0, 0.0, 0.0), True, 1, 900.0)}, 61.0)
-    assert sup._drones[2].phase == "cruise" and sup.gate.held_by(1) is None
+    assert sup.sortie(2).phase == "cruise" and sup.gate.held_by(1) is None
 
 
 def test_a_vehicle_lost_in_the_air_gets_the_column_after_the_drone_in_it_and_before_the_line(fleet):
@@ -763,18 +763,18 @@ def test_a_drone_granted_the_column_waits_while_a_stopped_drone_stands_in_its_wa
     in_col = tuple(pad2 + [0.0, 0.0, 5.0])
 
     def st(t, p1, p2, p3, mode1="AUTO", v2=(0.0, 0.0, 2.0)):
-        return {1: DroneState(t, tuple(p1), (0.0, 0.0, 0.0), True, sup._drones[1].last_leg,
-                              sup._drones[1].hold_to_go_m + 25.0, mode=mode1),
+        return {1: DroneState(t, tuple(p1), (0.0, 0.0, 0.0), True, sup.sortie(1).last_leg,
+                              sup.sortie(1).hold_to_go_m + 25.0, mode=mode1),
                 2: DroneState(t, tuple(p2), v2, True, 0, 900.0),
-                3: DroneState(t, tuple(stand3), (0.0, 0.0, 0.0), True, sup._drones[3].last_leg,
-                              sup._drones[3].hold_to_go_m + 9.0)}
+                3: DroneState(t, tuple(stand3), (0.0, 0.0, 0.0), True, sup.sortie(3).last_leg,
+                              sup.sortie(3).hold_to_go_m + 9.0)}
 
-    sup._drones[3].phase = "home"
-    sup._drones[1].phase = "cruise"
+    sup.sortie(3).phase = "home"
+    sup.sortie(1).phase = "cruise"
     far1 = stand1 + [0.0, -200.0, 0.0]
     cmds = sup.update(st(8.0, far1, in_col, stand3), 8.0)
     assert [(c.action, c.vehicle) for c in cmds] == [("pause", 3)]  # waits for the column, first in line
-    sup._drones[1].phase = "home"
+    sup.sortie(1).phase = "home"
     cmds = sup.update(st(10.0, stand1, in_col, stand3), 10.0)
     assert [(c.action, c.vehicle) for c in cmds] == [("pause", 1)]  # second in line
     # drone 2 out of the zone: the column is drone 3's (it came first), but drone 1 is in its way
@@ -790,7 +790,7 @@ def test_a_drone_granted_the_column_waits_while_a_stopped_drone_stands_in_its_wa
     # drone 3 past its holding point, over its pad: drone 1 goes back to its mission (and waits there)
     above3 = np.asarray(scenario.truck.pad_position_m(2), float) + [0.0, 0.0, 8.0]
     states = st(30.0, target, out, stand3, mode1="GUIDED")
-    states[3] = DroneState(30.0, tuple(above3), (0.0, 0.0, -1.0), True, sup._drones[3].last_leg, 8.0)
+    states[3] = DroneState(30.0, tuple(above3), (0.0, 0.0, -1.0), True, sup.sortie(3).last_leg, 8.0)
     cmds = sup.update(states, 30.0)
     assert [(c.action, c.vehicle) for c in cmds] == [("auto", 1), ("pause", 1)]
 
@@ -828,14 +828,14 @@ def test_a_drone_about_to_be_stopped_in_the_way_of_a_failsafe_return_gives_way_i
     for v in (1, 2):
         m = mission_for_pad(sorties[v - 1].mission, scenario, v - 1)
         sup.start_sortie(v, v - 1, m, released_s=float(v))
-        sup._drones[v].phase = "cruise"
+        sup.sortie(v).phase = "cruise"
     h2 = holding_point_m(scenario, 1)
     pad1 = np.asarray(scenario.truck.pad_position_m(0), float)
     toward = pad1 + [0.0, 0.0, sup.column_top_m - pad1[2]] - h2
     toward /= np.linalg.norm(toward)
-    last = sup._drones[2].last_leg
+    last = sup.sortie(2).last_leg
     cmds = sup.update({1: DroneState(10.0, tuple(h2 - 60.0 * toward), tuple(8.0 * toward), True, 1, 900.0,
                                      mode="SMART_RTL"),
                        2: DroneState(10.0, tuple(h2), (0.0, 0.0, 0.0), True, last,
-                                     sup._drones[2].hold_to_go_m)}, 10.0)
+                                     sup.sortie(2).hold_to_go_m)}, 10.0)
     assert [(c.action, c.vehicle) for c in cmds] == [("reposition", 2)]
